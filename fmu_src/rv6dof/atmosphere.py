@@ -1,0 +1,218 @@
+"""US Standard Atmosphere 1976, 0 to 1000 km, interpolated from a shipped table.
+
+Source: U.S. Standard Atmosphere, 1976 (NOAA-S/T 76-1562, NASA-TM-X-74335) as
+computed by the ussa1976 package, tabulated on a uniform geometric-altitude
+grid by scripts/generate_atmosphere_table.py into models/atmosphere/us1976.csv.
+Mean free path lambda = sqrt(2) / (2 pi sigma^2 n), sigma = 3.65e-10 m.
+
+Pure Python floats and `math` only (no numpy): `AtmosphereTable.at` runs in
+the FMU's inner loop, where per-call overhead dominates. Density and mean free
+path are interpolated linearly in their logarithm, temperature and speed of
+sound linearly; on the shipped 250 m grid this is within 0.1 % of ussa1976.
+"""
+
+import csv
+import math
+from pathlib import Path
+
+COLUMNS = (
+    "altitude_m",
+    "temperature_K",
+    "pressure_Pa",
+    "density_kg_m3",
+    "speed_of_sound_m_s",
+    "mean_free_path_m",
+    "number_density_m3",
+    "molar_mass_kg_mol",
+)
+"""Columns of a table file, in SI units (altitude geometric, m)."""
+
+_SPACING_RTOL = 1e-6  # allowed deviation of an altitude from h0 + i*dh, in dh
+_MAX_REPORTED = 20
+
+
+class AtmosphereTableError(ValueError):
+    """A malformed atmosphere table; the message names file, line and column."""
+
+
+def _grid_problem(altitude_m):
+    """(row index, message) for the first non-uniform/non-increasing altitude, or None."""
+    n = len(altitude_m) - 1
+    if n < 1:
+        return 0, f"need at least 2 rows, got {n + 1}"
+    h0 = altitude_m[0]
+    dh = (altitude_m[-1] - h0) / n
+    for i in range(1, n + 1):
+        if not altitude_m[i] > altitude_m[i - 1]:
+            return i, f"altitude {altitude_m[i]!r} m does not increase from {altitude_m[i - 1]!r} m"
+    for i in range(1, n + 1):
+        expected = h0 + i * dh
+        if abs(altitude_m[i] - expected) > _SPACING_RTOL * dh:
+            return i, f"altitude {altitude_m[i]!r} m breaks uniform spacing {dh!r} m (expected {expected!r} m)"
+    return None
+
+
+class AtmosphereTable:
+    """Atmosphere on a uniform altitude grid with O(1) interpolation.
+
+    Construct from columns (SI, equal length, altitude uniform and increasing,
+    other values > 0) or with `load_atmosphere_table`. Outside the grid the
+    values are clamped to the nearest edge (the FMU stops below 0 m itself).
+    """
+
+    __slots__ = (
+        "altitude_m",
+        "density_kg_m3",
+        "temperature_K",
+        "speed_of_sound_m_s",
+        "mean_free_path_m",
+        "_at_lookup",
+        "_density_lookup",
+    )
+
+    def __init__(self, *, altitude_m, density_kg_m3, temperature_K, speed_of_sound_m_s, mean_free_path_m):
+        columns = {
+            "altitude_m": tuple(map(float, altitude_m)),
+            "density_kg_m3": tuple(map(float, density_kg_m3)),
+            "temperature_K": tuple(map(float, temperature_K)),
+            "speed_of_sound_m_s": tuple(map(float, speed_of_sound_m_s)),
+            "mean_free_path_m": tuple(map(float, mean_free_path_m)),
+        }
+        h = columns["altitude_m"]
+        for name, values in columns.items():
+            if len(values) != len(h):
+                raise AtmosphereTableError(f"column {name!r} has {len(values)} values, altitude_m has {len(h)}")
+            if name != "altitude_m" and not all(v > 0.0 and math.isfinite(v) for v in values):
+                raise AtmosphereTableError(f"column {name!r} has a value that is not finite and > 0")
+        problem = _grid_problem(h)
+        if problem is not None:
+            raise AtmosphereTableError(f"row {problem[0]}, column 'altitude_m': {problem[1]}")
+        for name, values in columns.items():
+            setattr(self, name, values)
+
+        n = len(h) - 1
+        dh = (h[-1] - h[0]) / n
+        log_rho = [math.log(v) for v in self.density_kg_m3]
+        log_mfp = [math.log(v) for v in self.mean_free_path_m]
+        t = self.temperature_K
+        a = self.speed_of_sound_m_s
+        # Per interval i: value at h_i and its increment to h_{i+1}. Entry n
+        # (zero increments) serves the top edge, so clamped x in [0, n] indexes directly.
+        at_coef = [
+            (log_rho[i], log_rho[i + 1] - log_rho[i], t[i], t[i + 1] - t[i],
+             a[i], a[i + 1] - a[i], log_mfp[i], log_mfp[i + 1] - log_mfp[i])
+            for i in range(n)
+        ]
+        at_coef.append((log_rho[n], 0.0, t[n], 0.0, a[n], 0.0, log_mfp[n], 0.0))
+        density_coef = [(c[0], c[1]) for c in at_coef]
+        self._at_lookup = (h[0], dh, float(n), tuple(at_coef))
+        self._density_lookup = (h[0], dh, float(n), tuple(density_coef))
+
+    @property
+    def spacing_m(self):
+        """Altitude step of the grid [m]."""
+        return self._at_lookup[1]
+
+    def at(self, altitude_m):
+        """(density kg/m^3, temperature K, speed of sound m/s, mean free path m) at altitude_m [m].
+
+        Geometric altitude; clamped to the table's range. NaN raises ValueError.
+        """
+        h0, dh, x_top, coef = self._at_lookup
+        x = (altitude_m - h0) / dh
+        if x < 0.0:
+            x = 0.0
+        elif x > x_top:
+            x = x_top
+        i = int(x)
+        f = x - i
+        lr, dlr, t, dt, a, da, lm, dlm = coef[i]
+        return math.exp(lr + f * dlr), t + f * dt, a + f * da, math.exp(lm + f * dlm)
+
+    def density(self, altitude_m):
+        """Density [kg/m^3] at geometric altitude_m [m], clamped to the table's range."""
+        h0, dh, x_top, coef = self._density_lookup
+        x = (altitude_m - h0) / dh
+        if x < 0.0:
+            x = 0.0
+        elif x > x_top:
+            x = x_top
+        i = int(x)
+        lr, dlr = coef[i]
+        return math.exp(lr + (x - i) * dlr)
+
+    def __repr__(self):
+        h = self.altitude_m
+        return f"AtmosphereTable({len(h)} rows, {h[0]:g} to {h[-1]:g} m every {self.spacing_m:g} m)"
+
+
+def _fail(path, problems):
+    """Raise one AtmosphereTableError listing problems (the first _MAX_REPORTED)."""
+    shown = problems[:_MAX_REPORTED]
+    if len(problems) > _MAX_REPORTED:
+        shown.append(f"... and {len(problems) - _MAX_REPORTED} more")
+    raise AtmosphereTableError(f"{path}: {len(problems)} problem(s):\n  " + "\n  ".join(shown))
+
+
+def _parse_cell(text, name, line, problems):
+    """float(text), or NaN after appending a problem; non-altitude values must be > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        problems.append(f"line {line}, column {name!r}: {text!r} is not a number")
+        return math.nan
+    if not math.isfinite(value):
+        problems.append(f"line {line}, column {name!r}: {text!r} is not finite")
+    elif name != "altitude_m" and value <= 0.0:
+        problems.append(f"line {line}, column {name!r}: {text!r} is not > 0")
+    return value
+
+
+def load_atmosphere_table(path):
+    """Read and validate a table CSV whose header row is COLUMNS; `#` lines are comments.
+
+    All problems found (header, unparsable, non-finite or non-positive values,
+    non-increasing or non-uniform altitudes) are reported in one
+    AtmosphereTableError naming the file, line and column.
+    """
+    path = Path(path)
+    problems = []
+    header_line = None
+    lines = []  # file line of each data row
+    columns = {name: [] for name in COLUMNS}
+    with path.open(newline="", encoding="utf-8") as stream:
+        reader = csv.reader(stream)
+        for fields in reader:
+            fields = [f.strip() for f in fields]
+            if not any(fields) or fields[0].startswith("#"):
+                continue
+            if header_line is None:
+                header_line = reader.line_num
+                if tuple(fields) != COLUMNS:
+                    _fail(path, [f"line {header_line}: header {','.join(fields)!r} is not {','.join(COLUMNS)!r}"])
+                continue
+            lines.append(reader.line_num)
+            if len(fields) != len(COLUMNS):
+                problems.append(f"line {reader.line_num}: expected {len(COLUMNS)} fields, got {len(fields)}")
+                for values in columns.values():
+                    values.append(math.nan)  # keeps rows aligned; skips the grid check
+                continue
+            for name, text in zip(COLUMNS, fields):
+                columns[name].append(_parse_cell(text, name, reader.line_num, problems))
+    if header_line is None:
+        _fail(path, ["no header row"])
+    altitude = columns["altitude_m"]
+    if all(map(math.isfinite, altitude)):
+        grid = _grid_problem(altitude)
+        if grid is not None:
+            where = f"line {lines[grid[0]]}, column 'altitude_m'" if lines else f"after line {header_line}"
+            problems.append(f"{where}: {grid[1]}")
+    if problems:
+        _fail(path, problems)
+    return AtmosphereTable(
+        altitude_m=altitude,
+        density_kg_m3=columns["density_kg_m3"],
+        temperature_K=columns["temperature_K"],
+        speed_of_sound_m_s=columns["speed_of_sound_m_s"],
+        mean_free_path_m=columns["mean_free_path_m"],
+    )

@@ -1,0 +1,59 @@
+"""Equations of motion of an axisymmetric vehicle in the nonrolling frame.
+
+Source: the project's reference equations (method Eq. 6, translational; Eq. 7,
+rotational, derived), state layout as in `rv6dof.frames`:
+
+    (X, Y, Z)' = C(psi, theta) (u, v, w),  psi' = r / cos(theta),  theta' = q
+    p_bar' = M_Ax / Ixx
+    q'     = (M_Ay + x_cm F_Az - Ixx p_bar r) / I_cm + p r
+    r'     = (M_Az - x_cm F_Ay + Ixx p_bar q) / I_cm - p q
+    u'     = F_Ax/m + g_x - q w + r v + x_cm (q^2 + r^2)
+    v'     = F_Ay/m + g_y - r u + p w - x_cm (r' + p q)
+    w'     = F_Az/m + g_z - p v + q u + x_cm (q' - p r)
+with p = -r tan(theta), g_x = -g sin(theta), g_y = 0, g_z = g cos(theta).
+"""
+
+from math import cos, sin
+
+from .gravity import EARTH_RADIUS_M
+from .loads import aerodynamic_loads
+from .model import FlightModel
+
+
+def state_derivative(state, model: FlightModel, thrust: float = 0.0) -> tuple[float, ...]:
+    """dx/dt for x = (X, Y, Z, psi, theta, u, v, w, p_bar, q, r), SI units.
+
+    thrust (N) acts along n1. Pure: no side effects, no I/O.
+    """
+    _x, _y, z, psi, theta, u, v, w, p_bar, q, r = state
+    cos_psi, sin_psi = cos(psi), sin(psi)
+    cos_th, sin_th = cos(theta), sin(theta)
+    altitude = -z
+    tan_th = sin_th / cos_th
+    p = -r * tan_th
+
+    env = model.environment
+    g = env.g0
+    if env.inverse_square_gravity:
+        ratio = EARTH_RADIUS_M / (EARTH_RADIUS_M + altitude)
+        g *= ratio * ratio
+
+    f_x, f_y, f_z, m_x, m_y, m_z = aerodynamic_loads(altitude, u, v, w, p_bar, q, r, thrust, model)
+
+    m, x_cm, i_xx, i_cm = model.m, model.x_cm, model.Ixx, model.I_cm
+    spin_momentum = i_xx * p_bar
+    q_dot = (m_y + x_cm * f_z - spin_momentum * r) / i_cm + p * r
+    r_dot = (m_z - x_cm * f_y + spin_momentum * q) / i_cm - p * q
+    return (
+        cos_th * cos_psi * u - sin_psi * v + sin_th * cos_psi * w,
+        cos_th * sin_psi * u + cos_psi * v + sin_th * sin_psi * w,
+        -sin_th * u + cos_th * w,
+        r / cos_th,
+        q,
+        f_x / m - g * sin_th - q * w + r * v + x_cm * (q * q + r * r),
+        f_y / m - r * u + p * w - x_cm * (r_dot + p * q),
+        f_z / m + g * cos_th - p * v + q * u + x_cm * (q_dot - p * r),
+        m_x / i_xx,
+        q_dot,
+        r_dot,
+    )

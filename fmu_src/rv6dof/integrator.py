@@ -1,0 +1,60 @@
+"""Fixed-step classical Runge-Kutta (RK4) integration of the equations of motion.
+
+A communication step of length dt is split into n = ceil(dt / max_step) equal
+substeps, so the same inputs always give the same numbers.
+"""
+
+from math import ceil
+
+from .domain import domain_problem
+from .dynamics import state_derivative
+from .model import FlightModel
+
+
+def _axpy(x, h: float, k) -> tuple[float, ...]:
+    """x + h k for the 11-element state (unrolled: ~3x faster than zip in CPython)."""
+    x0, x1, x2, x3, x4, x5, x6, x7, x8, x9, x10 = x
+    k0, k1, k2, k3, k4, k5, k6, k7, k8, k9, k10 = k
+    return (x0 + h * k0, x1 + h * k1, x2 + h * k2, x3 + h * k3, x4 + h * k4, x5 + h * k5,
+            x6 + h * k6, x7 + h * k7, x8 + h * k8, x9 + h * k9, x10 + h * k10)
+
+
+def rk4_step(state, h: float, model: FlightModel, thrust: float = 0.0) -> tuple[float, ...]:
+    """One classical RK4 step of length h (s) from `state`."""
+    half = 0.5 * h
+    k1 = state_derivative(state, model, thrust)
+    k2 = state_derivative(_axpy(state, half, k1), model, thrust)
+    k3 = state_derivative(_axpy(state, half, k2), model, thrust)
+    k4 = state_derivative(_axpy(state, h, k3), model, thrust)
+    a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10 = k1
+    b0, b1, b2, b3, b4, b5, b6, b7, b8, b9, b10 = k2
+    c0, c1, c2, c3, c4, c5, c6, c7, c8, c9, c10 = k3
+    d0, d1, d2, d3, d4, d5, d6, d7, d8, d9, d10 = k4
+    return _axpy(state, h / 6.0, (
+        a0 + 2.0 * (b0 + c0) + d0, a1 + 2.0 * (b1 + c1) + d1, a2 + 2.0 * (b2 + c2) + d2,
+        a3 + 2.0 * (b3 + c3) + d3, a4 + 2.0 * (b4 + c4) + d4, a5 + 2.0 * (b5 + c5) + d5,
+        a6 + 2.0 * (b6 + c6) + d6, a7 + 2.0 * (b7 + c7) + d7, a8 + 2.0 * (b8 + c8) + d8,
+        a9 + 2.0 * (b9 + c9) + d9, a10 + 2.0 * (b10 + c10) + d10))
+
+
+def substep_count(dt: float, max_step: float) -> int:
+    """Number of equal substeps no longer than max_step that make up dt."""
+    return max(1, ceil(dt / max_step * (1.0 - 1e-12)))
+
+
+def advance(state, dt: float, max_step: float, model: FlightModel,
+            thrust: float = 0.0) -> tuple[tuple[float, ...], str | None]:
+    """Integrate over one communication step.
+
+    Returns (new state, None), or (last good state, reason) when a substep
+    leaves the model's domain (see `rv6dof.domain`).
+    """
+    n = substep_count(dt, max_step)
+    h = dt / n
+    for _ in range(n):
+        trial = rk4_step(state, h, model, thrust)
+        problem = domain_problem(trial)
+        if problem:
+            return state, problem
+        state = trial
+    return state, None

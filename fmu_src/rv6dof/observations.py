@@ -1,0 +1,36 @@
+"""Derived flight quantities reported alongside the state (FMU outputs)."""
+
+from .loads import air_data, centre_of_pressure, loads_from
+from .model import FlightModel
+
+OBSERVATION_NAMES = ("altitude", "speed", "alpha_total", "mach", "qbar", "knudsen",
+                     "F_Ax", "F_Ay", "F_Az", "x_cp", "static_margin")
+OBSERVATION_UNITS = ("m", "m/s", "rad", "1", "Pa", "1", "N", "N", "N", "m", "1")
+_NAN = float("nan")
+
+
+def observe(state, model: FlightModel, thrust: float = 0.0) -> tuple[float, ...]:
+    """Values of OBSERVATION_NAMES at `state`, SI units.
+
+    x_cp from o, positive toward the nose; static margin (x_cm - x_cp) / L
+    (positive: statically stable). At alpha = 0, where C_m / C_N is 0/0, x_cp
+    is taken at the first alpha node (exact for the bilinear table, where both
+    are linear there). x_cp, static margin and Kn are NaN without a database.
+    """
+    altitude = -state[2]
+    u, v, w, p_bar, q, r = state[5:11]
+    air = air_data(altitude, u, v, w, model)
+    _rho, a, mean_free_path, speed, qbar, alpha, _cross, log10_kn = air
+    aero = model.aero
+    if aero is None:
+        return (altitude, speed, alpha, speed / a, qbar, _NAN, thrust, 0.0, 0.0, _NAN, _NAN)
+    coefficients = aero.coefficients(alpha, log10_kn)
+    if model.has_aero:
+        f_x, f_y, f_z = loads_from(air, coefficients, v, w, p_bar, q, r, thrust, model)[:3]
+    else:
+        f_x, f_y, f_z = thrust, 0.0, 0.0
+    if alpha < aero.first_alpha_rad * 1e-6:
+        coefficients = aero.coefficients(aero.first_alpha_rad, log10_kn)
+    x_cp = centre_of_pressure(coefficients[1], coefficients[2], model)
+    return (altitude, speed, alpha, speed / a, qbar, mean_free_path / aero.knudsen_length,
+            f_x, f_y, f_z, x_cp, (model.x_cm - x_cp) / aero.vehicle_length)
