@@ -1,0 +1,98 @@
+"""Drive build/RV6DOF.fmu through fmpy in a fresh interpreter (run as a script).
+
+Reads a JSON program on stdin and prints a JSON report on stdout. This process
+never imports the project's source packages, so the FMU runs on the physics
+packed in its resources (see shared/reference/interop.md).
+
+Program: {"fmu": PATH, "ops": [...]}, each op one of
+  {"op": "instantiate", "name": N}
+  {"op": "init", "name": N, "parameters": {...}, "reset": bool}
+  {"op": "step", "name": N, "count": K, "size": H}   # records status and outputs
+  {"op": "get", "name": N}                            # records outputs
+"""
+
+import json
+import sys
+from ctypes import byref
+
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Real, fmi2ValueReference)
+from fmpy.fmi1 import FMICallException, calloc, free
+from fmpy.logging import addLoggerProxy
+
+
+def _status(function, *args) -> int:
+    """The FMI status of a call (fmpy raises for statuses above warning)."""
+    try:
+        return function(*args)
+    except FMICallException as error:
+        return error.status
+
+
+def main() -> None:
+    program = json.load(sys.stdin)
+    md = read_model_description(program["fmu"])
+    variables = {v.name: v for v in md.modelVariables}
+    outputs = [v for v in md.modelVariables if v.causality == "output"]
+    out_vrs = (fmi2ValueReference * len(outputs))(*[v.valueReference for v in outputs])
+    out_values = (fmi2Real * len(outputs))()
+    unzipped = extract(program["fmu"])
+    logs = []
+
+    def on_log(_env, instance, status, category, message):
+        logs.append({"instance": instance.decode(), "status": status, "message": message.decode()})
+
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = fmi2CallbackLoggerTYPE(on_log)
+    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    addLoggerProxy(byref(callbacks))
+
+    slaves, report = {}, []
+    for op in program["ops"]:
+        name = op["name"]
+        if op["op"] == "instantiate":
+            slave = FMU2Slave(guid=md.guid, unzipDirectory=unzipped, instanceName=name,
+                              modelIdentifier=md.coSimulation.modelIdentifier)
+            slave.instantiate(loggingOn=True, callbacks=callbacks)
+            slaves[name] = slave
+            report.append({"op": "instantiate"})
+            continue
+        slave = slaves[name]
+        if op["op"] == "init":
+            if op.get("reset"):
+                slave.reset()
+            slave.setupExperiment(startTime=0.0)
+            for key, value in op.get("parameters", {}).items():
+                variable = variables[key]
+                if variable.type == "Real":
+                    slave.setReal([variable.valueReference], [float(value)])
+                elif variable.type == "Boolean":
+                    slave.setBoolean([variable.valueReference], [bool(value)])
+                else:
+                    slave.setString([variable.valueReference], [str(value)])
+            slave.enterInitializationMode()
+            status = _status(slave.fmi2ExitInitializationMode, slave.component)
+            report.append({"op": "init", "status": status})
+        elif op["op"] == "step":
+            statuses, rows = [], []
+            for n in range(op["count"]):
+                status = _status(slave.fmi2DoStep, slave.component, n * op["size"], op["size"], 1)
+                statuses.append(status)
+                slave.fmi2GetReal(slave.component, out_vrs, len(outputs), out_values)
+                rows.append(list(out_values))
+                if status != 0:
+                    break
+            report.append({"op": "step", "statuses": statuses, "outputs": rows})
+        elif op["op"] == "get":
+            slave.fmi2GetReal(slave.component, out_vrs, len(outputs), out_values)
+            report.append({"op": "get", "outputs": list(out_values)})
+    physics = sys.modules.get("rv6dof")
+    json.dump({"report": report, "logs": logs, "output_names": [v.name for v in outputs],
+               "physics_file": getattr(physics, "__file__", None), "unzipped": str(unzipped)},
+              sys.stdout)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,174 @@
+"""build/RV6DOF.fmu through fmpy, in a fresh interpreter, against the direct core."""
+
+import json
+import math
+import zipfile
+
+import numpy as np
+import pytest
+
+from orchestrator.fmu_build import ATMOSPHERE_TABLE, BASE_UNITS, DEFAULT_AERO_DATABASE, validate
+from rv6dof.aero_database import load_aero_database
+from rv6dof.atmosphere import load_atmosphere_table
+from rv6dof.frames import STATE_NAMES
+from rv6dof.model import Environment, FlightModel
+from rv6dof.observations import OBSERVATION_NAMES, observe
+from rv6dof.simulation import fly
+from rv6dof.vehicle import MassProperties
+
+FMI_OK, FMI_DISCARD = 0, 2
+LIGHT = {"m": 14.996, "x_cm": -0.05, "Ixx": 0.6, "I": 5.2, "q0": 0.02, "r0": 0.01}
+START = {"h0": 121920.0, "theta0": math.radians(-22.0), "u0": 7000 * math.cos(math.radians(3)),
+         "w0": 7000 * math.sin(math.radians(3)), "p_bar0": 2 * math.pi}
+
+
+def _direct_model(parameters):
+    mass = MassProperties(parameters["m"], parameters["x_cm"], parameters["Ixx"], parameters["I"])
+    environment = Environment(load_atmosphere_table(ATMOSPHERE_TABLE))
+    return FlightModel(mass, load_aero_database(DEFAULT_AERO_DATABASE), environment, 0.91)
+
+
+def _direct_state0(p):
+    return (0.0, 0.0, -p["h0"], 0.0, p["theta0"], p["u0"], 0.0, p["w0"], p["p_bar0"], p["q0"], p["r0"])
+
+
+def _steps(report, index=-1):
+    return np.array(report["report"][index]["outputs"]), report["report"][index]["statuses"]
+
+
+def test_build_validates_and_declares_units(fmu_path):
+    assert validate(fmu_path) == []
+    with zipfile.ZipFile(fmu_path) as archive:
+        names = set(archive.namelist())
+        description = archive.read("modelDescription.xml").decode()
+    assert {"resources/rv6dof/dynamics.py", "resources/us1976.csv",
+            "resources/example_sphere_cone.json", "resources/RV6DOF.py"} <= names
+    from fmpy import read_model_description
+
+    md = read_model_description(str(fmu_path))
+    reals = [v for v in md.modelVariables if v.type == "Real"]
+    assert all(v.unit in BASE_UNITS for v in reals)
+    assert all(v.description for v in md.modelVariables)
+    assert float(md.defaultExperiment.stepSize) == 0.01
+    outputs = [v.name for v in md.modelVariables if v.causality == "output"]
+    assert outputs == list(STATE_NAMES) + list(OBSERVATION_NAMES)
+    assert "<UnitDefinitions>" in description
+
+
+def test_fmu_runs_packed_physics_and_equals_direct_core(run_probe):
+    parameters = {**LIGHT, **START}
+    result = run_probe([{"op": "instantiate", "name": "a"},
+                        {"op": "init", "name": "a", "parameters": parameters},
+                        {"op": "step", "name": "a", "count": 400, "size": 0.01}])
+    assert result["physics_file"].startswith(result["unzipped"])
+    outputs, statuses = _steps(result)
+    assert statuses == [FMI_OK] * 400
+
+    model = _direct_model(parameters)
+    flight = fly(_direct_state0(parameters), model, step=0.01, n_steps=400)
+    direct = np.array(flight.states[1:])
+    np.testing.assert_array_equal(outputs[:, :11], direct)     # same code, same steps: bit for bit
+    observed = np.array([observe(s, model) for s in flight.states[1:]])
+    np.testing.assert_allclose(outputs[:, 11:], observed, rtol=1e-15, atol=0)
+
+
+def test_substeps_split_the_communication_step(run_probe):
+    """A 0.04 s step with max_step 0.01 is four RK4 substeps of 0.01 s."""
+    parameters = {**LIGHT, **START}
+    result = run_probe([{"op": "instantiate", "name": "a"},
+                        {"op": "init", "name": "a", "parameters": parameters},
+                        {"op": "step", "name": "a", "count": 25, "size": 0.04},
+                        {"op": "init", "name": "a", "reset": True, "parameters": parameters},
+                        {"op": "step", "name": "a", "count": 100, "size": 0.01}])
+    coarse, _ = _steps(result, 2)
+    fine, _ = _steps(result, 4)
+    np.testing.assert_allclose(coarse[:, :11], fine[3::4, :11], rtol=1e-13, atol=1e-9)
+
+
+def test_reset_and_reinitialise_repeats_exactly(run_probe):
+    parameters = {**LIGHT, **START}
+    first = {"op": "init", "name": "a", "parameters": parameters}
+    again = {**first, "reset": True}
+    steps = {"op": "step", "name": "a", "count": 200, "size": 0.01}
+    other = {"op": "init", "name": "a", "reset": True, "parameters": {"m": 149.96}}
+    result = run_probe([{"op": "instantiate", "name": "a"}, first, steps, other, steps, again, steps])
+    run1, _ = _steps(result, 2)
+    run_other, _ = _steps(result, 4)
+    run2, _ = _steps(result, 6)
+    np.testing.assert_array_equal(run1, run2)
+    assert not np.array_equal(run1, run_other)
+
+
+def test_two_instances_do_not_interfere(run_probe):
+    light = {**LIGHT, **START}
+    heavy = {**START, "m": 149.96, "x_cm": 0.0, "Ixx": 2.56, "I": 22.477}
+    alone = run_probe([{"op": "instantiate", "name": "a"},
+                       {"op": "init", "name": "a", "parameters": light},
+                       {"op": "step", "name": "a", "count": 150, "size": 0.01},
+                       {"op": "instantiate", "name": "b"},
+                       {"op": "init", "name": "b", "parameters": heavy},
+                       {"op": "step", "name": "b", "count": 150, "size": 0.01}])
+    ops = [{"op": "instantiate", "name": "a"}, {"op": "instantiate", "name": "b"},
+           {"op": "init", "name": "a", "parameters": light},
+           {"op": "init", "name": "b", "parameters": heavy}]
+    for _ in range(150):
+        ops += [{"op": "step", "name": "a", "count": 1, "size": 0.01},
+                {"op": "step", "name": "b", "count": 1, "size": 0.01}]
+    together = run_probe(ops)
+    rows_a = np.array([r["outputs"][0] for r in together["report"][4::2]])
+    rows_b = np.array([r["outputs"][0] for r in together["report"][5::2]])
+    np.testing.assert_array_equal(rows_a, _steps(alone, 2)[0])
+    np.testing.assert_array_equal(rows_b, _steps(alone, 5)[0])
+
+
+def _bad_database(tmp_path):
+    data = json.loads(DEFAULT_AERO_DATABASE.read_text())
+    del data["reference"]["area_m2"]
+    path = tmp_path / "broken.json"
+    path.write_text(json.dumps(data))
+    return path
+
+
+@pytest.mark.parametrize("parameters, expected", [
+    ({"m": 0.0}, "m = 0.0 must be > 0"),
+    ({"m": -3.0}, "m = -3.0 must be > 0"),
+    ({"Ixx": 0.0}, "Ixx = 0.0 must be > 0"),
+    ({"m": 150.0, "x_cm": 0.5, "I": 30.0}, "I - m x_cm^2 = -7.5"),
+    ({"x_cm": float("nan")}, "x_cm = nan is not finite"),
+    ({"u0": float("inf")}, "u0 = inf is not finite"),
+    ({"max_step": 0.0}, "max_step = 0.0 must be > 0"),
+    ({"aero_database": "/nonexistent/db.json"}, "aero_database = '/nonexistent/db.json': file"),
+    ({"aero_database": "BROKEN"}, "reference.area_m2: None must be a number > 0"),
+])
+def test_bad_parameters_log_an_error_and_refuse_to_step(run_probe, tmp_path, parameters, expected):
+    if parameters.get("aero_database") == "BROKEN":
+        parameters = {"aero_database": str(_bad_database(tmp_path))}
+    result = run_probe([{"op": "instantiate", "name": "bad"},
+                        {"op": "init", "name": "bad", "parameters": parameters},
+                        {"op": "step", "name": "bad", "count": 3, "size": 0.01}])
+    assert result["report"][1]["status"] == FMI_OK
+    _outputs, statuses = _steps(result)
+    assert statuses == [FMI_DISCARD]
+    errors = [log["message"] for log in result["logs"] if log["status"] == 3]
+    assert any(expected in message for message in errors), errors
+    assert any("refusing to step" in message for message in errors)
+
+
+@pytest.mark.parametrize("parameters, expected", [
+    ({"h0": 30.0}, "below the ground"),
+    ({"theta0": math.radians(89.0), "q0": 1.0, "u0": 100.0, "w0": 0.0, "h0": 1e5},
+     "singularity of the nonrolling frame"),
+])
+def test_leaving_the_domain_discards_and_keeps_last_good_outputs(run_probe, parameters, expected):
+    result = run_probe([{"op": "instantiate", "name": "x"},
+                        {"op": "init", "name": "x", "parameters": {**START, **parameters}},
+                        {"op": "step", "name": "x", "count": 500, "size": 0.01},
+                        {"op": "get", "name": "x"}])
+    outputs, statuses = _steps(result, 2)
+    assert statuses[-1] == FMI_DISCARD and set(statuses[:-1]) <= {FMI_OK}
+    assert any(expected in log["message"] for log in result["logs"] if log["status"] == 3)
+    last_good = outputs[-2] if len(outputs) > 1 else None
+    final = np.array(result["report"][3]["outputs"])
+    assert np.all(np.isfinite(final[:11]))
+    if last_good is not None:
+        np.testing.assert_array_equal(final[:11], last_good[:11])
