@@ -1,0 +1,88 @@
+"""`trajmatch aero generate` and `trajmatch aero plot` (argparse front end).
+
+The main CLI calls `add_parser(subparsers)` and dispatches `args.func(args)`;
+each command returns 0 on success and 2 on bad input, with a one-line
+message on stderr (no traceback).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .errors import AeroInputError
+
+DEFAULT_ATMOSPHERE = Path(__file__).resolve().parents[2] / "models" / "atmosphere" / "us1976.csv"
+
+
+def _fail(command: str, message: str) -> int:
+    print(f"trajmatch aero {command}: error: {' '.join(message.split())}", file=sys.stderr)
+    return 2
+
+
+def run_generate(args: argparse.Namespace) -> int:
+    """Read GEOMETRY.yaml, write DATABASE.json."""
+    from .database import generate_database, write_database
+    from .geometry import load_geometry
+
+    try:
+        case = load_geometry(args.geometry)
+        db = generate_database(case)
+        path = write_database(db, args.output)
+    except AeroInputError as exc:
+        return _fail("generate", str(exc))
+    except OSError as exc:
+        return _fail("generate", f"{args.output}: cannot write: {exc.strerror or exc}")
+    shape = (len(db["axes"]["log10_knudsen"]), len(db["axes"]["alpha_total_deg"]))
+    print(f"wrote {path} ({shape[0]} log10 Kn x {shape[1]} alpha, "
+          f"{path.stat().st_size / 1e6:.2f} MB)")
+    return 0
+
+
+def run_plot(args: argparse.Namespace) -> int:
+    """Read DATABASE.json, draw coefficients against altitude into PNG."""
+    from .database import load_database_checked
+    from .plot import plot_profile
+    from .profile import altitude_profile
+
+    try:
+        db = load_database_checked(args.database)
+    except AeroInputError as exc:
+        return _fail("plot", str(exc))
+    try:
+        from rv6dof.atmosphere import load_atmosphere_table
+        atmosphere = load_atmosphere_table(args.atmosphere)
+    except (ImportError, OSError, ValueError) as exc:
+        return _fail("plot", f"{args.atmosphere}: cannot load the atmosphere table: {exc}")
+    try:
+        path = plot_profile(altitude_profile(db, atmosphere), args.output)
+    except OSError as exc:
+        return _fail("plot", f"{args.output}: cannot write: {exc.strerror or exc}")
+    print(f"wrote {path}")
+    return 0
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    """Register `aero generate` and `aero plot` on an argparse subparsers object."""
+    aero = subparsers.add_parser(
+        "aero", help="sphere-cone aerodynamic database (generate, plot)",
+        description="Aerodynamic database for sphere-cones across free-molecular, "
+                    "transitional and continuum flow (docs/aero_database.md).")
+    commands = aero.add_subparsers(dest="aero_command", metavar="{generate,plot}", required=True)
+
+    gen = commands.add_parser("generate", help="geometry YAML -> database JSON",
+                              description="Compute a trajmatch-aero database from a geometry file.")
+    gen.add_argument("geometry", metavar="GEOMETRY.yaml", help="geometry and flow settings")
+    gen.add_argument("-o", "--output", required=True, metavar="DATABASE.json")
+    gen.set_defaults(func=run_generate)
+
+    plot = commands.add_parser("plot", help="database JSON -> PNG against altitude",
+                               description="Plot C_A(0), C_N slope, x_cp, C_mq, C_lp against "
+                                           "altitude over 245,000-400,000 ft.")
+    plot.add_argument("database", metavar="DATABASE.json")
+    plot.add_argument("-o", "--output", required=True, metavar="PNG")
+    plot.add_argument("--atmosphere", type=Path, default=DEFAULT_ATMOSPHERE, metavar="CSV",
+                      help="US 1976 atmosphere table (default: models/atmosphere/us1976.csv)")
+    plot.set_defaults(func=run_plot)
+    return aero

@@ -1,0 +1,20 @@
+"""The one exception type of the aerodynamic database tools."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+
+class AeroInputError(ValueError):
+    """Bad geometry file or database: every problem found, on one line.
+
+    Each problem is ``"key.path: value reason"``; the message prefixes each
+    with the file name, e.g. ``example.yaml: geometry.base_radius_m: -0.25
+    must be > 0``, and joins them with ``"; "``.
+    """
+
+    def __init__(self, source: str | Path, problems: Sequence[str]):
+        self.source = str(source)
+        self.problems = tuple(problems)
+        super().__init__("; ".join(f"{self.source}: {p}" for p in self.problems))
