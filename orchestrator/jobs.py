@@ -1,0 +1,162 @@
+"""The work behind the CLI's commands: computing and file output, no printing.
+
+Each job returns a summary dict; the CLI turns it into text. Progress goes
+through callbacks.
+"""
+
+import platform
+from contextlib import ExitStack
+from pathlib import Path
+
+import numpy as np
+
+from .config import DESIGN_PARAMETERS, Scenario
+from .design_space import DesignSpace
+from .engines import ProcessPoolEngine, SerialEngine
+from .errors import InputError
+from .evaluation import Evaluation, Evaluator
+from .fmu_build import DEFAULT_FMU, ensure_fmu, fmu_sha256
+from .optimize import OptimizationResult, optimise
+from .outputs import OutputFolder, flight_columns, write_trajectories_csv
+from .plots import history_figure, trajectory_figures
+from .similarity import SimilarityGuess, similarity_guess
+
+
+def prepare_fmu(scenario: Scenario) -> Path:
+    """The scenario's FMU: the project's build (rebuilt when stale) or an existing file."""
+    if scenario.fmu == DEFAULT_FMU.resolve():
+        return ensure_fmu().path
+    if not scenario.fmu.is_file():
+        raise InputError(scenario.source.name, [f"scenario.fmu: {scenario.fmu} not found"])
+    return scenario.fmu
+
+
+def versions() -> dict:
+    import fmpy
+    import pythonfmu
+    import scipy
+
+    from . import __version__
+    return {"trajmatch": __version__, "python": platform.python_version(), "numpy": np.__version__,
+            "scipy": scipy.__version__, "fmpy": fmpy.__version__, "pythonfmu": pythonfmu.__version__}
+
+
+def _design_space(scenario: Scenario) -> DesignSpace:
+    return DesignSpace.from_config(scenario.optimization, scenario.fmu_parameters(scenario.objective.candidate))
+
+
+def _guess(scenario: Scenario, evaluator: Evaluator, space: DesignSpace) -> SimilarityGuess:
+    return similarity_guess(scenario, space, evaluator.target, Path(evaluator.session.unzipped) / "resources")
+
+
+def reference_design(scenario: Scenario) -> dict:
+    parameters = scenario.fmu_parameters(scenario.objective.reference)
+    return {k: parameters[k] for k in DESIGN_PARAMETERS}
+
+
+def _score(evaluation: Evaluation) -> dict:
+    return {"ok": evaluation.ok, "message": evaluation.message, "J": evaluation.J,
+            "J_channels": list(evaluation.J_channels), "epsilon": evaluation.epsilon,
+            "epsilon_channels": list(evaluation.epsilon_channels)}
+
+
+def _write_flights(out: OutputFolder, evaluator: Evaluator, designs: dict[str, dict],
+                   labels: dict[str, str]) -> None:
+    runs = {"target": evaluator.target_states}
+    for name, design in designs.items():
+        runs[name] = evaluator.fly(design)[0].values
+    times = evaluator.target.times
+    write_trajectories_csv(out.file("trajectories.csv"), times, runs)
+    trajectory_figures(out.staging, times, {k: flight_columns(v) for k, v in runs.items()}, labels)
+
+
+def similarity_job(scenario: Scenario) -> dict:
+    fmu = prepare_fmu(scenario)
+    with Evaluator(scenario, fmu) as evaluator:
+        space = _design_space(scenario)
+        guess = _guess(scenario, evaluator, space)
+        evaluation = evaluator.evaluate(guess.design)
+    return {"guess": guess, "evaluation": evaluation, "reference": reference_design(scenario)}
+
+
+def simulate_job(scenario: Scenario, design: dict, out: OutputFolder) -> dict:
+    """Fly one candidate design beside the reference; write J, epsilon, CSV, plots."""
+    fmu = prepare_fmu(scenario)
+    with Evaluator(scenario, fmu) as evaluator:
+        evaluation = evaluator.evaluate(design)
+        _write_flights(out, evaluator, {"candidate": design}, {"target": "target (reference)",
+                                                                "candidate": "candidate"})
+    summary = {"status": "ok" if evaluation.ok else "failed", "design": design, **_score(evaluation),
+               "reference": reference_design(scenario), "fmu_sha256": fmu_sha256(fmu),
+               "config_sha256": scenario.sha256, "versions": versions()}
+    out.write_json("result.json", summary)
+    return summary
+
+
+def optimize_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, seed: int = 0,
+                 workers: int | None = None, start: str | dict | None = None,
+                 on_iteration=None, on_guess=None) -> dict:
+    """Similarity guess, then SLSQP (optionally from more spread starts); write every output."""
+    fmu = prepare_fmu(scenario)
+    config = scenario.optimization
+    workers = config.workers if workers is None else workers
+    with ExitStack() as stack:
+        evaluator = stack.enter_context(Evaluator(scenario, fmu))
+        space = _design_space(scenario)
+        guess = _guess(scenario, evaluator, space)
+        if on_guess:
+            on_guess(guess)
+        starts = _starts(start or config.start, guess, space, multistart, seed)
+        engine = ProcessPoolEngine(scenario, fmu, workers) if workers > 1 else SerialEngine(evaluator)
+        stack.callback(engine.close)
+        result = optimise(space, engine, starts, penalty=config.penalty, ftol=config.ftol,
+                          max_iterations=config.max_iterations,
+                          fd_step=config.finite_difference_step, on_iteration=on_iteration)
+        best = result.best.design
+        scores = {"guess": evaluator.evaluate(guess.design), "optimum": evaluator.evaluate(best)}
+        _write_flights(out, evaluator, {"guess": guess.design, "optimum": best},
+                       {"target": "full weight (target)", "guess": "similarity guess",
+                        "optimum": "optimum"})
+    history_figure(out.file("J_history.png"), result.history)
+    summary = _optimize_summary(scenario, fmu, result, guess, scores, workers)
+    out.write_json("result.json", summary)
+    return summary
+
+
+def _starts(start, guess: SimilarityGuess, space: DesignSpace, multistart: int, seed: int):
+    if start == "similarity":
+        first = ("similarity", guess.design)
+    elif start == "box_centre":
+        first = ("box centre", space.to_design(np.full(len(space.free), 0.5)))
+    else:
+        first = ("given start", {**space.fixed, **start})
+    spread = [(f"spread {i + 1}", space.to_design(z))
+              for i, z in enumerate(space.spread_starts(multistart, seed))] if multistart else []
+    return [first] + spread
+
+
+def _optimize_summary(scenario, fmu, result: OptimizationResult, guess, scores, workers) -> dict:
+    best, optimum = result.best, scores["optimum"]
+    return {
+        "status": result.status, "message": result.message,
+        "J": optimum.J, "J_initial": scores["guess"].J, "epsilon_initial": scores["guess"].epsilon,
+        "epsilon": optimum.epsilon, "epsilon_channels": list(optimum.epsilon_channels),
+        "J_channels": list(optimum.J_channels),
+        "parameters": {k: best.design[k] for k in DESIGN_PARAMETERS},
+        "initial_guess": {k: guess.design[k] for k in DESIGN_PARAMETERS},
+        "reference": reference_design(scenario),
+        "active_bounds": best.active,
+        "iterations": best.iterations, "evaluations": result.evaluations,
+        "wall_time_s": result.wall_time_s, "workers": workers,
+        "local_optima": [{"start": o.start, "status": o.status, "message": o.message, "J": o.J,
+                          "J_start": o.J_start, "start_design": o.start_design, "design": o.design,
+                          "iterations": o.iterations, "evaluations": o.evaluations,
+                          "active": o.active} for o in result.local_optima],
+        "history": [{"start": h.start, "iteration": h.iteration, "J": h.J, "design": h.design,
+                     "evaluations": h.evaluations, "elapsed_s": h.elapsed_s} for h in result.history],
+        "similarity": {"rules": [vars(r) for r in guess.rules],
+                       "ratios": [{**vars(r), "matched": r.matched} for r in guess.ratios],
+                       "x_cp_low_m": guess.x_cp_low, "low_altitude_m": guess.low_altitude_m},
+        "fmu_sha256": fmu_sha256(fmu), "config_sha256": scenario.sha256,
+        "config": str(scenario.source), "versions": versions(),
+    }

@@ -1,0 +1,148 @@
+"""The method's step 2: SLSQP on scaled parameters and a scaled J.
+
+f(z) = J(design(z)) / J_start, z in [0, 1]^n (orchestrator.design_space).
+Gradients by forward differences (backward at an upper bound) with a step
+well above the integration's round-off noise; the perturbed evaluations of one
+gradient go to the engine together, so a pool runs them in parallel. A design
+the FMU rejects scores `penalty` (a large finite value). Ctrl-C returns the
+best feasible point found so far with status "interrupted".
+"""
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import minimize
+
+from .design_space import DesignSpace
+from .evaluation import Evaluation
+
+
+@dataclass(frozen=True)
+class IterationRecord:
+    start: str
+    iteration: int
+    J: float
+    design: dict
+    evaluations: int
+    elapsed_s: float
+
+
+@dataclass
+class LocalOptimum:
+    start: str
+    start_design: dict
+    design: dict
+    J: float
+    J_start: float
+    status: str
+    message: str
+    iterations: int
+    evaluations: int
+    active: list = field(default_factory=list)
+
+
+@dataclass
+class OptimizationResult:
+    status: str
+    message: str
+    best: LocalOptimum
+    local_optima: list
+    history: list
+    evaluations: int
+    wall_time_s: float
+
+
+class _Objective:
+    """Scaled J with a cache, an evaluation count and the best feasible point seen."""
+
+    def __init__(self, space: DesignSpace, engine, penalty: float, fd_step: float):
+        self.space, self.engine, self.penalty, self.fd_step = space, engine, penalty, fd_step
+        self.cache: dict[bytes, Evaluation] = {}
+        self.scale = 1.0
+        self.count = 0
+        self.best: tuple[float, np.ndarray, Evaluation] | None = None
+
+    def _evaluate(self, points: list[np.ndarray]) -> list[Evaluation]:
+        missing = [z for z in points if z.tobytes() not in self.cache]
+        if missing:
+            for z, evaluation in zip(missing, self.engine.map([self.space.to_design(z) for z in missing])):
+                self.cache[z.tobytes()] = evaluation
+                self.count += 1
+                if evaluation.ok and self.space.feasible(z, 1e-7) and (
+                        self.best is None or evaluation.J < self.best[0]):
+                    self.best = (evaluation.J, z.copy(), evaluation)
+        return [self.cache[z.tobytes()] for z in points]
+
+    def scaled(self, evaluation: Evaluation) -> float:
+        return evaluation.J / self.scale if evaluation.ok else self.penalty
+
+    def value(self, z) -> float:
+        return self.scaled(self._evaluate([np.asarray(z, dtype=float)])[0])
+
+    def gradient(self, z) -> np.ndarray:
+        z = np.asarray(z, dtype=float)
+        steps = np.where(z + self.fd_step <= 1.0, self.fd_step, -self.fd_step)
+        points = [z] + [z + steps[i] * np.eye(len(z))[i] for i in range(len(z))]
+        values = [self.scaled(e) for e in self._evaluate(points)]
+        return (np.array(values[1:]) - values[0]) / steps
+
+
+def minimise_from(label: str, z0: np.ndarray, space: DesignSpace, engine, *, penalty: float,
+                  ftol: float, max_iterations: int, fd_step: float, history: list,
+                  on_iteration=None, started: float | None = None) -> LocalOptimum:
+    """One SLSQP run from scaled start z0; appends IterationRecords to `history`."""
+    started = time.perf_counter() if started is None else started
+    objective = _Objective(space, engine, penalty, fd_step)
+    start_eval = objective._evaluate([np.asarray(z0, dtype=float)])[0]
+    if start_eval.ok and start_eval.J > 0:
+        objective.scale = start_eval.J
+    iterations = [0]
+
+    def record(z):
+        evaluation = objective._evaluate([np.asarray(z, dtype=float)])[0]
+        entry = IterationRecord(label, iterations[0], evaluation.J, space.to_design(z),
+                                objective.count, time.perf_counter() - started)
+        history.append(entry)
+        if on_iteration:
+            on_iteration(entry)
+        iterations[0] += 1
+
+    record(z0)
+    constraints = [{"type": "ineq", "fun": (lambda z, a=a, b=b: a @ z - b), "jac": (lambda z, a=a: a)}
+                   for _name, a, b in space.linear_rows()]
+    status, message = "failed", ""
+    try:
+        result = minimize(objective.value, np.asarray(z0, dtype=float), jac=objective.gradient,
+                          method="SLSQP", bounds=[(0.0, 1.0)] * len(z0), constraints=constraints,
+                          callback=record, options={"maxiter": max_iterations, "ftol": ftol})
+        message = str(result.message)
+        status = "converged" if result.success else ("max_iterations" if result.status == 9 else "failed")
+    except KeyboardInterrupt:
+        status, message = "interrupted", "interrupted by the user (Ctrl-C); best point so far"
+    if objective.best is None:
+        best_z, best_eval = np.asarray(z0, dtype=float), start_eval
+    else:
+        _, best_z, best_eval = objective.best
+    return LocalOptimum(label, space.to_design(z0), space.to_design(best_z), best_eval.J,
+                        start_eval.J, status, message, max(iterations[0] - 1, 0), objective.count,
+                        space.active(best_z))
+
+
+def optimise(space: DesignSpace, engine, starts: list[tuple[str, dict]], *, penalty: float,
+             ftol: float, max_iterations: int, fd_step: float, on_iteration=None) -> OptimizationResult:
+    """SLSQP from each start in turn; the best local optimum wins. Stops early on Ctrl-C."""
+    started = time.perf_counter()
+    history, optima = [], []
+    for label, design in starts:
+        optimum = minimise_from(label, space.to_scaled(design), space, engine, penalty=penalty,
+                                ftol=ftol, max_iterations=max_iterations, fd_step=fd_step,
+                                history=history, on_iteration=on_iteration, started=started)
+        optima.append(optimum)
+        if optimum.status == "interrupted":
+            break
+    finite = [o for o in optima if np.isfinite(o.J)]
+    best = min(finite, key=lambda o: o.J) if finite else optima[0]
+    status = "interrupted" if optima[-1].status == "interrupted" else best.status
+    return OptimizationResult(status, best.message, best, optima, history,
+                              sum(o.evaluations for o in optima), time.perf_counter() - started)
