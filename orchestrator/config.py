@@ -138,7 +138,7 @@ def load_scenario(path) -> Scenario:
     read = Reader(path)
     base = path.parent
     read.unknown(data, {"scenario", "components", "initial_state", "environment", "experiment",
-                        "objective", "similarity", "optimization"}, "")
+                        "objective", "similarity", "optimization", "robustness"}, "")
     head = read.section(data, "scenario", "scenario")
     read.unknown(head, {"name", "fmu", "description"}, "scenario")
     fmu_text = read.string(head, "fmu", "scenario.fmu", "../../build/RV6DOF.fmu")
@@ -190,10 +190,9 @@ def _vehicle_parameters(read: Reader, parameters: dict, where: str, base: Path) 
             values[name] = str(read.path(parameters, name, f"{where}.{name}", base))
         else:
             values[name] = read.number(parameters, name, f"{where}.{name}")
-    if {"m", "Ixx"} <= values.keys():
-        for name in ("m", "Ixx"):
-            if values[name] <= 0:
-                read.problem(f"{where}.{name}", f"{values[name]!r} must be > 0")
+    for name in ("m", "Ixx"):
+        if name in values and values[name] <= 0:
+            read.problem(f"{where}.{name}", f"{values[name]!r} must be > 0")
     if {"m", "x_cm", "I"} <= values.keys() and values["I"] - values["m"] * values["x_cm"] ** 2 <= 0:
         read.problem(f"{where}.I", f"{values['I']!r}: I - m x_cm^2 must be > 0")
     return values

@@ -10,8 +10,6 @@ function a process pool or a cluster worker calls.
 import math
 from dataclasses import dataclass, field
 
-import numpy as np
-
 from rv6dof.frames import STATE_NAMES
 
 from .config import Scenario
@@ -66,19 +64,23 @@ class Evaluator:
                            f"(altitude {final_altitude:.0f} m)")
         return outcome.trajectory
 
-    def fly(self, design: dict) -> tuple[Trajectory, bool, str]:
-        """The candidate's trajectory for a design (a partial one if it failed)."""
+    def fly(self, design: dict, overrides: dict | None = None) -> tuple[Trajectory, bool, str]:
+        """The candidate's trajectory for a design (a partial one if it failed).
+
+        overrides: further FMU parameters of the candidate (e.g. density_scale).
+        """
         s = self.scenario
+        parameters = {**s.fmu_parameters(s.objective.candidate, design), **(overrides or {})}
         outcome = self.session.instances["candidate"].run(
-            s.fmu_parameters(s.objective.candidate, design), CANDIDATE_CHANNELS,
-            s.experiment.step, n_steps=self.n_steps)
+            parameters, CANDIDATE_CHANNELS, s.experiment.step, n_steps=self.n_steps)
         return outcome.trajectory, outcome.ok, outcome.message
 
-    def evaluate(self, design: dict) -> Evaluation:
+    def evaluate(self, design: dict, overrides: dict | None = None) -> Evaluation:
+        """Score a design (m, x_cm, Ixx, I) against the recorded target."""
         design = {k: float(v) for k, v in design.items()}
         if not all(math.isfinite(v) for v in design.values()):
             return _failed(design, f"non-finite design {design}")
-        trajectory, ok, message = self.fly(design)
+        trajectory, ok, message = self.fly(design, overrides)
         if not ok:
             return _failed(design, message)
         weights = self.scenario.objective.weights
@@ -117,7 +119,3 @@ def init_worker(scenario: Scenario, fmu_path) -> None:
 def evaluate_design(design: dict) -> Evaluation:
     """Evaluate one design on this process's Evaluator (see init_worker)."""
     return _WORKER["evaluator"].evaluate(design)
-
-
-def as_array(evaluations) -> np.ndarray:
-    return np.array([e.J for e in evaluations], dtype=float)
