@@ -10,6 +10,7 @@ every later doStep returns False (fmi2Discard).
 """
 
 import math
+from math import isfinite
 from pathlib import Path
 
 from pythonfmu import (Boolean, DefaultExperiment, Fmi2Causality, Fmi2Initial, Fmi2Slave,
@@ -112,8 +113,10 @@ class RV6DOF(Fmi2Slave):
             self._add_real(name, default, text, Fmi2Causality.parameter, Fmi2Variability.fixed)
         self._add_real("thrust", 0.0, "thrust along n1 (N)", Fmi2Causality.input,
                        Fmi2Variability.continuous)
+        self._thrust_vr = self._vr["thrust"]
         self._first_output = len(self._real)
         self._first_observation = self._first_output + len(STATE_OUTPUTS)
+        self._state_outputs = slice(self._first_output, self._first_observation)
         for name, _unit, text in STATE_OUTPUTS + OBSERVATION_OUTPUTS:
             self._add_real(name, 0.0, text, Fmi2Causality.output, Fmi2Variability.continuous)
         self.inverse_square_gravity = True
@@ -131,6 +134,10 @@ class RV6DOF(Fmi2Slave):
         self._max_step = 0.01
         self._stopped: str | None = "not initialised"
         self._observations_stale = False
+        # The last getReal request and what serving it needs (a master asks the same each step).
+        self._request: list[int] | None = None
+        self._request_slice: slice | None = None
+        self._request_observes = False
 
     def _add_real(self, name, default, description, causality, variability):
         index = len(self._real)
@@ -147,12 +154,27 @@ class RV6DOF(Fmi2Slave):
     def get_real(self, vrs):
         """Fast path: all Real values live in one list indexed by value reference.
 
-        Derived outputs (altitude ... static_margin) are computed only when asked for.
+        Derived outputs (altitude ... static_margin) are computed only when asked
+        for; a request of consecutive value references is served as one slice.
         """
-        if self._observations_stale and max(vrs, default=-1) >= self._first_observation:
+        if vrs != self._request:
+            self._remember_request(vrs)
+        if self._observations_stale and self._request_observes:
             self._publish_observations()
+        if self._request_slice is not None:
+            return self._real[self._request_slice]
         values = self._real
         return [values[vr] for vr in vrs]
+
+    def _remember_request(self, vrs) -> None:
+        """Note what serving `vrs` needs: the observations or not, and one slice if it can."""
+        vrs = list(vrs)
+        self._request = vrs
+        self._request_observes = max(vrs, default=-1) >= self._first_observation
+        first, end = (vrs[0], vrs[0] + len(vrs)) if vrs else (-1, -1)
+        consecutive = first >= 0 and vrs == list(range(first, end))
+        # A request beyond the Reals takes the list path, whose IndexError names the problem.
+        self._request_slice = slice(first, end) if consecutive and end <= len(self._real) else None
 
     def _value(self, name: str) -> float:
         return self._real[self._vr[name]]
@@ -219,12 +241,11 @@ class RV6DOF(Fmi2Slave):
         return FlightModel(mass, aero, environment, self._value("reference_station")), []
 
     def _publish(self) -> None:
-        start = self._first_output
-        self._real[start:self._first_observation] = self._state
+        self._real[self._state_outputs] = self._state
         self._observations_stale = True
 
     def _publish_observations(self) -> None:
-        thrust = self._real[self._vr["thrust"]]
+        thrust = self._real[self._thrust_vr]
         observations = observe(self._state, self._model, thrust)
         start = self._first_observation
         self._real[start:start + len(observations)] = observations
@@ -234,8 +255,8 @@ class RV6DOF(Fmi2Slave):
         if self._stopped is not None:
             self._error(f"refusing to step at t = {current_time!r} s: {self._stopped}")
             return False
-        thrust = self._real[self._vr["thrust"]]
-        if not math.isfinite(thrust):
+        thrust = self._real[self._thrust_vr]
+        if not isfinite(thrust):
             self._stopped = f"input thrust = {thrust!r} is not finite"
             self._error(self._stopped)
             return False

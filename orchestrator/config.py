@@ -97,6 +97,7 @@ class Optimization:
     finite_difference_step: float
     penalty: float
     workers: int
+    static_margin_min: float | None = None   # at the bottom of the window; None: no constraint
 
 
 @dataclass(frozen=True)
@@ -286,7 +287,8 @@ def _objective(read: Reader, s: dict, components: dict) -> Objective:
 
 def _optimization(read: Reader, s: dict) -> Optimization:
     read.unknown(s, {"free", "bounds", "constraints", "method", "start", "max_iterations", "ftol",
-                     "finite_difference_step", "penalty", "workers"}, "optimization")
+                     "finite_difference_step", "penalty", "workers", "static_margin_min"},
+                "optimization")
     free = s.get("free", list(DESIGN_PARAMETERS))
     if not isinstance(free, list) or not free or any(p not in DESIGN_PARAMETERS for p in free):
         read.problem("optimization.free", f"{free!r} must be a non-empty list of "
@@ -340,4 +342,5 @@ def _optimization(read: Reader, s: dict) -> Optimization:
         finite_difference_step=read.number(s, "finite_difference_step",
                                            "optimization.finite_difference_step", 1e-4, gt=0, lt=0.5),
         penalty=read.number(s, "penalty", "optimization.penalty", 1e3, gt=0),
-        workers=read.integer(s, "workers", "optimization.workers", 1, ge=1))
+        workers=read.integer(s, "workers", "optimization.workers", 1, ge=1),
+        static_margin_min=read.number(s, "static_margin_min", "optimization.static_margin_min", None))

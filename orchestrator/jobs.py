@@ -6,11 +6,12 @@ through callbacks.
 
 import platform
 from contextlib import ExitStack
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
-from .config import DESIGN_PARAMETERS, Scenario
+from .config import DESIGN_PARAMETERS, LinearConstraint, Scenario
 from .design_space import DesignSpace
 from .engines import ProcessPoolEngine, SerialEngine
 from .errors import InputError
@@ -104,6 +105,7 @@ def optimize_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, 
         evaluator = stack.enter_context(Evaluator(scenario, fmu))
         space = _design_space(scenario)
         guess = _guess(scenario, evaluator, space)
+        space = _with_static_margin(space, config.static_margin_min, guess)
         if on_guess:
             on_guess(guess)
         starts = _starts(start or config.start, guess, space, multistart, seed)
@@ -121,6 +123,15 @@ def optimize_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, 
     summary = _optimize_summary(scenario, fmu, result, guess, scores, workers)
     out.write_json("result.json", summary)
     return summary
+
+
+def _with_static_margin(space: DesignSpace, margin: float | None, guess: SimilarityGuess) -> DesignSpace:
+    """Add x_cm >= x_cp(bottom of the window) + margin L when the scenario asks for it."""
+    if margin is None or "x_cm" not in space.free:
+        return space
+    floor = guess.x_cp_low + margin * guess.vehicle_length
+    constraint = LinearConstraint("static_margin_min", {"x_cm": 1.0}, floor, None)
+    return replace(space, constraints=space.constraints + (constraint,))
 
 
 def _starts(start, guess: SimilarityGuess, space: DesignSpace, multistart: int, seed: int):

@@ -82,14 +82,18 @@ def flight_columns(states: np.ndarray) -> dict[str, np.ndarray]:
     return columns
 
 
-def write_trajectories_csv(path: Path, times: np.ndarray, runs: dict[str, np.ndarray]) -> None:
+def write_trajectories_csv(path: Path, times: np.ndarray, runs: dict[str, np.ndarray],
+                           comments: tuple[str, ...] = ()) -> None:
     """time_s, then <run>_<channel> for every run (states and altitude, speed), SI units.
 
     A run shorter than the grid (a failed candidate) is padded with empty cells.
+    `comments` become leading '# ' lines.
     """
     tables = {name: flight_columns(states) for name, states in runs.items()}
     header = ["time_s"] + [f"{run}_{channel}" for run, cols in tables.items() for channel in cols]
     with open(path, "w", newline="") as handle:
+        for line in comments:
+            handle.write(f"# {line}\n")
         writer = csv.writer(handle)
         writer.writerow(header)
         for i, t in enumerate(times):

@@ -22,7 +22,7 @@ import numpy as np
 
 from rv6dof.aero_database import load_aero_database
 from rv6dof.atmosphere import load_atmosphere_table
-from rv6dof.loads import aerodynamic_loads
+from rv6dof.loads import air_data_and_loads
 from rv6dof.model import Environment, FlightModel
 from rv6dof.vehicle import MassProperties
 
@@ -65,6 +65,7 @@ class SimilarityGuess:
     ratios: tuple[Ratio, ...]
     x_cp_low: float
     low_altitude_m: float
+    vehicle_length: float
 
     @property
     def unmatched(self) -> tuple[Ratio, ...]:
@@ -85,7 +86,7 @@ def load_model(resources: Path, parameters: dict) -> FlightModel:
 
 def loads_along(target: Trajectory, model: FlightModel) -> np.ndarray:
     """(n, 6) aerodynamic loads (F_Ax, F_Ay, F_Az, M_Ax, M_Ay, M_Az) about o on the target's states."""
-    return np.array([aerodynamic_loads(-s[2], s[5], s[6], s[7], s[8], s[9], s[10], 0.0, model)
+    return np.array([air_data_and_loads(-s[2], s[5], s[6], s[7], s[8], s[9], s[10], 0.0, model)[:6]
                      for s in target.states])
 
 
@@ -153,4 +154,4 @@ def similarity_guess(scenario: Scenario, space: DesignSpace, target: Trajectory,
     candidate = MassProperties(design["m"], design["x_cm"], design["Ixx"], design["I"])
     loads = loads_along(target, load_model(resources, reference_parameters))
     return SimilarityGuess(design, tuple(rules), similarity_ratios(candidate, reference, loads),
-                           x_cp_low, low_altitude)
+                           x_cp_low, low_altitude, vehicle_length)

@@ -9,7 +9,7 @@ on scalars would dominate.
 
 import json
 from dataclasses import dataclass, field
-from math import cos, isfinite, pi, sin
+from math import cos, floor, isfinite, pi, sin
 from pathlib import Path
 
 FORMAT_NAME = "trajmatch-aero"
@@ -46,9 +46,13 @@ class AeroTable:
     n_kn: int
     nodes: tuple = field(repr=False)  # nodes[i_kn][i_alpha] = (C_A, C_N, C_m, C_mq, C_lp, C_l0)
     cells: tuple = field(init=False, repr=False)  # per grid cell: 6 values, 6 alpha slopes, 6 Kn slopes, 6 twists
+    _grid: tuple = field(init=False, repr=False, compare=False)  # what `coefficients` reads, in one tuple
 
     def __post_init__(self):
-        object.__setattr__(self, "cells", _bilinear_cells(self.nodes))
+        cells = _bilinear_cells(self.nodes)
+        object.__setattr__(self, "cells", cells)
+        object.__setattr__(self, "_grid", (self.alpha0_deg, self.dalpha_deg, self.n_alpha - 2,
+                                           self.log_kn0, self.dlog_kn, self.n_kn - 2, cells))
 
     def coefficients(self, alpha_rad: float, log10_kn: float) -> tuple[float, ...]:
         """(C_A, C_N, C_m, C_mq, C_lp, C_l0) at total angle of attack alpha (rad) and log10 Kn.
@@ -56,28 +60,27 @@ class AeroTable:
         Bilinear in (alpha, log10 Kn). Beyond the Kn axis the edge row is used;
         alpha is clipped to [0, 180] deg.
         """
-        fa = (alpha_rad * _DEG - self.alpha0_deg) / self.dalpha_deg
-        last_a = self.n_alpha - 2
+        alpha0_deg, dalpha_deg, last_a, log_kn0, dlog_kn, last_k, cells = self._grid
+        fa = (alpha_rad * _DEG - alpha0_deg) / dalpha_deg
         if fa <= 0.0:
             ia, ta = 0, 0.0
         else:
-            ia = int(fa)
+            ia = floor(fa)  # fa > 0: as int(fa), and cheaper in CPython
             if ia > last_a:
                 ia, ta = last_a, 1.0
             else:
                 ta = fa - ia
-        fk = (log10_kn - self.log_kn0) / self.dlog_kn
-        last_k = self.n_kn - 2
+        fk = (log10_kn - log_kn0) / dlog_kn
         if fk <= 0.0:
             ik, tk = 0, 0.0
         else:
-            ik = int(fk)
+            ik = floor(fk)
             if ik > last_k:
                 ik, tk = last_k, 1.0
             else:
                 tk = fk - ik
         (c0, c1, c2, c3, c4, c5, a0, a1, a2, a3, a4, a5,
-         k0, k1, k2, k3, k4, k5, t0, t1, t2, t3, t4, t5) = self.cells[ik * (last_a + 1) + ia]
+         k0, k1, k2, k3, k4, k5, t0, t1, t2, t3, t4, t5) = cells[ik * (last_a + 1) + ia]
         return (c0 + ta * a0 + tk * (k0 + ta * t0), c1 + ta * a1 + tk * (k1 + ta * t1),
                 c2 + ta * a2 + tk * (k2 + ta * t2), c3 + ta * a3 + tk * (k3 + ta * t3),
                 c4 + ta * a4 + tk * (k4 + ta * t4), c5 + ta * a5 + tk * (k5 + ta * t5))

@@ -5,14 +5,20 @@ computed by the ussa1976 package, tabulated on a uniform geometric-altitude
 grid by scripts/generate_atmosphere_table.py into models/atmosphere/us1976.csv.
 Mean free path lambda = sqrt(2) / (2 pi sigma^2 n), sigma = 3.65e-10 m.
 
-Pure Python floats and `math` only (no numpy): `AtmosphereTable.at` runs in
-the FMU's inner loop, where per-call overhead dominates. Density and mean free
-path are interpolated linearly in their logarithm, temperature and speed of
-sound linearly; on the shipped 250 m grid this is within 0.1 % of ussa1976.
+Pure Python floats and `math` only (no numpy): the lookups run in the FMU's
+inner loop, where per-call overhead dominates. Density and mean free path are
+interpolated linearly in their logarithm, temperature and speed of sound
+linearly; on the shipped 250 m grid this is within 0.1 % of ussa1976.
+
+`density_and_log10_mean_free_path` is the lookup of the equations of motion:
+only the two values they need, and log10 lambda directly (it is linear in the
+stored log, so no exp/log round trip). `eom_air_lookup` gives that lookup for
+any atmosphere object, deriving it from `at` when the object has no own.
 """
 
 import csv
 import math
+from math import exp, floor
 from pathlib import Path
 
 COLUMNS = (
@@ -29,6 +35,10 @@ COLUMNS = (
 
 _SPACING_RTOL = 1e-6  # allowed deviation of an altitude from h0 + i*dh, in dh
 _MAX_REPORTED = 20
+_LOG10_E = 1.0 / math.log(10.0)
+# The lookups take the interval as floor(x) of a clamped x >= 0: the same as
+# int(x) there, and a much cheaper call in CPython.
+_LOG10_MFP_WITHOUT_AIR = 99.0  # log10 lambda read for lambda <= 0: the rarefied edge of any table
 
 
 class AtmosphereTableError(ValueError):
@@ -67,7 +77,7 @@ class AtmosphereTable:
         "speed_of_sound_m_s",
         "mean_free_path_m",
         "_at_lookup",
-        "_density_lookup",
+        "_eom_lookup",
     )
 
     def __init__(self, *, altitude_m, density_kg_m3, temperature_K, speed_of_sound_m_s, mean_free_path_m):
@@ -104,9 +114,10 @@ class AtmosphereTable:
             for i in range(n)
         ]
         at_coef.append((log_rho[n], 0.0, t[n], 0.0, a[n], 0.0, log_mfp[n], 0.0))
-        density_coef = [(c[0], c[1]) for c in at_coef]
+        # Equations of motion: (ln rho, increment, log10 lambda, increment).
+        eom_coef = [(c[0], c[1], c[6] * _LOG10_E, c[7] * _LOG10_E) for c in at_coef]
         self._at_lookup = (h[0], dh, float(n), tuple(at_coef))
-        self._density_lookup = (h[0], dh, float(n), tuple(density_coef))
+        self._eom_lookup = (h[0], dh, float(n), tuple(eom_coef))
 
     @property
     def spacing_m(self):
@@ -124,26 +135,60 @@ class AtmosphereTable:
             x = 0.0
         elif x > x_top:
             x = x_top
-        i = int(x)
+        i = floor(x)
         f = x - i
         lr, dlr, t, dt, a, da, lm, dlm = coef[i]
-        return math.exp(lr + f * dlr), t + f * dt, a + f * da, math.exp(lm + f * dlm)
+        return exp(lr + f * dlr), t + f * dt, a + f * da, exp(lm + f * dlm)
 
     def density(self, altitude_m):
         """Density [kg/m^3] at geometric altitude_m [m], clamped to the table's range."""
-        h0, dh, x_top, coef = self._density_lookup
+        h0, dh, x_top, coef = self._eom_lookup
         x = (altitude_m - h0) / dh
         if x < 0.0:
             x = 0.0
         elif x > x_top:
             x = x_top
-        i = int(x)
-        lr, dlr = coef[i]
-        return math.exp(lr + (x - i) * dlr)
+        i = floor(x)
+        lr, dlr, _l10m, _dl10m = coef[i]
+        return exp(lr + (x - i) * dlr)
+
+    def density_and_log10_mean_free_path(self, altitude_m):
+        """(density kg/m^3, log10 of mean free path in m) at altitude_m [m], clamped.
+
+        The same interpolation as `at` (log10 lambda is linear where ln lambda is).
+        """
+        h0, dh, x_top, coef = self._eom_lookup
+        x = (altitude_m - h0) / dh
+        if x < 0.0:
+            x = 0.0
+        elif x > x_top:
+            x = x_top
+        i = floor(x)
+        f = x - i
+        lr, dlr, l10m, dl10m = coef[i]
+        return exp(lr + f * dlr), l10m + f * dl10m
 
     def __repr__(self):
         h = self.altitude_m
         return f"AtmosphereTable({len(h)} rows, {h[0]:g} to {h[-1]:g} m every {self.spacing_m:g} m)"
+
+
+def eom_air_lookup(atmosphere):
+    """altitude_m -> (density kg/m^3, log10 mean free path in m) for `atmosphere`.
+
+    Its own `density_and_log10_mean_free_path` when it has one (AtmosphereTable),
+    else one derived from its `at(h)` (e.g. the closed-form atmospheres), which
+    reads a mean free path <= 0 as log10 lambda = 99 (beyond any Kn table).
+    """
+    own = getattr(atmosphere, "density_and_log10_mean_free_path", None)
+    if own is not None:
+        return own
+
+    def from_at(altitude_m):
+        rho, _temperature, _a, mean_free_path = atmosphere.at(altitude_m)
+        return rho, math.log10(mean_free_path) if mean_free_path > 0.0 else _LOG10_MFP_WITHOUT_AIR
+
+    return from_at
 
 
 def _fail(path, problems):

@@ -16,14 +16,15 @@ with p = -r tan(theta), g_x = -g sin(theta), g_y = 0, g_z = g cos(theta).
 from math import cos, sin
 
 from .gravity import EARTH_RADIUS_M
-from .loads import aerodynamic_loads
+from .loads import air_data_and_loads
 from .model import FlightModel
 
 
 def state_derivative(state, model: FlightModel, thrust: float = 0.0) -> tuple[float, ...]:
     """dx/dt for x = (X, Y, Z, psi, theta, u, v, w, p_bar, q, r), SI units.
 
-    thrust (N) acts along n1. Pure: no side effects, no I/O.
+    thrust (N) acts along n1. Pure: no side effects, no I/O. Gravity is
+    `rv6dof.gravity.gravity`, written out here (it runs four times per step).
     """
     _x, _y, z, psi, theta, u, v, w, p_bar, q, r = state
     cos_psi, sin_psi = cos(psi), sin(psi)
@@ -32,13 +33,16 @@ def state_derivative(state, model: FlightModel, thrust: float = 0.0) -> tuple[fl
     tan_th = sin_th / cos_th
     p = -r * tan_th
 
-    env = model.environment
-    g = env.g0
-    if env.inverse_square_gravity:
+    g = model.g0
+    if model.inverse_square_gravity:
         ratio = EARTH_RADIUS_M / (EARTH_RADIUS_M + altitude)
         g *= ratio * ratio
 
-    f_x, f_y, f_z, m_x, m_y, m_z = aerodynamic_loads(altitude, u, v, w, p_bar, q, r, thrust, model)
+    if model.has_aero:
+        (f_x, f_y, f_z, m_x, m_y, m_z, _speed, _qbar, _alpha, _log10_kn,
+         _coefficients) = air_data_and_loads(altitude, u, v, w, p_bar, q, r, thrust, model)
+    else:
+        f_x, f_y, f_z, m_x, m_y, m_z = thrust, 0.0, 0.0, 0.0, 0.0, 0.0
 
     m, x_cm, i_xx, i_cm = model.m, model.x_cm, model.Ixx, model.I_cm
     spin_momentum = i_xx * p_bar

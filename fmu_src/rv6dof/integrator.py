@@ -20,21 +20,26 @@ def _axpy(x, h: float, k) -> tuple[float, ...]:
 
 
 def rk4_step(state, h: float, model: FlightModel, thrust: float = 0.0) -> tuple[float, ...]:
-    """One classical RK4 step of length h (s) from `state`."""
+    """One classical RK4 step of length h (s) from `state`:
+    x + h/6 (k1 + 2 (k2 + k3) + k4), written out per element."""
     half = 0.5 * h
     k1 = state_derivative(state, model, thrust)
     k2 = state_derivative(_axpy(state, half, k1), model, thrust)
     k3 = state_derivative(_axpy(state, half, k2), model, thrust)
     k4 = state_derivative(_axpy(state, h, k3), model, thrust)
+    sixth = h / 6.0
+    x0, x1, x2, x3, x4, x5, x6, x7, x8, x9, x10 = state
     a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10 = k1
     b0, b1, b2, b3, b4, b5, b6, b7, b8, b9, b10 = k2
     c0, c1, c2, c3, c4, c5, c6, c7, c8, c9, c10 = k3
     d0, d1, d2, d3, d4, d5, d6, d7, d8, d9, d10 = k4
-    return _axpy(state, h / 6.0, (
-        a0 + 2.0 * (b0 + c0) + d0, a1 + 2.0 * (b1 + c1) + d1, a2 + 2.0 * (b2 + c2) + d2,
-        a3 + 2.0 * (b3 + c3) + d3, a4 + 2.0 * (b4 + c4) + d4, a5 + 2.0 * (b5 + c5) + d5,
-        a6 + 2.0 * (b6 + c6) + d6, a7 + 2.0 * (b7 + c7) + d7, a8 + 2.0 * (b8 + c8) + d8,
-        a9 + 2.0 * (b9 + c9) + d9, a10 + 2.0 * (b10 + c10) + d10))
+    return (
+        x0 + sixth * (a0 + 2.0 * (b0 + c0) + d0), x1 + sixth * (a1 + 2.0 * (b1 + c1) + d1),
+        x2 + sixth * (a2 + 2.0 * (b2 + c2) + d2), x3 + sixth * (a3 + 2.0 * (b3 + c3) + d3),
+        x4 + sixth * (a4 + 2.0 * (b4 + c4) + d4), x5 + sixth * (a5 + 2.0 * (b5 + c5) + d5),
+        x6 + sixth * (a6 + 2.0 * (b6 + c6) + d6), x7 + sixth * (a7 + 2.0 * (b7 + c7) + d7),
+        x8 + sixth * (a8 + 2.0 * (b8 + c8) + d8), x9 + sixth * (a9 + 2.0 * (b9 + c9) + d9),
+        x10 + sixth * (a10 + 2.0 * (b10 + c10) + d10))
 
 
 def substep_count(dt: float, max_step: float) -> int:

@@ -1,4 +1,4 @@
-"""Aerodynamic loads on the vehicle, N components, moments about point o.
+"""Air data and aerodynamic loads on the vehicle, N components, moments about point o.
 
 Source: the project's reference equations ("Aerodynamic loads (no wind)").
     V = |(u, v, w)|, qbar = rho V^2 / 2, alpha_t = atan2(sqrt(v^2 + w^2), u)
@@ -8,40 +8,38 @@ Source: the project's reference equations ("Aerodynamic loads (no wind)").
     M_Az =  x_cp F_Ay + qbar A d (d / 2V) C_mq r,
     M_Ax =  qbar A d (d / 2V) C_lp p_bar + qbar A d C_l0
 with x_cp C_N = C_m,o d, C_m,o the pitching moment coefficient about o.
+
+`air_data_and_loads` is the one place these are computed: the equations of
+motion call it four times per RK4 step, so it does air data and loads in one
+pass (one atmosphere lookup, one table lookup, no intermediate tuples), and the
+observations read the air data it returns alongside the loads.
 """
 
-from math import atan2, log10, sqrt
+from math import atan2, sqrt
 
 from .model import FlightModel
 
 
-def air_data(altitude_m: float, u: float, v: float, w: float, model: FlightModel):
-    """(rho, a, lambda, V, qbar, alpha_t, crossflow, log10 Kn) at the vehicle.
+def air_data_and_loads(altitude_m, u, v, w, p_bar, q, r, thrust, model: FlightModel):
+    """(F_Ax, F_Ay, F_Az, M_Ax, M_Ay, M_Az, V, qbar, alpha_t, log10_Kn, coefficients) at one state.
 
-    rho already carries the environment's density scale. SI units, alpha in rad.
+    Loads in N and N m (N components, moments about o; thrust (N) along n1 is in
+    F_Ax), V in m/s, qbar in Pa, alpha_t in rad; Kn on the database's Kn length;
+    coefficients: the table's (C_A, C_N, C_m, C_mq, C_lp, C_l0) used, or None.
+    Without aerodynamics (model.has_aero false) or air (qbar <= 0) the loads
+    are the thrust alone. rho carries the environment's density scale.
     """
-    rho, _temperature, a, mean_free_path = model.environment.atmosphere.at(altitude_m)
-    rho *= model.environment.density_scale
+    rho, log10_mean_free_path = model.air_lookup(altitude_m)
+    rho *= model.density_scale
     crossflow = sqrt(v * v + w * w)
     speed_sq = u * u + crossflow * crossflow
-    log10_kn = log10(mean_free_path) - model.log10_kn_length if mean_free_path > 0.0 else 99.0
-    return (rho, a, mean_free_path, sqrt(speed_sq), 0.5 * rho * speed_sq,
-            atan2(crossflow, u), crossflow, log10_kn)
-
-
-def aerodynamic_loads(altitude_m, u, v, w, p_bar, q, r, thrust, model: FlightModel):
-    """(F_Ax, F_Ay, F_Az, M_Ax, M_Ay, M_Az) in N and N m, N components, about o."""
-    if not model.has_aero:
-        return (thrust, 0.0, 0.0, 0.0, 0.0, 0.0)
-    air = air_data(altitude_m, u, v, w, model)
-    return loads_from(air, model.aero.coefficients(air[5], air[7]), v, w, p_bar, q, r, thrust, model)
-
-
-def loads_from(air, coefficients, v, w, p_bar, q, r, thrust, model: FlightModel):
-    """Loads from `air_data` output and table coefficients (see aerodynamic_loads)."""
-    _rho, _a, _mfp, speed, qbar, _alpha, crossflow, _log10_kn = air
-    if qbar <= 0.0:
-        return (thrust, 0.0, 0.0, 0.0, 0.0, 0.0)
+    speed = sqrt(speed_sq)
+    qbar = 0.5 * rho * speed_sq
+    alpha = atan2(crossflow, u)
+    log10_kn = log10_mean_free_path - model.log10_kn_length
+    if not model.has_aero or qbar <= 0.0:
+        return (thrust, 0.0, 0.0, 0.0, 0.0, 0.0, speed, qbar, alpha, log10_kn, None)
+    coefficients = model.aero.coefficients(alpha, log10_kn)
     c_a, c_n, c_m, c_mq, c_lp, c_l0 = coefficients
     qa = qbar * model.area
     d = model.ref_length
@@ -53,9 +51,9 @@ def loads_from(air, coefficients, v, w, p_bar, q, r, thrust, model: FlightModel)
     if crossflow > 0.0:
         static = qad * (c_m + c_n * model.moment_shift) / crossflow
         normal = qa * c_n / crossflow
-        return (thrust - qa * c_a, -normal * v, -normal * w,
-                m_x, m_y + static * w, m_z - static * v)
-    return (thrust - qa * c_a, 0.0, 0.0, m_x, m_y, m_z)
+        return (thrust - qa * c_a, -normal * v, -normal * w, m_x, m_y + static * w, m_z - static * v,
+                speed, qbar, alpha, log10_kn, coefficients)
+    return (thrust - qa * c_a, 0.0, 0.0, m_x, m_y, m_z, speed, qbar, alpha, log10_kn, coefficients)
 
 
 def centre_of_pressure(c_n: float, c_m: float, model: FlightModel) -> float:

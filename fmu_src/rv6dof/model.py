@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from math import log10
 
 from .aero_database import AeroTable
+from .atmosphere import eom_air_lookup
 from .gravity import STANDARD_GRAVITY
 from .vehicle import MassProperties
 
@@ -40,11 +41,16 @@ class FlightModel:
     x_cm: float = field(init=False)
     Ixx: float = field(init=False)
     I_cm: float = field(init=False)
+    g0: float = field(init=False)
+    inverse_square_gravity: bool = field(init=False)
+    density_scale: float = field(init=False)
     area: float = field(init=False)
     ref_length: float = field(init=False)
     moment_shift: float = field(init=False)
     log10_kn_length: float = field(init=False)
     has_aero: bool = field(init=False)
+    # altitude_m -> (rho kg/m^3 unscaled, log10 mean free path m); see atmosphere.eom_air_lookup
+    air_lookup: object = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         put = object.__setattr__
@@ -52,6 +58,11 @@ class FlightModel:
         put(self, "x_cm", float(self.mass.x_cm))
         put(self, "Ixx", float(self.mass.Ixx))
         put(self, "I_cm", float(self.mass.I_cm))
+        environment = self.environment
+        put(self, "g0", float(environment.g0))
+        put(self, "inverse_square_gravity", bool(environment.inverse_square_gravity))
+        put(self, "density_scale", float(environment.density_scale))
+        put(self, "air_lookup", eom_air_lookup(environment.atmosphere))
         aero = self.aero
         has_aero = aero is not None and self.environment.density_scale > 0.0
         put(self, "has_aero", has_aero)

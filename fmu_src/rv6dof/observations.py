@@ -1,6 +1,6 @@
 """Derived flight quantities reported alongside the state (FMU outputs)."""
 
-from .loads import air_data, centre_of_pressure, loads_from
+from .loads import air_data_and_loads, centre_of_pressure
 from .model import FlightModel
 
 OBSERVATION_NAMES = ("altitude", "speed", "alpha_total", "mach", "qbar", "knudsen",
@@ -19,18 +19,16 @@ def observe(state, model: FlightModel, thrust: float = 0.0) -> tuple[float, ...]
     """
     altitude = -state[2]
     u, v, w, p_bar, q, r = state[5:11]
-    air = air_data(altitude, u, v, w, model)
-    _rho, a, mean_free_path, speed, qbar, alpha, _cross, log10_kn = air
+    (f_x, f_y, f_z, _m_x, _m_y, _m_z, speed, qbar, alpha, log10_kn,
+     coefficients) = air_data_and_loads(altitude, u, v, w, p_bar, q, r, thrust, model)
+    _rho, _temperature, a, mean_free_path = model.environment.atmosphere.at(altitude)
     aero = model.aero
     if aero is None:
-        return (altitude, speed, alpha, speed / a, qbar, _NAN, thrust, 0.0, 0.0, _NAN, _NAN)
-    coefficients = aero.coefficients(alpha, log10_kn)
-    if model.has_aero:
-        f_x, f_y, f_z = loads_from(air, coefficients, v, w, p_bar, q, r, thrust, model)[:3]
-    else:
-        f_x, f_y, f_z = thrust, 0.0, 0.0
+        return (altitude, speed, alpha, speed / a, qbar, _NAN, f_x, f_y, f_z, _NAN, _NAN)
     if alpha < aero.first_alpha_rad * 1e-6:
         coefficients = aero.coefficients(aero.first_alpha_rad, log10_kn)
+    elif coefficients is None:  # no loads without air, but x_cp is still the table's
+        coefficients = aero.coefficients(alpha, log10_kn)
     x_cp = centre_of_pressure(coefficients[1], coefficients[2], model)
     return (altitude, speed, alpha, speed / a, qbar, mean_free_path / aero.knudsen_length,
             f_x, f_y, f_z, x_cp, (model.x_cm - x_cp) / aero.vehicle_length)

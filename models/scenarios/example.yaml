@@ -75,3 +75,33 @@ optimization:
   finite_difference_step: 1.0e-4   # in scaled parameters (each bound range = 1)
   penalty: 1.0e3            # scaled J of a candidate the FMU rejects
   workers: 1                # parallel gradient evaluations (processes)
+  # static_margin_min: 0.0  # optional: x_cm >= x_cp at the window's bottom + this margin x L
+  #                         # (statically stable there); Table 2 has no such constraint
+
+# Monte Carlo dispersions for `trajmatch robustness` (docs/scale.md). The
+# spreads are the project's choices, not the method's: build tolerances of the
+# lightweight vehicle's mass properties (the method's check moves the centre
+# of mass 20 % and the inertias about 5 %), entry-state errors shared by both
+# vehicles (they start from the same state), an atmosphere density error
+# shared by both, and scale errors on the candidate's aerodynamic coefficients.
+# uniform: nominal +- half_width; normal: sigma; relative: a fraction of
+# |nominal|, else in the key's unit (deg for *_deg, SI otherwise).
+robustness:
+  samples: 200              # default of --samples
+  seed: 0                   # default of --seed
+  dispersions:
+    m: {distribution: normal, sigma: 0.005, relative: true}
+    x_cm: {distribution: uniform, half_width: 0.20, relative: true}
+    Ixx: {distribution: uniform, half_width: 0.05, relative: true}
+    I: {distribution: uniform, half_width: 0.05, relative: true}
+    speed_m_s: {distribution: normal, sigma: 10.0}
+    flight_path_angle_deg: {distribution: normal, sigma: 0.1}
+    angle_of_attack_deg: {distribution: uniform, half_width: 0.5}
+    p_bar_rad_s: {distribution: normal, sigma: 0.05, relative: true}
+    q_rad_s: {distribution: normal, sigma: 0.005}
+    r_rad_s: {distribution: normal, sigma: 0.005}
+    density_scale: {distribution: normal, sigma: 0.05, applies_to: both}
+    C_A_scale: {distribution: normal, sigma: 0.02, applies_to: candidate}
+    C_N_scale: {distribution: normal, sigma: 0.02, applies_to: candidate}
+    C_m_scale: {distribution: normal, sigma: 0.02, applies_to: candidate}
+  second_design: {x_cm: -0.20, Ixx: -0.05, I: -0.05}   # relative moves of the nominal design

@@ -1,0 +1,45 @@
+"""Rewrite tests/reference/example_trajectories.csv (the example's target and similarity guess).
+
+Run only on purpose, after a change to the physics or the master has been
+looked at and accepted:
+
+    .venv/bin/python scripts/write_reference_trajectories.py
+
+The file records the FMU source hash, the scenario's sha256 and the guess
+design it was flown with; tests/orchestrator/test_reference_trajectories.py
+flies both again through the CLI's own path and compares every channel.
+"""
+
+from pathlib import Path
+
+from orchestrator.config import DESIGN_PARAMETERS, load_scenario
+from orchestrator.evaluation import Evaluator
+from orchestrator.fmu_build import ensure_fmu
+from orchestrator.jobs import _design_space, _guess
+from orchestrator.outputs import write_trajectories_csv
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLE = ROOT / "models" / "scenarios" / "example.yaml"
+REFERENCE = ROOT / "tests" / "reference" / "example_trajectories.csv"
+
+
+def main() -> None:
+    build = ensure_fmu()
+    scenario = load_scenario(EXAMPLE)
+    with Evaluator(scenario, build.path) as evaluator:
+        guess = _guess(scenario, evaluator, _design_space(scenario))
+        flown, ok, message = evaluator.fly(guess.design)
+        if not ok:
+            raise SystemExit(f"the similarity guess failed: {message}")
+        design = " ".join(f"{k}={guess.design[k]!r}" for k in DESIGN_PARAMETERS)
+        write_trajectories_csv(REFERENCE, evaluator.target.times,
+                               {"target": evaluator.target_states, "guess": flown.values},
+                               comments=(f"fmu_source_hash: {build.source_hash}",
+                                         f"config_sha256: {scenario.sha256}",
+                                         f"guess: {design}",
+                                         "written by scripts/write_reference_trajectories.py"))
+    print(f"wrote {REFERENCE}")
+
+
+if __name__ == "__main__":
+    main()
