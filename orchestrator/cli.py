@@ -145,6 +145,23 @@ def cmd_optimize(args) -> int:
     return EXIT_OK if summary["status"] in ("converged", "max_iterations") else EXIT_FAILED
 
 
+def cmd_export_ssp(args) -> int:
+    from .jobs import export_ssp_job
+    from .ssp import SSPError
+
+    scenario = load_scenario(args.scenario)
+    design = _design_from(args, scenario)
+    try:
+        summary = export_ssp_job(scenario, design, Path(args.out))
+    except SSPError as error:
+        raise InputError(args.out, [str(error)]) from None
+    _say(f"wrote {summary['path']} (components {', '.join(summary['components'])}; "
+         f"stop {summary['stop_time']:g} s, step {summary['step_size']:g} s)",
+         f"run it: ecos simulate --path {summary['path']} --parameterSet {summary['parameter_set']} "
+         f"--stopTime {summary['stop_time']!r} --stepSize {summary['step_size']!r}")
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="trajmatch",
@@ -184,6 +201,16 @@ def build_parser() -> argparse.ArgumentParser:
     optimize.add_argument("--start", choices=("similarity", "box_centre"), default=None,
                           help="override the scenario's start")
     optimize.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    export = commands.add_parser("export-ssp", help="the matching experiment as an SSP 1.0 archive",
+                                 description="Write an SSP 1.0 archive: the FMU, the reference and "
+                                 "the candidate as two components, their parameters, the experiment.")
+    export.add_argument("scenario", metavar="SCENARIO.yaml")
+    export.add_argument("-o", "--out", required=True, metavar="NAME.ssp")
+    export.add_argument("--result", metavar="result.json", help="candidate design from a result")
+    export.add_argument("--set", action="append", metavar="NAME=VALUE",
+                        help="override a candidate design parameter; repeatable")
+    export.set_defaults(func=cmd_export_ssp)
 
     from .aero.cli import add_parser as add_aero
     add_aero(commands)

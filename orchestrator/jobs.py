@@ -94,6 +94,24 @@ def simulate_job(scenario: Scenario, design: dict, out: OutputFolder) -> dict:
     return summary
 
 
+def export_ssp_job(scenario: Scenario, design: dict, path: Path) -> dict:
+    """The matching experiment as an SSP 1.0 archive: reference and candidate as two
+    components of the FMU, their parameters, and the experiment (stop: the reference's
+    final time on the grid)."""
+    from .ssp import write_ssp
+
+    fmu = prepare_fmu(scenario)
+    with Evaluator(scenario, fmu) as evaluator:
+        stop_time = float(evaluator.target.times[-1])
+    components = {scenario.objective.reference: scenario.fmu_parameters(scenario.objective.reference),
+                  scenario.objective.candidate: scenario.fmu_parameters(scenario.objective.candidate,
+                                                                        design)}
+    parameter_set = write_ssp(path, fmu, components, start_time=0.0, stop_time=stop_time,
+                              step_size=scenario.experiment.step)
+    return {"path": Path(path), "parameter_set": parameter_set, "stop_time": stop_time,
+            "step_size": scenario.experiment.step, "components": list(components)}
+
+
 def optimize_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, seed: int = 0,
                  workers: int | None = None, start: str | dict | None = None,
                  on_iteration=None, on_guess=None) -> dict:
