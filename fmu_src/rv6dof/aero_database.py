@@ -52,7 +52,8 @@ class AeroTable:
         cells = _bilinear_cells(self.nodes)
         object.__setattr__(self, "cells", cells)
         object.__setattr__(self, "_grid", (self.alpha0_deg, self.dalpha_deg, self.n_alpha - 2,
-                                           self.log_kn0, self.dlog_kn, self.n_kn - 2, cells))
+                                           self.log_kn0, self.dlog_kn, self.n_kn - 2,
+                                           self.n_alpha - 1, cells))
 
     def coefficients(self, alpha_rad: float, log10_kn: float) -> tuple[float, ...]:
         """(C_A, C_N, C_m, C_mq, C_lp, C_l0) at total angle of attack alpha (rad) and log10 Kn.
@@ -60,7 +61,7 @@ class AeroTable:
         Bilinear in (alpha, log10 Kn). Beyond the Kn axis the edge row is used;
         alpha is clipped to [0, 180] deg.
         """
-        alpha0_deg, dalpha_deg, last_a, log_kn0, dlog_kn, last_k, cells = self._grid
+        alpha0_deg, dalpha_deg, last_a, log_kn0, dlog_kn, last_k, cells_per_row, cells = self._grid
         fa = (alpha_rad * _DEG - alpha0_deg) / dalpha_deg
         if fa <= 0.0:
             ia, ta = 0, 0.0
@@ -80,7 +81,7 @@ class AeroTable:
             else:
                 tk = fk - ik
         (c0, c1, c2, c3, c4, c5, a0, a1, a2, a3, a4, a5,
-         k0, k1, k2, k3, k4, k5, t0, t1, t2, t3, t4, t5) = cells[ik * (last_a + 1) + ia]
+         k0, k1, k2, k3, k4, k5, t0, t1, t2, t3, t4, t5) = cells[ik * cells_per_row + ia]
         return (c0 + ta * a0 + tk * (k0 + ta * t0), c1 + ta * a1 + tk * (k1 + ta * t1),
                 c2 + ta * a2 + tk * (k2 + ta * t2), c3 + ta * a3 + tk * (k3 + ta * t3),
                 c4 + ta * a4 + tk * (k4 + ta * t4), c5 + ta * a5 + tk * (k5 + ta * t5))

@@ -36,9 +36,7 @@ COLUMNS = (
 _SPACING_RTOL = 1e-6  # allowed deviation of an altitude from h0 + i*dh, in dh
 _MAX_REPORTED = 20
 _LOG10_E = 1.0 / math.log(10.0)
-# The lookups take the interval as floor(x) of a clamped x >= 0: the same as
-# int(x) there, and a much cheaper call in CPython.
-_LOG10_MFP_WITHOUT_AIR = 99.0  # log10 lambda read for lambda <= 0: the rarefied edge of any table
+_LOG10_MFP_WITHOUT_AIR = 99.0  # see _LookupFromAt
 
 
 class AtmosphereTableError(ValueError):
@@ -68,6 +66,8 @@ class AtmosphereTable:
     Construct from columns (SI, equal length, altitude uniform and increasing,
     other values > 0) or with `load_atmosphere_table`. Outside the grid the
     values are clamped to the nearest edge (the FMU stops below 0 m itself).
+    The lookups take the interval as floor(x) of the clamped grid coordinate
+    x >= 0: the same as int(x) there, and a third of its cost in CPython.
     """
 
     __slots__ = (
@@ -177,18 +177,26 @@ def eom_air_lookup(atmosphere):
     """altitude_m -> (density kg/m^3, log10 mean free path in m) for `atmosphere`.
 
     Its own `density_and_log10_mean_free_path` when it has one (AtmosphereTable),
-    else one derived from its `at(h)` (e.g. the closed-form atmospheres), which
-    reads a mean free path <= 0 as log10 lambda = 99 (beyond any Kn table).
+    else one derived from its `at(h)` (e.g. the closed-form atmospheres).
     """
     own = getattr(atmosphere, "density_and_log10_mean_free_path", None)
-    if own is not None:
-        return own
+    return own if own is not None else _LookupFromAt(atmosphere)
 
-    def from_at(altitude_m):
-        rho, _temperature, _a, mean_free_path = atmosphere.at(altitude_m)
+
+class _LookupFromAt:
+    """(rho, log10 lambda) from `at(h)`; lambda <= 0 reads as log10 lambda = 99 (beyond any Kn table).
+
+    A class rather than a closure so that a FlightModel holding it still pickles.
+    """
+
+    __slots__ = ("atmosphere",)
+
+    def __init__(self, atmosphere):
+        self.atmosphere = atmosphere
+
+    def __call__(self, altitude_m):
+        rho, _temperature, _a, mean_free_path = self.atmosphere.at(altitude_m)
         return rho, math.log10(mean_free_path) if mean_free_path > 0.0 else _LOG10_MFP_WITHOUT_AIR
-
-    return from_at
 
 
 def _fail(path, problems):

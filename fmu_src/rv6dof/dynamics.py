@@ -11,11 +11,13 @@ rotational, derived), state layout as in `rv6dof.frames`:
     v'     = F_Ay/m + g_y - r u + p w - x_cm (r' + p q)
     w'     = F_Az/m + g_z - p v + q u + x_cm (q' - p r)
 with p = -r tan(theta), g_x = -g sin(theta), g_y = 0, g_z = g cos(theta).
+(r' + p q) and (q' - p r) are the brackets of the rotational equations over
+I_cm, so v' and w' use those brackets directly.
 """
 
 from math import cos, sin
 
-from .gravity import EARTH_RADIUS_M
+from .gravity import gravity
 from .loads import air_data_and_loads
 from .model import FlightModel
 
@@ -23,8 +25,7 @@ from .model import FlightModel
 def state_derivative(state, model: FlightModel, thrust: float = 0.0) -> tuple[float, ...]:
     """dx/dt for x = (X, Y, Z, psi, theta, u, v, w, p_bar, q, r), SI units.
 
-    thrust (N) acts along n1. Pure: no side effects, no I/O. Gravity is
-    `rv6dof.gravity.gravity`, written out here (it runs four times per step).
+    thrust (N) acts along n1. Pure: no side effects, no I/O.
     """
     _x, _y, z, psi, theta, u, v, w, p_bar, q, r = state
     cos_psi, sin_psi = cos(psi), sin(psi)
@@ -33,10 +34,7 @@ def state_derivative(state, model: FlightModel, thrust: float = 0.0) -> tuple[fl
     tan_th = sin_th / cos_th
     p = -r * tan_th
 
-    g = model.g0
-    if model.inverse_square_gravity:
-        ratio = EARTH_RADIUS_M / (EARTH_RADIUS_M + altitude)
-        g *= ratio * ratio
+    g = gravity(altitude, model.g0, model.inverse_square_gravity)
 
     if model.has_aero:
         (f_x, f_y, f_z, m_x, m_y, m_z, _speed, _qbar, _alpha, _log10_kn,
@@ -46,18 +44,19 @@ def state_derivative(state, model: FlightModel, thrust: float = 0.0) -> tuple[fl
 
     m, x_cm, i_xx, i_cm = model.m, model.x_cm, model.Ixx, model.I_cm
     spin_momentum = i_xx * p_bar
-    q_dot = (m_y + x_cm * f_z - spin_momentum * r) / i_cm + p * r
-    r_dot = (m_z - x_cm * f_y + spin_momentum * q) / i_cm - p * q
+    pitch_bracket = (m_y + x_cm * f_z - spin_momentum * r) / i_cm  # q' - p r
+    yaw_bracket = (m_z - x_cm * f_y + spin_momentum * q) / i_cm  # r' + p q
+    v_heading = cos_th * u + sin_th * w  # horizontal velocity along psi, common to C's first two rows
     return (
-        cos_th * cos_psi * u - sin_psi * v + sin_th * cos_psi * w,
-        cos_th * sin_psi * u + cos_psi * v + sin_th * sin_psi * w,
+        cos_psi * v_heading - sin_psi * v,
+        sin_psi * v_heading + cos_psi * v,
         -sin_th * u + cos_th * w,
         r / cos_th,
         q,
         f_x / m - g * sin_th - q * w + r * v + x_cm * (q * q + r * r),
-        f_y / m - r * u + p * w - x_cm * (r_dot + p * q),
-        f_z / m + g * cos_th - p * v + q * u + x_cm * (q_dot - p * r),
+        f_y / m - r * u + p * w - x_cm * yaw_bracket,
+        f_z / m + g * cos_th - p * v + q * u + x_cm * pitch_bracket,
         m_x / i_xx,
-        q_dot,
-        r_dot,
+        pitch_bracket + p * r,
+        yaw_bracket - p * q,
     )

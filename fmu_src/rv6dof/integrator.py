@@ -44,7 +44,9 @@ def rk4_step(state, h: float, model: FlightModel, thrust: float = 0.0) -> tuple[
 
 def substep_count(dt: float, max_step: float) -> int:
     """Number of equal substeps no longer than max_step that make up dt."""
-    return max(1, ceil(dt / max_step * (1.0 - 1e-12)))
+    if dt <= max_step:  # the usual case, answered without the float round trip
+        return 1
+    return ceil(dt / max_step * (1.0 - 1e-12))
 
 
 def advance(state, dt: float, max_step: float, model: FlightModel,

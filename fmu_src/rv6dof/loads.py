@@ -11,8 +11,8 @@ with x_cp C_N = C_m,o d, C_m,o the pitching moment coefficient about o.
 
 `air_data_and_loads` is the one place these are computed: the equations of
 motion call it four times per RK4 step, so it does air data and loads in one
-pass (one atmosphere lookup, one table lookup, no intermediate tuples), and the
-observations read the air data it returns alongside the loads.
+pass (one atmosphere lookup, one table lookup), and the observations read the
+air data and coefficients it returns alongside the loads.
 """
 
 from math import atan2, sqrt
@@ -31,8 +31,9 @@ def air_data_and_loads(altitude_m, u, v, w, p_bar, q, r, thrust, model: FlightMo
     """
     rho, log10_mean_free_path = model.air_lookup(altitude_m)
     rho *= model.density_scale
-    crossflow = sqrt(v * v + w * w)
-    speed_sq = u * u + crossflow * crossflow
+    crossflow_sq = v * v + w * w
+    crossflow = sqrt(crossflow_sq)
+    speed_sq = u * u + crossflow_sq
     speed = sqrt(speed_sq)
     qbar = 0.5 * rho * speed_sq
     alpha = atan2(crossflow, u)

@@ -1,7 +1,8 @@
 """The flight model: one vehicle in one environment, with derived constants.
 
-Everything the equations of motion need, flattened into plain floats so the
-hot loop reads attributes, not nested objects.
+Everything the equations of motion need, flattened into plain floats (and
+the atmosphere's lookup for them) so the hot loop reads one attribute each,
+not nested objects.
 """
 
 from dataclasses import dataclass, field
