@@ -51,8 +51,12 @@ REAL_PARAMETERS = (
     ("r0", 0.0, "rad/s", "initial yaw rate of the N frame"),
     ("g0", 9.80665, "m/s2", "gravity at sea level"),
     ("density_scale", 1.0, "1", "factor on the US 1976 density (0 = vacuum)"),
+    ("C_A_scale", 1.0, "1", "factor on the database's axial force coefficient C_A"),
+    ("C_N_scale", 1.0, "1", "factor on the database's normal force coefficient C_N"),
+    ("C_m_scale", 1.0, "1", "factor on the database's pitching moment coefficient C_m (about its point)"),
     ("max_step", 0.01, "s", "longest RK4 substep; a communication step is split into equal substeps"),
 )
+NON_NEGATIVE = ("density_scale", "g0", "reference_station", "C_A_scale", "C_N_scale", "C_m_scale")
 STATE_OUTPUTS = (
     ("X", "m", "X of point o, inertial frame"),
     ("Y", "m", "Y of point o, inertial frame"),
@@ -211,13 +215,11 @@ class RV6DOF(Fmi2Slave):
             return problems
         mass = MassProperties(self._value("m"), self._value("x_cm"), self._value("Ixx"), self._value("I"))
         problems += [f"parameter {text}" for text in mass.problems()]
-        for name, lower in (("max_step", 0.0), ("density_scale", None), ("g0", None),
-                            ("reference_station", None)):
-            value = self._value(name)
-            if lower is not None and value <= lower:
-                problems.append(f"parameter {name} = {value!r} must be > {lower}")
-            elif lower is None and value < 0.0:
-                problems.append(f"parameter {name} = {value!r} must be >= 0")
+        if self._value("max_step") <= 0.0:
+            problems.append(f"parameter max_step = {self._value('max_step')!r} must be > 0.0")
+        for name in NON_NEGATIVE:
+            if self._value(name) < 0.0:
+                problems.append(f"parameter {name} = {self._value(name)!r} must be >= 0")
         return problems
 
     def _build_model(self) -> tuple[FlightModel | None, list[str]]:
@@ -238,7 +240,8 @@ class RV6DOF(Fmi2Slave):
                                   g0=self._value("g0"),
                                   inverse_square_gravity=bool(self.inverse_square_gravity))
         mass = MassProperties(self._value("m"), self._value("x_cm"), self._value("Ixx"), self._value("I"))
-        return FlightModel(mass, aero, environment, self._value("reference_station")), []
+        scales = (self._value("C_A_scale"), self._value("C_N_scale"), self._value("C_m_scale"))
+        return FlightModel(mass, aero, environment, self._value("reference_station"), scales), []
 
     def _publish(self) -> None:
         self._real[self._state_outputs] = self._state

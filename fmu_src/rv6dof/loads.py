@@ -40,7 +40,7 @@ def air_data_and_loads(altitude_m, u, v, w, p_bar, q, r, thrust, model: FlightMo
     log10_kn = log10_mean_free_path - model.log10_kn_length
     if not model.has_aero or qbar <= 0.0:
         return (thrust, 0.0, 0.0, 0.0, 0.0, 0.0, speed, qbar, alpha, log10_kn, None)
-    coefficients = model.aero.coefficients(alpha, log10_kn)
+    coefficients = model.coefficients(alpha, log10_kn)
     c_a, c_n, c_m, c_mq, c_lp, c_l0 = coefficients
     qa = qbar * model.area
     d = model.ref_length

@@ -37,6 +37,9 @@ class FlightModel:
     aero: AeroTable | None
     environment: Environment
     reference_station: float = 0.91
+    aero_scales: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    """Factors on the table's C_A, C_N and C_m (C_m about the database's moment
+    point), for dispersion studies; 1 = the database as it is."""
     # Derived constants (filled in __post_init__).
     m: float = field(init=False)
     x_cm: float = field(init=False)
@@ -50,6 +53,9 @@ class FlightModel:
     moment_shift: float = field(init=False)
     log10_kn_length: float = field(init=False)
     has_aero: bool = field(init=False)
+    c_a_scale: float = field(init=False)
+    c_n_scale: float = field(init=False)
+    c_m_scale: float = field(init=False)
     # altitude_m -> (rho kg/m^3 unscaled, log10 mean free path m); see atmosphere.eom_air_lookup
     air_lookup: object = field(init=False, repr=False, compare=False)
 
@@ -73,3 +79,11 @@ class FlightModel:
         put(self, "moment_shift",
             (aero.moment_station - self.reference_station) / aero.ref_length if aero else 0.0)
         put(self, "log10_kn_length", log10(aero.knudsen_length) if aero else 0.0)
+        put(self, "c_a_scale", float(self.aero_scales[0]))
+        put(self, "c_n_scale", float(self.aero_scales[1]))
+        put(self, "c_m_scale", float(self.aero_scales[2]))
+
+    def coefficients(self, alpha_rad: float, log10_kn: float) -> tuple[float, ...]:
+        """The table's (C_A, C_N, C_m, C_mq, C_lp, C_l0) with the aero scale factors applied."""
+        c_a, c_n, c_m, c_mq, c_lp, c_l0 = self.aero.coefficients(alpha_rad, log10_kn)
+        return (c_a * self.c_a_scale, c_n * self.c_n_scale, c_m * self.c_m_scale, c_mq, c_lp, c_l0)

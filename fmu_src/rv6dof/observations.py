@@ -26,9 +26,9 @@ def observe(state, model: FlightModel, thrust: float = 0.0) -> tuple[float, ...]
     if aero is None:
         return (altitude, speed, alpha, speed / a, qbar, _NAN, f_x, f_y, f_z, _NAN, _NAN)
     if alpha < aero.first_alpha_rad * 1e-6:
-        coefficients = aero.coefficients(aero.first_alpha_rad, log10_kn)
+        coefficients = model.coefficients(aero.first_alpha_rad, log10_kn)
     elif coefficients is None:  # no loads without air, but x_cp is still the table's
-        coefficients = aero.coefficients(alpha, log10_kn)
+        coefficients = model.coefficients(alpha, log10_kn)
     x_cp = centre_of_pressure(coefficients[1], coefficients[2], model)
     return (altitude, speed, alpha, speed / a, qbar, mean_free_path / aero.knudsen_length,
             f_x, f_y, f_z, x_cp, (model.x_cm - x_cp) / aero.vehicle_length)

@@ -137,6 +137,7 @@ def _bad_database(tmp_path):
     ({"x_cm": float("nan")}, "x_cm = nan is not finite"),
     ({"u0": float("inf")}, "u0 = inf is not finite"),
     ({"max_step": 0.0}, "max_step = 0.0 must be > 0"),
+    ({"C_N_scale": -1.0}, "C_N_scale = -1.0 must be >= 0"),
     ({"aero_database": "/nonexistent/db.json"}, "aero_database = '/nonexistent/db.json': file"),
     ({"aero_database": "BROKEN"}, "reference.area_m2: None must be a number > 0"),
 ])
@@ -172,3 +173,21 @@ def test_leaving_the_domain_discards_and_keeps_last_good_outputs(run_probe, para
     assert np.all(np.isfinite(final[:11]))
     if last_good is not None:
         np.testing.assert_array_equal(final[:11], last_good[:11])
+
+
+def test_aero_scale_factors_reach_the_loads(run_probe):
+    """C_A_scale = 2 doubles the axial force; C_N_scale = 0.5 halves the normal force."""
+    parameters = {**LIGHT, **START}
+    names = None
+    runs = []
+    for scales in ({}, {"C_A_scale": 2.0, "C_N_scale": 0.5}):
+        result = run_probe([{"op": "instantiate", "name": "a"},
+                            {"op": "init", "name": "a", "parameters": {**parameters, **scales}},
+                            {"op": "get", "name": "a"}])
+        names = result["output_names"]
+        runs.append(np.array(result["report"][2]["outputs"]))
+    nominal, scaled = runs
+    f_x, f_z = names.index("F_Ax"), names.index("F_Az")
+    assert scaled[f_x] == pytest.approx(2.0 * nominal[f_x], rel=1e-14)
+    assert scaled[f_z] == pytest.approx(0.5 * nominal[f_z], rel=1e-14)
+    assert nominal[f_x] < 0 and nominal[f_z] < 0      # drag rearward; w > 0 pushes toward -n3
