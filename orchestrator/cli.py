@@ -121,7 +121,8 @@ def cmd_optimize(args) -> int:
     try:
         with out:
             summary = optimize_job(scenario, out, multistart=args.multistart, seed=args.seed,
-                                   workers=args.workers, start=args.start,
+                                   workers=args.workers, start=args.start, engine=args.engine,
+                                   scheduler=args.scheduler,
                                    on_iteration=on_iteration, on_guess=on_guess)
     finally:
         bar.close()
@@ -200,6 +201,11 @@ def build_parser() -> argparse.ArgumentParser:
                           help="processes for parallel gradients (default: the scenario's)")
     optimize.add_argument("--start", choices=("similarity", "box_centre"), default=None,
                           help="override the scenario's start")
+    optimize.add_argument("--engine", choices=("pool", "dask"), default="pool",
+                          help="parallel gradient engine when workers > 1: a local process pool "
+                               "or a Dask cluster (see --scheduler)")
+    optimize.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
+                          help="with --engine dask: an existing Dask scheduler (default: a local cluster)")
     optimize.add_argument("--quiet", action="store_true", help="no progress bar")
 
     export = commands.add_parser("export-ssp", help="the matching experiment as an SSP 1.0 archive",
@@ -214,6 +220,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     from .aero.cli import add_parser as add_aero
     add_aero(commands)
+    from .scale_cli import add_parsers as add_scale
+    add_scale(commands)
     return parser
 
 

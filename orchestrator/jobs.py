@@ -114,6 +114,7 @@ def export_ssp_job(scenario: Scenario, design: dict, path: Path) -> dict:
 
 def optimize_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, seed: int = 0,
                  workers: int | None = None, start: str | dict | None = None,
+                 engine: str = "pool", scheduler: str | None = None,
                  on_iteration=None, on_guess=None) -> dict:
     """Similarity guess, then SLSQP (optionally from more spread starts); write every output."""
     fmu = prepare_fmu(scenario)
@@ -127,7 +128,7 @@ def optimize_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, 
         if on_guess:
             on_guess(guess)
         starts = _starts(start or config.start, guess, space, multistart, seed)
-        engine = ProcessPoolEngine(scenario, fmu, workers) if workers > 1 else SerialEngine(evaluator)
+        engine = _engine(engine, scenario, fmu, workers, scheduler, evaluator)
         stack.callback(engine.close)
         result = optimise(space, engine, starts, penalty=config.penalty, ftol=config.ftol,
                           max_iterations=config.max_iterations,
@@ -141,6 +142,17 @@ def optimize_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, 
     summary = _optimize_summary(scenario, fmu, result, guess, scores, workers)
     out.write_json("result.json", summary)
     return summary
+
+
+def _engine(kind: str, scenario: Scenario, fmu: Path, workers: int, scheduler, evaluator):
+    """Serial on this process's instances, a local process pool, or Dask (local or --scheduler)."""
+    if kind == "dask" and (workers > 1 or scheduler):
+        from .dask_engine import DaskEngine
+
+        return DaskEngine(scenario, fmu, workers=workers, scheduler=scheduler)
+    if workers > 1:
+        return ProcessPoolEngine(scenario, fmu, workers)
+    return SerialEngine(evaluator)
 
 
 def _with_static_margin(space: DesignSpace, margin: float | None, guess: SimilarityGuess) -> DesignSpace:
