@@ -9,7 +9,7 @@ import json
 import sys
 from pathlib import Path
 
-from .config import DESIGN_PARAMETERS, load_scenario
+from .config import DESIGN_PARAMETERS, load_scenario, parse_design_assignments
 from .errors import InputError, RunError
 from .fmu_build import DEFAULT_FMU, BuildError, ensure_fmu
 
@@ -32,18 +32,7 @@ def _design_from(args, scenario) -> dict:
             raise InputError(path, ["file not found"]) from None
         except (ValueError, KeyError, TypeError) as error:
             raise InputError(path, [f"parameters: not a trajmatch result.json ({error})"]) from None
-    problems = []
-    for item in getattr(args, "set", None) or []:
-        name, _, text = item.partition("=")
-        if name not in DESIGN_PARAMETERS:
-            problems.append(f"--set {item}: {name!r} is not one of {', '.join(DESIGN_PARAMETERS)}")
-            continue
-        try:
-            design[name] = float(text)
-        except ValueError:
-            problems.append(f"--set {item}: {text!r} is not a number")
-    if problems:
-        raise InputError("command line", problems)
+    design.update(parse_design_assignments(getattr(args, "set", None), "--set"))
     return design
 
 

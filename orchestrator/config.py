@@ -132,6 +132,32 @@ class Scenario:
         return self.components[self.objective.reference]
 
 
+def parse_design_assignments(items, option: str) -> dict:
+    """Command-line design values: ['m=14.9,x_cm=0.02', 'Ixx=0.6'] -> {'m': 14.9, ...}.
+
+    Every problem is reported at once (InputError naming the option and the item).
+    """
+    values, problems = {}, []
+    for item in items or []:
+        for part in filter(None, (p.strip() for p in item.split(","))):
+            name, _, text = part.partition("=")
+            if name not in DESIGN_PARAMETERS:
+                problems.append(f"{option} {part}: {name!r} is not one of {', '.join(DESIGN_PARAMETERS)}")
+                continue
+            try:
+                value = float(text)
+            except ValueError:
+                problems.append(f"{option} {part}: {text!r} is not a number")
+                continue
+            if not math.isfinite(value):
+                problems.append(f"{option} {part}: must be finite")
+                continue
+            values[name] = value
+    if problems:
+        raise InputError("command line", problems)
+    return values
+
+
 def load_scenario(path) -> Scenario:
     """Parse and check a scenario file and the vehicle files it references."""
     path = Path(path).resolve()

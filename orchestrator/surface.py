@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .cases import Case
-from .config import DESIGN_PARAMETERS, Scenario
+from .config import DESIGN_PARAMETERS, Scenario, parse_design_assignments
 from .design_space import DesignSpace
 from .errors import InputError
 from .scale_run import (SCORE_COLUMNS, EngineChoice, RunCounts, candidate_design, identity,
@@ -81,23 +81,7 @@ def parse_grid(text: str) -> tuple[int, int]:
 
 def parse_fix(items) -> dict:
     """['m=14.9,x_cm=0.02', 'Ixx=0.6'] -> {'m': 14.9, 'x_cm': 0.02, 'Ixx': 0.6}."""
-    values, problems = {}, []
-    for item in items or []:
-        for part in filter(None, (p.strip() for p in item.split(","))):
-            name, _, text = part.partition("=")
-            if name not in DESIGN_PARAMETERS:
-                problems.append(f"--fix {part}: {name!r} is not one of {', '.join(DESIGN_PARAMETERS)}")
-                continue
-            try:
-                values[name] = float(text)
-            except ValueError:
-                problems.append(f"--fix {part}: {text!r} is not a number")
-                continue
-            if not math.isfinite(values[name]):
-                problems.append(f"--fix {part}: must be finite")
-    if problems:
-        raise InputError("command line", problems)
-    return values
+    return parse_design_assignments(items, "--fix")
 
 
 def plan_surface(scenario: Scenario, *, x: str = "Ixx", y: str = "I", grid=(41, 41),

@@ -142,15 +142,7 @@ class AtmosphereTable:
 
     def density(self, altitude_m):
         """Density [kg/m^3] at geometric altitude_m [m], clamped to the table's range."""
-        h0, dh, x_top, coef = self._eom_lookup
-        x = (altitude_m - h0) / dh
-        if x < 0.0:
-            x = 0.0
-        elif x > x_top:
-            x = x_top
-        i = floor(x)
-        lr, dlr, _l10m, _dl10m = coef[i]
-        return exp(lr + (x - i) * dlr)
+        return self.density_and_log10_mean_free_path(altitude_m)[0]
 
     def density_and_log10_mean_free_path(self, altitude_m):
         """(density kg/m^3, log10 of mean free path in m) at altitude_m [m], clamped.
