@@ -77,16 +77,21 @@ class Evaluator:
 
     def evaluate(self, design: dict, overrides: dict | None = None) -> Evaluation:
         """Score a design (m, x_cm, Ixx, I) against the recorded target."""
+        return self.evaluate_flown(design, overrides)[0]
+
+    def evaluate_flown(self, design: dict, overrides: dict | None = None
+                       ) -> tuple[Evaluation, Trajectory | None]:
+        """The score and the flown (possibly partial) trajectory; None if never flown."""
         design = {k: float(v) for k, v in design.items()}
         if not all(math.isfinite(v) for v in design.values()):
-            return _failed(design, f"non-finite design {design}")
+            return _failed(design, f"non-finite design {design}"), None
         trajectory, ok, message = self.fly(design, overrides)
         if not ok:
-            return _failed(design, message)
+            return _failed(design, message), trajectory
         weights = self.scenario.objective.weights
         j, j_channels = tracking_error(self.target.times, self.target_states, trajectory.values, weights)
         eps, eps_channels = smm_epsilon(self.target_states, trajectory.values, weights)
-        return Evaluation(design, True, j, tuple(j_channels), eps, tuple(eps_channels))
+        return Evaluation(design, True, j, tuple(j_channels), eps, tuple(eps_channels)), trajectory
 
     def close(self) -> None:
         self.session.close()

@@ -61,14 +61,17 @@ def _score(evaluation: Evaluation) -> dict:
             "epsilon_channels": list(evaluation.epsilon_channels)}
 
 
-def _write_flights(out: OutputFolder, evaluator: Evaluator, designs: dict[str, dict],
-                   labels: dict[str, str]) -> None:
-    runs = {"target": evaluator.target_states}
+def _fly_and_write(out: OutputFolder, evaluator: Evaluator, designs: dict[str, dict],
+                   labels: dict[str, str]) -> dict[str, Evaluation]:
+    """Fly each design once: its score, and the CSV and plots beside the target."""
+    runs, scores = {"target": evaluator.target_states}, {}
     for name, design in designs.items():
-        runs[name] = evaluator.fly(design)[0].values
+        scores[name], trajectory = evaluator.evaluate_flown(design)
+        runs[name] = trajectory.values if trajectory is not None else np.empty((0, 11))
     times = evaluator.target.times
     write_trajectories_csv(out.file("trajectories.csv"), times, runs)
     trajectory_figures(out.staging, times, {k: flight_columns(v) for k, v in runs.items()}, labels)
+    return scores
 
 
 def similarity_job(scenario: Scenario) -> dict:
@@ -84,9 +87,8 @@ def simulate_job(scenario: Scenario, design: dict, out: OutputFolder) -> dict:
     """Fly one candidate design beside the reference; write J, epsilon, CSV, plots."""
     fmu = prepare_fmu(scenario)
     with Evaluator(scenario, fmu) as evaluator:
-        evaluation = evaluator.evaluate(design)
-        _write_flights(out, evaluator, {"candidate": design}, {"target": "target (reference)",
-                                                                "candidate": "candidate"})
+        evaluation = _fly_and_write(out, evaluator, {"candidate": design},
+                                    {"target": "target (reference)", "candidate": "candidate"})["candidate"]
     summary = {"status": "ok" if evaluation.ok else "failed", "design": design, **_score(evaluation),
                "reference": reference_design(scenario), "fmu_sha256": fmu_sha256(fmu),
                "config_sha256": scenario.sha256, "versions": versions()}
@@ -134,10 +136,9 @@ def optimize_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, 
                           max_iterations=config.max_iterations,
                           fd_step=config.finite_difference_step, on_iteration=on_iteration)
         best = result.best.design
-        scores = {"guess": evaluator.evaluate(guess.design), "optimum": evaluator.evaluate(best)}
-        _write_flights(out, evaluator, {"guess": guess.design, "optimum": best},
-                       {"target": "full weight (target)", "guess": "similarity guess",
-                        "optimum": "optimum"})
+        scores = _fly_and_write(out, evaluator, {"guess": guess.design, "optimum": best},
+                                {"target": "full weight (target)", "guess": "similarity guess",
+                                 "optimum": "optimum"})
     history_figure(out.file("J_history.png"), result.history)
     summary = _optimize_summary(scenario, fmu, result, guess, scores, workers)
     out.write_json("result.json", summary)
