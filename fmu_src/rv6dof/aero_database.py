@@ -123,10 +123,12 @@ def _uniform_axis(values, key: str, problems: list[str]) -> tuple[float, float, 
     return float(values[0]), float(step), len(values)
 
 
-def _positive(section: dict, key: str, path: str, problems: list[str]) -> float:
+def _positive(section: dict, key: str, path: str, problems: list[str],
+              allow_zero: bool = False) -> float:
     value = section.get(key) if isinstance(section, dict) else None
-    if not isinstance(value, (int, float)) or isinstance(value, bool) or not isfinite(value) or value <= 0:
-        problems.append(f"{path}.{key}: {value!r} must be a number > 0")
+    if (not isinstance(value, (int, float)) or isinstance(value, bool) or not isfinite(value)
+            or value < 0 or (value == 0 and not allow_zero)):
+        problems.append(f"{path}.{key}: {value!r} must be a number {'>=' if allow_zero else '>'} 0")
         return float("nan")
     return float(value)
 
@@ -147,7 +149,8 @@ def aero_table_from_dict(data: dict, source: str = "<database>") -> AeroTable:
     geometry = data.get("geometry")
     area = _positive(reference, "area_m2", "reference", problems)
     ref_length = _positive(reference, "length_m", "reference", problems)
-    moment_station = _positive(reference, "moment_station_m", "reference", problems)
+    # A moment point at the nose tip (station 0) is valid, as in the generator's check.
+    moment_station = _positive(reference, "moment_station_m", "reference", problems, allow_zero=True)
     knudsen_length = _positive(reference, "knudsen_length_m", "reference", problems)
     vehicle_length = _positive(geometry, "length_m", "geometry", problems)
     axes = data.get("axes") if isinstance(data.get("axes"), dict) else {}
