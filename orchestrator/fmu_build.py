@@ -128,13 +128,8 @@ def _finish(raw: Path, out: Path, wanted: str, aero_database: Path) -> None:
 
 def add_units(model_description: bytes) -> bytes:
     """Declare UnitDefinitions and set the unit of every Real variable."""
-    import sys
+    from rv6dof.interface import UNITS
 
-    sys.path.insert(0, str(SLAVE_SCRIPT.parent))
-    try:
-        from RV6DOF import UNITS
-    finally:
-        sys.path.pop(0)
     root = ElementTree.parse(io.BytesIO(model_description)).getroot()
     definitions = ElementTree.Element("UnitDefinitions")
     for name in sorted(set(UNITS.values())):

@@ -1,22 +1,34 @@
 """Aerodynamic coefficient tables: the `trajmatch-aero` database format.
 
-The format is documented in docs/aero_database.md. Coefficients are tabulated
-on a uniform grid of total angle of attack (0-180 deg) and log10 Knudsen
-number, and interpolated bilinearly. The lookup is pure Python on purpose: it
-runs four times per RK4 step inside the FMU, where numpy's per-call overhead
-on scalars would dominate.
+The format is documented in docs/aero_database.md and checked by one function,
+`problems`, which every reader calls (the FMU's loader here and the database
+tools of `orchestrator.aero`). Coefficients are tabulated on a uniform grid of
+total angle of attack (0-180 deg) and log10 Knudsen number and interpolated by
+a C1 bicubic Hermite surface (`rv6dof.interpolation`). The lookup is pure
+Python on purpose: it runs four times per RK4 step inside the FMU, where
+numpy's per-call overhead on scalars would dominate.
 """
 
 import json
 from dataclasses import dataclass, field
-from math import cos, floor, isfinite, pi, sin
+from math import cos, isfinite, pi, sin
 from pathlib import Path
+
+from .interpolation import grid_coordinate, hermite_nodes, hermite_weights
 
 FORMAT_NAME = "trajmatch-aero"
 FORMAT_VERSION = 1
 COEFFICIENTS = ("C_A", "C_N", "C_m", "C_mq", "C_lp", "C_l0")
 REQUIRED_COEFFICIENTS = COEFFICIENTS[:5]
+ZERO_TOLERANCE = 1e-6
+"""|C_N| allowed at alpha_total 0 and 180 deg (the generator writes 1e-7 digits)."""
+COEFFICIENT_LIMIT = 1.0e4
+"""Largest |coefficient| accepted: far beyond any real vehicle, small enough that
+no load can overflow."""
+ROLL_DAMPING_TOLERANCE = 1e-9
+"""Largest C_lp accepted (roll damping must not feed the spin)."""
 _DEG = 180.0 / pi
+_MAX_PROBLEMS = 50
 
 
 class AeroDatabaseError(ValueError):
@@ -25,7 +37,7 @@ class AeroDatabaseError(ValueError):
 
 @dataclass(frozen=True, slots=True)
 class AeroTable:
-    """Interpolating view of one database.
+    """Interpolating view of one checked database.
 
     area (m^2), ref_length d (m), moment_station (m behind the nose, the point
     of C_m, C_mq, C_lp), knudsen_length (m, Kn = lambda / knudsen_length),
@@ -44,47 +56,35 @@ class AeroTable:
     log_kn0: float
     dlog_kn: float
     n_kn: int
-    nodes: tuple = field(repr=False)  # nodes[i_kn][i_alpha] = (C_A, C_N, C_m, C_mq, C_lp, C_l0)
-    cells: tuple = field(init=False, repr=False)  # per grid cell: 6 values, 6 alpha slopes, 6 Kn slopes, 6 twists
-    _grid: tuple = field(init=False, repr=False, compare=False)  # what `coefficients` reads, in one tuple
+    grids: tuple = field(repr=False)  # grids[c][i_kn][i_alpha], c over COEFFICIENTS
+    _lookup: tuple = field(init=False, repr=False, compare=False)  # what `coefficients` reads
 
     def __post_init__(self):
-        cells = _bilinear_cells(self.nodes)
-        object.__setattr__(self, "cells", cells)
-        object.__setattr__(self, "_grid", (self.alpha0_deg, self.dalpha_deg, self.n_alpha - 2,
-                                           self.log_kn0, self.dlog_kn, self.n_kn - 2,
-                                           self.n_alpha - 1, cells))
+        per_coefficient = [hermite_nodes(grid) for grid in self.grids]
+        nodes = tuple(zip(*per_coefficient))  # nodes[k * n_alpha + a] = one (f, f_a, f_k, f_ak) per coefficient
+        object.__setattr__(self, "_lookup", (
+            self.alpha0_deg, self.dalpha_deg, float(self.n_alpha - 1),
+            self.log_kn0, self.dlog_kn, float(self.n_kn - 1), self.n_alpha, nodes))
 
     def coefficients(self, alpha_rad: float, log10_kn: float) -> tuple[float, ...]:
         """(C_A, C_N, C_m, C_mq, C_lp, C_l0) at total angle of attack alpha (rad) and log10 Kn.
 
-        Bilinear in (alpha, log10 Kn). Beyond the Kn axis the edge row is used;
-        alpha is clipped to [0, 180] deg.
+        Bicubic Hermite in (alpha, log10 Kn), C1 everywhere. Beyond the Kn axis
+        the edge row is used; alpha is clamped to [0, 180] deg.
         """
-        alpha0_deg, dalpha_deg, last_a, log_kn0, dlog_kn, last_k, cells_per_row, cells = self._grid
-        fa = (alpha_rad * _DEG - alpha0_deg) / dalpha_deg
-        if fa <= 0.0:
-            ia, ta = 0, 0.0
-        else:
-            ia = floor(fa)  # fa > 0: as int(fa), and cheaper in CPython
-            if ia > last_a:
-                ia, ta = last_a, 1.0
-            else:
-                ta = fa - ia
-        fk = (log10_kn - log_kn0) / dlog_kn
-        if fk <= 0.0:
-            ik, tk = 0, 0.0
-        else:
-            ik = floor(fk)
-            if ik > last_k:
-                ik, tk = last_k, 1.0
-            else:
-                tk = fk - ik
-        (c0, c1, c2, c3, c4, c5, a0, a1, a2, a3, a4, a5,
-         k0, k1, k2, k3, k4, k5, t0, t1, t2, t3, t4, t5) = cells[ik * cells_per_row + ia]
-        return (c0 + ta * a0 + tk * (k0 + ta * t0), c1 + ta * a1 + tk * (k1 + ta * t1),
-                c2 + ta * a2 + tk * (k2 + ta * t2), c3 + ta * a3 + tk * (k3 + ta * t3),
-                c4 + ta * a4 + tk * (k4 + ta * t4), c5 + ta * a5 + tk * (k5 + ta * t5))
+        alpha0_deg, dalpha_deg, alpha_top, log_kn0, dlog_kn, kn_top, row, nodes = self._lookup
+        ia, ta = grid_coordinate((alpha_rad * _DEG - alpha0_deg) / dalpha_deg, alpha_top)
+        ik, tk = grid_coordinate((log10_kn - log_kn0) / dlog_kn, kn_top)
+        a0, a1, b0, b1 = hermite_weights(ta)
+        k0, k1, l0, l1 = hermite_weights(tk)
+        j = ik * row + ia
+        return tuple(
+            k0 * (a0 * f00 + a1 * f01 + b0 * s00 + b1 * s01)
+            + k1 * (a0 * f10 + a1 * f11 + b0 * s10 + b1 * s11)
+            + l0 * (a0 * d00 + a1 * d01 + b0 * x00 + b1 * x01)
+            + l1 * (a0 * d10 + a1 * d11 + b0 * x10 + b1 * x11)
+            for (f00, s00, d00, x00), (f01, s01, d01, x01), (f10, s10, d10, x10), (f11, s11, d11, x11)
+            in zip(nodes[j], nodes[j + 1], nodes[j + row], nodes[j + row + 1]))
 
     @property
     def first_alpha_rad(self) -> float:
@@ -92,118 +92,152 @@ class AeroTable:
         return (self.alpha0_deg + self.dalpha_deg) / _DEG
 
 
-def _bilinear_cells(nodes) -> tuple:
-    """Per cell (row-major over Kn then alpha) the bilinear form
-    f = f00 + ta (f01 - f00) + tk [(f10 - f00) + ta (f00 - f01 - f10 + f11)]."""
-    cells = []
-    for row0, row1 in zip(nodes[:-1], nodes[1:]):
-        for f00, f01, f10, f11 in zip(row0[:-1], row0[1:], row1[:-1], row1[1:]):
-            cells.append(tuple(f00) + tuple(b - a for a, b in zip(f00, f01))
-                         + tuple(c - a for a, c in zip(f00, f10))
-                         + tuple(a - b - c + d for a, b, c, d in zip(f00, f01, f10, f11)))
-    return tuple(cells)
+def _number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and isfinite(value)
 
 
-def _uniform_axis(values, key: str, problems: list[str]) -> tuple[float, float, int] | None:
-    """(first, spacing, count) of a uniform increasing axis, or None with a problem noted."""
+def _positive_field(section, path: str, key: str, found: list[str], allow_zero: bool = False) -> None:
+    if not isinstance(section, dict) or key not in section:
+        found.append(f"{path}.{key}: missing")
+        return
+    value = section[key]
+    if not (_number(value) and (value >= 0 if allow_zero else value > 0)):
+        found.append(f"{path}.{key}: {_short(value)} must be a number {'>=' if allow_zero else '>'} 0")
+
+
+def _short(value, limit: int = 80) -> str:
+    """repr(value) cut to `limit` characters, so a huge value never floods a message."""
+    text = repr(value) if not isinstance(value, (list, dict)) or len(value) < 20 else \
+        f"<{type(value).__name__} of {len(value)} items>"
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def _axis_problem(values, key: str) -> str | None:
+    """Why axes.<key> is not a uniform increasing list of finite numbers, or None."""
+    where = f"axes.{key}"
     if not isinstance(values, list) or len(values) < 2:
-        problems.append(f"{key}: must be a list of at least 2 numbers")
-        return None
-    if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and isfinite(v) for v in values):
-        problems.append(f"{key}: every entry must be a finite number")
-        return None
-    step = (values[-1] - values[0]) / (len(values) - 1)
-    if step <= 0:
-        problems.append(f"{key}: must increase (first {values[0]!r}, last {values[-1]!r})")
-        return None
+        return f"{where}: must be a list of at least 2 numbers"
     for i, v in enumerate(values):
-        if abs(v - (values[0] + i * step)) > 1e-9 * max(1.0, abs(v)) + 1e-9 * step:
-            problems.append(f"{key}[{i}]: {v!r} breaks the uniform spacing {step!r}")
-            return None
-    return float(values[0]), float(step), len(values)
+        if not _number(v):
+            return f"{where}[{i}]: {_short(v)} must be a finite number"
+    step = (values[-1] - values[0]) / (len(values) - 1)
+    if step <= 0 or any(b <= a for a, b in zip(values, values[1:])) or any(
+            abs(v - (values[0] + i * step)) > 1e-6 * abs(step) + 1e-9 for i, v in enumerate(values)):
+        return f"{where}: must be uniform and increasing"
+    return None
 
 
-def _positive(section: dict, key: str, path: str, problems: list[str],
-              allow_zero: bool = False) -> float:
-    value = section.get(key) if isinstance(section, dict) else None
-    if (not isinstance(value, (int, float)) or isinstance(value, bool) or not isfinite(value)
-            or value < 0 or (value == 0 and not allow_zero)):
-        problems.append(f"{path}.{key}: {value!r} must be a number {'>=' if allow_zero else '>'} 0")
-        return float("nan")
-    return float(value)
+def _grid_problem(grid, key: str, shape: tuple[int, int] | None) -> str | None:
+    where = f"coefficients.{key}"
+    if not isinstance(grid, list):
+        return f"{where}: missing or not a list of rows"
+    if shape is None:
+        return None
+    if len(grid) != shape[0]:
+        return f"{where}: has {len(grid)} rows, expected {shape[0]} (one per axes.log10_knudsen value)"
+    for i, row in enumerate(grid):
+        if not isinstance(row, list) or len(row) != shape[1]:
+            n = len(row) if isinstance(row, list) else type(row).__name__
+            return f"{where}[{i}]: has {n} entries, expected {shape[1]} (one per axes.alpha_total_deg value)"
+        for j, v in enumerate(row):
+            if not _number(v):
+                return f"{where}[{i}][{j}]: {_short(v)} must be a finite number"
+            if abs(v) > COEFFICIENT_LIMIT:
+                return f"{where}[{i}][{j}]: {v!r} must be a number within +-{COEFFICIENT_LIMIT!r}"
+    return None
+
+
+def problems(data) -> list[str]:
+    """Every way `data` (a parsed database) breaks the documented format; empty when valid.
+
+    Each problem is "key.path: value reason" (docs/aero_database.md). The one
+    check of the format: the FMU's loader and the database tools both call it.
+    """
+    if not isinstance(data, dict):
+        return [f"top level: expected a JSON object, got {type(data).__name__}"]
+    found: list[str] = []
+    if data.get("format") != FORMAT_NAME:
+        found.append(f"format: {_short(data.get('format'))} must be {FORMAT_NAME!r}")
+    if data.get("version") != FORMAT_VERSION:
+        found.append(f"version: {_short(data.get('version'))} must be {FORMAT_VERSION}")
+    if not isinstance(data.get("name", ""), str):
+        found.append(f"name: {_short(data.get('name'))} must be a string")
+    _positive_field(data.get("geometry"), "geometry", "length_m", found)
+    reference = data.get("reference")
+    for key in ("area_m2", "length_m", "knudsen_length_m"):
+        _positive_field(reference, "reference", key, found)
+    # A moment point at the nose tip (station 0) is valid.
+    _positive_field(reference, "reference", "moment_station_m", found, allow_zero=True)
+    axes = data.get("axes")
+    shape = None
+    if not isinstance(axes, dict):
+        found.append("axes: missing or not an object")
+    else:
+        alpha, log_kn = axes.get("alpha_total_deg"), axes.get("log10_knudsen")
+        alpha_problem = _axis_problem(alpha, "alpha_total_deg")
+        kn_problem = _axis_problem(log_kn, "log10_knudsen")
+        if alpha_problem is None and (abs(alpha[0]) > 1e-9 or abs(alpha[-1] - 180.0) > 1e-9):
+            alpha_problem = f"axes.alpha_total_deg: runs {alpha[0]:g} to {alpha[-1]:g}, must run 0 to 180"
+        found += [p for p in (alpha_problem, kn_problem) if p]
+        if alpha_problem is None and kn_problem is None:
+            shape = (len(log_kn), len(alpha))
+    coefficients = data.get("coefficients")
+    if not isinstance(coefficients, dict):
+        found.append("coefficients: missing or not an object")
+        coefficients = {}
+    found += [f"coefficients.{key}: unknown coefficient (expected {', '.join(COEFFICIENTS)})"
+              for key in coefficients if key not in COEFFICIENTS]
+    good = {}
+    for key in COEFFICIENTS:
+        if key not in coefficients:
+            if key in REQUIRED_COEFFICIENTS:
+                found.append(f"coefficients.{key}: missing")
+            continue
+        problem = _grid_problem(coefficients[key], key, shape)
+        if problem:
+            found.append(problem)
+        elif shape is not None:
+            good[key] = coefficients[key]
+    if "C_N" in good:
+        for column, label in ((0, "0"), (shape[1] - 1, "180")):
+            row = max(range(shape[0]), key=lambda i: abs(good["C_N"][i][column]))
+            if abs(good["C_N"][row][column]) > ZERO_TOLERANCE:
+                found.append(f"coefficients.C_N[{row}][{column}]: {good['C_N'][row][column]!r} "
+                             f"must be 0 at alpha_total {label} deg")
+    if "C_lp" in good:
+        value, i, j = max((v, i, j) for i, row in enumerate(good["C_lp"]) for j, v in enumerate(row))
+        if value > ROLL_DAMPING_TOLERANCE:
+            found.append(f"coefficients.C_lp[{i}][{j}]: {value!r} must be <= 0 (roll damping)")
+    assumptions = data.get("assumptions")
+    if not (isinstance(assumptions, list) and all(isinstance(a, str) for a in assumptions)):
+        found.append("assumptions: must be a list of strings")
+    if len(found) > _MAX_PROBLEMS:
+        found = found[:_MAX_PROBLEMS] + [f"... and {len(found) - _MAX_PROBLEMS} more problems"]
+    return found
 
 
 def aero_table_from_dict(data: dict, source: str = "<database>") -> AeroTable:
-    """Check a database dict against the format and build its AeroTable.
+    """Check a database dict with `problems` and build its AeroTable.
 
     Raises AeroDatabaseError listing every problem found, each prefixed by `source`.
     """
-    problems: list[str] = []
-    if not isinstance(data, dict):
-        raise AeroDatabaseError(f"{source}: top level must be a JSON object")
-    if data.get("format") != FORMAT_NAME:
-        problems.append(f"format: {data.get('format')!r} must be {FORMAT_NAME!r}")
-    if data.get("version") != FORMAT_VERSION:
-        problems.append(f"version: {data.get('version')!r} must be {FORMAT_VERSION}")
-    reference = data.get("reference")
-    geometry = data.get("geometry")
-    area = _positive(reference, "area_m2", "reference", problems)
-    ref_length = _positive(reference, "length_m", "reference", problems)
-    # A moment point at the nose tip (station 0) is valid, as in the generator's check.
-    moment_station = _positive(reference, "moment_station_m", "reference", problems, allow_zero=True)
-    knudsen_length = _positive(reference, "knudsen_length_m", "reference", problems)
-    vehicle_length = _positive(geometry, "length_m", "geometry", problems)
-    axes = data.get("axes") if isinstance(data.get("axes"), dict) else {}
-    alpha_axis = _uniform_axis(axes.get("alpha_total_deg"), "axes.alpha_total_deg", problems)
-    kn_axis = _uniform_axis(axes.get("log10_knudsen"), "axes.log10_knudsen", problems)
-    if alpha_axis and (abs(alpha_axis[0]) > 1e-9 or
-                       abs(alpha_axis[0] + alpha_axis[1] * (alpha_axis[2] - 1) - 180.0) > 1e-6):
-        problems.append("axes.alpha_total_deg: must run from 0 to 180 deg")
-    coefficients = data.get("coefficients")
-    if not isinstance(coefficients, dict):
-        problems.append("coefficients: missing or not an object")
-        coefficients = {}
-    shape = (kn_axis[2], alpha_axis[2]) if alpha_axis and kn_axis else None
-    grids = {}
-    for name in COEFFICIENTS:
-        grid = coefficients.get(name)
-        if grid is None and name not in REQUIRED_COEFFICIENTS:
-            continue
-        if grid is None:
-            problems.append(f"coefficients.{name}: missing")
-        elif shape is not None:
-            grids[name] = _check_grid(grid, shape, f"coefficients.{name}", problems)
-    if problems:
-        raise AeroDatabaseError(f"{source}: " + f"\n{source}: ".join(problems))
-    zero_row = [[0.0] * shape[1] for _ in range(shape[0])]
-    columns = [grids.get(name, zero_row) for name in COEFFICIENTS]
-    nodes = tuple(
-        tuple(tuple(column[ik][ia] for column in columns) for ia in range(shape[1]))
-        for ik in range(shape[0])
-    )
+    found = problems(data)
+    if found:
+        raise AeroDatabaseError("; ".join(f"{source}: {problem}" for problem in found))
+    reference, axes = data["reference"], data["axes"]
+    alpha, log_kn = axes["alpha_total_deg"], axes["log10_knudsen"]
+    zero = [[0.0] * len(alpha) for _ in log_kn]
+    grids = tuple(tuple(tuple(float(v) for v in row) for row in data["coefficients"].get(name, zero))
+                  for name in COEFFICIENTS)
     return AeroTable(
-        name=str(data.get("name", source)), area=area, ref_length=ref_length,
-        moment_station=moment_station, knudsen_length=knudsen_length,
-        vehicle_length=vehicle_length,
-        alpha0_deg=alpha_axis[0], dalpha_deg=alpha_axis[1], n_alpha=alpha_axis[2],
-        log_kn0=kn_axis[0], dlog_kn=kn_axis[1], n_kn=kn_axis[2], nodes=nodes,
+        name=str(data.get("name", source)), area=float(reference["area_m2"]),
+        ref_length=float(reference["length_m"]), moment_station=float(reference["moment_station_m"]),
+        knudsen_length=float(reference["knudsen_length_m"]),
+        vehicle_length=float(data["geometry"]["length_m"]),
+        alpha0_deg=float(alpha[0]), dalpha_deg=(alpha[-1] - alpha[0]) / (len(alpha) - 1),
+        n_alpha=len(alpha), log_kn0=float(log_kn[0]),
+        dlog_kn=(log_kn[-1] - log_kn[0]) / (len(log_kn) - 1), n_kn=len(log_kn), grids=grids,
     )
-
-
-def _check_grid(grid, shape, key, problems):
-    rows, cols = shape
-    if not isinstance(grid, list) or len(grid) != rows:
-        problems.append(f"{key}: must have {rows} rows (one per log10_knudsen value)")
-        return None
-    for i, row in enumerate(grid):
-        if not isinstance(row, list) or len(row) != cols:
-            problems.append(f"{key}[{i}]: must have {cols} entries (one per alpha_total_deg value)")
-            return None
-        for j, v in enumerate(row):
-            if not isinstance(v, (int, float)) or isinstance(v, bool) or not isfinite(v):
-                problems.append(f"{key}[{i}][{j}]: {v!r} is not a finite number")
-                return None
-    return [[float(v) for v in row] for row in grid]
 
 
 def load_aero_database(path) -> AeroTable:

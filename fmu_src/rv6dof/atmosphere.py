@@ -7,8 +7,9 @@ Mean free path lambda = sqrt(2) / (2 pi sigma^2 n), sigma = 3.65e-10 m.
 
 Pure Python floats and `math` only (no numpy): the lookups run in the FMU's
 inner loop, where per-call overhead dominates. Density and mean free path are
-interpolated linearly in their logarithm, temperature and speed of sound
-linearly; on the shipped 250 m grid this is within 0.1 % of ussa1976.
+interpolated in their logarithm, temperature and speed of sound directly, all
+by monotone cubic Hermite (C1, `rv6dof.interpolation`); on the shipped 250 m
+grid this is within 0.1 % of ussa1976.
 
 `density_and_log10_mean_free_path` is the lookup of the equations of motion:
 only the two values they need, and log10 lambda directly (it is linear in the
@@ -18,8 +19,10 @@ any atmosphere object, deriving it from `at` when the object has no own.
 
 import csv
 import math
-from math import exp, floor
+from math import exp
 from pathlib import Path
+
+from .interpolation import cubic_segments, grid_coordinate
 
 COLUMNS = (
     "altitude_m",
@@ -66,8 +69,6 @@ class AtmosphereTable:
     Construct from columns (SI, equal length, altitude uniform and increasing,
     other values > 0) or with `load_atmosphere_table`. Outside the grid the
     values are clamped to the nearest edge (the FMU stops below 0 m itself).
-    The lookups take the interval as floor(x) of the clamped grid coordinate
-    x >= 0: the same as int(x) there, and a third of its cost in CPython.
     """
 
     __slots__ = (
@@ -102,22 +103,16 @@ class AtmosphereTable:
 
         n = len(h) - 1
         dh = (h[-1] - h[0]) / n
-        log_rho = [math.log(v) for v in self.density_kg_m3]
-        log_mfp = [math.log(v) for v in self.mean_free_path_m]
-        t = self.temperature_K
-        a = self.speed_of_sound_m_s
-        # Per interval i: value at h_i and its increment to h_{i+1}. Entry n
-        # (zero increments) serves the top edge, so clamped x in [0, n] indexes directly.
-        at_coef = [
-            (log_rho[i], log_rho[i + 1] - log_rho[i], t[i], t[i + 1] - t[i],
-             a[i], a[i + 1] - a[i], log_mfp[i], log_mfp[i + 1] - log_mfp[i])
-            for i in range(n)
-        ]
-        at_coef.append((log_rho[n], 0.0, t[n], 0.0, a[n], 0.0, log_mfp[n], 0.0))
-        # Equations of motion: (ln rho, increment, log10 lambda, increment).
-        eom_coef = [(c[0], c[1], c[6] * _LOG10_E, c[7] * _LOG10_E) for c in at_coef]
-        self._at_lookup = (h[0], dh, float(n), tuple(at_coef))
-        self._eom_lookup = (h[0], dh, float(n), tuple(eom_coef))
+        log_rho = cubic_segments([math.log(v) for v in self.density_kg_m3])
+        log_mfp = cubic_segments([math.log(v) for v in self.mean_free_path_m])
+        temperature = cubic_segments(self.temperature_K)
+        sound = cubic_segments(self.speed_of_sound_m_s)
+        # Per interval: the cubics of ln rho, T, a and ln lambda (see `at`).
+        at_coef = tuple(r + t + a + m for r, t, a, m in zip(log_rho, temperature, sound, log_mfp))
+        # Equations of motion: ln rho and log10 lambda (the ln cubic times log10 e).
+        eom_coef = tuple(r + tuple(c * _LOG10_E for c in m) for r, m in zip(log_rho, log_mfp))
+        self._at_lookup = (h[0], dh, float(n), at_coef)
+        self._eom_lookup = (h[0], dh, float(n), eom_coef)
 
     @property
     def spacing_m(self):
@@ -127,18 +122,13 @@ class AtmosphereTable:
     def at(self, altitude_m):
         """(density kg/m^3, temperature K, speed of sound m/s, mean free path m) at altitude_m [m].
 
-        Geometric altitude; clamped to the table's range. NaN raises ValueError.
+        Geometric altitude; clamped to the table's range (NaN reads as the bottom).
         """
         h0, dh, x_top, coef = self._at_lookup
-        x = (altitude_m - h0) / dh
-        if x < 0.0:
-            x = 0.0
-        elif x > x_top:
-            x = x_top
-        i = floor(x)
-        f = x - i
-        lr, dlr, t, dt, a, da, lm, dlm = coef[i]
-        return exp(lr + f * dlr), t + f * dt, a + f * da, exp(lm + f * dlm)
+        i, f = grid_coordinate((altitude_m - h0) / dh, x_top)
+        r0, r1, r2, r3, t0, t1, t2, t3, a0, a1, a2, a3, m0, m1, m2, m3 = coef[i]
+        return (exp(r0 + f * (r1 + f * (r2 + f * r3))), t0 + f * (t1 + f * (t2 + f * t3)),
+                a0 + f * (a1 + f * (a2 + f * a3)), exp(m0 + f * (m1 + f * (m2 + f * m3))))
 
     def density(self, altitude_m):
         """Density [kg/m^3] at geometric altitude_m [m], clamped to the table's range."""
@@ -147,18 +137,12 @@ class AtmosphereTable:
     def density_and_log10_mean_free_path(self, altitude_m):
         """(density kg/m^3, log10 of mean free path in m) at altitude_m [m], clamped.
 
-        The same interpolation as `at` (log10 lambda is linear where ln lambda is).
+        The same interpolation as `at` (log10 lambda is the ln lambda cubic times log10 e).
         """
         h0, dh, x_top, coef = self._eom_lookup
-        x = (altitude_m - h0) / dh
-        if x < 0.0:
-            x = 0.0
-        elif x > x_top:
-            x = x_top
-        i = floor(x)
-        f = x - i
-        lr, dlr, l10m, dl10m = coef[i]
-        return exp(lr + f * dlr), l10m + f * dl10m
+        i, f = grid_coordinate((altitude_m - h0) / dh, x_top)
+        r0, r1, r2, r3, m0, m1, m2, m3 = coef[i]
+        return exp(r0 + f * (r1 + f * (r2 + f * r3))), m0 + f * (m1 + f * (m2 + f * m3))
 
     def __repr__(self):
         h = self.altitude_m

@@ -54,12 +54,18 @@ def advance(state, dt: float, max_step: float, model: FlightModel,
     """Integrate over one communication step.
 
     Returns (new state, None), or (last good state, reason) when a substep
-    leaves the model's domain (see `rv6dof.domain`).
+    leaves the model's domain (see `rv6dof.domain`) or a stage overflows.
+    Non-finite values of a stage propagate into the trial state, which the
+    domain check rejects; a math function refusing one (cos of inf) is caught
+    here, so a step never raises.
     """
     n = substep_count(dt, max_step)
     h = dt / n
     for _ in range(n):
-        trial = rk4_step(state, h, model, thrust)
+        try:
+            trial = rk4_step(state, h, model, thrust)
+        except (ArithmeticError, ValueError) as error:
+            return state, f"state is not finite within an RK4 stage ({error})"
         problem = domain_problem(trial)
         if problem:
             return state, problem

@@ -6,7 +6,7 @@ not nested objects.
 """
 
 from dataclasses import dataclass, field
-from math import log10
+from math import inf, log10
 
 from .aero_database import AeroTable
 from .atmosphere import eom_air_lookup
@@ -52,6 +52,7 @@ class FlightModel:
     ref_length: float = field(init=False)
     moment_shift: float = field(init=False)
     log10_kn_length: float = field(init=False)
+    """log10 of the Kn length times density_scale (m): log10 Kn = log10 lambda - this."""
     has_aero: bool = field(init=False)
     c_a_scale: float = field(init=False)
     c_n_scale: float = field(init=False)
@@ -75,10 +76,14 @@ class FlightModel:
         put(self, "has_aero", has_aero)
         put(self, "area", aero.area if aero else 0.0)
         put(self, "ref_length", aero.ref_length if aero else 1.0)
-        # C_m,o = C_m,db + C_N (s_db - s_o) / d  (docs/aero_database.md)
+        # C_m,o = C_m,db + C_N (s_o - s_db) / d: the database point lies s_o - s_db
+        # forward of o (docs/equations.md, "Aerodynamic loads").
         put(self, "moment_shift",
-            (aero.moment_station - self.reference_station) / aero.ref_length if aero else 0.0)
-        put(self, "log10_kn_length", log10(aero.knudsen_length) if aero else 0.0)
+            (self.reference_station - aero.moment_station) / aero.ref_length if aero else 0.0)
+        # Kn = lambda / (density_scale L_kn): the mean free path scales as 1/density,
+        # so vacuum (density_scale 0) reads as the free-molecular edge of the table.
+        put(self, "log10_kn_length", (log10(aero.knudsen_length * self.density_scale) if has_aero
+                                      else -inf) if aero else 0.0)
         put(self, "c_a_scale", float(self.aero_scales[0]))
         put(self, "c_n_scale", float(self.aero_scales[1]))
         put(self, "c_m_scale", float(self.aero_scales[2]))

@@ -18,7 +18,7 @@ class MassProperties:
     @property
     def I_cm(self) -> float:
         """Transverse moment of inertia about the centre of mass, I - m x_cm^2 (kg m^2)."""
-        return self.I - self.m * self.x_cm**2
+        return self.I - self.m * self.x_cm * self.x_cm
 
     @property
     def inertia_ratio(self) -> float:

@@ -121,29 +121,38 @@ def test_two_instances_do_not_interfere(run_probe):
     np.testing.assert_array_equal(rows_b, _steps(alone, 5)[0])
 
 
-def _bad_database(tmp_path):
+def _bad_database(tmp_path, kind="BROKEN"):
     data = json.loads(DEFAULT_AERO_DATABASE.read_text())
-    del data["reference"]["area_m2"]
+    if kind == "BROKEN":
+        del data["reference"]["area_m2"]
+    else:
+        data["coefficients"]["C_A"][0][0] = 1e300
     path = tmp_path / "broken.json"
     path.write_text(json.dumps(data))
     return path
 
 
 @pytest.mark.parametrize("parameters, expected", [
-    ({"m": 0.0}, "m = 0.0 must be > 0"),
-    ({"m": -3.0}, "m = -3.0 must be > 0"),
-    ({"Ixx": 0.0}, "Ixx = 0.0 must be > 0"),
+    ({"m": 0.0}, "m = 0.0 must be >= 1e-06 kg"),
+    ({"m": -3.0}, "m = -3.0 must be >= 1e-06 kg"),
+    ({"m": 1e-300}, "m = 1e-300 must be >= 1e-06 kg"),
+    ({"Ixx": 0.0}, "Ixx = 0.0 must be >= 1e-12 kg.m2"),
     ({"m": 150.0, "x_cm": 0.5, "I": 30.0}, "I - m x_cm^2 = -7.5"),
     ({"x_cm": float("nan")}, "x_cm = nan is not finite"),
     ({"u0": float("inf")}, "u0 = inf is not finite"),
-    ({"max_step": 0.0}, "max_step = 0.0 must be > 0"),
-    ({"C_N_scale": -1.0}, "C_N_scale = -1.0 must be >= 0"),
+    ({"u0": 1e200}, "u0 = 1e+200 must be <= 100000.0 m/s"),
+    ({"p_bar0": 1e200}, "p_bar0 = 1e+200 must be <= 10000.0 rad/s"),
+    ({"density_scale": 1e300}, "density_scale = 1e+300 must be <= 1000.0"),
+    ({"g0": 1e300}, "g0 = 1e+300 must be <= 1000.0 m/s2"),
+    ({"max_step": 0.0}, "max_step = 0.0 must be >= 1e-06 s"),
+    ({"C_N_scale": -1.0}, "C_N_scale = -1.0 must be >= 0.0"),
     ({"aero_database": "/nonexistent/db.json"}, "aero_database = '/nonexistent/db.json': file"),
-    ({"aero_database": "BROKEN"}, "reference.area_m2: None must be a number > 0"),
+    ({"aero_database": "BROKEN"}, "reference.area_m2: missing"),
+    ({"aero_database": "HUGE"}, "coefficients.C_A[0][0]: 1e+300 must be a number within +-10000.0"),
 ])
 def test_bad_parameters_log_an_error_and_refuse_to_step(run_probe, tmp_path, parameters, expected):
-    if parameters.get("aero_database") == "BROKEN":
-        parameters = {"aero_database": str(_bad_database(tmp_path))}
+    if parameters.get("aero_database") in ("BROKEN", "HUGE"):
+        parameters = {"aero_database": str(_bad_database(tmp_path, parameters["aero_database"]))}
     result = run_probe([{"op": "instantiate", "name": "bad"},
                         {"op": "init", "name": "bad", "parameters": parameters},
                         {"op": "step", "name": "bad", "count": 3, "size": 0.01}])

@@ -83,8 +83,10 @@ def test_grid_points_and_clamping(table):
     assert table.at(2.0e6) == table.at(1.0e6)
     assert table.at(1.0e6)[0] == pytest.approx(table.density_kg_m3[-1], rel=1e-14)
     assert table.density(-500.0) == table.at(0.0)[0]
-    with pytest.raises(ValueError):
-        table.at(math.nan)
+    # A non-finite altitude must not raise inside an FMU step: it reads as the
+    # bottom row, and the domain check reports the non-finite state.
+    assert table.at(math.nan) == table.at(0.0)
+    assert table.density_and_log10_mean_free_path(math.nan) == table.density_and_log10_mean_free_path(0.0)
 
 
 def test_interpolation_within_0p1_percent_of_ussa1976(table):
@@ -139,7 +141,13 @@ def test_small_good_table(tmp_path):
     t = load_atmosphere_table(write_table(tmp_path, GOOD_ROWS))
     assert isinstance(t, AtmosphereTable)
     assert t.spacing_m == 1000.0
-    assert t.density(500.0) == pytest.approx(math.sqrt(1.225 * 1.111660), rel=1e-12)
+    # Monotone cubic Hermite in ln rho at the middle of the first interval:
+    # (L0 + L1)/2 + (m0 - m1)/8, with the end slope m0 = (3 d0 - d1)/2 and the
+    # interior slope m1 = 2 d0 d1 / (d0 + d1) (secants d0, d1 per interval).
+    L0, L1, L2 = (math.log(v) for v in (1.225, 1.111660, 1.006554))
+    d0, d1 = L1 - L0, L2 - L1
+    m0, m1 = (3 * d0 - d1) / 2, 2 * d0 * d1 / (d0 + d1)
+    assert t.density(500.0) == pytest.approx(math.exp((L0 + L1) / 2 + (m0 - m1) / 8), rel=1e-14)
 
 
 @pytest.mark.parametrize(

@@ -1,0 +1,118 @@
+"""The flight model and initial state from FMU-style parameter values and resources.
+
+The one place the physics is assembled: the FMU slave, the orchestrator's
+similarity analysis, the tests and the scripts all call `assemble` (or its
+parts) with a mapping of parameter names (rv6dof.interface) to values, so
+defaults and checks are stated once.
+"""
+
+from collections.abc import Mapping
+from pathlib import Path
+
+from .aero_database import AeroDatabaseError, AeroTable, load_aero_database
+from .atmosphere import AtmosphereTableError, load_atmosphere_table
+from .domain import domain_problem
+from .interface import DEFAULTS, INITIAL_STATE_PARAMETERS, REAL_PARAMETERS, limit_problem
+from .model import Environment, FlightModel
+from .vehicle import MassProperties
+
+ATMOSPHERE_FILE = "us1976.csv"
+DEFAULT_AERO_FILE = "example_sphere_cone.json"
+
+_TABLE_CACHE: dict = {}
+"""Parsed read-only tables keyed by (loader, path, mtime, size). An FMU reset
+re-runs the slave's constructor, and re-parsing a database per trajectory
+would cost more than flying it; the tables are immutable, so sharing them
+between instances is safe."""
+
+
+class ModelInputError(ValueError):
+    """Parameters or resources that do not make a valid flight model; `problems` lists each."""
+
+    def __init__(self, problems: list[str]):
+        self.problems = problems
+        super().__init__("; ".join(problems))
+
+
+def with_defaults(values: Mapping) -> dict:
+    """The interface's defaults overridden by `values` (unknown names are an error)."""
+    unknown = sorted(set(values) - set(DEFAULTS))
+    if unknown:
+        raise ModelInputError([f"unknown parameter {name!r}" for name in unknown])
+    return {**DEFAULTS, **values}
+
+
+def mass_properties(values: Mapping) -> MassProperties:
+    return MassProperties(values["m"], values["x_cm"], values["Ixx"], values["I"])
+
+
+def parameter_problems(values: Mapping) -> list[str]:
+    """Every invalid Real parameter, each naming the parameter and its value."""
+    found = [problem for variable in REAL_PARAMETERS
+             if (problem := limit_problem(variable, values[variable.name]))]
+    if not found:
+        found = mass_properties(values).problems()
+    return [f"parameter {problem}" for problem in found]
+
+
+def initial_state(values: Mapping) -> tuple[float, ...]:
+    """The state vector at t = 0 from X0 ... r0 (Z = -h0)."""
+    state = [float(values[name]) for name in INITIAL_STATE_PARAMETERS]
+    state[2] = -state[2]
+    return tuple(state)
+
+
+def flight_model(values: Mapping, atmosphere, aero: AeroTable | None) -> FlightModel:
+    """The FlightModel of checked parameter values with the given tables."""
+    environment = Environment(atmosphere, density_scale=values["density_scale"], g0=values["g0"],
+                              inverse_square_gravity=bool(values["inverse_square_gravity"]))
+    scales = (values["C_A_scale"], values["C_N_scale"], values["C_m_scale"])
+    return FlightModel(mass_properties(values), aero, environment, values["reference_station"], scales)
+
+
+def aero_database_path(name: str, resources: Path) -> Path:
+    """The database file a value of the `aero_database` parameter names."""
+    name = str(name or "").strip() or DEFAULT_AERO_FILE
+    return Path(name) if Path(name).is_absolute() else Path(resources) / name
+
+
+def load_tables(resources: Path, aero_database: str = ""):
+    """(atmosphere, aero table) from an FMU resources folder; ModelInputError on failure."""
+    resources = Path(resources)
+    try:
+        atmosphere = _cached(load_atmosphere_table, resources / ATMOSPHERE_FILE)
+    except (OSError, AtmosphereTableError) as error:
+        raise ModelInputError([f"atmosphere table {resources / ATMOSPHERE_FILE}: {error}"]) from None
+    path = aero_database_path(aero_database, resources)
+    try:
+        aero = _cached(load_aero_database, path)
+    except FileNotFoundError:
+        raise ModelInputError([f"parameter aero_database = {aero_database!r}: file {path} not found"]) from None
+    except (OSError, AeroDatabaseError) as error:
+        raise ModelInputError([f"parameter aero_database = {aero_database!r}: {error}"]) from None
+    return atmosphere, aero
+
+
+def assemble(values: Mapping, resources: Path) -> tuple[FlightModel, tuple[float, ...]]:
+    """Check `values` (defaults filled in), load the tables, build (model, initial state).
+
+    Raises ModelInputError listing every problem, each naming the parameter and value.
+    """
+    values = with_defaults(values)
+    found = parameter_problems(values)
+    if found:
+        raise ModelInputError(found)
+    atmosphere, aero = load_tables(resources, values["aero_database"])
+    state = initial_state(values)
+    outside = domain_problem(state)
+    if outside:
+        raise ModelInputError([f"initial state: {outside}"])
+    return flight_model(values, atmosphere, aero), state
+
+
+def _cached(loader, path: Path):
+    stat = path.stat()
+    key = (loader.__name__, str(path.resolve()), stat.st_mtime_ns, stat.st_size)
+    if key not in _TABLE_CACHE:
+        _TABLE_CACHE[key] = loader(path)
+    return _TABLE_CACHE[key]
