@@ -81,7 +81,7 @@ REAL_PARAMETERS = (
           0.0, SCALE_LIMIT),
     _real("C_m_scale", 1.0, "1",
           "factor on the database's pitching moment coefficient C_m (about its point)", 0.0, SCALE_LIMIT),
-    _real("max_step", 0.01, "s",
+    _real("max_step", 0.02, "s",
           "longest RK4 substep; a communication step is split into equal substeps", 1.0e-6, 10.0),
 )
 INPUTS = (

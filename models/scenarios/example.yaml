@@ -37,7 +37,7 @@ environment:
 
 experiment:
   step_s: 0.01              # communication step
-  max_step_s: 0.01          # longest RK4 substep inside the FMU
+  max_step_s: 0.02          # longest RK4 substep inside the FMU (1.7e-8 of range, scripts/convergence_study.py)
   stop:                     # final time: first grid point at or below
     component: target
     altitude_below_ft: 245000

@@ -10,7 +10,7 @@ from rv6dof.frames import dcm_nonrolling_to_inertial
 from rv6dof.initial_state import initial_state
 from rv6dof.simulation import fly
 
-from .helpers import analytic_model
+from .helpers import analytic_model, example_model
 
 VACUUM = ConstantAtmosphere(rho=0.0)
 
@@ -126,3 +126,24 @@ def test_rk4_error_falls_with_fourth_power_of_step():
     error_coarse = np.max(np.abs(coarse - reference) / scale)
     error_fine = np.max(np.abs(fine - reference) / scale)
     assert 14.0 < error_coarse / error_fine < 18.0
+
+
+def test_rk4_keeps_fourth_order_through_the_tables():
+    """The example's full-weight vehicle on the shipped atmosphere and aero tables:
+    over three halvings of the step the error falls by 1/16 +- 25 % each time.
+
+    With piecewise-linear tables the ratios were 0.05-0.22 (order lost at every
+    grid line); the C1 interpolants restore fourth order.
+    """
+    model, state0 = example_model(q0=0.02, r0=0.01)
+    grid, duration = 0.16, 15.36
+
+    def flown(max_step):
+        return np.array(fly(state0, model, step=grid, max_step=max_step,
+                            n_steps=round(duration / grid)).states)
+
+    reference = flown(grid / 64)
+    scale = np.ptp(reference, axis=0)
+    errors = [np.max(np.abs(flown(grid / 2**k) - reference) / scale) for k in range(4)]
+    ratios = [fine / coarse for coarse, fine in zip(errors, errors[1:])]
+    assert all(abs(ratio * 16.0 - 1.0) <= 0.25 for ratio in ratios), (errors, ratios)
