@@ -11,25 +11,24 @@ from pathlib import Path
 
 import numpy as np
 
-from .config import DESIGN_PARAMETERS, LinearConstraint, Scenario
-from .design_space import DesignSpace
-from .engines import ProcessPoolEngine, SerialEngine
-from .errors import InputError
-from .evaluation import Evaluation, Evaluator
-from .fmu_build import DEFAULT_FMU, ensure_fmu, fmu_sha256
-from .optimize import OptimizationResult, optimise
-from .outputs import OutputFolder, flight_columns, write_trajectories_csv
-from .plots import history_figure, trajectory_figures
-from .similarity import SimilarityGuess, similarity_guess
+from .config.parameters import DESIGN_PARAMETERS
+from .config.scenario import LinearConstraint, Scenario
+from .engines import make_engine
+from .fmi.build import fmu_sha256, prepare_fmu
+from .io.output_folder import OutputFolder
+from .io.results import write_result
+from .io.trajectories import flight_columns, write_trajectories_csv
+from .matching.cases import CaseEvaluator
+from .matching.design_space import DesignSpace
+from .matching.evaluation import Evaluation, Evaluator
+from .matching.optimize import OptimizationResult, optimise
+from .matching.similarity import SimilarityGuess, guess_for
+from .report.plots import history_figure, trajectory_figures
 
 
-def prepare_fmu(scenario: Scenario) -> Path:
-    """The scenario's FMU: the project's build (rebuilt when stale) or an existing file."""
-    if scenario.fmu == DEFAULT_FMU.resolve():
-        return ensure_fmu().path
-    if not scenario.fmu.is_file():
-        raise InputError(scenario.source.name, [f"scenario.fmu: {scenario.fmu} not found"])
-    return scenario.fmu
+def scenario_fmu(scenario: Scenario) -> Path:
+    """The scenario's FMU, built first when it is the project's own and stale."""
+    return prepare_fmu(scenario.fmu, scenario.source.name)
 
 
 def versions() -> dict:
@@ -40,19 +39,6 @@ def versions() -> dict:
     from . import __version__
     return {"trajmatch": __version__, "python": platform.python_version(), "numpy": np.__version__,
             "scipy": scipy.__version__, "fmpy": fmpy.__version__, "pythonfmu": pythonfmu.__version__}
-
-
-def _design_space(scenario: Scenario) -> DesignSpace:
-    return DesignSpace.from_config(scenario.optimization, scenario.fmu_parameters(scenario.objective.candidate))
-
-
-def _guess(scenario: Scenario, evaluator: Evaluator, space: DesignSpace) -> SimilarityGuess:
-    return similarity_guess(scenario, space, evaluator.target, Path(evaluator.session.unzipped) / "resources")
-
-
-def reference_design(scenario: Scenario) -> dict:
-    parameters = scenario.fmu_parameters(scenario.objective.reference)
-    return {k: parameters[k] for k in DESIGN_PARAMETERS}
 
 
 def _score(evaluation: Evaluation) -> dict:
@@ -75,24 +61,24 @@ def _fly_and_write(out: OutputFolder, evaluator: Evaluator, designs: dict[str, d
 
 
 def similarity_job(scenario: Scenario) -> dict:
-    fmu = prepare_fmu(scenario)
+    fmu = scenario_fmu(scenario)
     with Evaluator(scenario, fmu) as evaluator:
-        space = _design_space(scenario)
-        guess = _guess(scenario, evaluator, space)
+        space = DesignSpace.for_scenario(scenario)
+        guess = guess_for(scenario, evaluator, space)
         evaluation = evaluator.evaluate(guess.design)
-    return {"guess": guess, "evaluation": evaluation, "reference": reference_design(scenario)}
+    return {"guess": guess, "evaluation": evaluation, "reference": scenario.design(scenario.objective.reference)}
 
 
 def simulate_job(scenario: Scenario, design: dict, out: OutputFolder) -> dict:
     """Fly one candidate design beside the reference; write J, epsilon, CSV, plots."""
-    fmu = prepare_fmu(scenario)
+    fmu = scenario_fmu(scenario)
     with Evaluator(scenario, fmu) as evaluator:
         evaluation = _fly_and_write(out, evaluator, {"candidate": design},
                                     {"target": "target (reference)", "candidate": "candidate"})["candidate"]
     summary = {"status": "ok" if evaluation.ok else "failed", "design": design, **_score(evaluation),
-               "reference": reference_design(scenario), "fmu_sha256": fmu_sha256(fmu),
+               "reference": scenario.design(scenario.objective.reference), "fmu_sha256": fmu_sha256(fmu),
                "config_sha256": scenario.sha256, "versions": versions()}
-    out.write_json("result.json", summary)
+    write_result(out.staging, summary)
     return summary
 
 
@@ -100,9 +86,9 @@ def export_ssp_job(scenario: Scenario, design: dict, path: Path) -> dict:
     """The matching experiment as an SSP 1.0 archive: reference and candidate as two
     components of the FMU, their parameters, and the experiment (stop: the reference's
     final time on the grid)."""
-    from .ssp import write_ssp
+    from .fmi.ssp import write_ssp  # the XML writer only for this command
 
-    fmu = prepare_fmu(scenario)
+    fmu = scenario_fmu(scenario)
     with Evaluator(scenario, fmu) as evaluator:
         stop_time = float(evaluator.target.times[-1])
     components = {scenario.objective.reference: scenario.fmu_parameters(scenario.objective.reference),
@@ -119,20 +105,21 @@ def optimize_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, 
                  engine: str = "pool", scheduler: str | None = None,
                  on_iteration=None, on_guess=None) -> dict:
     """Similarity guess, then SLSQP (optionally from more spread starts); write every output."""
-    fmu = prepare_fmu(scenario)
+    fmu = scenario_fmu(scenario)
     config = scenario.optimization
     workers = config.workers if workers is None else workers
     with ExitStack() as stack:
-        evaluator = stack.enter_context(Evaluator(scenario, fmu))
-        space = _design_space(scenario)
-        guess = _guess(scenario, evaluator, space)
+        evaluator = stack.enter_context(CaseEvaluator(scenario, fmu))
+        space = DesignSpace.for_scenario(scenario)
+        guess = guess_for(scenario, evaluator, space)
         space = _with_static_margin(space, config.static_margin_min, guess)
         if on_guess:
             on_guess(guess)
         starts = _starts(start or config.start, guess, space, multistart, seed)
-        engine = _engine(engine, scenario, fmu, workers, scheduler, evaluator)
-        stack.callback(engine.close)
-        result = optimise(space, engine, starts, penalty=config.penalty, ftol=config.ftol,
+        runner = stack.enter_context(make_engine(optimize_engine_kind(engine, workers, scheduler),
+                                                 scenario, fmu, workers=workers, scheduler=scheduler,
+                                                 evaluator=evaluator))
+        result = optimise(space, runner, starts, penalty=config.penalty, ftol=config.ftol,
                           max_iterations=config.max_iterations,
                           fd_step=config.finite_difference_step, on_iteration=on_iteration)
         best = result.best.design
@@ -141,19 +128,15 @@ def optimize_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, 
                                  "optimum": "optimum"})
     history_figure(out.file("J_history.png"), result.history)
     summary = _optimize_summary(scenario, fmu, result, guess, scores, workers)
-    out.write_json("result.json", summary)
+    write_result(out.staging, summary)
     return summary
 
 
-def _engine(kind: str, scenario: Scenario, fmu: Path, workers: int, scheduler, evaluator):
-    """Serial on this process's instances, a local process pool, or Dask (local or --scheduler)."""
-    if kind == "dask" and (workers > 1 or scheduler):
-        from .dask_engine import DaskEngine
-
-        return DaskEngine(scenario, fmu, workers=workers, scheduler=scheduler)
-    if workers > 1:
-        return ProcessPoolEngine(scenario, fmu, workers)
-    return SerialEngine(evaluator)
+def optimize_engine_kind(engine: str, workers: int, scheduler: str | None) -> str:
+    """Dask (local or --scheduler) or a process pool for parallel gradients; serial on one worker."""
+    if engine == "dask" and (workers > 1 or scheduler):
+        return "dask"
+    return "pool" if workers > 1 else "serial"
 
 
 def _with_static_margin(space: DesignSpace, margin: float | None, guess: SimilarityGuess) -> DesignSpace:
@@ -186,7 +169,7 @@ def _optimize_summary(scenario, fmu, result: OptimizationResult, guess, scores, 
         "J_channels": list(optimum.J_channels),
         "parameters": {k: best.design[k] for k in DESIGN_PARAMETERS},
         "initial_guess": {k: guess.design[k] for k in DESIGN_PARAMETERS},
-        "reference": reference_design(scenario),
+        "reference": scenario.design(scenario.objective.reference),
         "active_bounds": best.active,
         "iterations": best.iterations, "evaluations": result.evaluations,
         "wall_time_s": result.wall_time_s, "workers": workers,

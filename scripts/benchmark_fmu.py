@@ -16,7 +16,7 @@ import time
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave, fmi2Real, fmi2ValueReference
 
-from orchestrator.fmu_build import ATMOSPHERE_TABLE, DEFAULT_AERO_DATABASE, ensure_fmu
+from orchestrator.fmi.build import ATMOSPHERE_TABLE, DEFAULT_AERO_DATABASE, ensure_fmu
 
 STEP = 0.01
 FLOOR_M = 245_000 * 0.3048

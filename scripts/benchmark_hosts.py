@@ -2,7 +2,7 @@
 
 One instance (the target: the FMU's defaults) over the FMU's default experiment
 (1550 steps of 0.01 s), run by the same host drivers the tests check
-(tests/hosts/). Columns, best of --repeats runs, microseconds per step:
+(tests/fmi/). Columns, best of --repeats runs, microseconds per step:
   step       doStep alone (the outputs read once, after the last step);
   step+read  doStep and reading the 11 states after every step, as the tests do.
 The ecos command-line engine is timed by its own report ("100% complete,
@@ -25,9 +25,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from orchestrator.fmu_build import ensure_fmu  # noqa: E402
-from orchestrator.ssp import write_ssp  # noqa: E402
-from tests.hosts import hosts  # noqa: E402
+from orchestrator.fmi.build import ensure_fmu  # noqa: E402
+from orchestrator.fmi.ssp import write_ssp  # noqa: E402
+from tests.fmi import hosts  # noqa: E402
 
 TARGET = {"target": {}}
 _ECOS_DONE = re.compile(r"100% complete, simulated ([0-9.]+)s in ([0-9.]+)s")

@@ -13,12 +13,13 @@ from pathlib import Path
 
 import numpy as np
 
-from orchestrator.config import load_scenario
-from orchestrator.engines import ProcessPoolEngine, SerialEngine
-from orchestrator.evaluation import Evaluator
-from orchestrator.fmu_build import ensure_fmu
-from orchestrator.jobs import _design_space, _guess
-from orchestrator.optimize import optimise
+from orchestrator.config.scenario import load_scenario
+from orchestrator.engines import make_engine
+from orchestrator.matching.cases import CaseEvaluator
+from orchestrator.matching.design_space import DesignSpace
+from orchestrator.fmi.build import ensure_fmu
+from orchestrator.matching.similarity import guess_for
+from orchestrator.matching.optimize import optimise
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "models" / "scenarios" / "example.yaml"
 
@@ -30,18 +31,19 @@ def main() -> None:
     fmu = ensure_fmu().path
     scenario = load_scenario(EXAMPLE)
     config = scenario.optimization
-    space = _design_space(scenario)
+    space = DesignSpace.for_scenario(scenario)
     started = time.perf_counter()
-    with Evaluator(scenario, fmu) as evaluator:
+    with CaseEvaluator(scenario, fmu) as evaluator:
         setup = time.perf_counter() - started
-        guess = _guess(scenario, evaluator, space)
+        guess = guess_for(scenario, evaluator, space)
         starts = {"similarity guess": guess.design,
                   "box centre": space.to_design(np.full(len(space.free), 0.5))}
         print(f"set-up (extract, instantiate, fly target once): {setup:.2f} s")
         print(f"{'start':18s} {'workers':>7s} {'wall s':>7s} {'evals':>6s} {'iters':>6s} "
               f"{'J start':>11s} {'J final':>11s}  end point / active")
         for workers in sorted({1, args.workers}):
-            engine = SerialEngine(evaluator) if workers == 1 else ProcessPoolEngine(scenario, fmu, workers)
+            engine = make_engine("serial" if workers == 1 else "pool", scenario, fmu, workers=workers,
+                                 evaluator=evaluator)
             try:
                 if workers > 1:
                     engine.map([guess.design] * workers)     # warm the workers up

@@ -25,11 +25,12 @@ import tempfile
 import time
 from pathlib import Path
 
-from orchestrator.config import load_scenario
-from orchestrator.evaluation import Evaluator
-from orchestrator.scale_run import EngineChoice, prepare_fmu
-from orchestrator.streaming import read_points
-from orchestrator.surface import parse_grid, plan_surface, surface_job
+from orchestrator.config.scenario import load_scenario
+from orchestrator.matching.evaluation import Evaluator
+from orchestrator.engines import EngineChoice
+from orchestrator.jobs import scenario_fmu
+from orchestrator.io.run_folder import read_points
+from orchestrator.studies.surface import parse_grid, plan_surface, surface_job
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = ROOT / "models" / "scenarios" / "example.yaml"
@@ -80,7 +81,7 @@ def main() -> None:
     parser.add_argument("--json", help="also write the figures to this file")
     args = parser.parse_args()
     scenario = load_scenario(SCENARIO)
-    fmu = prepare_fmu(scenario)
+    fmu = scenario_fmu(scenario)
     plan = plan_surface(scenario, grid=parse_grid(args.grid), cut_points=0)
     n = len(plan.points)
     designs = [p.design for p in plan.points]

@@ -19,7 +19,7 @@ import time
 import timeit
 from pathlib import Path
 
-from orchestrator.fmu_build import ATMOSPHERE_TABLE, DEFAULT_AERO_DATABASE
+from orchestrator.fmi.build import ATMOSPHERE_TABLE, DEFAULT_AERO_DATABASE
 from rv6dof.aero_database import load_aero_database
 from rv6dof.atmosphere import load_atmosphere_table
 from rv6dof.dynamics import state_derivative

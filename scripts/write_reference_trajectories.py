@@ -12,11 +12,12 @@ flies both again through the CLI's own path and compares every channel.
 
 from pathlib import Path
 
-from orchestrator.config import DESIGN_PARAMETERS, load_scenario
-from orchestrator.evaluation import Evaluator
-from orchestrator.fmu_build import ensure_fmu
-from orchestrator.jobs import _design_space, _guess
-from orchestrator.outputs import write_trajectories_csv
+from orchestrator.config.scenario import DESIGN_PARAMETERS, load_scenario
+from orchestrator.matching.evaluation import Evaluator
+from orchestrator.fmi.build import ensure_fmu
+from orchestrator.matching.design_space import DesignSpace
+from orchestrator.matching.similarity import guess_for
+from orchestrator.io.trajectories import write_trajectories_csv
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "models" / "scenarios" / "example.yaml"
@@ -27,7 +28,7 @@ def main() -> None:
     build = ensure_fmu()
     scenario = load_scenario(EXAMPLE)
     with Evaluator(scenario, build.path) as evaluator:
-        guess = _guess(scenario, evaluator, _design_space(scenario))
+        guess = guess_for(scenario, evaluator, DesignSpace.for_scenario(scenario))
         flown, ok, message = evaluator.fly(guess.design)
         if not ok:
             raise SystemExit(f"the similarity guess failed: {message}")

@@ -1,7 +1,10 @@
-"""Shared fixtures: the built FMU and a fresh-interpreter FMU probe."""
+"""Shared fixtures: the built FMU, a fresh-interpreter FMU probe, a scenario copy, a local Dask cluster."""
 
 import json
+import logging
 import os
+import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -15,7 +18,7 @@ PROBE = ROOT / "tests" / "fmu" / "probe.py"
 @pytest.fixture(scope="session")
 def fmu_path() -> Path:
     """build/RV6DOF.fmu, rebuilt first if its sources changed."""
-    from orchestrator.fmu_build import ensure_fmu
+    from orchestrator.fmi.build import ensure_fmu
 
     return ensure_fmu().path
 
@@ -38,3 +41,47 @@ def run_probe(fmu_path):
 def in_ci() -> bool:
     """True on CI (CI=true), where a missing optional tool is a failure, not a skip."""
     return os.environ.get("CI", "").lower() == "true"
+
+
+EXAMPLE = ROOT / "models" / "scenarios" / "example.yaml"
+AERO_SCALES = ("C_A_scale", "C_N_scale", "C_m_scale")
+
+
+@pytest.fixture(scope="session")
+def scenario_file(tmp_path_factory, fmu_path) -> Path:
+    """example.yaml with absolute paths and its own FMU copy; its aero-scale dispersions
+    dropped while the FMU lacks them."""
+    from orchestrator.fmi.model_description import variable_names
+
+    folder = tmp_path_factory.mktemp("scenario")
+    fmu = folder / "RV6DOF.fmu"            # a copy: a rebuild of build/ during the run changes nothing
+    shutil.copyfile(fmu_path, fmu)
+    text = EXAMPLE.read_text()
+    text = text.replace("../vehicles/", f"{ROOT / 'models' / 'vehicles'}/")
+    text = text.replace("../../build/RV6DOF.fmu", str(fmu))
+    missing = [name for name in AERO_SCALES if name not in variable_names(fmu)]
+    for name in missing:
+        text = re.sub(rf"^\s+{name}:.*\n", "", text, flags=re.M)
+    path = folder / "example.yaml"
+    path.write_text(text)
+    return path
+
+
+@pytest.fixture(scope="session")
+def scenario(scenario_file):
+    from orchestrator.config.scenario import load_scenario
+
+    return load_scenario(scenario_file)
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    """A real two-worker local cluster on loopback (processes, one thread each)."""
+    import dask
+    from distributed import LocalCluster
+
+    with dask.config.set({"distributed.worker.profile.enabled": False}):
+        cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                               dashboard_address=None, silence_logs=logging.ERROR)
+    yield cluster
+    cluster.close()

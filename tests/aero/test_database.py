@@ -15,6 +15,7 @@ from orchestrator.aero.database import (COEFFICIENTS, AeroInputError, check_data
                                         dumps_database, generate_database,
                                         load_database_checked, write_database)
 from orchestrator.aero.geometry import MeshSpec, TableSpec, load_geometry
+from rv6dof.aero_database import load_aero_database
 
 REPO = Path(__file__).resolve().parents[2]
 GEOMETRY = REPO / "models" / "aero" / "example_geometry.yaml"
@@ -101,8 +102,7 @@ def test_shipped_rows_are_the_bridged_limits(shipped):
 
 
 def test_fmu_loader_accepts_shipped_database():
-    aero_database = pytest.importorskip("rv6dof.aero_database")
-    table = aero_database.load_aero_database(SHIPPED)
+    table = load_aero_database(SHIPPED)
     c_a, c_n, *_ = table.coefficients(0.0, -4.0)
     assert c_a == pytest.approx(0.06875, abs=5e-6) and c_n == 0.0
 

@@ -9,8 +9,8 @@ from orchestrator.aero.bridge import bridge_factor
 from orchestrator.aero.database import load_database_checked
 from orchestrator.aero.plot import plot_profile
 from orchestrator.aero.profile import FT_TO_M, altitude_profile
+from rv6dof.atmosphere import load_atmosphere_table
 
-atmosphere_module = pytest.importorskip("rv6dof.atmosphere")
 
 REPO = Path(__file__).resolve().parents[2]
 SHIPPED = REPO / "models" / "aero" / "example_sphere_cone.json"
@@ -24,7 +24,7 @@ def db():
 
 @pytest.fixture(scope="module")
 def profile(db):
-    return altitude_profile(db, atmosphere_module.load_atmosphere_table(ATMOSPHERE))
+    return altitude_profile(db, load_atmosphere_table(ATMOSPHERE))
 
 
 def test_window_and_knudsen(profile):

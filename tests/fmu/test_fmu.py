@@ -7,7 +7,7 @@ import zipfile
 import numpy as np
 import pytest
 
-from orchestrator.fmu_build import ATMOSPHERE_TABLE, BASE_UNITS, DEFAULT_AERO_DATABASE, validate
+from orchestrator.fmi.build import ATMOSPHERE_TABLE, BASE_UNITS, DEFAULT_AERO_DATABASE, validate
 from rv6dof.aero_database import load_aero_database
 from rv6dof.atmosphere import load_atmosphere_table
 from rv6dof.frames import STATE_NAMES

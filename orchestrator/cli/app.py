@@ -1,0 +1,223 @@
+"""`trajmatch`: the command-line front end (argparse, printing, exit codes).
+
+Exit codes: 0 ok, 1 the run failed, 2 bad input (a message naming the file,
+key and value; no traceback). Computing lives in orchestrator.jobs and orchestrator.studies.
+"""
+
+import argparse
+import sys
+from pathlib import Path
+
+from ..config.design import parse_design_assignments, read_result_design
+from ..config.parameters import DESIGN_PARAMETERS
+from ..config.scenario import load_scenario
+from ..errors import InputError, RunError
+from ..fmi.build import DEFAULT_FMU, BuildError, ensure_fmu
+from .common import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, say
+
+
+def _design_from(args, scenario) -> dict:
+    """Candidate design: the vehicle's, then --result's parameters, then --set overrides."""
+    design = scenario.design(scenario.objective.candidate)
+    if getattr(args, "result", None):
+        design.update(read_result_design(args.result))
+    design.update(parse_design_assignments(getattr(args, "set", None), "--set"))
+    return design
+
+
+def cmd_build(args) -> int:
+    result = ensure_fmu(Path(args.output), force=args.force)
+    say(f"{'built' if result.rebuilt else 'up to date'}: {result.path}")
+    return EXIT_OK
+
+
+def cmd_similarity(args) -> int:
+    from ..jobs import similarity_job
+    from ..report.text import design_table, similarity_report
+
+    scenario = load_scenario(args.scenario)
+    summary = similarity_job(scenario)
+    guess, evaluation = summary["guess"], summary["evaluation"]
+    say(similarity_report(guess), "",
+         design_table({"full weight": summary["reference"], "similarity guess": guess.design},
+                      {"full weight": (0.0, 0.0), "similarity guess": (evaluation.J, evaluation.epsilon)}))
+    if args.out:
+        from ..io.output_folder import OutputFolder
+
+        with OutputFolder(args.out, args.force) as out:
+            out.write_json("similarity.json", {
+                "initial_guess": guess.design, "rules": [vars(r) for r in guess.rules],
+                "ratios": [{**vars(r), "matched": r.matched} for r in guess.ratios],
+                "J": evaluation.J, "epsilon": evaluation.epsilon})
+        say(f"wrote {out.path}")
+    return EXIT_OK
+
+
+def cmd_simulate(args) -> int:
+    from ..jobs import simulate_job
+    from ..io.output_folder import OutputFolder
+    from ..report.text import channel_table, design_table
+
+    scenario = load_scenario(args.scenario)
+    design = _design_from(args, scenario)
+    with OutputFolder(args.out, args.force) as out:
+        summary = simulate_job(scenario, design, out)
+    path = out.path
+    say(design_table({"full weight": summary["reference"], "candidate": design},
+                      {"full weight": (0.0, 0.0), "candidate": (summary["J"], summary["epsilon"])}))
+    if not summary["ok"]:
+        say(f"candidate failed: {summary['message']}", f"wrote {path}")
+        return EXIT_FAILED
+    say("", channel_table(summary["J_channels"], summary["epsilon_channels"],
+                           scenario.objective.weights), f"wrote {path}")
+    return EXIT_OK
+
+
+def cmd_optimize(args) -> int:
+    from tqdm import tqdm
+
+    from ..jobs import optimize_job
+    from ..io.output_folder import OutputFolder
+    from ..report.text import design_table, local_optima_table, similarity_report
+
+    scenario = load_scenario(args.scenario)
+    out = OutputFolder(args.out, args.force)
+    total = scenario.optimization.max_iterations * (1 + args.multistart)
+    bar = tqdm(total=total, desc="SLSQP", unit="it", file=sys.stderr, dynamic_ncols=True,
+               disable=args.quiet)
+
+    def on_guess(guess):
+        bar.write(similarity_report(guess) + "\n")
+
+    def on_iteration(entry):
+        design = ", ".join(f"{k}={entry.design[k]:.4g}" for k in DESIGN_PARAMETERS)
+        bar.set_description(f"SLSQP [{entry.start}]")
+        bar.set_postfix_str(f"J={entry.J:.5g} {design} evals={entry.evaluations}")
+        if entry.iteration > 0:
+            bar.update(1)
+
+    try:
+        with out:
+            summary = optimize_job(scenario, out, multistart=args.multistart, seed=args.seed,
+                                   workers=args.workers, start=args.start, engine=args.engine,
+                                   scheduler=args.scheduler,
+                                   on_iteration=on_iteration, on_guess=on_guess)
+    finally:
+        bar.close()
+    path = out.path
+    optima = summary["local_optima"]
+    say("", design_table(
+        {"full weight": summary["reference"], "similarity guess": summary["initial_guess"],
+         "optimum": summary["parameters"]},
+        {"full weight": (0.0, 0.0), "similarity guess": (summary["J_initial"], summary["epsilon_initial"]),
+         "optimum": (summary["J"], summary["epsilon"])}))
+    if len(optima) > 1:
+        from types import SimpleNamespace
+
+        say("", "Local optima:", local_optima_table([SimpleNamespace(**o) for o in optima]))
+    say("", f"status: {summary['status']} ({summary['message']})",
+         f"active: {', '.join(summary['active_bounds']) or 'none'}",
+         f"{summary['iterations']} iterations, {summary['evaluations']} trajectory evaluations, "
+         f"{summary['wall_time_s']:.1f} s", f"wrote {path}")
+    if summary["status"] == "interrupted":
+        return EXIT_INTERRUPTED
+    return EXIT_OK if summary["status"] in ("converged", "max_iterations") else EXIT_FAILED
+
+
+def cmd_export_ssp(args) -> int:
+    from ..jobs import export_ssp_job
+    from ..fmi.ssp import SSPError
+
+    scenario = load_scenario(args.scenario)
+    design = _design_from(args, scenario)
+    try:
+        summary = export_ssp_job(scenario, design, Path(args.out))
+    except SSPError as error:
+        raise InputError(args.out, [str(error)]) from None
+    say(f"wrote {summary['path']} (components {', '.join(summary['components'])}; "
+         f"stop {summary['stop_time']:g} s, step {summary['step_size']:g} s)",
+         f"run it: ecos simulate --path {summary['path']} --parameterSet {summary['parameter_set']} "
+         f"--stopTime {summary['stop_time']!r} --stepSize {summary['step_size']!r}")
+    return EXIT_OK
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="trajmatch",
+        description="Trajectory-matching flight-path optimisation: design a vehicle's mass "
+                    "properties so its six-DOF motion matches a target vehicle's.")
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    build = commands.add_parser("build", help="build the RV6DOF FMU (only when its sources changed)")
+    build.add_argument("-o", "--output", default=str(DEFAULT_FMU), help="FMU path (default build/RV6DOF.fmu)")
+    build.add_argument("--force", action="store_true", help="rebuild even if up to date")
+    build.set_defaults(func=cmd_build)
+
+    def scenario_command(name, help_text, func, writes=True, out_required=True):
+        sub = commands.add_parser(name, help=help_text, description=help_text)
+        sub.add_argument("scenario", metavar="SCENARIO.yaml")
+        if writes:
+            sub.add_argument("-o", "--out", required=out_required, metavar="OUTDIR",
+                             help="output folder (written atomically)")
+            sub.add_argument("--force", action="store_true", help="replace an existing OUTDIR")
+        sub.set_defaults(func=func)
+        return sub
+
+    scenario_command("similarity", "similarity ratios and the rule-of-thumb initial guess",
+                     cmd_similarity, out_required=False)
+    simulate = scenario_command("simulate", "fly one candidate design beside the reference: "
+                                "J, epsilon, CSV and plots", cmd_simulate)
+    simulate.add_argument("--result", metavar="result.json", help="take the design from a result")
+    simulate.add_argument("--set", action="append", metavar="NAME=VALUE",
+                          help="override a design parameter (m, x_cm, Ixx, I); repeatable")
+    optimize = scenario_command("optimize", "similarity start, then SLSQP on the candidate's "
+                                "mass properties", cmd_optimize)
+    optimize.add_argument("--multistart", type=int, default=0, metavar="N",
+                          help="also start from N spread feasible points and report every local optimum")
+    optimize.add_argument("--seed", type=int, default=0, help="seed of the spread starts")
+    optimize.add_argument("--workers", type=int, default=None,
+                          help="processes for parallel gradients (default: the scenario's)")
+    optimize.add_argument("--start", choices=("similarity", "box_centre"), default=None,
+                          help="override the scenario's start")
+    optimize.add_argument("--engine", choices=("pool", "dask"), default="pool",
+                          help="parallel gradient engine when workers > 1: a local process pool "
+                               "or a Dask cluster (see --scheduler)")
+    optimize.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
+                          help="with --engine dask: an existing Dask scheduler (default: a local cluster)")
+    optimize.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    export = commands.add_parser("export-ssp", help="the matching experiment as an SSP 1.0 archive",
+                                 description="Write an SSP 1.0 archive: the FMU, the reference and "
+                                 "the candidate as two components, their parameters, the experiment.")
+    export.add_argument("scenario", metavar="SCENARIO.yaml")
+    export.add_argument("-o", "--out", required=True, metavar="NAME.ssp")
+    export.add_argument("--result", metavar="result.json", help="candidate design from a result")
+    export.add_argument("--set", action="append", metavar="NAME=VALUE",
+                        help="override a candidate design parameter; repeatable")
+    export.set_defaults(func=cmd_export_ssp)
+
+    from ..aero.cli import add_parser as add_aero
+    add_aero(commands)
+    from .studies import add_parsers as add_scale
+    add_scale(commands)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except InputError as error:
+        print(f"trajmatch {args.command}: bad input:\n{error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except (RunError, BuildError) as error:
+        print(f"trajmatch {args.command}: failed: {error}", file=sys.stderr)
+        return EXIT_FAILED
+    except KeyboardInterrupt:
+        print(f"trajmatch {args.command}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,195 @@
+"""`trajmatch surface` and `trajmatch robustness`: argparse, progress bars, printing.
+
+Registered by orchestrator.cli.app's build_parser through `add_parsers(commands)`.
+Each command's func(args) returns an exit code (0 complete, 1 points the
+engine lost or a failed run, 130 interrupted: --resume continues) and raises
+InputError for bad input (the main CLI prints it, exit 2). Computing lives in
+orchestrator.studies.
+"""
+
+import sys
+
+from ..config.design import parse_design_assignments, read_result_design
+from ..config.scenario import load_scenario
+from ..engines import EngineChoice
+from ..errors import InputError
+from .common import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, say
+
+
+def _common(sub) -> None:
+    sub.add_argument("scenario", metavar="SCENARIO.yaml")
+    sub.add_argument("-o", "--out", required=True, metavar="OUTDIR",
+                     help="output folder, filled as points finish (see docs/scale.md)")
+    again = sub.add_mutually_exclusive_group()
+    again.add_argument("--resume", action="store_true",
+                       help="continue the run in OUTDIR: compute only the missing points "
+                            "(refused if the run's parameters differ)")
+    again.add_argument("--force", action="store_true", help="replace an existing run folder")
+    where = sub.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, default=None, metavar="N",
+                       help="worker processes of the local Dask cluster (default: one per core)")
+    where.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                       help="run on an existing Dask cluster instead of a local one")
+    where.add_argument("--serial", action="store_true", help="no Dask: every point in this process")
+    sub.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def add_parsers(commands) -> None:
+    """Register `surface` and `robustness` on the main CLI's subparsers."""
+    surface = commands.add_parser(
+        "surface", help="performance surface J over two design parameters, with cuts (Figs. 4-6)",
+        description="J over a grid of two design parameters (default Ixx, I over their bounds, "
+                    "m at its upper bound, x_cm = 0), the constraint boundary and the optimum "
+                    "marked; cuts along constant Ixx/(I - m x_cm^2) and along I = I_max.")
+    _common(surface)
+    surface.add_argument("--x", default="Ixx", help="parameter along x (default Ixx)")
+    surface.add_argument("--y", default="I", help="parameter along y (default I)")
+    surface.add_argument("--grid", default="41x41", metavar="NXxNY", help="grid points (default 41x41)")
+    surface.add_argument("--fix", action="append", metavar="NAME=VALUE[,NAME=VALUE]",
+                         help="value of a non-axis parameter (default m = upper bound, x_cm = 0, "
+                              "others from --result or the candidate); repeatable")
+    surface.add_argument("--result", metavar="result.json", help="mark this optimum; its ratio "
+                         "Ixx/(I - m x_cm^2) sets the ratio cut")
+    surface.add_argument("--cut-points", type=int, default=None, metavar="N",
+                         help="points along each cut (default: the larger grid count; 0: no cuts)")
+    surface.set_defaults(func=cmd_surface)
+
+    robustness = commands.add_parser(
+        "robustness", help="Monte Carlo over the scenario's dispersions, and the second-design check",
+        description="Fly N samples drawn from the scenario's robustness: dispersions around a "
+                    "design (--result's optimum, or the candidate's values): distributions of J "
+                    "and SMM epsilon, the probability that epsilon stays under "
+                    "objective.epsilon_tolerance, and a perturbed second design.")
+    _common(robustness)
+    robustness.add_argument("--result", metavar="result.json", help="the nominal design (an optimum)")
+    robustness.add_argument("--samples", type=int, default=None, metavar="N",
+                            help="number of samples (default: robustness.samples)")
+    robustness.add_argument("--seed", type=int, default=None, metavar="S",
+                            help="seed of the samples (default: robustness.seed)")
+    robustness.set_defaults(func=cmd_robustness)
+
+
+def engine_choice(args) -> EngineChoice:
+    if args.workers is not None and args.workers < 1:
+        raise InputError("command line", [f"--workers {args.workers}: must be >= 1"])
+    if args.serial:
+        return EngineChoice("serial")
+    return EngineChoice("dask", workers=args.workers, scheduler=args.scheduler)
+
+
+class _Progress:
+    """A tqdm bar fed by the jobs' on_start / on_point callbacks."""
+
+    def __init__(self, total: int, description: str, quiet: bool):
+        from tqdm import tqdm
+
+        self.bar = tqdm(total=total, desc=description, unit="pt", file=sys.stderr,
+                        dynamic_ncols=True, disable=quiet)
+        self.best = float("inf")
+
+    def on_start(self, engine, counts) -> None:
+        self.bar.n = counts.already
+        self.bar.refresh()
+        self.bar.write(f"{engine.describe()}: {counts.total - counts.already} of {counts.total} "
+                       f"points to compute")
+
+    def on_point(self, _key, result, counts) -> None:
+        if result.status == "ok":
+            self.best = min(self.best, result.evaluation.J)
+        self.bar.set_postfix_str(f"failed={counts.failed} errors={counts.errors} best J={self.best:.5g}")
+        self.bar.update(1)
+
+    def close(self) -> None:
+        self.bar.close()
+
+
+def cmd_surface(args) -> int:
+    from ..studies.surface import parse_grid, plan_surface, surface_job
+
+    scenario = load_scenario(args.scenario)
+    engine = engine_choice(args)
+    optimum = read_result_design(args.result) if args.result else None
+    plan = plan_surface(scenario, x=args.x, y=args.y, grid=parse_grid(args.grid),
+                        fix=parse_design_assignments(args.fix, "--fix"), optimum=optimum, cut_points=args.cut_points)
+    progress = _Progress(len(plan.points), f"surface {args.x} x {args.y}", args.quiet)
+    try:
+        summary = surface_job(scenario, plan, args.out, engine=engine, resume=args.resume,
+                              force=args.force, on_start=progress.on_start, on_point=progress.on_point)
+    except KeyboardInterrupt:
+        progress.close()
+        say(f"interrupted: the points done are in {args.out}; add --resume to continue")
+        return EXIT_INTERRUPTED
+    progress.close()
+    best = summary["best_feasible_grid_point"]
+    lines = [f"{summary['points']} points: {summary['ok']} ok, {summary['failed']} failed, "
+             f"{summary['errors']} lost by the engine ({summary['computed_now']} computed now, "
+             f"{summary['wall_time_s']:.1f} s)",
+             "slice: " + ", ".join(f"{k} = {v:.6g}" for k, v in summary["slice"].items())]
+    if best:
+        lines.append("best feasible grid point: J = {:.6g} at {}".format(
+            best["J"], ", ".join(f"{k} = {best['design'][k]:.6g}" for k in (args.x, args.y))))
+    lines += [f"note: {n}" for n in summary["notes"]]
+    lines.append(f"wrote {summary['output']}")
+    say(*lines)
+    if summary["errors"]:
+        say(f"{summary['errors']} points were lost by the engine; --resume computes them again")
+        return EXIT_FAILED
+    return EXIT_OK
+
+
+def cmd_robustness(args) -> int:
+    from ..studies.robustness import robustness_job
+
+    scenario = load_scenario(args.scenario)
+    robustness = scenario.robustness_section()
+    engine = engine_choice(args)
+    design = read_result_design(args.result) if args.result else scenario.design(scenario.objective.candidate)
+    samples = robustness.samples if args.samples is None else args.samples
+    progress = _Progress(samples + 2, "robustness", args.quiet)
+    try:
+        summary = robustness_job(scenario, robustness, design, args.out, samples=args.samples,
+                                 seed=args.seed, engine=engine, resume=args.resume, force=args.force,
+                                 on_start=progress.on_start, on_point=progress.on_point)
+    except KeyboardInterrupt:
+        progress.close()
+        say(f"interrupted: the samples done are in {args.out}; add --resume to continue")
+        return EXIT_INTERRUPTED
+    progress.close()
+    say(*robustness_report(summary))
+    if summary["errors"]:
+        say(f"{summary['errors']} samples were lost by the engine; --resume computes them again")
+        return EXIT_FAILED
+    return EXIT_OK
+
+
+def robustness_report(summary: dict) -> list[str]:
+    """The summary as text lines: nominal vs second design, then the sample statistics."""
+    tolerance = summary["epsilon_tolerance"]
+    lines = [f"{summary['samples']} samples (seed {summary['seed']}): {summary['ok']} ok, "
+             f"{summary['failed']} failed, {summary['errors']} lost by the engine "
+             f"({summary['computed_now']} points computed now, {summary['wall_time_s']:.1f} s)", ""]
+    lines.append(f"{'design':<16}{'J':>14}{'epsilon':>12}")
+    for label, entry in (("nominal", summary["nominal"]), ("second design", summary["second_design"])):
+        if entry.get("status") == "ok":
+            lines.append(f"{label:<16}{entry['J']:>14.6g}{entry['epsilon']:>12.4g}")
+        else:
+            lines.append(f"{label:<16}{entry.get('status', ''):>14}  {entry.get('message', '')}")
+    ratio = summary["second_design"].get("J_ratio")
+    if ratio is not None:
+        lines.append(f"second design / nominal J = {ratio:.4g}")
+    lines += ["", f"{'quantity':<12}{'mean':>12}{'p05':>12}{'p50':>12}{'p95':>12}"
+              f"{'P(eps<=' + format(tolerance, 'g') + ')':>16}"]
+    rows = [("J", summary["J"], None), ("epsilon", summary["epsilon"], summary["epsilon"])]
+    rows += [(f"eps {n}", s, s) for n, s in summary["epsilon_channels"].items() if s["weighted"]]
+    for name, stats, probability in rows:
+        if not stats.get("n"):
+            lines.append(f"{name:<12}{'no successful samples':>48}")
+            continue
+        text = "".join(f"{stats[k]:>12.4g}" for k in ("mean", "p05", "p50", "p95"))
+        if probability:
+            low, high = probability["interval_95"]
+            text += f"{probability['probability']:>8.3f} [{low:.2f}, {high:.2f}]"
+        lines.append(f"{name:<12}{text}")
+    lines += [f"note: {n}" for n in summary["notes"]]
+    lines.append(f"wrote {summary['output']}")
+    return lines

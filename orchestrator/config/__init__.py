@@ -1,0 +1,1 @@
+"""Scenario files: YAML read once, checked, every problem reported with its key path."""

@@ -1,0 +1,134 @@
+"""Checked reading of parsed YAML: every problem is collected with its key path.
+
+Used by orchestrator.config; nothing here knows the scenario's meaning.
+"""
+
+import math
+from pathlib import Path
+
+import yaml
+
+from ..errors import InputError
+
+MISSING = object()
+
+
+def load_yaml(path: Path) -> dict:
+    """yaml.safe_load of a mapping file; InputError naming the file otherwise."""
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError(path, ["file not found"]) from None
+    except (OSError, UnicodeDecodeError) as error:
+        raise InputError(path, [f"cannot read: {error}"]) from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as error:
+        raise InputError(path, [f"not valid YAML: {error}".replace("\n", " ")]) from None
+    if not isinstance(data, dict):
+        raise InputError(path, ["top level must be a mapping of keys"])
+    return data
+
+
+def _yaml11_float(value):
+    """PyYAML (YAML 1.1) reads 1.0e3 as a string; accept it as the number it spells."""
+    if isinstance(value, str):
+        try:
+            return float(value)
+        except ValueError:
+            return value
+    return value
+
+
+class Reader:
+    """Typed getters over nested dicts that record problems instead of raising."""
+
+    def __init__(self, source: Path):
+        self.source = Path(source)
+        self.problems: list[str] = []
+
+    def problem(self, path: str, text: str) -> None:
+        self.problems.append(f"{path}: {text}")
+
+    def raise_if_any(self) -> None:
+        if self.problems:
+            raise InputError(self.source.name, self.problems)
+
+    def section(self, data, key: str, path: str, required: bool = True) -> dict:
+        value = data.get(key, MISSING) if isinstance(data, dict) else MISSING
+        if value is MISSING or value is None:
+            if required:
+                self.problem(path, "missing")
+            return {}
+        if not isinstance(value, dict):
+            self.problem(path, f"{value!r} must be a mapping")
+            return {}
+        return value
+
+    def unknown(self, data: dict, allowed, path: str) -> None:
+        for key in data:
+            if key not in allowed:
+                where = f"{path}.{key}" if path else str(key)
+                self.problem(where, f"unknown key (allowed: {', '.join(sorted(allowed))})")
+
+    def number(self, data, key: str, path: str, default=MISSING, *, gt=None, ge=None,
+               le=None, lt=None) -> float:
+        value = data.get(key, default) if isinstance(data, dict) else default
+        if value is MISSING:
+            self.problem(path, "missing")
+            return math.nan
+        if value is None and default is None:
+            return None
+        value = _yaml11_float(value)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            self.problem(path, f"{value!r} must be a finite number")
+            return math.nan
+        for bound, ok, text in ((gt, lambda b: value > b, "> "), (ge, lambda b: value >= b, ">= "),
+                                (lt, lambda b: value < b, "< "), (le, lambda b: value <= b, "<= ")):
+            if bound is not None and not ok(bound):
+                self.problem(path, f"{value!r} must be {text}{bound!r}")
+        return float(value)
+
+    def integer(self, data, key: str, path: str, default=MISSING, *, ge=None) -> int:
+        value = data.get(key, default) if isinstance(data, dict) else default
+        if value is MISSING:
+            self.problem(path, "missing")
+            return 0
+        if isinstance(value, bool) or not isinstance(value, int):
+            self.problem(path, f"{value!r} must be a whole number")
+            return 0
+        if ge is not None and value < ge:
+            self.problem(path, f"{value!r} must be >= {ge}")
+        return value
+
+    def string(self, data, key: str, path: str, default=MISSING, choices=None) -> str:
+        value = data.get(key, default) if isinstance(data, dict) else default
+        if value is MISSING:
+            self.problem(path, "missing")
+            return ""
+        if not isinstance(value, str):
+            self.problem(path, f"{value!r} must be a string")
+            return ""
+        if choices is not None and value not in choices:
+            self.problem(path, f"{value!r} must be one of {', '.join(choices)}")
+        return value
+
+    def boolean(self, data, key: str, path: str, default=MISSING) -> bool:
+        value = data.get(key, default) if isinstance(data, dict) else default
+        if value is MISSING:
+            self.problem(path, "missing")
+            return False
+        if not isinstance(value, bool):
+            self.problem(path, f"{value!r} must be true or false")
+            return False
+        return value
+
+    def path(self, data, key: str, path: str, base: Path, default=MISSING, must_exist=True) -> Path:
+        """A file path; relative paths resolve against `base` (the YAML file's folder)."""
+        text = self.string(data, key, path, default)
+        if not text:
+            return Path()
+        resolved = (base / text).resolve() if not Path(text).is_absolute() else Path(text)
+        if must_exist and not resolved.is_file():
+            self.problem(path, f"{text!r}: file {resolved} not found")
+        return resolved

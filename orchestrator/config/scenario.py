@@ -1,0 +1,358 @@
+"""Scenario files: YAML parsed once into frozen dataclasses (models/scenarios/*.yaml).
+
+A scenario composes vehicle files (models/vehicles/*.yaml) as components of one
+FMU, gives them a common initial state and environment, and states the
+experiment, the objective and the optimisation. Every problem in a file is
+reported at once with its key path and value; nothing is evaluated as code;
+relative paths resolve against the file's folder. Units: SI, except where a
+key's name says otherwise (altitude_ft, *_deg).
+"""
+
+import hashlib
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from rv6dof.frames import STATE_NAMES
+from rv6dof.initial_state import initial_state
+
+from ..errors import InputError
+from .parameters import DESIGN_PARAMETERS, FT, VEHICLE_PARAMETERS
+from .reader import Reader, load_yaml
+from .robustness import Robustness, parse_robustness
+
+
+
+@dataclass(frozen=True)
+class Component:
+    """One FMU instance: a vehicle file and its parameter values."""
+
+    name: str
+    vehicle_file: Path
+    vehicle_name: str
+    parameters: dict = field(hash=False)
+
+
+@dataclass(frozen=True)
+class InitialState:
+    """Common start state (SI: m, m/s, rad, rad/s)."""
+
+    altitude_m: float
+    speed: float
+    flight_path_angle: float
+    angle_of_attack: float
+    psi: float
+    p_bar: float
+    q: float
+    r: float
+
+    def fmu_parameters(self) -> dict:
+        state = initial_state(altitude_m=self.altitude_m, speed=self.speed,
+                              flight_path_angle=self.flight_path_angle,
+                              angle_of_attack=self.angle_of_attack, psi=self.psi,
+                              p_bar=self.p_bar, q=self.q, r=self.r)
+        names = ("X0", "Y0", "h0", "psi0", "theta0", "u0", "v0", "w0", "p_bar0", "q0", "r0")
+        values = dict(zip(names, state))
+        values["h0"] = self.altitude_m
+        return values
+
+
+@dataclass(frozen=True)
+class Experiment:
+    step: float
+    max_step: float
+    stop_component: str
+    stop_altitude_m: float
+    max_time: float
+
+
+@dataclass(frozen=True)
+class Objective:
+    reference: str
+    candidate: str
+    weights: tuple[float, ...]      # in rv6dof.frames.STATE_NAMES order
+    epsilon_tolerance: float
+
+
+@dataclass(frozen=True)
+class LinearConstraint:
+    """lower <= sum(coefficients[p] * p) <= upper (either side may be None)."""
+
+    name: str
+    coefficients: dict = field(hash=False)
+    lower: float | None
+    upper: float | None
+
+
+@dataclass(frozen=True)
+class Optimization:
+    free: tuple[str, ...]
+    bounds: dict = field(hash=False)            # name -> (lower, upper)
+    constraints: tuple[LinearConstraint, ...]
+    method: str
+    start: str | dict
+    max_iterations: int
+    ftol: float
+    finite_difference_step: float
+    penalty: float
+    workers: int
+    static_margin_min: float | None = None   # at the bottom of the window; None: no constraint
+
+
+@dataclass(frozen=True)
+class Scenario:
+    source: Path
+    sha256: str
+    name: str
+    fmu: Path
+    components: dict = field(hash=False)        # name -> Component
+    initial_state: InitialState = None
+    environment: dict = field(default_factory=dict, hash=False)
+    experiment: Experiment = None
+    objective: Objective = None
+    optimization: Optimization = None
+    min_static_margin: float = 0.0
+    robustness: Robustness | None = None      # the robustness: section (dispersions, samples)
+
+    def fmu_parameters(self, component: str, design: dict | None = None) -> dict:
+        """Every FMU parameter of a component, with design values overriding its own."""
+        values = dict(self.components[component].parameters)
+        values.update(design or {})
+        values.update(self.initial_state.fmu_parameters())
+        values.update(self.environment)
+        values["max_step"] = self.experiment.max_step
+        return values
+
+    def robustness_section(self) -> Robustness:
+        """The robustness: section; InputError when the file has none."""
+        if self.robustness is None:
+            raise InputError(self.source.name, ["robustness: missing"])
+        return self.robustness
+
+    def design(self, component: str) -> dict:
+        """A component's own design values (m, x_cm, Ixx, I; SI)."""
+        parameters = self.fmu_parameters(component)
+        return {k: float(parameters[k]) for k in DESIGN_PARAMETERS}
+
+    @property
+    def candidate(self) -> Component:
+        return self.components[self.objective.candidate]
+
+    @property
+    def reference(self) -> Component:
+        return self.components[self.objective.reference]
+
+
+def load_scenario(path) -> Scenario:
+    """Parse and check a scenario file and the vehicle files it references."""
+    path = Path(path).resolve()
+    data = load_yaml(path)
+    read = Reader(path)
+    base = path.parent
+    read.unknown(data, {"scenario", "components", "initial_state", "environment", "experiment",
+                        "objective", "similarity", "optimization", "robustness"}, "")
+    head = read.section(data, "scenario", "scenario")
+    read.unknown(head, {"name", "fmu", "description"}, "scenario")
+    fmu_text = read.string(head, "fmu", "scenario.fmu", "../../build/RV6DOF.fmu")
+    fmu = (base / fmu_text).resolve()
+    components = _components(read, read.section(data, "components", "components"), base)
+    state = _initial_state(read, read.section(data, "initial_state", "initial_state"))
+    environment = _environment(read, read.section(data, "environment", "environment", required=False))
+    experiment = _experiment(read, read.section(data, "experiment", "experiment"), components)
+    objective = _objective(read, read.section(data, "objective", "objective"), components)
+    similarity = read.section(data, "similarity", "similarity", required=False)
+    read.unknown(similarity, {"min_static_margin"}, "similarity")
+    margin = read.number(similarity, "min_static_margin", "similarity.min_static_margin", 0.0)
+    optimization = _optimization(read, read.section(data, "optimization", "optimization"))
+    robustness = parse_robustness(read, data)
+    read.raise_if_any()
+    return Scenario(source=path, sha256=hashlib.sha256(path.read_bytes()).hexdigest(),
+                    name=read.string(head, "name", "scenario.name", path.stem), fmu=fmu,
+                    components=components, initial_state=state, environment=environment,
+                    experiment=experiment, objective=objective, optimization=optimization,
+                    min_static_margin=margin, robustness=robustness)
+
+
+def _vehicle(read: Reader, path: Path, where: str) -> tuple[str, dict]:
+    try:
+        data = load_yaml(path)
+    except InputError as error:
+        read.problem(where, f"{path.name}: {'; '.join(error.problems)}")
+        return "", {}
+    inner = Reader(path)
+    inner.unknown(data, {"vehicle"}, "")
+    vehicle = inner.section(data, "vehicle", "vehicle")
+    inner.unknown(vehicle, {"name", "description", "parameters"}, "vehicle")
+    parameters = inner.section(vehicle, "parameters", "vehicle.parameters")
+    values = _vehicle_parameters(inner, parameters, "vehicle.parameters", path.parent)
+    for name in DESIGN_PARAMETERS:
+        if name not in parameters:
+            inner.problem(f"vehicle.parameters.{name}", "missing")
+    for problem in inner.problems:
+        read.problem(where, f"{path.name}: {problem}")
+    return inner.string(vehicle, "name", "vehicle.name", path.stem), values
+
+
+def _vehicle_parameters(read: Reader, parameters: dict, where: str, base: Path) -> dict:
+    read.unknown(parameters, VEHICLE_PARAMETERS, where)
+    values = {}
+    for name in VEHICLE_PARAMETERS:
+        if name not in parameters:
+            continue
+        if name == "aero_database":
+            values[name] = str(read.path(parameters, name, f"{where}.{name}", base))
+        else:
+            values[name] = read.number(parameters, name, f"{where}.{name}")
+    for name in ("m", "Ixx"):
+        if name in values and values[name] <= 0:
+            read.problem(f"{where}.{name}", f"{values[name]!r} must be > 0")
+    if {"m", "x_cm", "I"} <= values.keys() and values["I"] - values["m"] * values["x_cm"] ** 2 <= 0:
+        read.problem(f"{where}.I", f"{values['I']!r}: I - m x_cm^2 must be > 0")
+    return values
+
+
+def _components(read: Reader, section: dict, base: Path) -> dict:
+    components = {}
+    for name, spec in section.items():
+        where = f"components.{name}"
+        if not isinstance(spec, dict):
+            read.problem(where, f"{spec!r} must be a mapping with a 'vehicle' file")
+            continue
+        read.unknown(spec, {"vehicle", "parameters"}, where)
+        vehicle_file = read.path(spec, "vehicle", f"{where}.vehicle", base)
+        vehicle_name, parameters = ("", {})
+        if vehicle_file.is_file():
+            vehicle_name, parameters = _vehicle(read, vehicle_file, f"{where}.vehicle")
+        overrides = read.section(spec, "parameters", f"{where}.parameters", required=False)
+        parameters = {**parameters,
+                      **_vehicle_parameters(read, overrides, f"{where}.parameters", base)}
+        components[name] = Component(name, vehicle_file, vehicle_name, parameters)
+    if not section:
+        read.problem("components", "needs at least a reference and a candidate component")
+    return components
+
+
+def _initial_state(read: Reader, s: dict) -> InitialState:
+    keys = {"altitude_ft": "ft", "speed_m_s": "", "flight_path_angle_deg": "deg",
+            "angle_of_attack_deg": "deg", "psi_deg": "deg", "p_bar_rad_s": "",
+            "q_rad_s": "", "r_rad_s": ""}
+    read.unknown(s, keys, "initial_state")
+    deg = math.radians
+    return InitialState(
+        altitude_m=read.number(s, "altitude_ft", "initial_state.altitude_ft", gt=0) * FT,
+        speed=read.number(s, "speed_m_s", "initial_state.speed_m_s", gt=0),
+        flight_path_angle=deg(read.number(s, "flight_path_angle_deg",
+                                          "initial_state.flight_path_angle_deg", gt=-90, lt=90)),
+        angle_of_attack=deg(read.number(s, "angle_of_attack_deg", "initial_state.angle_of_attack_deg",
+                                        0.0, gt=-90, lt=90)),
+        psi=deg(read.number(s, "psi_deg", "initial_state.psi_deg", 0.0)),
+        p_bar=read.number(s, "p_bar_rad_s", "initial_state.p_bar_rad_s", 0.0),
+        q=read.number(s, "q_rad_s", "initial_state.q_rad_s", 0.0),
+        r=read.number(s, "r_rad_s", "initial_state.r_rad_s", 0.0))
+
+
+def _environment(read: Reader, s: dict) -> dict:
+    read.unknown(s, {"density_scale", "inverse_square_gravity", "g0"}, "environment")
+    return {"density_scale": read.number(s, "density_scale", "environment.density_scale", 1.0, ge=0),
+            "inverse_square_gravity": read.boolean(s, "inverse_square_gravity",
+                                                   "environment.inverse_square_gravity", True),
+            "g0": read.number(s, "g0", "environment.g0", 9.80665, ge=0)}
+
+
+def _experiment(read: Reader, s: dict, components: dict) -> Experiment:
+    read.unknown(s, {"step_s", "max_step_s", "stop", "max_time_s"}, "experiment")
+    step = read.number(s, "step_s", "experiment.step_s", gt=0)
+    stop = read.section(s, "stop", "experiment.stop")
+    read.unknown(stop, {"component", "altitude_below_ft"}, "experiment.stop")
+    component = read.string(stop, "component", "experiment.stop.component")
+    if components and component and component not in components:
+        read.problem("experiment.stop.component", f"{component!r} is not a component "
+                     f"(components: {', '.join(components)})")
+    return Experiment(step=step,
+                      max_step=read.number(s, "max_step_s", "experiment.max_step_s", step, gt=0),
+                      stop_component=component,
+                      stop_altitude_m=read.number(stop, "altitude_below_ft",
+                                                  "experiment.stop.altitude_below_ft", ge=0) * FT,
+                      max_time=read.number(s, "max_time_s", "experiment.max_time_s", 600.0, gt=0))
+
+
+def _objective(read: Reader, s: dict, components: dict) -> Objective:
+    read.unknown(s, {"reference", "candidate", "weights", "epsilon_tolerance"}, "objective")
+    names = []
+    for role in ("reference", "candidate"):
+        name = read.string(s, role, f"objective.{role}")
+        if components and name and name not in components:
+            read.problem(f"objective.{role}", f"{name!r} is not a component "
+                         f"(components: {', '.join(components)})")
+        names.append(name)
+    if names[0] and names[0] == names[1]:
+        read.problem("objective.candidate", f"{names[1]!r} is also the reference")
+    weights = read.section(s, "weights", "objective.weights")
+    read.unknown(weights, STATE_NAMES, "objective.weights")
+    values = tuple(read.number(weights, name, f"objective.weights.{name}", 0.0, ge=0)
+                   for name in STATE_NAMES)
+    if weights and not any(v > 0 for v in values if not math.isnan(v)):
+        read.problem("objective.weights", "at least one weight must be > 0")
+    return Objective(names[0], names[1], values,
+                     read.number(s, "epsilon_tolerance", "objective.epsilon_tolerance", 0.05, gt=0))
+
+
+def _optimization(read: Reader, s: dict) -> Optimization:
+    read.unknown(s, {"free", "bounds", "constraints", "method", "start", "max_iterations", "ftol",
+                     "finite_difference_step", "penalty", "workers", "static_margin_min"},
+                "optimization")
+    free = s.get("free", list(DESIGN_PARAMETERS))
+    if not isinstance(free, list) or not free or any(p not in DESIGN_PARAMETERS for p in free):
+        read.problem("optimization.free", f"{free!r} must be a non-empty list of "
+                     f"{', '.join(DESIGN_PARAMETERS)}")
+        free = []
+    bounds = {}
+    section = read.section(s, "bounds", "optimization.bounds")
+    read.unknown(section, DESIGN_PARAMETERS, "optimization.bounds")
+    for name in free:
+        pair = section.get(name)
+        where = f"optimization.bounds.{name}"
+        if (not isinstance(pair, list) or len(pair) != 2
+                or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                           and math.isfinite(v) for v in pair)):
+            read.problem(where, f"{pair!r} must be [lower, upper]")
+            continue
+        if pair[0] >= pair[1]:
+            read.problem(where, f"lower {pair[0]!r} >= upper {pair[1]!r}")
+            continue
+        bounds[name] = (float(pair[0]), float(pair[1]))
+    constraints = []
+    for i, spec in enumerate(s.get("constraints", []) or []):
+        where = f"optimization.constraints[{i}]"
+        if not isinstance(spec, dict):
+            read.problem(where, f"{spec!r} must be a mapping")
+            continue
+        read.unknown(spec, {"name", "linear", "lower", "upper"}, where)
+        linear = read.section(spec, "linear", f"{where}.linear")
+        for key in linear:
+            if key not in free:
+                read.problem(f"{where}.linear.{key}", "is not a free parameter")
+        coefficients = {k: read.number(linear, k, f"{where}.linear.{k}") for k in linear}
+        lower = read.number(spec, "lower", f"{where}.lower", None)
+        upper = read.number(spec, "upper", f"{where}.upper", None)
+        if lower is None and upper is None:
+            read.problem(where, "needs lower, upper or both")
+        constraints.append(LinearConstraint(read.string(spec, "name", f"{where}.name", f"c{i}"),
+                                            coefficients, lower, upper))
+    start = s.get("start", "similarity")
+    if isinstance(start, dict):
+        read.unknown(start, free, "optimization.start")
+        start = {k: read.number(start, k, f"optimization.start.{k}") for k in free}
+    elif start not in ("similarity", "box_centre"):
+        read.problem("optimization.start", f"{start!r} must be similarity, box_centre or a mapping")
+    return Optimization(
+        free=tuple(free), bounds=bounds, constraints=tuple(constraints),
+        method=read.string(s, "method", "optimization.method", "SLSQP", choices=("SLSQP",)),
+        start=start,
+        max_iterations=read.integer(s, "max_iterations", "optimization.max_iterations", 40, ge=1),
+        ftol=read.number(s, "ftol", "optimization.ftol", 1e-6, gt=0),
+        finite_difference_step=read.number(s, "finite_difference_step",
+                                           "optimization.finite_difference_step", 1e-4, gt=0, lt=0.5),
+        penalty=read.number(s, "penalty", "optimization.penalty", 1e3, gt=0),
+        workers=read.integer(s, "workers", "optimization.workers", 1, ge=1),
+        static_margin_min=read.number(s, "static_margin_min", "optimization.static_margin_min", None))

@@ -1,0 +1,6 @@
+"""Evaluation engines behind one interface (serial, process pool, Dask) and one factory."""
+
+from .base import Engine
+from .factory import KINDS, EngineChoice, make_engine, open_engine
+
+__all__ = ["KINDS", "Engine", "EngineChoice", "make_engine", "open_engine"]

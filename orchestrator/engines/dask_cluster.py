@@ -1,0 +1,319 @@
+"""An evaluation engine on Dask distributed: a local cluster or an existing one.
+
+Default: a local cluster started and stopped by the engine, one worker process
+per core (processes=True, threads_per_worker=1), listening on 127.0.0.1 only,
+no dashboard. With `scheduler="tcp://HOST:PORT"` the same work runs on an
+existing cluster, whose workers need the same trajmatch environment (fmpy,
+numpy, scipy: the FMU's slave runs in the worker's interpreter, interop.md) but
+no shared filesystem.
+
+What a worker gets: the FMU's bytes and the parsed Scenario (a picklable frozen
+dataclass tree), plus the bytes of any aero database file a component names,
+in a worker plugin. The scheduler keeps the plugin and hands it to every worker
+that joins later, a restarted one included, so the bytes travel once per worker
+and no task carries them. Each worker process extracts the FMU once and keeps
+one CaseEvaluator (its own instances, reset between runs) per (FMU sha256,
+scenario sha256), built on its first task and closed when the plugin goes.
+
+Cases travel in small batches (a task flies up to MAX_BATCH of them), so the
+scheduler's per-task cost is shared. Tasks are pure (a case's result depends
+only on the case and the package), so Dask may run one again elsewhere: a
+task whose worker died is rescheduled by the scheduler, one that raised is
+retried `retries` times; a case that still has no result comes back as a
+CaseResult with status "error" and the reason (never dropped).
+"""
+
+import hashlib
+import itertools
+import logging
+import os
+import pickle
+import shutil
+import tempfile
+import threading
+import uuid
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import dask
+from distributed import Client, LocalCluster, as_completed, get_worker
+from distributed.diagnostics.plugin import WorkerPlugin
+
+from ..config.scenario import Scenario
+from ..errors import RunError
+from ..matching.cases import Case, CaseEvaluator, CaseResult
+from .base import Engine
+
+
+# The local cluster's own housekeeping, quieter: on 2 cores every per cent of a
+# core it takes is a per cent of the run. The workers' statistical profiler
+# walks the busy thread's Python stack every 10 ms (this FMU is pure Python);
+# event-loop health ticks, psutil system and memory monitors and work stealing
+# (idle here: cases are independent and queued at the scheduler) poll less.
+# Measured idle: 3.5 % of a core in the command's process and 1.8 % per worker
+# by default, 0.8 % and 0.4 % with these.
+LOCAL_CLUSTER_CONFIG = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "500ms",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.scheduler.work-stealing": False,
+}
+
+
+@dataclass(frozen=True)
+class WorkPackage:
+    """Everything a worker needs to build its evaluator, as bytes and plain data."""
+
+    fmu_bytes: bytes
+    fmu_sha256: str
+    scenario: Scenario
+    scenario_sha256: str        # of the pickled Scenario: the vehicle files' values included
+    files: dict                 # aero database path text -> bytes
+
+    @classmethod
+    def build(cls, scenario: Scenario, fmu_path) -> "WorkPackage":
+        data = Path(fmu_path).read_bytes()
+        files = {}
+        for component in scenario.components.values():
+            text = component.parameters.get("aero_database")
+            if text and Path(text).is_file():
+                files[text] = Path(text).read_bytes()
+        return cls(data, hashlib.sha256(data).hexdigest(), scenario,
+                   hashlib.sha256(pickle.dumps(scenario)).hexdigest(), files)
+
+    @property
+    def key(self) -> tuple[str, str]:
+        return self.fmu_sha256, self.scenario_sha256
+
+
+# -- the worker side ----------------------------------------------------------
+# One registry per worker process: evaluators keyed by (FMU sha256, scenario
+# sha256), shared by plugins of the same package, closed with the last of them.
+# (Per-process state on purpose: it is the "one set of instances per process".)
+
+@dataclass
+class _Entry:
+    evaluator: CaseEvaluator | None
+    users: int
+    lock: threading.Lock
+    folder: Path
+
+
+_REGISTRY_LOCK = threading.Lock()
+_EVALUATORS: dict[tuple[str, str], _Entry] = {}
+
+
+class PackagePlugin(WorkerPlugin):
+    """Carries a WorkPackage to each worker; the evaluator itself is built on first use."""
+
+    def __init__(self, package: WorkPackage):
+        self.package = package
+
+    def setup(self, worker) -> None:
+        base = Path(getattr(worker, "local_directory", None) or tempfile.gettempdir())
+        with _REGISTRY_LOCK:
+            entry = _EVALUATORS.get(self.package.key)
+            if entry is None:
+                folder = Path(tempfile.mkdtemp(prefix="trajmatch-", dir=base))
+                entry = _EVALUATORS[self.package.key] = _Entry(None, 0, threading.Lock(), folder)
+            entry.users += 1
+
+    def teardown(self, worker) -> None:
+        with _REGISTRY_LOCK:
+            entry = _EVALUATORS.get(self.package.key)
+            if entry is None:
+                return
+            entry.users -= 1
+            if entry.users > 0:
+                return
+            del _EVALUATORS[self.package.key]
+        with entry.lock:
+            if entry.evaluator is not None:
+                entry.evaluator.close()
+        shutil.rmtree(entry.folder, ignore_errors=True)
+
+    def call(self, function):
+        """function(evaluator) under the package's lock (fmpy is not thread-safe: a
+        worker with more threads than one evaluates one case at a time)."""
+        entry = _EVALUATORS[self.package.key]
+        with entry.lock:
+            return function(self._evaluator(entry))
+
+    def evaluate(self, cases: list[Case]) -> list[CaseResult]:
+        """The cases' results in order; a case that raises becomes an "error" result."""
+        entry = _EVALUATORS[self.package.key]
+        results = []
+        with entry.lock:
+            for case in cases:
+                try:
+                    results.append(self._evaluator(entry).evaluate_case(case))
+                except Exception as error:
+                    results.append(CaseResult.failure(
+                        case.design, f"worker error: {type(error).__name__}: {error}", status="error"))
+                    if entry.evaluator is not None:     # its instances may be mid-run: rebuild
+                        entry.evaluator.close()
+                        entry.evaluator = None
+        return results
+
+    def _evaluator(self, entry: _Entry) -> CaseEvaluator:
+        if entry.evaluator is None:
+            entry.evaluator = _build_evaluator(self.package, entry.folder)
+        return entry.evaluator
+
+
+def _build_evaluator(package: WorkPackage, folder: Path) -> CaseEvaluator:
+    fmu = folder / f"{package.fmu_sha256[:16]}.fmu"
+    fmu.write_bytes(package.fmu_bytes)
+    scenario = package.scenario
+    if package.files:
+        local = {}
+        for i, (text, data) in enumerate(sorted(package.files.items())):
+            path = folder / f"aero_{i}_{Path(text).name}"
+            path.write_bytes(data)
+            local[text] = str(path)
+        components = {name: replace(c, parameters={
+            **c.parameters, **({"aero_database": local[c.parameters["aero_database"]]}
+                               if c.parameters.get("aero_database") in local else {})})
+            for name, c in scenario.components.items()}
+        scenario = replace(scenario, components=components)
+    return CaseEvaluator(scenario, fmu)
+
+
+def dask_setup(_worker) -> None:
+    """Preload of the local cluster's worker processes: Ctrl-C is the command's to handle.
+
+    The terminal sends SIGINT to the whole process group; the command then stops
+    the cluster itself (as a process pool's workers do).
+    """
+    import signal
+
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _plugin(name: str) -> PackagePlugin:
+    plugin = get_worker().plugins.get(name)
+    if plugin is None:
+        raise RunError(f"worker has no trajmatch package {name!r} (was the run closed?)")
+    return plugin
+
+
+def run_cases(package_name: str, cases: list[Case]) -> list[CaseResult]:
+    """Task: evaluate a batch of cases, in order, on this worker process's evaluator.
+
+    A case that raises (a bug, not a failed flight) becomes an "error" result
+    without costing the batch's other cases; the evaluator, whose instances
+    may be left mid-run, is then rebuilt for the next case.
+    """
+    return _plugin(package_name).evaluate(cases)
+
+
+def probe(package_name: str) -> dict:
+    """Task: build (or reuse) the evaluator; its target's length and the worker's pid."""
+    return _plugin(package_name).call(lambda evaluator: {"n_steps": evaluator.n_steps,
+                                                          "pid": os.getpid()})
+
+
+# -- the client side ----------------------------------------------------------
+
+MAX_BATCH = 8       # cases per task: ~0.5 s of flights, a few ms of scheduling
+
+
+class DaskEngine(Engine):
+    """Cases on a Dask cluster, streamed back as they complete."""
+
+    def __init__(self, scenario: Scenario, fmu_path, *, workers: int | None = None,
+                 scheduler: str | None = None, retries: int = 2, window: int | None = None):
+        self.cluster = None
+        if scheduler:
+            try:
+                self.client = Client(scheduler, timeout="20s")
+            except (OSError, TimeoutError) as error:
+                raise RunError(f"cannot reach the Dask scheduler {scheduler}: {error}") from None
+        else:
+            with dask.config.set(LOCAL_CLUSTER_CONFIG):
+                self.cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1,
+                                            threads_per_worker=1, processes=True, host="127.0.0.1",
+                                            dashboard_address=None, silence_logs=logging.ERROR,
+                                            scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
+                                            preload=[__name__])
+            self.client = Client(self.cluster)
+        self.scheduler = scheduler
+        self.retries = retries
+        try:
+            self.package = WorkPackage.build(scenario, fmu_path)
+            self.name = f"trajmatch-{self.package.fmu_sha256[:12]}-{uuid.uuid4().hex[:12]}"
+            self.client.register_plugin(PackagePlugin(self.package), name=self.name)
+            self.workers = max(1, sum(w["nthreads"] for w in
+                                      self.client.scheduler_info(n_workers=-1)["workers"].values()))
+            self.window = window or max(16, 4 * self.workers)
+            self.client.submit(probe, self.name, pure=False).result()
+        except BaseException:
+            self.close()
+            raise
+
+    def describe(self) -> str:
+        where = self.scheduler or "local cluster on 127.0.0.1"
+        return f"dask ({where}, {self.workers} worker thread{'s' if self.workers != 1 else ''})"
+
+    def worker_pids(self) -> dict:
+        """Worker address -> process id."""
+        return self.client.run(os.getpid)
+
+    def stream(self, items, batch: int | None = None):
+        """(key, Case) pairs in, (key, CaseResult) pairs out as they complete.
+
+        Cases go to the workers in tasks of `batch` (default: up to MAX_BATCH,
+        fewer when there are few cases per worker), so the scheduler's cost is
+        shared by several flights; at most `window` tasks are in flight, so a
+        long run keeps little in the client's and the scheduler's memory.
+        Stopping early cancels the rest.
+        """
+        if batch is None:
+            count = len(items) if hasattr(items, "__len__") else 0
+            batch = max(1, min(MAX_BATCH, count // (4 * self.workers)))
+        items = iter(items)
+        pending: dict = {}
+        tasks = itertools.count()
+        finished = as_completed(loop=self.client.loop, with_results=True, raise_errors=False)
+
+        def submit(count: int) -> None:
+            for _ in range(count):
+                chunk = list(itertools.islice(items, batch))
+                if not chunk:
+                    return
+                future = self.client.submit(run_cases, self.name, [case for _key, case in chunk],
+                                            key=f"{self.name}-{next(tasks)}", retries=self.retries,
+                                            pure=False)
+                pending[future] = chunk
+                finished.add(future)
+
+        submit(self.window)
+        try:
+            while pending:
+                future, value = next(finished)
+                chunk = pending.pop(future)
+                if future.status == "error" or not isinstance(value, list):
+                    value = [CaseResult.failure(case.design, f"worker error after {self.retries} "
+                                                f"retries: {type(value).__name__}: {value}",
+                                                status="error") for _key, case in chunk]
+                future.release()
+                submit(1)
+                for (key, _case), result in zip(chunk, value):
+                    yield key, result
+        finally:
+            if pending:
+                self.client.cancel(list(pending))
+
+    def close(self) -> None:
+        client, cluster = getattr(self, "client", None), self.cluster
+        if client is not None and self.cluster is None and getattr(self, "name", None):
+            try:
+                client.unregister_worker_plugin(self.name)
+            except Exception:  # the cluster may already be gone; nothing left to free
+                pass
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()

@@ -1,0 +1,45 @@
+"""A local pool of worker processes, each owning one CaseEvaluator (its own FMU instances)."""
+
+import multiprocessing
+import os
+import signal
+
+from ..config.scenario import Scenario
+from ..matching.cases import CaseEvaluator, CaseResult
+from .base import Engine
+
+_WORKER: dict = {}      # this worker process's CaseEvaluator, built once by _init_worker
+
+
+def _init_worker(scenario: Scenario, fmu_path) -> None:
+    """Pool initializer: build this process's evaluator; Ctrl-C is the parent's to handle."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _WORKER["evaluator"] = CaseEvaluator(scenario, fmu_path)
+
+
+def _evaluate_case(item: tuple) -> tuple:
+    key, case = item
+    return key, _WORKER["evaluator"].evaluate_case(case)
+
+
+class ProcessPoolEngine(Engine):
+    """Cases spread over `workers` fresh interpreters (spawn: no shared FMU state), in order."""
+
+    def __init__(self, scenario: Scenario, fmu_path, workers: int | None = None):
+        context = multiprocessing.get_context("spawn")
+        self.workers = workers or os.cpu_count() or 1
+        self._pool = context.Pool(self.workers, initializer=_init_worker, initargs=(scenario, fmu_path))
+
+    def describe(self) -> str:
+        return f"process pool ({self.workers} workers)"
+
+    def stream(self, items):
+        results: list[tuple[object, CaseResult]] = self._pool.map(
+            _evaluate_case, [(key, case) for key, case in items], chunksize=1)
+        yield from results
+
+    def close(self) -> None:
+        self._pool.terminate()
+        self._pool.join()
+
+

@@ -1,0 +1,27 @@
+"""The serial engine: every case in this process, in order, on one CaseEvaluator."""
+
+from ..matching.cases import CaseEvaluator
+from .base import Engine
+
+
+class SerialEngine(Engine):
+    """Cases in this process; the reference the parallel engines are checked against.
+
+    owned: close the evaluator with the engine (else its creator closes it).
+    """
+
+    def __init__(self, evaluator: CaseEvaluator, *, owned: bool = False):
+        self.evaluator = evaluator
+        self.owned = owned
+        self.workers = 1
+
+    def describe(self) -> str:
+        return "serial (this process)"
+
+    def stream(self, items):
+        for key, case in items:
+            yield key, self.evaluator.evaluate_case(case)
+
+    def close(self) -> None:
+        if self.owned:
+            self.evaluator.close()

@@ -1,0 +1,170 @@
+"""Build build/RV6DOF.fmu from fmu_src/ with pythonfmu, add units, validate.
+
+The FMU packs the slave script, the `rv6dof` physics package, the US 1976
+atmosphere table and the default aero database under resources/. A content
+hash of those inputs is stored in resources/build_info.json; the FMU is rebuilt
+only when it changes.
+"""
+
+import hashlib
+import io
+import json
+import tempfile
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+from xml.etree import ElementTree
+
+from ..errors import InputError
+from ..io.atomic import write_atomic
+
+PROJECT_ROOT = Path(__file__).resolve().parents[2]
+SLAVE_SCRIPT = PROJECT_ROOT / "fmu_src" / "RV6DOF.py"
+PHYSICS_PACKAGE = PROJECT_ROOT / "fmu_src" / "rv6dof"
+ATMOSPHERE_TABLE = PROJECT_ROOT / "models" / "atmosphere" / "us1976.csv"
+DEFAULT_AERO_DATABASE = PROJECT_ROOT / "models" / "aero" / "example_sphere_cone.json"
+DEFAULT_FMU = PROJECT_ROOT / "build" / "RV6DOF.fmu"
+BUILD_INFO = "resources/build_info.json"
+
+# FMI 2.0 base-unit exponents of every unit the FMU uses.
+BASE_UNITS = {
+    "m": {"m": 1}, "kg": {"kg": 1}, "s": {"s": 1}, "rad": {"rad": 1}, "1": {},
+    "kg.m2": {"kg": 1, "m": 2}, "m/s": {"m": 1, "s": -1}, "m/s2": {"m": 1, "s": -2},
+    "rad/s": {"rad": 1, "s": -1}, "N": {"kg": 1, "m": 1, "s": -2},
+    "Pa": {"kg": 1, "m": -1, "s": -2},
+}
+
+
+class BuildError(RuntimeError):
+    """The FMU could not be built or failed validation."""
+
+
+@dataclass(frozen=True)
+class BuildResult:
+    path: Path
+    source_hash: str
+    rebuilt: bool
+
+
+def _inputs(aero_database: Path) -> list[Path]:
+    files = [SLAVE_SCRIPT, Path(__file__).resolve(), ATMOSPHERE_TABLE, aero_database]
+    files += sorted(p for p in PHYSICS_PACKAGE.rglob("*.py"))
+    return files
+
+
+def source_hash(aero_database: Path = DEFAULT_AERO_DATABASE) -> str:
+    """sha256 over the FMU's inputs (names and contents) and the pythonfmu version."""
+    import pythonfmu
+
+    digest = hashlib.sha256(f"pythonfmu {pythonfmu.__version__}\n".encode())
+    for path in _inputs(aero_database):
+        digest.update(str(path.relative_to(PROJECT_ROOT) if path.is_relative_to(PROJECT_ROOT)
+                          else path.name).encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+def stored_hash(fmu: Path) -> str | None:
+    """The source hash recorded in an FMU, or None if it has none or is unreadable."""
+    try:
+        with zipfile.ZipFile(fmu) as archive:
+            return json.loads(archive.read(BUILD_INFO))["source_hash"]
+    except (OSError, KeyError, ValueError, zipfile.BadZipFile):
+        return None
+
+
+def fmu_sha256(fmu: Path) -> str:
+    return hashlib.sha256(Path(fmu).read_bytes()).hexdigest()
+
+
+def ensure_fmu(dest: Path = DEFAULT_FMU, aero_database: Path = DEFAULT_AERO_DATABASE,
+               force: bool = False) -> BuildResult:
+    """Build `dest` unless it is already up to date with its sources."""
+    dest = Path(dest)
+    for path in (SLAVE_SCRIPT, ATMOSPHERE_TABLE, aero_database):
+        if not path.is_file():
+            raise BuildError(f"missing FMU input {path}")
+    wanted = source_hash(aero_database)
+    if not force and dest.is_file() and stored_hash(dest) == wanted:
+        return BuildResult(dest, wanted, rebuilt=False)
+    with tempfile.TemporaryDirectory(prefix="trajmatch_build_") as work:
+        raw = _pythonfmu_build(Path(work), aero_database)
+        finished = Path(work) / "RV6DOF.fmu"
+        _finish(raw, finished, wanted, aero_database)
+        problems = validate(finished)
+        if problems:
+            raise BuildError("fmpy validate: " + "; ".join(problems))
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        write_atomic(dest, finished.read_bytes())
+    return BuildResult(dest, wanted, rebuilt=True)
+
+
+def prepare_fmu(fmu: Path, source: str) -> Path:
+    """A scenario's FMU: the project's build (rebuilt when stale) or an existing file.
+
+    source: the scenario file's name, for the error when the file is missing.
+    """
+    if fmu == DEFAULT_FMU.resolve():
+        return ensure_fmu().path
+    if not fmu.is_file():
+        raise InputError(source, [f"scenario.fmu: {fmu} not found"])
+    return fmu
+
+
+def _pythonfmu_build(work: Path, aero_database: Path) -> Path:
+    from pythonfmu.builder import FmuBuilder
+
+    staged_db = work / "staging" / "example_sphere_cone.json"
+    staged_db.parent.mkdir()
+    staged_db.write_bytes(Path(aero_database).read_bytes())
+    return FmuBuilder.build_FMU(
+        SLAVE_SCRIPT, dest=work / "raw",
+        project_files=[PHYSICS_PACKAGE, ATMOSPHERE_TABLE, staged_db],
+        needsExecutionTool=False,
+    )
+
+
+def _finish(raw: Path, out: Path, wanted: str, aero_database: Path) -> None:
+    """Copy the raw FMU, adding units to modelDescription.xml and the build info."""
+    with zipfile.ZipFile(raw) as source, zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as target:
+        for item in source.infolist():
+            data = source.read(item.filename)
+            if item.filename == "modelDescription.xml":
+                data = add_units(data)
+            target.writestr(item, data)
+        target.writestr(BUILD_INFO, json.dumps({
+            "source_hash": wanted,
+            "aero_database": Path(aero_database).name,
+        }, indent=2))
+
+
+def add_units(model_description: bytes) -> bytes:
+    """Declare UnitDefinitions and set the unit of every Real variable."""
+    import sys
+
+    sys.path.insert(0, str(SLAVE_SCRIPT.parent))
+    try:
+        from RV6DOF import UNITS
+    finally:
+        sys.path.pop(0)
+    root = ElementTree.parse(io.BytesIO(model_description)).getroot()
+    definitions = ElementTree.Element("UnitDefinitions")
+    for name in sorted(set(UNITS.values())):
+        unit = ElementTree.SubElement(definitions, "Unit", name=name)
+        if BASE_UNITS[name]:
+            ElementTree.SubElement(unit, "BaseUnit", {k: str(v) for k, v in BASE_UNITS[name].items()})
+    position = [child.tag for child in root].index("CoSimulation") + 1
+    root.insert(position, definitions)
+    for variable in root.iter("ScalarVariable"):
+        real = variable.find("Real")
+        if real is not None:
+            real.set("unit", UNITS[variable.get("name")])
+    ElementTree.indent(root)
+    return ElementTree.tostring(root, encoding="UTF-8", xml_declaration=True)
+
+
+def validate(fmu: Path) -> list[str]:
+    """fmpy's validation problems for the FMU (empty when none)."""
+    from fmpy.validation import validate_fmu
+
+    return list(validate_fmu(str(fmu)))

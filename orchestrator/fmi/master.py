@@ -1,0 +1,185 @@
+"""The fmpy co-simulation master: one extracted FMU, instances kept for the whole run.
+
+Per run of an instance: reset (which restores every default), set every
+parameter again, initialise, then doStep on the communication grid
+t_n = n * step with one getReal per step. Variables are looked up by name in
+the model description. FMU log messages are kept per instance so a rejected
+candidate can say why.
+"""
+
+import shutil
+from ctypes import byref
+from dataclasses import dataclass, field
+
+import numpy as np
+from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException, calloc, free
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Real, fmi2ValueReference)
+from fmpy.logging import addLoggerProxy
+
+from rv6dof.frames import STATE_NAMES
+
+from ..errors import RunError
+
+FMI_OK, FMI_WARNING = 0, 1
+STATUS_NAMES = ("ok", "warning", "discard", "error", "fatal", "pending")
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """Outputs on the communication grid: times (n,), values (n, len(names))."""
+
+    names: tuple[str, ...]
+    times: np.ndarray
+    values: np.ndarray
+
+    def channel(self, name: str) -> np.ndarray:
+        return self.values[:, self.names.index(name)]
+
+    @property
+    def states(self) -> np.ndarray:
+        """The 11 state channels in rv6dof.frames.STATE_NAMES order."""
+        return self.values[:, [self.names.index(n) for n in STATE_NAMES]]
+
+
+@dataclass
+class RunOutcome:
+    """What one run of an instance produced: the grid points reached and why it stopped."""
+
+    trajectory: Trajectory
+    ok: bool
+    message: str = ""
+    log: list = field(default_factory=list)
+
+
+class FmuInstance:
+    """One FMU2Slave, instantiated once and reset for every run."""
+
+    def __init__(self, session: "FmuSession", name: str):
+        self.session = session
+        self.name = name
+        self.log: list[tuple[str, str]] = []
+        self._slave = FMU2Slave(guid=session.guid, unzipDirectory=session.unzipped,
+                                modelIdentifier=session.model_identifier, instanceName=name)
+        self._slave.instantiate(loggingOn=True, callbacks=session.callbacks)
+        self._fresh = True
+
+    def _call(self, function, *args) -> int:
+        try:
+            return function(*args)
+        except FMICallException as error:
+            return error.status
+
+    def initialise(self, parameters: dict) -> str | None:
+        """Reset (unless fresh), set every parameter, initialise; an error text or None."""
+        self.log.clear()
+        slave = self._slave
+        if not self._fresh:
+            slave.reset()
+        self._fresh = False
+        slave.setupExperiment(startTime=0.0)
+        variables = self.session.variables
+        reals = {}
+        for name, value in parameters.items():
+            variable = variables.get(name)
+            if variable is None:
+                return f"the FMU has no variable {name!r}"
+            if variable.type == "Real":
+                reals[variable.valueReference] = float(value)
+            elif variable.type == "Boolean":
+                slave.setBoolean([variable.valueReference], [bool(value)])
+            elif variable.type == "String":
+                slave.setString([variable.valueReference], [str(value)])
+        slave.setReal(list(reals), list(reals.values()))
+        slave.enterInitializationMode()
+        status = self._call(slave.fmi2ExitInitializationMode, slave.component)
+        if status > FMI_WARNING:
+            return self.log_text() or f"exitInitializationMode returned {STATUS_NAMES[status]}"
+        return None
+
+    def log_text(self) -> str:
+        return "; ".join(message for level, message in self.log if level in ("error", "fatal", "discard"))
+
+    def run(self, parameters: dict, names: tuple[str, ...], step: float, *, n_steps: int | None = None,
+            stop_below: float | None = None, max_steps: int = 10**7) -> RunOutcome:
+        """Fly n_steps, or until `altitude` <= stop_below (m); one getReal per step."""
+        problem = self.initialise(parameters)
+        vrs = [self.session.variables[n].valueReference for n in names]
+        vr_array = (fmi2ValueReference * len(vrs))(*vrs)
+        values = (fmi2Real * len(vrs))()
+        slave, component = self._slave, self._slave.component
+        get_real, do_step = slave.fmi2GetReal, slave.fmi2DoStep
+        rows = []
+        if problem is None:
+            get_real(component, vr_array, len(vrs), values)
+            rows.append(tuple(values))
+        limit = n_steps if n_steps is not None else max_steps
+        altitude_index = names.index("altitude") if stop_below is not None else None
+        n = 0
+        while problem is None and n < limit:
+            status = self._call(do_step, component, n * step, step, 1)
+            if status > FMI_WARNING:
+                problem = (self.log_text() or f"doStep returned {STATUS_NAMES[status]}") + \
+                    f" (at t = {n * step:.4g} s)"
+                break
+            n += 1
+            get_real(component, vr_array, len(vrs), values)
+            rows.append(tuple(values))
+            if altitude_index is not None and values[altitude_index] <= stop_below:
+                break
+        times = np.arange(len(rows)) * step
+        trajectory = Trajectory(tuple(names), times, np.array(rows, dtype=float).reshape(-1, len(names)))
+        return RunOutcome(trajectory, problem is None, problem or "", list(self.log))
+
+    def close(self) -> None:
+        try:
+            self._slave.terminate()
+        except FMICallException:
+            pass
+        self._slave.freeInstance()
+
+
+class FmuSession:
+    """An FMU extracted once, with named instances kept for the whole run."""
+
+    def __init__(self, fmu_path, instance_names=("target", "candidate")):
+        try:
+            description = read_model_description(str(fmu_path))
+        except Exception as error:  # fmpy raises several types for a bad archive
+            raise RunError(f"{fmu_path}: not a readable FMU ({error})") from None
+        self.fmu_path = fmu_path
+        self.guid = description.guid
+        self.model_identifier = description.coSimulation.modelIdentifier
+        self.variables = {v.name: v for v in description.modelVariables}
+        self.outputs = tuple(v.name for v in description.modelVariables if v.causality == "output")
+        self.unzipped = extract(str(fmu_path))
+        self._logs: dict[str, FmuInstance] = {}
+        self.callbacks = self._make_callbacks()
+        self.instances = {name: FmuInstance(self, name) for name in instance_names}
+        self._logs.update(self.instances)
+
+    def _make_callbacks(self):
+        def on_log(_env, instance, status, _category, message):
+            owner = self._logs.get(instance.decode(errors="replace"))
+            if owner is not None:
+                owner.log.append((STATUS_NAMES[status], message.decode(errors="replace")))
+
+        callbacks = fmi2CallbackFunctions()
+        callbacks.logger = fmi2CallbackLoggerTYPE(on_log)
+        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        addLoggerProxy(byref(callbacks))
+        return callbacks
+
+    def close(self) -> None:
+        for instance in self.instances.values():
+            instance.close()
+        self.instances.clear()
+        shutil.rmtree(self.unzipped, ignore_errors=True)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *_exc):
+        self.close()

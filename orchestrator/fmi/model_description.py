@@ -1,0 +1,10 @@
+"""What an FMU's modelDescription.xml declares, read without instantiating it."""
+
+from pathlib import Path
+
+from fmpy import read_model_description
+
+
+def variable_names(fmu: Path) -> set[str]:
+    """The names of every variable the FMU declares."""
+    return {v.name for v in read_model_description(str(fmu)).modelVariables}

@@ -1,0 +1,183 @@
+"""Export a trajectory-matching experiment as an SSP 1.0 archive (System Structure and Parameterization).
+
+The archive holds the FMU once (resources/<fmu name>), a SystemStructure.ssd with
+one component per entry (all instances of that FMU, no connections) and one
+parameter file per component, parameters/<component>.ssv. Every .ssv carries the
+same ParameterSet name, so the experiment is one parameter set, selected in ecos
+with `ecos simulate --path X.ssp --parameterSet NAME` (without the flag ecos
+silently ignores the bindings).
+
+Why one file per component: SSP 1.0 maps a shared file onto components through
+ParameterBinding/@prefix, which ecos 0.7.2 ignores (it looks for a variable
+literally named "target.m"), while per-component files without prefix are
+read by ecos and are equally valid SSP. The XML uses the literal prefixes ssd:,
+ssv: and ssc:, the only ones ecos recognises. Reference: SSP 1.0 standard,
+Modelica Association, 2019 (ssp-standard.org).
+"""
+
+import math
+import re
+import zipfile
+from collections.abc import Mapping
+from pathlib import Path
+from xml.etree import ElementTree
+
+from ..io.atomic import atomic_file
+
+PARAMETER_SET_NAME = "trajmatch"
+NAMESPACES = {
+    "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+    "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+    "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+    "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations",
+}
+_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+_SUPPORTED_TYPES = ("Real", "Boolean", "String")
+
+
+class SSPError(ValueError):
+    """The experiment cannot be exported; the message lists every problem found."""
+
+
+def write_ssp(path, fmu_path, components: Mapping[str, Mapping[str, float | bool | str]], *,
+              start_time: float, stop_time: float, step_size: float,
+              system_name: str = "trajmatch") -> str:
+    """Write an SSP archive at `path` (atomically) and return its ParameterSet name.
+
+    components: ordered {component name: {FMU parameter name: value}}; a value is
+    a float for a Real parameter, a bool for a Boolean, a str for a String.
+    Times in seconds; step_size goes into the DefaultExperiment as the
+    Open Simulation Platform FixedStepAlgorithm annotation (SSP 1.0 has no step
+    attribute). Raises SSPError naming every bad input before anything is written.
+    """
+    path, fmu_path = Path(path), Path(fmu_path)
+    variables, problems = _fmu_parameters(fmu_path)
+    fmu_ok = not problems
+    problems += _experiment_problems(start_time, stop_time, step_size, system_name)
+    if not isinstance(components, Mapping) or not components:
+        problems.append(f"components must be a non-empty mapping, got {components!r}")
+        components = {}
+    for name, parameters in components.items():
+        problems += _component_problems(name, parameters, variables if fmu_ok else None)
+    if problems:
+        raise SSPError(f"cannot export {path}: " + "; ".join(problems))
+
+    fmu_source = f"resources/{fmu_path.name}"
+    files = {"SystemStructure.ssd": _ssd(components, fmu_source, start_time, stop_time,
+                                         step_size, system_name)}
+    for name, parameters in components.items():
+        files[f"parameters/{name}.ssv"] = _ssv(parameters, variables)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_file(path) as partial, zipfile.ZipFile(partial, "w") as archive:
+        for member, data in files.items():
+            archive.writestr(member, data, compress_type=zipfile.ZIP_DEFLATED)
+        archive.write(fmu_path, fmu_source, compress_type=zipfile.ZIP_STORED)
+    return PARAMETER_SET_NAME
+
+
+def _fmu_parameters(fmu_path: Path) -> tuple[dict[str, str], list[str]]:
+    """{parameter name: FMI type} of the FMU's causality="parameter" variables."""
+    try:
+        with zipfile.ZipFile(fmu_path) as fmu:
+            root = ElementTree.fromstring(fmu.read("modelDescription.xml"))
+    except (OSError, KeyError, zipfile.BadZipFile, ElementTree.ParseError) as error:
+        return {}, [f"fmu_path {str(fmu_path)!r} is not a readable FMU: {error}"]
+    variables = {}
+    for variable in root.iter("ScalarVariable"):
+        if variable.get("causality") == "parameter":
+            typed = next(iter(variable), None)    # <Real/>, <Boolean/>, ... comes first
+            variables[variable.get("name")] = "" if typed is None else typed.tag
+    return variables, []
+
+
+def _finite(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _experiment_problems(start_time, stop_time, step_size, system_name) -> list[str]:
+    problems = [f"{label} = {value!r} must be a finite number"
+                for label, value in (("start_time", start_time), ("stop_time", stop_time),
+                                     ("step_size", step_size)) if not _finite(value)]
+    if not problems:
+        if step_size <= 0.0:
+            problems.append(f"step_size = {step_size!r} must be > 0")
+        if stop_time <= start_time:
+            problems.append(f"stop_time = {stop_time!r} must be > start_time = {start_time!r}")
+    if not isinstance(system_name, str) or not system_name.strip():
+        problems.append(f"system_name = {system_name!r} must be a non-empty str")
+    return problems
+
+
+def _component_problems(name, parameters, variables: dict[str, str] | None) -> list[str]:
+    """Problems of one component; its parameters are checked against `variables` unless None."""
+    if not isinstance(name, str) or not _NAME.match(name):
+        return [f"component name {name!r} must be an identifier (letters, digits, _)"]
+    if not isinstance(parameters, Mapping):
+        return [f"components.{name} must be a mapping of parameter values, got {parameters!r}"]
+    if variables is None:
+        return []
+    problems = []
+    for key, value in parameters.items():
+        kind = variables.get(key)
+        if kind is None:
+            problems.append(f"components.{name}.{key}: the FMU has no parameter {key!r}")
+        elif kind == "Real" and not _finite(value):
+            problems.append(f"components.{name}.{key} = {value!r} must be a finite number (Real)")
+        elif kind == "Boolean" and not isinstance(value, bool):
+            problems.append(f"components.{name}.{key} = {value!r} must be a bool (Boolean)")
+        elif kind == "String" and not isinstance(value, str):
+            problems.append(f"components.{name}.{key} = {value!r} must be a str (String)")
+        elif kind not in _SUPPORTED_TYPES:
+            problems.append(f"components.{name}.{key}: {kind} parameters are not supported")
+    return problems
+
+
+def _element(parent, tag: str, **attributes) -> ElementTree.Element:
+    return ElementTree.SubElement(parent, tag, attributes)
+
+
+def _xml(root: ElementTree.Element) -> bytes:
+    ElementTree.indent(root)
+    return ElementTree.tostring(root, encoding="UTF-8", xml_declaration=True)
+
+
+def _ssd(components, fmu_source, start_time, stop_time, step_size, system_name) -> bytes:
+    # Literal prefixed tag names with explicit xmlns attributes: ecos matches "ssd:..." as text.
+    root = ElementTree.Element("ssd:SystemStructureDescription", {
+        **{f"xmlns:{prefix}": uri for prefix, uri in NAMESPACES.items()},
+        "version": "1.0", "name": system_name, "generationTool": "trajmatch"})
+    system = _element(root, "ssd:System", name=system_name)
+    elements = _element(system, "ssd:Elements")
+    for name in components:
+        component = _element(elements, "ssd:Component", name=name,
+                             type="application/x-fmu-sharedlibrary", source=fmu_source)
+        bindings = _element(component, "ssd:ParameterBindings")
+        _element(bindings, "ssd:ParameterBinding", type="application/x-ssp-parameter-set",
+                 source=f"parameters/{name}.ssv")
+    experiment = _element(root, "ssd:DefaultExperiment", startTime=repr(float(start_time)),
+                          stopTime=repr(float(stop_time)))
+    annotation = _element(_element(experiment, "ssd:Annotations"), "ssc:Annotation",
+                          type="com.opensimulationplatform")
+    _element(_element(annotation, "osp:Algorithm"), "osp:FixedStepAlgorithm",
+             baseStepSize=repr(float(step_size)))
+    return _xml(root)
+
+
+def _ssv(parameters, variables: dict[str, str]) -> bytes:
+    root = ElementTree.Element("ssv:ParameterSet", {
+        "xmlns:ssc": NAMESPACES["ssc"], "xmlns:ssv": NAMESPACES["ssv"],
+        "version": "1.0", "name": PARAMETER_SET_NAME})
+    values = _element(root, "ssv:Parameters")
+    for key, value in parameters.items():
+        kind = variables[key]
+        _element(_element(values, "ssv:Parameter", name=key), f"ssv:{kind}", value=_text(kind, value))
+    return _xml(root)
+
+
+def _text(kind: str, value) -> str:
+    """xs:double (shortest round-trip repr), xs:boolean or xs:string text of a value."""
+    if kind == "Real":
+        return repr(float(value))
+    if kind == "Boolean":
+        return "true" if value else "false"
+    return value

@@ -1,0 +1,1 @@
+"""Files on disk: atomic writes, output and run folders, JSON results, trajectory tables."""

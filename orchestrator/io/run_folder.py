@@ -1,0 +1,160 @@
+"""Run folders that fill as points finish: append, flush, resume.
+
+The long commands (surface, robustness) write into OUTDIR itself while they
+run, unlike orchestrator.io.output_folder.OutputFolder, which stages a whole run and
+renames it into place at the end. A surface or a Monte Carlo run can take
+hours on a cluster; staging would hide or throw away everything computed before
+an interruption, a crash or a lost connection, and `--resume` needs to find it
+in a known place. So OUTDIR is marked by its run.json (the run's parameters),
+points.csv gets one row per finished point (appended, flushed: a killed
+process loses at most the row it was writing), and index.txt gets the point's
+key after its row is flushed (the record of what is done). The summary, plots
+and tables derived at the end are each replaced atomically (temp file + rename).
+
+On resume the folder's run.json must equal the new run's parameters; rows
+without an index line (cut short) and rows of status "error" (the engine
+lost them) are dropped, so exactly the missing points are computed again.
+"""
+
+import csv
+import io
+import json
+import os
+import shutil
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from .atomic import write_atomic
+from .serialise import plain, write_json
+
+RUN_FILE, POINTS_FILE, INDEX_FILE = "run.json", "points.csv", "index.txt"
+FORMAT = 1
+
+
+def _clean(text: str) -> str:
+    return " ".join(str(text).split())
+
+
+class RunFolder:
+    """OUTDIR of a streaming run. Use as a context manager around the computation.
+
+    parameters: what defines the run (compared on resume). info: written beside
+    them, not compared (paths, versions). columns: the CSV header; its first
+    column is the point's key.
+    """
+
+    def __init__(self, path, parameters: dict, columns: list[str], *, resume: bool = False,
+                 force: bool = False, info: dict | None = None):
+        self.path = Path(path).resolve()
+        self.columns = list(columns)
+        self.parameters = plain(parameters)
+        self.done: dict[str, dict] = {}
+        if resume and force:
+            raise InputError("command line", ["--resume and --force exclude each other"])
+        exists = self.path.exists()
+        if exists and not self.path.is_dir():
+            raise InputError(self.path, ["exists and is not a folder"])
+        marked = (self.path / RUN_FILE).is_file()
+        if resume:
+            if not marked:
+                raise InputError(self.path, [f"nothing to resume: no {RUN_FILE} in this folder"])
+            self._check_same_run()
+            self._recover()
+        elif exists and any(self.path.iterdir()):
+            if not force:
+                raise InputError(self.path, ["output folder exists; pass --resume to continue "
+                                             "its run or --force to replace it"])
+            if not marked:
+                raise InputError(self.path, [f"--force replaces only a run folder (one with "
+                                             f"{RUN_FILE}); this one is not: remove it yourself"])
+            shutil.rmtree(self.path)
+        if not resume:
+            self.path.mkdir(parents=True, exist_ok=True)
+            write_json(self.path / RUN_FILE, {"format": FORMAT, "parameters": self.parameters,
+                                                     "info": info or {}})
+            write_atomic(self.path / POINTS_FILE, _csv_line(self.columns))
+            write_atomic(self.path / INDEX_FILE, "")
+        self._points = None
+        self._index = None
+
+    def _check_same_run(self) -> None:
+        try:
+            stored = json.loads((self.path / RUN_FILE).read_text())
+        except ValueError as error:
+            raise InputError(self.path / RUN_FILE, [f"not readable: {error}"]) from None
+        old = stored.get("parameters", {})
+        if stored.get("format") != FORMAT or old != self.parameters:
+            keys = sorted(k for k in set(old) | set(self.parameters) if old.get(k) != self.parameters.get(k))
+            raise InputError(self.path, [
+                f"--resume: this run's parameters differ from the folder's ({RUN_FILE}): "
+                + "; ".join(f"{k}: folder {old.get(k)!r}, now {self.parameters.get(k)!r}" for k in keys)])
+
+    def _recover(self) -> None:
+        """Keep the rows that are complete, indexed and not engine errors; rewrite both files."""
+        index_text = (self.path / INDEX_FILE).read_text() if (self.path / INDEX_FILE).is_file() else ""
+        indexed = {line for line in index_text.split("\n")[:-1] if line}   # a cut last line is dropped
+        text = (self.path / POINTS_FILE).read_text() if (self.path / POINTS_FILE).is_file() else ""
+        lines = text.split("\n")
+        header = next(csv.reader([lines[0]])) if lines and lines[0] else []
+        if header and header != self.columns:
+            raise InputError(self.path / POINTS_FILE, ["columns differ from this run's; cannot resume"])
+        for line in lines[1:-1]:                                        # the last piece is unterminated
+            row = next(csv.reader([line]), None)
+            if not row or len(row) != len(self.columns):
+                continue
+            values = dict(zip(self.columns, row))
+            key = values[self.columns[0]]
+            if key in indexed and values.get("status") != "error":
+                self.done[key] = values
+        write_atomic(self.path / POINTS_FILE, _csv_line(self.columns) + "".join(
+            _csv_line([row[c] for c in self.columns]) for row in self.done.values()))
+        write_atomic(self.path / INDEX_FILE, "".join(f"{key}\n" for key in self.done))
+
+    def __enter__(self):
+        self._points = open(self.path / POINTS_FILE, "a", newline="")
+        self._index = open(self.path / INDEX_FILE, "a")
+        return self
+
+    def append(self, row: dict) -> None:
+        """One finished point: its row, flushed, then its key in the index."""
+        key = str(row[self.columns[0]])
+        self._points.write(_csv_line([_cell(row.get(c, "")) for c in self.columns]))
+        self._points.flush()
+        self._index.write(f"{key}\n")
+        self._index.flush()
+        self.done[key] = {c: _cell(row.get(c, "")) for c in self.columns}
+
+    def __exit__(self, *_exc):
+        for handle in (self._points, self._index):
+            if handle is not None:
+                handle.flush()
+                os.fsync(handle.fileno())
+                handle.close()
+        self._points = self._index = None
+
+    def file(self, name: str) -> Path:
+        return self.path / name
+
+
+def _cell(value) -> str:
+    if isinstance(value, (bool, np.bool_)):
+        return "true" if value else "false"
+    if isinstance(value, (float, np.floating)):
+        return repr(float(value))     # round-trips exactly
+    return _clean(value) if isinstance(value, str) else str(value)
+
+
+def _csv_line(cells: list[str]) -> str:
+    buffer = io.StringIO()
+    csv.writer(buffer, lineterminator="\n").writerow(cells)
+    return buffer.getvalue()
+
+
+def read_points(path: Path) -> dict[str, dict]:
+    """Rows of a run folder's points.csv by key (the last row of a key wins)."""
+    with open(Path(path) / POINTS_FILE, newline="") as handle:
+        reader = csv.DictReader(handle)
+        key = reader.fieldnames[0]
+        return {row[key]: row for row in reader}

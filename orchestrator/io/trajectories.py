@@ -1,0 +1,50 @@
+"""Trajectory tables: the flown states of several runs on one time grid, as CSV (SI units)."""
+
+import csv
+from pathlib import Path
+
+import numpy as np
+
+from rv6dof.frames import STATE_NAMES
+
+
+def flight_columns(states: np.ndarray) -> dict[str, np.ndarray]:
+    """State columns plus altitude (m) and speed (m/s) for tables and plots."""
+    columns = {name: states[:, i] for i, name in enumerate(STATE_NAMES)}
+    columns["altitude"] = -states[:, 2]
+    columns["speed"] = np.linalg.norm(states[:, 5:8], axis=1)
+    return columns
+
+
+def write_trajectories_csv(path: Path, times: np.ndarray, runs: dict[str, np.ndarray],
+                           comments: tuple[str, ...] = ()) -> None:
+    """time_s, then <run>_<channel> for every run (states and altitude, speed), SI units.
+
+    A run shorter than the grid (a failed candidate) is padded with empty cells.
+    `comments` become leading '# ' lines.
+    """
+    tables = {name: flight_columns(states) for name, states in runs.items()}
+    header = ["time_s"] + [f"{run}_{channel}" for run, cols in tables.items() for channel in cols]
+    with open(path, "w", newline="") as handle:
+        for line in comments:
+            handle.write(f"# {line}\n")
+        writer = csv.writer(handle)
+        writer.writerow(header)
+        for i, t in enumerate(times):
+            row = [repr(float(t))]
+            for cols in tables.values():
+                row += [repr(float(c[i])) if i < len(c) else "" for c in cols.values()]
+            writer.writerow(row)
+
+
+def read_trajectories_csv(path: Path) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """Inverse of write_trajectories_csv: (times, {run: states (n, 11)})."""
+    with open(path, newline="") as handle:
+        rows = list(csv.reader(row for row in handle if not row.startswith("#")))
+    header, body = rows[0], rows[1:]
+    data = np.array([[float(v) if v else np.nan for v in row] for row in body])
+    runs = sorted({h.rsplit("_", 1)[0] for h in header[1:] if h.endswith("_X")})
+    states = {}
+    for run in runs:
+        states[run] = np.column_stack([data[:, header.index(f"{run}_{n}")] for n in STATE_NAMES])
+    return data[:, 0], states

@@ -1,0 +1,1 @@
+"""The method: J and epsilon, evaluations against the target, similarity, design space, SLSQP."""

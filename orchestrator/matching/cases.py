@@ -1,0 +1,105 @@
+"""Cases: one candidate flight under stated conditions, scored against the target.
+
+A `Case` is what the long commands (surface, robustness) send to an engine: a
+candidate design, the candidate's own extra FMU parameters, and conditions
+shared by both vehicles (a dispersed initial state, environment or aero scale
+factors). Both vehicles start from the same state (method.md), so a case whose
+shared conditions differ from the scenario's flies its own target.
+
+`CaseEvaluator` is an `orchestrator.evaluation.Evaluator` that can re-record its
+target under such conditions on the same FMU instances (no new instantiation:
+interop.md); the nominal target is kept and restored without flying again.
+`evaluate_case` is the one function every engine calls (orchestrator.engines).
+"""
+
+import dataclasses
+from dataclasses import dataclass, field
+
+from ..config.scenario import Scenario
+from ..errors import RunError
+from .evaluation import Evaluation, Evaluator
+
+STATUSES = ("ok", "failed", "error")
+"""ok: scored; failed: the simulation failed (the reason is kept, the point is a
+result); error: the engine lost the point (a worker error), computed again on resume."""
+
+
+@dataclass(frozen=True)
+class Case:
+    """One candidate flight.
+
+    design: m, x_cm, Ixx, I (SI). candidate: further FMU parameters of the
+    candidate only. start: InitialState fields (SI: altitude_m, speed, rad,
+    rad/s) that replace the scenario's, for both vehicles. shared: FMU
+    parameters of both vehicles (e.g. density_scale, C_A_scale).
+    """
+
+    design: dict = field(hash=False)
+    candidate: dict = field(default_factory=dict, hash=False)
+    start: dict = field(default_factory=dict, hash=False)
+    shared: dict = field(default_factory=dict, hash=False)
+
+    def conditions(self) -> tuple:
+        """What fixes the target's flight: empty for the scenario's own conditions."""
+        return tuple(sorted(self.start.items())) + tuple(sorted(self.shared.items()))
+
+    def scenario_for(self, scenario: Scenario) -> Scenario:
+        """The scenario flown under this case's shared conditions."""
+        if not self.conditions():
+            return scenario
+        return dataclasses.replace(
+            scenario, initial_state=dataclasses.replace(scenario.initial_state, **self.start),
+            environment={**scenario.environment, **self.shared})
+
+
+@dataclass(frozen=True)
+class CaseResult:
+    evaluation: Evaluation
+    status: str     # one of STATUSES
+
+    @classmethod
+    def of(cls, evaluation: Evaluation) -> "CaseResult":
+        return cls(evaluation, "ok" if evaluation.ok else "failed")
+
+    @classmethod
+    def failure(cls, design: dict, message: str, status: str = "failed") -> "CaseResult":
+        return cls(Evaluation.failed(design, message), status)
+
+
+class CaseEvaluator(Evaluator):
+    """An Evaluator whose target follows each case's shared conditions."""
+
+    def __init__(self, scenario: Scenario, fmu_path=None):
+        super().__init__(scenario, fmu_path)
+        self.nominal = scenario
+        self._nominal_target = (self.target, self.n_steps, self.target_states)
+        self._conditions: tuple = ()
+
+    def evaluate_case(self, case: Case) -> CaseResult:
+        """Fly the target under the case's conditions (when they changed), then the candidate."""
+        try:
+            self._record_target(case)
+        except RunError as error:
+            return CaseResult.failure(case.design, f"target under this case's conditions: {error}")
+        return CaseResult.of(self.evaluate(case.design, case.candidate or None))
+
+    def _record_target(self, case: Case) -> None:
+        conditions = case.conditions()
+        if conditions == self._conditions:
+            return
+        self._use_nominal()
+        if conditions:
+            self.scenario = case.scenario_for(self.nominal)
+            try:
+                self.target = self._fly_target()
+            except RunError:
+                self._use_nominal()
+                raise
+            self.n_steps = len(self.target.times) - 1
+            self.target_states = self.target.states
+            self._conditions = conditions
+
+    def _use_nominal(self) -> None:
+        self.scenario = self.nominal
+        self.target, self.n_steps, self.target_states = self._nominal_target
+        self._conditions = ()

@@ -1,0 +1,1 @@
+"""What a person reads: text tables and PNG figures, drawn from computed numbers."""

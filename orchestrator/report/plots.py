@@ -1,0 +1,49 @@
+"""PNG plots of a run: the method's Figs. 7-11 (target vs guess vs optimum) and J history.
+
+Drawing only: every array comes in computed (orchestrator.io.trajectories.flight_columns).
+"""
+
+from pathlib import Path
+
+from .figure import plt, save_figure
+
+FIGURES = (
+    ("altitude", "altitude (ft)", 1 / 0.3048, "altitude.png"),
+    ("speed", "speed (m/s)", 1.0, "speed.png"),
+    ("p_bar", "body roll rate p_bar (rad/s)", 1.0, "roll_rate.png"),
+    ("q", "pitch rate q (rad/s)", 1.0, "pitch_rate.png"),
+    ("r", "yaw rate r (rad/s)", 1.0, "yaw_rate.png"),
+)
+STYLES = {"target": dict(color="black", lw=2.0), "guess": dict(color="tab:orange", ls="--"),
+          "optimum": dict(color="tab:blue", ls="-"), "candidate": dict(color="tab:blue")}
+
+
+def trajectory_figures(folder: Path, times, columns: dict[str, dict], labels: dict[str, str]) -> list[Path]:
+    """One PNG per channel of FIGURES; columns[run][channel] arrays on `times`."""
+    written = []
+    for channel, ylabel, scale, name in FIGURES:
+        figure, axis = plt.subplots(figsize=(7, 4.2), dpi=110)
+        for run, cols in columns.items():
+            values = cols[channel]
+            axis.plot(times[:len(values)], values * scale, label=labels.get(run, run),
+                      **STYLES.get(run, {}))
+        axis.set_xlabel("time (s)")
+        axis.set_ylabel(ylabel)
+        axis.grid(alpha=0.3)
+        axis.legend()
+        written.append(save_figure(figure, folder / name))
+    return written
+
+
+def history_figure(path: Path, history) -> Path:
+    """J per iteration of every start (log scale)."""
+    figure, axis = plt.subplots(figsize=(7, 4.2), dpi=110)
+    starts = list(dict.fromkeys(entry.start for entry in history))
+    for start in starts:
+        entries = [e for e in history if e.start == start]
+        axis.semilogy([e.iteration for e in entries], [e.J for e in entries], marker="o", label=start)
+    axis.set_xlabel("SLSQP iteration")
+    axis.set_ylabel("J")
+    axis.grid(alpha=0.3, which="both")
+    axis.legend()
+    return save_figure(figure, path)

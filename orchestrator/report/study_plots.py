@@ -1,0 +1,143 @@
+"""PNG plots of the long commands: the performance surface and its cuts (method.md, Figs.
+4-6) and the Monte Carlo histograms. Drawing only: every array comes in computed
+(orchestrator.studies.surface, orchestrator.studies.robustness). Each PNG replaces its file
+atomically, so a run folder never holds half an image.
+"""
+
+from pathlib import Path
+
+import numpy as np
+from matplotlib.colors import LogNorm
+
+from .figure import plt, save_figure
+
+UNITS = {"m": "kg", "x_cm": "m", "Ixx": "kg m^2", "I": "kg m^2"}
+
+
+def _label(name: str) -> str:
+    return f"{name} ({UNITS[name]})" if name in UNITS else name
+
+
+def _slice_text(slice_: dict) -> str:
+    return ", ".join(f"{k} = {v:.5g}" for k, v in slice_.items())
+
+
+def surface_figure(path: Path, arrays, x: str, y: str, lines, optimum: dict | None, slice_: dict,
+                   notes=()) -> Path:
+    """Filled contours of J (log levels) over (x, y); constraint lines, failures, optimum (Fig. 4)."""
+    figure, axis = plt.subplots(figsize=(7.5, 5.8), dpi=110)
+    X, Y = np.meshgrid(arrays.x_values, arrays.y_values)
+    J = np.ma.masked_invalid(arrays.J)
+    positive = J.compressed()[J.compressed() > 0]
+    if positive.size >= 2 and positive.max() > positive.min():
+        levels = np.geomspace(positive.min(), positive.max(), 25)
+        filled = axis.contourf(X, Y, J, levels=levels, norm=LogNorm(), cmap="viridis")
+        axis.contour(X, Y, J, levels=levels[::3], colors="white", linewidths=0.4, alpha=0.6)
+        figure.colorbar(filled, ax=axis, label="J (log scale)", format="%.4g")
+    elif positive.size:
+        axis.scatter(X[~J.mask], Y[~J.mask], c=J.compressed(), cmap="viridis", s=25)
+    infeasible = ~arrays.feasible
+    if infeasible.any():
+        axis.scatter(X[infeasible], Y[infeasible], s=6, color="0.55", label="outside the constraints")
+    if arrays.failed.any():
+        axis.scatter(X[arrays.failed], Y[arrays.failed], marker="x", color="red", s=30,
+                     label="simulation failed")
+    for (label, xs, ys), style in zip(lines, ("--", ":", "-.", (0, (5, 1, 1, 1)))):
+        axis.plot(xs, ys, color="black", lw=1.8, ls=style, label=label, zorder=4)
+    if optimum:
+        axis.plot(optimum[x], optimum[y], marker="*", ms=16, color="orange", mec="black",
+                  ls="none", label="optimum", zorder=5)
+    for values, set_limits in ((arrays.x_values, axis.set_xlim), (arrays.y_values, axis.set_ylim)):
+        pad = 0.02 * (values[-1] - values[0])      # boundaries on the box's edge stay visible
+        set_limits(values[0] - pad, values[-1] + pad)
+    axis.set_xlabel(_label(x))
+    axis.set_ylabel(_label(y))
+    axis.set_title(f"performance surface J at {_slice_text(slice_)}", fontsize=10)
+    axis.legend(loc="lower right", fontsize=8, framealpha=0.85)
+    if notes:
+        figure.text(0.01, 0.005, "; ".join(notes), fontsize=6.5, color="0.3")
+    return save_figure(figure, path)
+
+
+def cut_figure(path: Path, cut: dict, kind: str, along: str, optimum: dict | None, ratio, ratio_source,
+               slice_: dict) -> Path:
+    """J along a cut: constant Ixx / I_cm (Fig. 5) or I = I_max (Fig. 6)."""
+    figure, axis = plt.subplots(figsize=(7, 4.2), dpi=110)
+    values, J = cut[along], cut["J"]
+    axis.semilogy(values, J, marker="o", ms=3, color="tab:blue", label="J")
+    outside = ~cut["feasible"]
+    if outside.any():
+        axis.semilogy(values[outside], J[outside], ls="none", marker="o", ms=5, mfc="none",
+                      color="0.5", label="outside the constraints")
+    if optimum:
+        axis.axvline(optimum[along], color="orange", lw=1.5, label=f"optimum {along}")
+    axis.set_xlabel(_label(along))
+    axis.set_ylabel("J")
+    if kind == "ratio":
+        title = f"cut at Ixx / (I - m x_cm^2) = {ratio:.4g} (the {ratio_source}'s)"
+    else:
+        title = f"cut along I = I_max = {cut['I'][0]:.5g} kg m^2"
+    axis.set_title(f"{title}\n{_slice_text(slice_)}", fontsize=9)
+    axis.grid(alpha=0.3, which="both")
+    axis.legend(fontsize=8)
+    return save_figure(figure, path)
+
+
+def histogram_figure(path: Path, values: np.ndarray, xlabel: str, *, marks: dict | None = None,
+                     tolerance: float | None = None, log: bool = False, bins: int = 30) -> Path:
+    """Histogram of one quantity over the successful samples; marks: label -> value."""
+    figure, axis = plt.subplots(figsize=(7, 4.2), dpi=110)
+    _histogram(axis, values, log, bins, include=[tolerance, *(marks or {}).values()])
+    if tolerance is not None:
+        axis.axvline(tolerance, color="red", lw=1.5, ls="--", label=f"tolerance {tolerance:g}")
+    for (label, value), color in zip((marks or {}).items(), ("black", "tab:orange", "tab:green")):
+        if np.isfinite(value):
+            axis.axvline(value, color=color, lw=1.5, label=label)
+    axis.set_xlabel(xlabel)
+    axis.set_ylabel("samples")
+    axis.grid(alpha=0.3)
+    if axis.get_legend_handles_labels()[0]:
+        axis.legend(fontsize=8)
+    return save_figure(figure, path)
+
+
+def channel_histograms_figure(path: Path, channels: dict, *, tolerance: float,
+                              marks: dict | None = None) -> Path:
+    """SMM epsilon per channel (name -> values), one panel each, tolerance marked."""
+    names = list(channels)
+    columns = 3
+    rows = max(1, -(-len(names) // columns))
+    figure, axes = plt.subplots(rows, columns, figsize=(10, 3.0 * rows), dpi=100, squeeze=False)
+    for axis, name in zip(axes.flat, names):
+        marked = ((marks or {}).get(name) or {})
+        _histogram(axis, channels[name], True, 25, include=[tolerance, *marked.values()])
+        axis.axvline(tolerance, color="red", lw=1.2, ls="--", label=f"tolerance {tolerance:g}")
+        for (label, value), color in zip(marked.items(), ("black", "tab:orange")):
+            if np.isfinite(value):
+                axis.axvline(value, color=color, lw=1.2, label=label)
+        axis.set_title(f"epsilon {name}", fontsize=9)
+        axis.grid(alpha=0.3)
+    for axis in list(axes.flat)[len(names):]:
+        axis.set_visible(False)
+    handles, labels = axes.flat[0].get_legend_handles_labels()
+    figure.tight_layout(rect=(0, 0.05, 1, 1))
+    if handles:
+        figure.legend(handles, labels, loc="lower center", ncol=len(handles), fontsize=8)
+    return save_figure(figure, path, tight=False)
+
+
+def _histogram(axis, values, log: bool, bins: int, include=()) -> None:
+    """Bins over the data; on a log axis when all positive and spread; x range also covers `include`."""
+    values = np.asarray(values, dtype=float)
+    values = values[np.isfinite(values)]
+    if values.size == 0:
+        axis.text(0.5, 0.5, "no successful samples", ha="center", transform=axis.transAxes)
+        return
+    low, high = values.min(), values.max()
+    if log and low > 0 and high > low:
+        axis.hist(values, bins=np.geomspace(low, high, bins + 1), color="tab:blue", alpha=0.8)
+        axis.set_xscale("log")
+        extra = [v for v in include if v is not None and np.isfinite(v) and v > 0]
+        axis.set_xlim(min([low, *extra]) / 1.3, max([high, *extra]) * 1.3)
+    else:
+        axis.hist(values, bins=bins, color="tab:blue", alpha=0.8)

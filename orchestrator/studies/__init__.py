@@ -1,0 +1,1 @@
+"""Study runs: performance surfaces and Monte Carlo robustness, streamed point by point."""

@@ -1,0 +1,79 @@
+"""The Monte Carlo samples drawn from the scenario's robustness dispersions.
+
+A sample's value is nominal + spread * u, with u ~ U(-1, 1) (uniform) or
+u ~ N(0, 1) (normal); see orchestrator.config.robustness for the keys.
+
+Reproducible whatever the engine: the variate of dispersion d in sample i comes
+from its own stream SeedSequence(seed, spawn_key=(i, position of d in KEYS)),
+so it depends on (seed, i, d) only, and adding a dispersion leaves the others'
+draws as they were.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..config.robustness import Dispersion, Robustness
+from ..config.scenario import Scenario
+from ..matching.cases import Case
+
+
+@dataclass(frozen=True)
+class Sample:
+    index: int
+    case: Case
+    values: dict        # dispersion key -> the value drawn, in the key's unit
+
+
+def nominal_si(dispersion: Dispersion, scenario: Scenario, design: dict) -> float:
+    kind, sets = dispersion.kind, dispersion.sets
+    if kind == "design":
+        return float(design[sets])
+    if kind == "initial_state":
+        return float(getattr(scenario.initial_state, sets))
+    if kind == "environment":
+        return float(scenario.environment[sets])
+    return 1.0
+
+
+def variates(robustness: Robustness, index: int, seed: int) -> np.ndarray:
+    """One standard variate per dispersion for sample `index`: U(-1, 1) or N(0, 1)."""
+    values = []
+    for d in robustness.dispersions:
+        rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(index, d.position)))
+        values.append(rng.uniform(-1.0, 1.0) if d.distribution == "uniform" else rng.standard_normal())
+    return np.array(values)
+
+
+def sample(robustness: Robustness, scenario: Scenario, design: dict, index: int, seed: int) -> Sample:
+    """Sample `index` of the Monte Carlo: the dispersed case and the values drawn."""
+    design = dict(design)
+    start, shared, candidate, values = {}, {}, {}, {}
+    for d, u in zip(robustness.dispersions, variates(robustness, index, seed)):
+        nominal = nominal_si(d, scenario, design)
+        spread = d.spread * (abs(nominal) if d.relative else d.to_si)
+        value = nominal + spread * float(u)
+        values[d.key] = value / d.to_si
+        if d.kind == "design":
+            design[d.sets] = value
+        elif d.kind == "initial_state":
+            start[d.sets] = value
+        elif d.applies_to == "both":
+            shared[d.sets] = value
+        else:
+            candidate[d.sets] = value
+    return Sample(index, Case(design=design, candidate=candidate, start=start, shared=shared), values)
+
+
+def second_design(robustness: Robustness, design: dict) -> dict:
+    """The nominal design with each second_design move applied: x (1 + move)."""
+    return {k: float(v) * (1.0 + robustness.second_design.get(k, 0.0)) for k, v in design.items()}
+
+
+def degenerate(robustness: Robustness, scenario: Scenario, design: dict) -> list[str]:
+    """Relative dispersions or moves with a zero nominal value: they change nothing."""
+    notes = [f"robustness.dispersions.{d.key}: relative spread of a zero nominal value: no dispersion"
+             for d in robustness.dispersions if d.relative and nominal_si(d, scenario, design) == 0.0]
+    notes += [f"robustness.second_design.{k}: relative move of a zero nominal value: unchanged"
+              for k, move in robustness.second_design.items() if move != 0 and design.get(k) == 0.0]
+    return notes

@@ -1,0 +1,271 @@
+"""The performance surface J over two design parameters, and its cuts (method.md, Figs. 4-6).
+
+Defaults as in the method: J over (Ixx, I), each spanning its bounds, with the
+mass at its upper bound and x_cm = 0; the scenario's linear constraints (e.g.
+I <= 6.0 + m x_max^2) drawn as lines and every point marked feasible or not.
+Two cuts are flown point by point (not interpolated from the grid):
+  ratio: constant Ixx / (I - m x_cm^2) through the optimum (--result) or, without
+         one, at the reference vehicle's ratio (the method's Fig. 5, eq. 13);
+  I_max: I on its upper constraint boundary, Ixx spanning its bounds (Fig. 6).
+The cuts exist only when the axes are Ixx and I.
+
+Points stream to OUTDIR/points.csv as they finish (orchestrator.io.run_folder);
+the plots and surface.json are made from the folder's rows at the end.
+"""
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..config.design import parse_design_assignments
+from ..config.parameters import DESIGN_PARAMETERS
+from ..config.scenario import Scenario
+from ..engines import EngineChoice
+from ..errors import InputError
+from ..fmi.build import prepare_fmu
+from ..io.run_folder import RunFolder
+from ..io.serialise import write_json
+from ..matching.cases import Case
+from ..matching.design_space import DesignSpace
+from .points import SCORE_COLUMNS, RunCounts, identity, number, run_info, run_points
+
+COLUMNS = ["key", "kind", "i", "j", *DESIGN_PARAMETERS, "feasible", *SCORE_COLUMNS]
+
+
+@dataclass(frozen=True)
+class SurfacePoint:
+    key: str            # "grid/i/j", "ratio/k", "I_max/k"
+    kind: str           # grid | ratio | I_max
+    i: int              # index along x (grid) or along the cut
+    j: int              # index along y (grid); -1 on a cut
+    design: dict = field(hash=False)
+    feasible: bool = True
+
+
+@dataclass(frozen=True)
+class SurfacePlan:
+    """Everything that defines a surface run (and is compared on --resume)."""
+
+    x: str
+    y: str
+    x_values: tuple[float, ...]
+    y_values: tuple[float, ...]
+    slice: dict = field(hash=False)         # the other design parameters' values
+    optimum: dict | None = field(default=None, hash=False)
+    ratio: float | None = None              # Ixx / (I - m x_cm^2) of the ratio cut
+    ratio_source: str = ""                  # optimum | reference
+    cut_points: int = 0
+    points: tuple[SurfacePoint, ...] = ()
+    notes: tuple[str, ...] = ()
+
+    def parameters(self) -> dict:
+        return {"x": self.x, "y": self.y, "x_values": list(self.x_values),
+                "y_values": list(self.y_values), "slice": self.slice, "optimum": self.optimum,
+                "ratio": self.ratio, "ratio_source": self.ratio_source, "cut_points": self.cut_points}
+
+
+def parse_grid(text: str) -> tuple[int, int]:
+    """'41x41' -> (41, 41): points along x and along y, each >= 2."""
+    parts = str(text).lower().split("x")
+    try:
+        nx, ny = (int(p) for p in parts)
+    except ValueError:
+        raise InputError("command line", [f"--grid {text}: must be NXxNY, e.g. 41x41"]) from None
+    if nx < 2 or ny < 2:
+        raise InputError("command line", [f"--grid {text}: needs at least 2 points along each axis"])
+    return nx, ny
+
+
+def plan_surface(scenario: Scenario, *, x: str = "Ixx", y: str = "I", grid=(41, 41),
+                 fix: dict | None = None, optimum: dict | None = None,
+                 cut_points: int | None = None) -> SurfacePlan:
+    """The grid, the cuts and the slice, checked; InputError lists every problem."""
+    space = DesignSpace.for_scenario(scenario)
+    bounds = scenario.optimization.bounds
+    fix = dict(fix or {})
+    problems = []
+    for flag, name in (("--x", x), ("--y", y)):
+        if name not in DESIGN_PARAMETERS:
+            problems.append(f"{flag} {name}: must be one of {', '.join(DESIGN_PARAMETERS)}")
+        elif name not in space.free:
+            problems.append(f"{flag} {name}: not a free parameter of the scenario "
+                            f"(optimization.free: {', '.join(space.free)}), so it has no bounds")
+    if x == y:
+        problems.append(f"--x and --y are both {x}")
+    for name in fix:
+        if name in (x, y):
+            problems.append(f"--fix {name}: is an axis of the surface")
+    if cut_points is not None and cut_points != 0 and cut_points < 2:
+        problems.append(f"--cut-points {cut_points}: 0 (no cuts) or at least 2")
+    if problems:
+        raise InputError("command line", problems)
+    nx, ny = grid
+    cut_points = max(nx, ny) if cut_points is None else cut_points
+
+    base = scenario.design(scenario.objective.candidate)
+    if optimum:
+        base.update(optimum)
+    if "m" in space.free:
+        base["m"] = bounds["m"][1]
+    if "x_cm" in space.free:
+        base["x_cm"] = 0.0
+    base.update(fix)
+    slice_ = {k: v for k, v in base.items() if k not in (x, y)}
+    x_values = tuple(float(v) for v in np.linspace(*bounds[x], nx))
+    y_values = tuple(float(v) for v in np.linspace(*bounds[y], ny))
+
+    def point(key, kind, i, j, design):
+        return SurfacePoint(key, kind, i, j, design, space.feasible(space.to_scaled(design)))
+
+    points = [point(f"grid/{i}/{j}", "grid", i, j, {**slice_, x: xv, y: yv})
+              for j, yv in enumerate(y_values) for i, xv in enumerate(x_values)]
+    notes, ratio, source = [], None, ""
+    if cut_points and {x, y} == {"Ixx", "I"}:
+        ratio, source = _cut_ratio(scenario, optimum)
+        m, x_cm = slice_["m"], slice_["x_cm"]
+        # I within its bounds and constraints at the slice, Ixx = ratio I_cm within its bounds
+        at = {**slice_, "Ixx": bounds["Ixx"][0], "I": bounds["I"][0]}
+        i_low = max(space.clip("I", -math.inf, at), bounds["Ixx"][0] / ratio + m * x_cm**2)
+        i_high = min(space.clip("I", math.inf, at), bounds["Ixx"][1] / ratio + m * x_cm**2)
+        if i_low < i_high:
+            points += [point(f"ratio/{k}", "ratio", k, -1,
+                             {**slice_, "I": float(i), "Ixx": float(ratio * (i - m * x_cm**2))})
+                       for k, i in enumerate(np.linspace(i_low, i_high, cut_points))]
+        else:
+            notes.append(f"ratio cut: Ixx / I_cm = {ratio:.4g} leaves the bounds; not flown")
+        i_max = space.upper(["I"], at)
+        points += [point(f"I_max/{k}", "I_max", k, -1, {**slice_, "Ixx": float(v), "I": i_max})
+                   for k, v in enumerate(np.linspace(*bounds["Ixx"], cut_points))]
+    elif cut_points:
+        notes.append("cuts need --x Ixx --y I (or the reverse); none flown")
+    if optimum and any(not math.isclose(optimum[k], v, rel_tol=1e-9, abs_tol=1e-12)
+                       for k, v in slice_.items()):
+        notes.append("the optimum is off this slice ("
+                     + ", ".join(f"{k} = {optimum[k]:.4g}" for k in slice_) + "): marked at its "
+                     f"({x}, {y}) only")
+    return SurfacePlan(x, y, x_values, y_values, slice_, dict(optimum) if optimum else None,
+                       ratio, source, cut_points if ratio is not None else 0, tuple(points), tuple(notes))
+
+
+def _cut_ratio(scenario: Scenario, optimum: dict | None) -> tuple[float, str]:
+    """Ixx / (I - m x_cm^2) of the optimum, else of the reference vehicle (eq. 13)."""
+    if optimum:
+        d, source = optimum, "optimum"
+    else:
+        d, source = scenario.design(scenario.objective.reference), "reference"
+    return d["Ixx"] / (d["I"] - d["m"] * d["x_cm"] ** 2), source
+
+
+def surface_job(scenario: Scenario, plan: SurfacePlan, outdir, *, engine: EngineChoice = EngineChoice(),
+                resume: bool = False, force: bool = False, on_start=None, on_point=None) -> dict:
+    """Fly every point of the plan that OUTDIR lacks, then write surface.json and the plots."""
+    started = time.perf_counter()
+    fmu = prepare_fmu(scenario.fmu, scenario.source.name)
+    parameters = {"command": "surface", **identity(scenario, fmu), **plan.parameters()}
+    folder = RunFolder(outdir, parameters, COLUMNS, resume=resume, force=force,
+                       info={"scenario": str(scenario.source), "fmu": str(fmu)})
+    points = [(p.key, Case(design=p.design),
+               {"key": p.key, "kind": p.kind, "i": p.i, "j": p.j, **p.design, "feasible": p.feasible})
+              for p in plan.points]
+    with folder:
+        counts = run_points(folder, engine, scenario, fmu, points, on_start, on_point)
+    summary = summarise_surface(plan, folder.done, counts, time.perf_counter() - started)
+    summary.update(run_info(scenario, folder, engine))
+    write_surface_outputs(folder, plan, scenario, folder.done, summary)
+    return summary
+
+
+@dataclass
+class SurfaceArrays:
+    """The rows of a run as arrays for the plots: J[j, i] on the grid, the cuts in order."""
+
+    x_values: np.ndarray
+    y_values: np.ndarray
+    J: np.ndarray           # (ny, nx), nan where failed or missing
+    failed: np.ndarray      # (ny, nx) bool
+    feasible: np.ndarray    # (ny, nx) bool
+    cuts: dict              # kind -> {"Ixx": array, "I": array, "J": array, "feasible": array}
+
+
+def surface_arrays(plan: SurfacePlan, rows: dict) -> SurfaceArrays:
+    nx, ny = len(plan.x_values), len(plan.y_values)
+    J = np.full((ny, nx), np.nan)
+    failed = np.zeros((ny, nx), bool)
+    feasible = np.ones((ny, nx), bool)
+    cuts = {}
+    for p in plan.points:
+        row = rows.get(p.key)
+        value = number(row["J"]) if row and row["status"] == "ok" else math.nan
+        if p.kind == "grid":
+            J[p.j, p.i] = value
+            failed[p.j, p.i] = bool(row) and row["status"] != "ok"
+            feasible[p.j, p.i] = p.feasible
+        else:
+            cut = cuts.setdefault(p.kind, {"Ixx": [], "I": [], "J": [], "feasible": []})
+            for name, v in (("Ixx", p.design["Ixx"]), ("I", p.design["I"]), ("J", value),
+                            ("feasible", p.feasible)):
+                cut[name].append(v)
+    cuts = {kind: {k: np.array(v) for k, v in cut.items()} for kind, cut in cuts.items()}
+    return SurfaceArrays(np.array(plan.x_values), np.array(plan.y_values), J, failed, feasible, cuts)
+
+
+def constraint_lines(scenario: Scenario, plan: SurfacePlan) -> list[tuple[str, np.ndarray, np.ndarray]]:
+    """Each linear constraint's boundary in the (x, y) plane at the slice: (label, xs, ys)."""
+    lines = []
+    x_range = np.array([plan.x_values[0], plan.x_values[-1]])
+    y_range = np.array([plan.y_values[0], plan.y_values[-1]])
+    for c in scenario.optimization.constraints:
+        cx, cy = c.coefficients.get(plan.x, 0.0), c.coefficients.get(plan.y, 0.0)
+        rest = sum(v * plan.slice.get(k, 0.0) for k, v in c.coefficients.items() if k not in (plan.x, plan.y))
+        for side, bound in (("lower", c.lower), ("upper", c.upper)):
+            if bound is None or (cx == 0 and cy == 0):
+                continue
+            rhs = bound - rest
+            terms = " ".join(f"{'+' if v >= 0 else '-'} {'' if abs(v) == 1 else f'{abs(v):g} '}{k}"
+                             for k, v in c.coefficients.items())
+            label = f"{c.name}: {terms.lstrip('+ ')} {'>=' if side == 'lower' else '<='} {bound:g}"
+            if cy != 0:
+                lines.append((label, x_range, (rhs - cx * x_range) / cy))
+            else:
+                lines.append((label, np.full(2, rhs / cx), y_range))
+    return lines
+
+
+def summarise_surface(plan: SurfacePlan, rows: dict, counts: RunCounts, wall_time_s: float) -> dict:
+    def score(p):
+        row = rows.get(p.key)
+        return number(row["J"]) if row and row["status"] == "ok" else math.inf
+
+    statuses = [rows[p.key]["status"] if p.key in rows else "missing" for p in plan.points]
+    feasible_grid = [p for p in plan.points if p.kind == "grid" and p.feasible and score(p) < math.inf]
+    best = min(feasible_grid, key=score) if feasible_grid else None
+    failures = [{"key": p.key, "design": p.design, "message": rows[p.key]["message"]}
+                for p in plan.points if p.key in rows and rows[p.key]["status"] != "ok"]
+    return {
+        "status": "complete" if all(s in ("ok", "failed") for s in statuses) else "incomplete",
+        "points": len(plan.points), "ok": statuses.count("ok"), "failed": statuses.count("failed"),
+        "errors": statuses.count("error"), "missing": statuses.count("missing"),
+        "computed_now": counts.computed, "already_done": counts.already,
+        "x": plan.x, "y": plan.y, "grid": [len(plan.x_values), len(plan.y_values)],
+        "slice": plan.slice, "optimum": plan.optimum, "ratio": plan.ratio,
+        "ratio_source": plan.ratio_source, "cut_points": plan.cut_points,
+        "best_feasible_grid_point": ({"key": best.key, "design": best.design, "J": score(best)}
+                                     if best else None),
+        "failures": failures[:50], "notes": list(plan.notes), "wall_time_s": wall_time_s,
+    }
+
+
+def write_surface_outputs(folder: RunFolder, plan: SurfacePlan, scenario: Scenario, rows: dict,
+                          summary: dict) -> None:
+    from ..report.study_plots import cut_figure, surface_figure
+
+    arrays = surface_arrays(plan, rows)
+    surface_figure(folder.file("J_surface.png"), arrays, plan.x, plan.y,
+                   constraint_lines(scenario, plan), plan.optimum, plan.slice, plan.notes)
+    for kind, along, name in (("ratio", "I", "cut_ratio.png"), ("I_max", "Ixx", "cut_I_max.png")):
+        if kind in arrays.cuts:
+            cut_figure(folder.file(name), arrays.cuts[kind], kind, along, plan.optimum, plan.ratio,
+                       plan.ratio_source, plan.slice)
+    write_json(folder.file("surface.json"), summary)

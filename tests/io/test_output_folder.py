@@ -1,0 +1,92 @@
+"""Output folders: atomic, never overwritten without --force; the CLI's files."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from orchestrator.cli import main
+from orchestrator.errors import InputError
+from orchestrator.io.output_folder import OutputFolder
+from orchestrator.io.trajectories import read_trajectories_csv, write_trajectories_csv
+
+ROOT = Path(__file__).resolve().parents[2]
+EXAMPLE = ROOT / "models" / "scenarios" / "example.yaml"
+
+
+def test_folder_appears_only_when_complete(tmp_path):
+    target = tmp_path / "run"
+    with OutputFolder(target) as out:
+        out.write_json("a.json", {"x": 1})
+        assert not target.exists()                # staged beside, not in place
+    assert json.loads((target / "a.json").read_text()) == {"x": 1}
+    assert not list(tmp_path.glob(".run.partial-*"))
+
+
+def test_existing_folder_is_refused_without_force_and_replaced_with_it(tmp_path):
+    target = tmp_path / "run"
+    target.mkdir()
+    (target / "old.txt").write_text("keep me")
+    with pytest.raises(InputError, match="pass --force"):
+        OutputFolder(target)
+    assert (target / "old.txt").read_text() == "keep me"
+    with OutputFolder(target, force=True) as out:
+        out.write_json("new.json", [])
+    assert sorted(p.name for p in target.iterdir()) == ["new.json"]
+
+
+def test_a_failing_run_leaves_the_previous_folder_untouched(tmp_path):
+    target = tmp_path / "run"
+    target.mkdir()
+    (target / "old.txt").write_text("previous")
+    with pytest.raises(RuntimeError):
+        with OutputFolder(target, force=True) as out:
+            out.write_json("half.json", {})
+            raise RuntimeError("simulated crash")
+    assert sorted(p.name for p in target.iterdir()) == ["old.txt"]
+    assert not list(tmp_path.glob(".run.*"))
+
+
+def test_trajectories_csv_round_trips_exactly(tmp_path):
+    rng = np.random.default_rng(3)
+    times = np.arange(5) * 0.01
+    runs = {"target": rng.normal(size=(5, 11)), "guess": rng.normal(size=(5, 11))}
+    write_trajectories_csv(tmp_path / "t.csv", times, runs)
+    read_times, read_runs = read_trajectories_csv(tmp_path / "t.csv")
+    np.testing.assert_array_equal(read_times, times)
+    for name in runs:
+        np.testing.assert_array_equal(read_runs[name], runs[name])
+
+
+def test_cli_refuses_to_overwrite_before_computing(tmp_path, capsys):
+    target = tmp_path / "run"
+    target.mkdir()
+    assert main(["simulate", str(EXAMPLE), "-o", str(target)]) == 2
+    assert "pass --force" in capsys.readouterr().err
+    assert list(target.iterdir()) == []
+
+
+def test_cli_simulate_writes_J_epsilon_csv_and_plots(tmp_path, fmu_path):
+    out = tmp_path / "sim"
+    code = main(["simulate", str(EXAMPLE), "--set", "x_cm=-0.05", "--set", "Ixx=0.7",
+                 "--set", "I=6.2", "-o", str(out)])
+    assert code == 0
+    result = json.loads((out / "result.json").read_text())
+    assert result["design"]["x_cm"] == -0.05 and result["J"] > 0 and result["ok"]
+    assert len(result["epsilon_channels"]) == 11
+    for name in ("trajectories.csv", "altitude.png", "speed.png", "roll_rate.png",
+                 "pitch_rate.png", "yaw_rate.png"):
+        assert (out / name).stat().st_size > 0
+
+
+def test_cli_simulate_of_a_rejected_design_exits_1_and_says_why(tmp_path, capsys, fmu_path):
+    code = main(["simulate", str(EXAMPLE), "--set", "x_cm=0.9", "-o", str(tmp_path / "bad")])
+    assert code == 1
+    assert "I - m x_cm^2" in capsys.readouterr().out
+    assert json.loads((tmp_path / "bad" / "result.json").read_text())["status"] == "failed"
+
+
+def test_cli_set_rejects_unknown_names(tmp_path, capsys):
+    assert main(["simulate", str(EXAMPLE), "--set", "mass=3", "-o", str(tmp_path / "x")]) == 2
+    assert "'mass' is not one of m, x_cm, Ixx, I" in capsys.readouterr().err
