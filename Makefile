@@ -1,10 +1,10 @@
-# trajmatch: the two commands a fresh machine needs are `make example` and `make test`.
+# trajmatch: the commands a fresh machine needs are `make example`, `make lint` and `make test`.
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: example test fmu benchmark clean
+.PHONY: example test lint fmu benchmark clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -20,6 +20,11 @@ example: fmu
 
 test: fmu
 	$(BIN)/python -m pytest -q
+
+lint: $(STAMP)
+	$(BIN)/ruff check orchestrator fmu_src scripts tests
+	$(BIN)/mypy
+	$(BIN)/lint-imports
 
 benchmark: fmu
 	$(BIN)/python scripts/benchmark_fmu.py

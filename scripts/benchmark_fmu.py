@@ -46,13 +46,14 @@ def fly_fmu(slave, names, variables):
 
 
 def fly_direct():
+    import math
+
     from rv6dof.aero_database import load_aero_database
     from rv6dof.atmosphere import load_atmosphere_table
     from rv6dof.initial_state import initial_state
     from rv6dof.model import Environment, FlightModel
     from rv6dof.simulation import fly
     from rv6dof.vehicle import MassProperties
-    import math
 
     model = FlightModel(MassProperties(149.96, 0.0, 2.56, 22.477),
                         load_aero_database(DEFAULT_AERO_DATABASE),

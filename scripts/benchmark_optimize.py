@@ -15,11 +15,11 @@ import numpy as np
 
 from orchestrator.config.scenario import load_scenario
 from orchestrator.engines import make_engine
+from orchestrator.fmi.build import ensure_fmu
 from orchestrator.matching.cases import CaseEvaluator
 from orchestrator.matching.design_space import DesignSpace
-from orchestrator.fmi.build import ensure_fmu
-from orchestrator.matching.similarity import guess_for
 from orchestrator.matching.optimize import optimise
+from orchestrator.matching.similarity import guess_for
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "models" / "scenarios" / "example.yaml"
 

@@ -26,10 +26,10 @@ import time
 from pathlib import Path
 
 from orchestrator.config.scenario import load_scenario
-from orchestrator.matching.evaluation import Evaluator
 from orchestrator.engines import EngineChoice
-from orchestrator.jobs import scenario_fmu
 from orchestrator.io.run_folder import read_points
+from orchestrator.jobs import scenario_fmu
+from orchestrator.matching.evaluation import Evaluator
 from orchestrator.studies.surface import parse_grid, plan_surface, surface_job
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -103,7 +103,7 @@ def main() -> None:
                   flush=True)
     identical = all(
         all(row["J"] == repr(e.J) and row["epsilon"] == repr(e.epsilon)
-            for p, e in zip(plan.points, evaluations) for row in [run["rows"][p.key]])
+            for p, e in zip(plan.points, evaluations, strict=False) for row in [run["rows"][p.key]])
         for run in runs.values())
     speedup = runs[1]["compute_s"] / runs[2]["compute_s"]
     overhead = runs[1]["compute_s"] / serial_s - 1

@@ -82,7 +82,7 @@ def main() -> None:
         saved = json.loads(args.compare.read_text())
         print(f"vs {args.compare}: steps {steps} (saved {saved['steps']}); relative difference per state:")
         print("  " + ", ".join(f"{name} {abs(a - b) / max(abs(b), 1e-300):.1e}"
-                               for name, a, b in zip(STATE_NAMES, final, saved["final"])))
+                               for name, a, b in zip(STATE_NAMES, final, saved["final"], strict=False)))
     if args.cprofile:
         import cProfile
         import pstats

@@ -13,11 +13,11 @@ flies both again through the CLI's own path and compares every channel.
 from pathlib import Path
 
 from orchestrator.config.scenario import DESIGN_PARAMETERS, load_scenario
-from orchestrator.matching.evaluation import Evaluator
 from orchestrator.fmi.build import ensure_fmu
-from orchestrator.matching.design_space import DesignSpace
-from orchestrator.matching.similarity import guess_for
 from orchestrator.io.trajectories import write_trajectories_csv
+from orchestrator.matching.design_space import DesignSpace
+from orchestrator.matching.evaluation import Evaluator
+from orchestrator.matching.similarity import guess_for
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "models" / "scenarios" / "example.yaml"

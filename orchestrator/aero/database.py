@@ -18,8 +18,7 @@ from typing import Any
 import numpy as np
 
 from . import bridge as bridge_module
-from .coefficients import (RATE_STEP, Reference, case_panels, coefficient_table,
-                           regime_models, zero_alpha_derivatives)
+from .coefficients import RATE_STEP, Reference, case_panels, coefficient_table, regime_models, zero_alpha_derivatives
 from .errors import AeroInputError
 from .geometry import AeroCase
 
@@ -234,11 +233,8 @@ def _table(coefficients: dict, key: str, shape: tuple[int, int] | None,
     return np.asarray(rows, dtype=float)
 
 
-def check_database(data: Any, source: str | Path = "<database>") -> AeroDatabase:
-    """Check a parsed database against docs/aero_database.md; one error lists all problems."""
-    if not isinstance(data, dict):
-        raise AeroInputError(source, [f"top level: expected a JSON object, got {type(data).__name__}"])
-    problems: list[str] = []
+def _check_header(data: dict, problems: list[str]) -> str:
+    """format, version and name; the name."""
     if data.get("format") != FORMAT:
         problems.append(f"format: {data.get('format')!r} must be {FORMAT!r}")
     if data.get("version") != VERSION:
@@ -246,39 +242,44 @@ def check_database(data: Any, source: str | Path = "<database>") -> AeroDatabase
     name = data.get("name", "")
     if not isinstance(name, str):
         problems.append(f"name: {name!r} must be a string")
-    length = _positive_field(data.get("geometry"), "geometry", "length_m", problems)
-    ref = data.get("reference")
-    _positive_field(ref, "reference", "area_m2", problems)
-    d = _positive_field(ref, "reference", "length_m", problems)
-    station = _positive_field(ref, "reference", "moment_station_m", problems, allow_zero=True)
-    kn_length = _positive_field(ref, "reference", "knudsen_length_m", problems)
-    axes = data.get("axes")
-    alpha = log_kn = None
+    return name
+
+
+def _check_axes(axes: Any, problems: list[str]) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """(alpha_total_deg, log10_knudsen), each None when missing or bad."""
     if not isinstance(axes, dict):
         problems.append("axes: missing or not an object")
-    else:
-        alpha = _axis(axes, "alpha_total_deg", problems)
-        log_kn = _axis(axes, "log10_knudsen", problems)
-        if alpha is not None and (abs(alpha[0]) > 1e-9 or abs(alpha[-1] - 180.0) > 1e-9):
-            problems.append(f"axes.alpha_total_deg: runs {alpha[0]:g} to {alpha[-1]:g}, "
-                            "must run 0 to 180")
-            alpha = None
-    shape = (len(log_kn), len(alpha)) if alpha is not None and log_kn is not None else None
-    coefficients = data.get("coefficients")
+        return None, None
+    alpha = _axis(axes, "alpha_total_deg", problems)
+    log_kn = _axis(axes, "log10_knudsen", problems)
+    if alpha is not None and (abs(alpha[0]) > 1e-9 or abs(alpha[-1] - 180.0) > 1e-9):
+        problems.append(f"axes.alpha_total_deg: runs {alpha[0]:g} to {alpha[-1]:g}, "
+                        "must run 0 to 180")
+        alpha = None
+    return alpha, log_kn
+
+
+def _check_tables(coefficients: Any, shape, problems: list[str]) -> dict[str, np.ndarray]:
+    """The coefficient tables that are well formed, by name (C_l0 optional)."""
     tables: dict[str, np.ndarray] = {}
     if not isinstance(coefficients, dict):
         problems.append("coefficients: missing or not an object")
-    else:
-        for key in coefficients:
-            if key not in COEFFICIENTS:
-                problems.append(f"coefficients.{key}: unknown coefficient "
-                                f"(expected {', '.join(COEFFICIENTS)})")
-        for key in COEFFICIENTS:
-            if key == "C_l0" and key not in coefficients:
-                continue
-            table = _table(coefficients, key, shape, problems)
-            if table is not None:
-                tables[key] = table
+        return tables
+    for key in coefficients:
+        if key not in COEFFICIENTS:
+            problems.append(f"coefficients.{key}: unknown coefficient "
+                            f"(expected {', '.join(COEFFICIENTS)})")
+    for key in COEFFICIENTS:
+        if key == "C_l0" and key not in coefficients:
+            continue
+        table = _table(coefficients, key, shape, problems)
+        if table is not None:
+            tables[key] = table
+    return tables
+
+
+def _check_physics(tables: dict[str, np.ndarray], problems: list[str]) -> None:
+    """C_N vanishes at alpha_total 0 and 180 deg; roll damping C_lp <= 0."""
     if "C_N" in tables:
         for j, label in ((0, "0"), (-1, "180")):
             worst = int(np.argmax(np.abs(tables["C_N"][:, j])))
@@ -290,6 +291,24 @@ def check_database(data: Any, source: str | Path = "<database>") -> AeroDatabase
         i, j = np.unravel_index(np.argmax(tables["C_lp"]), tables["C_lp"].shape)
         problems.append(f"coefficients.C_lp[{i}][{j}]: {float(tables['C_lp'][i, j])!r} "
                         "must be <= 0 (roll damping)")
+
+
+def check_database(data: Any, source: str | Path = "<database>") -> AeroDatabase:
+    """Check a parsed database against docs/aero_database.md; one error lists all problems."""
+    if not isinstance(data, dict):
+        raise AeroInputError(source, [f"top level: expected a JSON object, got {type(data).__name__}"])
+    problems: list[str] = []
+    name = _check_header(data, problems)
+    length = _positive_field(data.get("geometry"), "geometry", "length_m", problems)
+    ref = data.get("reference")
+    _positive_field(ref, "reference", "area_m2", problems)
+    d = _positive_field(ref, "reference", "length_m", problems)
+    station = _positive_field(ref, "reference", "moment_station_m", problems, allow_zero=True)
+    kn_length = _positive_field(ref, "reference", "knudsen_length_m", problems)
+    alpha, log_kn = _check_axes(data.get("axes"), problems)
+    shape = (len(log_kn), len(alpha)) if alpha is not None and log_kn is not None else None
+    tables = _check_tables(data.get("coefficients"), shape, problems)
+    _check_physics(tables, problems)
     assumptions = data.get("assumptions")
     if not (isinstance(assumptions, list) and all(isinstance(a, str) for a in assumptions)):
         problems.append("assumptions: must be a list of strings")

@@ -279,11 +279,8 @@ def _cross_checks(v: dict[str, dict[str, Any]]) -> list[str]:
     return problems
 
 
-def parse_geometry(data: Any, source: str | Path = "<geometry>") -> AeroCase:
-    """Validate a parsed YAML mapping; raise one AeroInputError listing every problem."""
-    if not isinstance(data, dict):
-        raise AeroInputError(source, [f"top level: expected a mapping, got {type(data).__name__}"])
-    problems: list[str] = []
+def _top_level(data: dict, problems: list[str]) -> dict[str, str]:
+    """Unknown top-level keys, and the name and description strings."""
     for key in data:
         if key not in _SCHEMA and key not in _TOP_LEVEL:
             problems.append(f"{key}: unknown key (expected one of "
@@ -297,34 +294,47 @@ def parse_geometry(data: Any, source: str | Path = "<geometry>") -> AeroCase:
             problems.append(f"{key}: {value!r} must be a string")
         else:
             top[key] = value
-    values: dict[str, dict[str, Any]] = {}
-    for section, fields in _SCHEMA.items():
-        values[section] = {}
-        raw = data.get(section)
-        if raw is None:
-            problems.append(f"{section}: missing section")
-            continue
-        if not isinstance(raw, dict):
-            problems.append(f"{section}: {raw!r} must be a mapping")
-            continue
-        for key in raw:
-            if key not in fields:
-                problems.append(f"{section}.{key}: unknown key "
-                                f"(expected one of {', '.join(fields)})")
-        for key, (kind, check, default) in fields.items():
-            if key not in raw:
-                if default is _REQUIRED:
-                    problems.append(f"{section}.{key}: missing")
-                else:
-                    values[section][key] = default
-                continue
-            value, reason = _typed(raw[key], kind)
-            if reason is None:
-                reason = check(value)
-            if reason is not None:
-                problems.append(f"{section}.{key}: {raw[key]!r} {reason}")
+    return top
+
+
+def _section(data: dict, section: str, fields: dict, problems: list[str]) -> dict[str, Any]:
+    """One schema section's checked values (defaults filled in); problems with key paths."""
+    values: dict[str, Any] = {}
+    raw = data.get(section)
+    if raw is None:
+        problems.append(f"{section}: missing section")
+        return values
+    if not isinstance(raw, dict):
+        problems.append(f"{section}: {raw!r} must be a mapping")
+        return values
+    for key in raw:
+        if key not in fields:
+            problems.append(f"{section}.{key}: unknown key "
+                            f"(expected one of {', '.join(fields)})")
+    for key, (kind, check, default) in fields.items():
+        if key not in raw:
+            if default is _REQUIRED:
+                problems.append(f"{section}.{key}: missing")
             else:
-                values[section][key] = value
+                values[key] = default
+            continue
+        value, reason = _typed(raw[key], kind)
+        if reason is None:
+            reason = check(value)
+        if reason is not None:
+            problems.append(f"{section}.{key}: {raw[key]!r} {reason}")
+        else:
+            values[key] = value
+    return values
+
+
+def parse_geometry(data: Any, source: str | Path = "<geometry>") -> AeroCase:
+    """Validate a parsed YAML mapping; raise one AeroInputError listing every problem."""
+    if not isinstance(data, dict):
+        raise AeroInputError(source, [f"top level: expected a mapping, got {type(data).__name__}"])
+    problems: list[str] = []
+    top = _top_level(data, problems)
+    values = {section: _section(data, section, fields, problems) for section, fields in _SCHEMA.items()}
     problems += _cross_checks(values)
     if problems:
         raise AeroInputError(source, problems)

@@ -37,7 +37,7 @@ def plot_profile(profile: AltitudeProfile, path: str | Path) -> Path:
         (profile.knudsen, f"Kn = $\\lambda$ / {profile.knudsen_length_m:g} m (US 1976)", None),
     ]
     fig, axes = plt.subplots(3, 2, figsize=(10, 10), sharex=True, constrained_layout=True)
-    for ax, (values, label, hline) in zip(axes.flat, panels):
+    for ax, (values, label, hline) in zip(axes.flat, panels, strict=False):
         ax.plot(kft, values, color="tab:blue")
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)

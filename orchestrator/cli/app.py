@@ -54,8 +54,8 @@ def cmd_similarity(args) -> int:
 
 
 def cmd_simulate(args) -> int:
-    from ..jobs import simulate_job
     from ..io.output_folder import OutputFolder
+    from ..jobs import simulate_job
     from ..report.text import channel_table, design_table
 
     scenario = load_scenario(args.scenario)
@@ -76,8 +76,8 @@ def cmd_simulate(args) -> int:
 def cmd_optimize(args) -> int:
     from tqdm import tqdm
 
-    from ..jobs import optimize_job
     from ..io.output_folder import OutputFolder
+    from ..jobs import optimize_job
     from ..report.text import design_table, local_optima_table, similarity_report
 
     scenario = load_scenario(args.scenario)
@@ -125,8 +125,8 @@ def cmd_optimize(args) -> int:
 
 
 def cmd_export_ssp(args) -> int:
-    from ..jobs import export_ssp_job
     from ..fmi.ssp import SSPError
+    from ..jobs import export_ssp_job
 
     scenario = load_scenario(args.scenario)
     design = _design_from(args, scenario)

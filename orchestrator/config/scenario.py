@@ -22,7 +22,6 @@ from .reader import Reader, load_yaml
 from .robustness import Robustness, parse_robustness
 
 
-
 @dataclass(frozen=True)
 class Component:
     """One FMU instance: a vehicle file and its parameter values."""
@@ -52,7 +51,7 @@ class InitialState:
                               angle_of_attack=self.angle_of_attack, psi=self.psi,
                               p_bar=self.p_bar, q=self.q, r=self.r)
         names = ("X0", "Y0", "h0", "psi0", "theta0", "u0", "v0", "w0", "p_bar0", "q0", "r0")
-        values = dict(zip(names, state))
+        values = dict(zip(names, state, strict=False))
         values["h0"] = self.altitude_m
         return values
 

@@ -44,7 +44,6 @@ from ..errors import RunError
 from ..matching.cases import Case, CaseEvaluator, CaseResult
 from .base import Engine
 
-
 # The local cluster's own housekeeping, quieter: on 2 cores every per cent of a
 # core it takes is a per cent of the run. The workers' statistical profiler
 # walks the busy thread's Python stack every 10 ms (this FMU is pure Python);
@@ -300,7 +299,7 @@ class DaskEngine(Engine):
                                                 status="error") for _key, case in chunk]
                 future.release()
                 submit(1)
-                for (key, _case), result in zip(chunk, value):
+                for (key, _case), result in zip(chunk, value, strict=False):
                     yield key, result
         finally:
             if pending:

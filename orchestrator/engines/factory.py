@@ -24,6 +24,10 @@ class EngineChoice:
     scheduler: str | None = None
 
 
+DEFAULT_ENGINE = EngineChoice()
+"""The studies' default: a local Dask cluster, one worker per core."""
+
+
 def make_engine(kind: str, scenario: Scenario, fmu: Path, *, workers: int | None = None,
                 scheduler: str | None = None, evaluator: CaseEvaluator | None = None) -> Engine:
     """An engine of `kind`; a serial one shares `evaluator` when given."""

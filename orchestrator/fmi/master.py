@@ -14,8 +14,15 @@ from dataclasses import dataclass, field
 import numpy as np
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException, calloc, free
-from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Real, fmi2ValueReference)
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+    fmi2Real,
+    fmi2ValueReference,
+)
 from fmpy.logging import addLoggerProxy
 
 from rv6dof.frames import STATE_NAMES

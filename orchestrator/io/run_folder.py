@@ -104,7 +104,7 @@ class RunFolder:
             row = next(csv.reader([line]), None)
             if not row or len(row) != len(self.columns):
                 continue
-            values = dict(zip(self.columns, row))
+            values = dict(zip(self.columns, row, strict=False))
             key = values[self.columns[0]]
             if key in indexed and values.get("status") != "error":
                 self.done[key] = values

@@ -43,7 +43,7 @@ class DesignSpace:
 
     def to_design(self, z) -> dict:
         values = self.lower + np.asarray(z, dtype=float) * self.span
-        return {**self.fixed, **{p: float(v) for p, v in zip(self.free, values)}}
+        return {**self.fixed, **{p: float(v) for p, v in zip(self.free, values, strict=False)}}
 
     def linear_rows(self) -> list[tuple[str, np.ndarray, float]]:
         """Each constraint as (name, a, b) with a . z >= b in scaled coordinates."""
@@ -99,8 +99,8 @@ class DesignSpace:
     def active(self, z, tolerance: float = 1e-6) -> list[str]:
         """Names of bounds and constraints active at z."""
         z = np.asarray(z, dtype=float)
-        names = [f"{p} = lower bound" for p, v in zip(self.free, z) if v <= tolerance]
-        names += [f"{p} = upper bound" for p, v in zip(self.free, z) if v >= 1 - tolerance]
+        names = [f"{p} = lower bound" for p, v in zip(self.free, z, strict=False) if v <= tolerance]
+        names += [f"{p} = upper bound" for p, v in zip(self.free, z, strict=False) if v >= 1 - tolerance]
         names += [name for name, slack in self.slacks(z).items() if abs(slack) <= tolerance]
         return names
 

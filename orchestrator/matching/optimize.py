@@ -66,7 +66,8 @@ class _Objective:
     def _evaluate(self, points: list[np.ndarray]) -> list[Evaluation]:
         missing = [z for z in points if z.tobytes() not in self.cache]
         if missing:
-            for z, evaluation in zip(missing, self.engine.map([self.space.to_design(z) for z in missing])):
+            evaluations = self.engine.map([self.space.to_design(z) for z in missing])
+            for z, evaluation in zip(missing, evaluations, strict=True):
                 self.cache[z.tobytes()] = evaluation
                 self.count += 1
                 if evaluation.ok and self.space.feasible(z, 1e-7) and (

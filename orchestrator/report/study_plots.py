@@ -42,7 +42,7 @@ def surface_figure(path: Path, arrays, x: str, y: str, lines, optimum: dict | No
     if arrays.failed.any():
         axis.scatter(X[arrays.failed], Y[arrays.failed], marker="x", color="red", s=30,
                      label="simulation failed")
-    for (label, xs, ys), style in zip(lines, ("--", ":", "-.", (0, (5, 1, 1, 1)))):
+    for (label, xs, ys), style in zip(lines, ("--", ":", "-.", (0, (5, 1, 1, 1))), strict=False):
         axis.plot(xs, ys, color="black", lw=1.8, ls=style, label=label, zorder=4)
     if optimum:
         axis.plot(optimum[x], optimum[y], marker="*", ms=16, color="orange", mec="black",
@@ -90,7 +90,7 @@ def histogram_figure(path: Path, values: np.ndarray, xlabel: str, *, marks: dict
     _histogram(axis, values, log, bins, include=[tolerance, *(marks or {}).values()])
     if tolerance is not None:
         axis.axvline(tolerance, color="red", lw=1.5, ls="--", label=f"tolerance {tolerance:g}")
-    for (label, value), color in zip((marks or {}).items(), ("black", "tab:orange", "tab:green")):
+    for (label, value), color in zip((marks or {}).items(), ("black", "tab:orange", "tab:green"), strict=False):
         if np.isfinite(value):
             axis.axvline(value, color=color, lw=1.5, label=label)
     axis.set_xlabel(xlabel)
@@ -108,11 +108,11 @@ def channel_histograms_figure(path: Path, channels: dict, *, tolerance: float,
     columns = 3
     rows = max(1, -(-len(names) // columns))
     figure, axes = plt.subplots(rows, columns, figsize=(10, 3.0 * rows), dpi=100, squeeze=False)
-    for axis, name in zip(axes.flat, names):
+    for axis, name in zip(axes.flat, names, strict=False):
         marked = ((marks or {}).get(name) or {})
         _histogram(axis, channels[name], True, 25, include=[tolerance, *marked.values()])
         axis.axvline(tolerance, color="red", lw=1.2, ls="--", label=f"tolerance {tolerance:g}")
-        for (label, value), color in zip(marked.items(), ("black", "tab:orange")):
+        for (label, value), color in zip(marked.items(), ("black", "tab:orange"), strict=False):
             if np.isfinite(value):
                 axis.axvline(value, color=color, lw=1.2, label=label)
         axis.set_title(f"epsilon {name}", fontsize=9)

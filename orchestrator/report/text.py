@@ -53,7 +53,7 @@ def similarity_report(guess: SimilarityGuess) -> str:
 
 def channel_table(j_channels, eps_channels, weights) -> str:
     lines = [f"{'channel':8s} {'weight':>7s} {'J part':>12s} {'epsilon':>10s}"]
-    for name, w, j, e in zip(STATE_NAMES, weights, j_channels, eps_channels):
+    for name, w, j, e in zip(STATE_NAMES, weights, j_channels, eps_channels, strict=False):
         lines.append(f"{name:8s} {w:7g} {j:12.5g} {e:10.4g}")
     return "\n".join(lines)
 

@@ -44,8 +44,8 @@ def run_info(scenario: Scenario, folder: RunFolder, engine: EngineChoice) -> dic
 def score_row(result: CaseResult) -> dict:
     e = result.evaluation
     row = {"status": result.status, "J": e.J, "epsilon": e.epsilon, "message": e.message}
-    row.update({f"J_{n}": v for n, v in zip(STATE_NAMES, e.J_channels)})
-    row.update({f"epsilon_{n}": v for n, v in zip(STATE_NAMES, e.epsilon_channels)})
+    row.update({f"J_{n}": v for n, v in zip(STATE_NAMES, e.J_channels, strict=False)})
+    row.update({f"epsilon_{n}": v for n, v in zip(STATE_NAMES, e.epsilon_channels, strict=False)})
     return row
 
 

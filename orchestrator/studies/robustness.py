@@ -5,8 +5,9 @@ Samples are drawn from the scenario's `robustness:` dispersions
 around a nominal design (--result's optimum, or the candidate vehicle's own
 values). A sample whose initial state, environment or aero scales apply to
 both vehicles is scored against a target flown from the same dispersed
-conditions (orchestrator.matching.cases). Two more points: the nominal design itself and the second design (the nominal moved by second_design, e.g.
-centre of mass 20 %, inertias 5 %: method.md), both against the nominal target.
+conditions (orchestrator.matching.cases). Two more points: the nominal design
+itself and the second design (the nominal moved by second_design, e.g. centre
+of mass 20 %, inertias 5 %: method.md), both against the nominal target.
 
 Statistics over the samples: J and SMM epsilon (overall and per channel), and
 the probability that epsilon stays at or under objective.epsilon_tolerance. A
@@ -24,7 +25,7 @@ from rv6dof.frames import STATE_NAMES
 from ..config.parameters import DESIGN_PARAMETERS
 from ..config.robustness import KEYS, Robustness
 from ..config.scenario import Scenario
-from ..engines import EngineChoice
+from ..engines import DEFAULT_ENGINE, EngineChoice
 from ..errors import InputError
 from ..fmi.build import prepare_fmu
 from ..fmi.model_description import variable_names
@@ -70,7 +71,7 @@ def plan_points(robustness: Robustness, scenario: Scenario, design: dict, sample
 
 def robustness_job(scenario: Scenario, robustness: Robustness, design: dict, outdir, *,
                    samples: int | None = None, seed: int | None = None,
-                   engine: EngineChoice = EngineChoice(), resume: bool = False, force: bool = False,
+                   engine: EngineChoice = DEFAULT_ENGINE, resume: bool = False, force: bool = False,
                    on_start=None, on_point=None) -> dict:
     """Fly what OUTDIR lacks of the Monte Carlo; then write robustness.json, a summary CSV, plots."""
     started = time.perf_counter()
@@ -122,7 +123,7 @@ def sample_arrays(rows: dict, samples: int) -> dict:
 def summarise(scenario: Scenario, robustness: Robustness, design: dict, rows: dict, samples: int,
               counts: RunCounts) -> dict:
     tolerance = scenario.objective.epsilon_tolerance
-    weighted = [n for n, w in zip(STATE_NAMES, scenario.objective.weights) if w > 0]
+    weighted = [n for n, w in zip(STATE_NAMES, scenario.objective.weights, strict=False) if w > 0]
     arrays = sample_arrays(rows, samples)
     status = arrays["status"]
     scored = sum(s in ("ok", "failed") for s in status)

@@ -49,7 +49,7 @@ def sample(robustness: Robustness, scenario: Scenario, design: dict, index: int,
     """Sample `index` of the Monte Carlo: the dispersed case and the values drawn."""
     design = dict(design)
     start, shared, candidate, values = {}, {}, {}, {}
-    for d, u in zip(robustness.dispersions, variates(robustness, index, seed)):
+    for d, u in zip(robustness.dispersions, variates(robustness, index, seed), strict=False):
         nominal = nominal_si(d, scenario, design)
         spread = d.spread * (abs(nominal) if d.relative else d.to_si)
         value = nominal + spread * float(u)

@@ -19,10 +19,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..config.design import parse_design_assignments
 from ..config.parameters import DESIGN_PARAMETERS
 from ..config.scenario import Scenario
-from ..engines import EngineChoice
+from ..engines import DEFAULT_ENGINE, EngineChoice
 from ..errors import InputError
 from ..fmi.build import prepare_fmu
 from ..io.run_folder import RunFolder
@@ -78,13 +77,8 @@ def parse_grid(text: str) -> tuple[int, int]:
     return nx, ny
 
 
-def plan_surface(scenario: Scenario, *, x: str = "Ixx", y: str = "I", grid=(41, 41),
-                 fix: dict | None = None, optimum: dict | None = None,
-                 cut_points: int | None = None) -> SurfacePlan:
-    """The grid, the cuts and the slice, checked; InputError lists every problem."""
-    space = DesignSpace.for_scenario(scenario)
-    bounds = scenario.optimization.bounds
-    fix = dict(fix or {})
+def _check_request(space: DesignSpace, x: str, y: str, fix: dict, cut_points: int | None) -> None:
+    """The axes, the fixed values and the cut size; InputError lists every problem."""
     problems = []
     for flag, name in (("--x", x), ("--y", y)):
         if name not in DESIGN_PARAMETERS:
@@ -101,18 +95,56 @@ def plan_surface(scenario: Scenario, *, x: str = "Ixx", y: str = "I", grid=(41, 
         problems.append(f"--cut-points {cut_points}: 0 (no cuts) or at least 2")
     if problems:
         raise InputError("command line", problems)
-    nx, ny = grid
-    cut_points = max(nx, ny) if cut_points is None else cut_points
 
+
+def _slice(scenario: Scenario, space: DesignSpace, x: str, y: str, fix: dict,
+           optimum: dict | None) -> dict:
+    """The non-axis parameters' values: m at its upper bound, x_cm = 0, else optimum or candidate."""
     base = scenario.design(scenario.objective.candidate)
     if optimum:
         base.update(optimum)
     if "m" in space.free:
-        base["m"] = bounds["m"][1]
+        base["m"] = scenario.optimization.bounds["m"][1]
     if "x_cm" in space.free:
         base["x_cm"] = 0.0
     base.update(fix)
-    slice_ = {k: v for k, v in base.items() if k not in (x, y)}
+    return {k: v for k, v in base.items() if k not in (x, y)}
+
+
+def _cuts(scenario: Scenario, space: DesignSpace, slice_: dict, optimum: dict | None, cut_points: int,
+          point) -> tuple[list, list[str], float, str]:
+    """The ratio and I_max cuts through (Ixx, I) at the slice: (points, notes, ratio, its source)."""
+    bounds = scenario.optimization.bounds
+    ratio, source = _cut_ratio(scenario, optimum)
+    m, x_cm = slice_["m"], slice_["x_cm"]
+    points, notes = [], []
+    # I within its bounds and constraints at the slice, Ixx = ratio I_cm within its bounds
+    at = {**slice_, "Ixx": bounds["Ixx"][0], "I": bounds["I"][0]}
+    i_low = max(space.clip("I", -math.inf, at), bounds["Ixx"][0] / ratio + m * x_cm**2)
+    i_high = min(space.clip("I", math.inf, at), bounds["Ixx"][1] / ratio + m * x_cm**2)
+    if i_low < i_high:
+        points += [point(f"ratio/{k}", "ratio", k, -1,
+                         {**slice_, "I": float(i), "Ixx": float(ratio * (i - m * x_cm**2))})
+                   for k, i in enumerate(np.linspace(i_low, i_high, cut_points))]
+    else:
+        notes.append(f"ratio cut: Ixx / I_cm = {ratio:.4g} leaves the bounds; not flown")
+    i_max = space.upper(["I"], at)
+    points += [point(f"I_max/{k}", "I_max", k, -1, {**slice_, "Ixx": float(v), "I": i_max})
+               for k, v in enumerate(np.linspace(*bounds["Ixx"], cut_points))]
+    return points, notes, ratio, source
+
+
+def plan_surface(scenario: Scenario, *, x: str = "Ixx", y: str = "I", grid=(41, 41),
+                 fix: dict | None = None, optimum: dict | None = None,
+                 cut_points: int | None = None) -> SurfacePlan:
+    """The grid, the cuts and the slice, checked; InputError lists every problem."""
+    space = DesignSpace.for_scenario(scenario)
+    bounds = scenario.optimization.bounds
+    fix = dict(fix or {})
+    _check_request(space, x, y, fix, cut_points)
+    nx, ny = grid
+    cut_points = max(nx, ny) if cut_points is None else cut_points
+    slice_ = _slice(scenario, space, x, y, fix, optimum)
     x_values = tuple(float(v) for v in np.linspace(*bounds[x], nx))
     y_values = tuple(float(v) for v in np.linspace(*bounds[y], ny))
 
@@ -121,23 +153,12 @@ def plan_surface(scenario: Scenario, *, x: str = "Ixx", y: str = "I", grid=(41, 
 
     points = [point(f"grid/{i}/{j}", "grid", i, j, {**slice_, x: xv, y: yv})
               for j, yv in enumerate(y_values) for i, xv in enumerate(x_values)]
-    notes, ratio, source = [], None, ""
+    notes: list[str] = []
+    ratio: float | None = None
+    source = ""
     if cut_points and {x, y} == {"Ixx", "I"}:
-        ratio, source = _cut_ratio(scenario, optimum)
-        m, x_cm = slice_["m"], slice_["x_cm"]
-        # I within its bounds and constraints at the slice, Ixx = ratio I_cm within its bounds
-        at = {**slice_, "Ixx": bounds["Ixx"][0], "I": bounds["I"][0]}
-        i_low = max(space.clip("I", -math.inf, at), bounds["Ixx"][0] / ratio + m * x_cm**2)
-        i_high = min(space.clip("I", math.inf, at), bounds["Ixx"][1] / ratio + m * x_cm**2)
-        if i_low < i_high:
-            points += [point(f"ratio/{k}", "ratio", k, -1,
-                             {**slice_, "I": float(i), "Ixx": float(ratio * (i - m * x_cm**2))})
-                       for k, i in enumerate(np.linspace(i_low, i_high, cut_points))]
-        else:
-            notes.append(f"ratio cut: Ixx / I_cm = {ratio:.4g} leaves the bounds; not flown")
-        i_max = space.upper(["I"], at)
-        points += [point(f"I_max/{k}", "I_max", k, -1, {**slice_, "Ixx": float(v), "I": i_max})
-                   for k, v in enumerate(np.linspace(*bounds["Ixx"], cut_points))]
+        cut, notes, ratio, source = _cuts(scenario, space, slice_, optimum, cut_points, point)
+        points += cut
     elif cut_points:
         notes.append("cuts need --x Ixx --y I (or the reverse); none flown")
     if optimum and any(not math.isclose(optimum[k], v, rel_tol=1e-9, abs_tol=1e-12)
@@ -158,7 +179,7 @@ def _cut_ratio(scenario: Scenario, optimum: dict | None) -> tuple[float, str]:
     return d["Ixx"] / (d["I"] - d["m"] * d["x_cm"] ** 2), source
 
 
-def surface_job(scenario: Scenario, plan: SurfacePlan, outdir, *, engine: EngineChoice = EngineChoice(),
+def surface_job(scenario: Scenario, plan: SurfacePlan, outdir, *, engine: EngineChoice = DEFAULT_ENGINE,
                 resume: bool = False, force: bool = False, on_start=None, on_point=None) -> dict:
     """Fly every point of the plan that OUTDIR lacks, then write surface.json and the plots."""
     started = time.perf_counter()

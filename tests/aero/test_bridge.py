@@ -3,8 +3,7 @@
 import numpy as np
 import pytest
 
-from orchestrator.aero.bridge import (KN_CONTINUUM, KN_FREE_MOLECULAR, bridge,
-                                      bridge_factor)
+from orchestrator.aero.bridge import KN_CONTINUUM, KN_FREE_MOLECULAR, bridge, bridge_factor
 
 
 def test_limits_hit_exactly():

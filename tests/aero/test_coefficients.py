@@ -13,9 +13,14 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from orchestrator.aero.coefficients import (Reference, body_loads, case_panels,
-                                            coefficient_table, regime_models,
-                                            zero_alpha_derivatives)
+from orchestrator.aero.coefficients import (
+    Reference,
+    body_loads,
+    case_panels,
+    coefficient_table,
+    regime_models,
+    zero_alpha_derivatives,
+)
 from orchestrator.aero.free_molecular import DiffuseReflection
 from orchestrator.aero.geometry import MeshSpec, load_geometry
 

@@ -11,9 +11,15 @@ import pytest
 
 from orchestrator.aero.bridge import bridge_factor
 from orchestrator.aero.coefficients import Reference, case_panels, coefficient_table, regime_models
-from orchestrator.aero.database import (COEFFICIENTS, AeroInputError, check_database,
-                                        dumps_database, generate_database,
-                                        load_database_checked, write_database)
+from orchestrator.aero.database import (
+    COEFFICIENTS,
+    AeroInputError,
+    check_database,
+    dumps_database,
+    generate_database,
+    load_database_checked,
+    write_database,
+)
 from orchestrator.aero.geometry import MeshSpec, TableSpec, load_geometry
 from rv6dof.aero_database import load_aero_database
 

@@ -10,8 +10,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from orchestrator.aero.geometry import (AeroInputError, cone_half_angle, load_geometry,
-                                        parse_geometry)
+from orchestrator.aero.geometry import AeroInputError, cone_half_angle, load_geometry, parse_geometry
 
 REPO = Path(__file__).resolve().parents[2]
 EXAMPLE = REPO / "models" / "aero" / "example_geometry.yaml"

@@ -11,7 +11,6 @@ from orchestrator.aero.plot import plot_profile
 from orchestrator.aero.profile import FT_TO_M, altitude_profile
 from rv6dof.atmosphere import load_atmosphere_table
 
-
 REPO = Path(__file__).resolve().parents[2]
 SHIPPED = REPO / "models" / "aero" / "example_sphere_cone.json"
 ATMOSPHERE = REPO / "models" / "atmosphere" / "us1976.csv"

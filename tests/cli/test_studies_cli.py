@@ -5,8 +5,8 @@ import json
 
 import pytest
 
-from orchestrator.errors import InputError
 from orchestrator.cli.studies import add_parsers
+from orchestrator.errors import InputError
 
 
 def run(argv):

@@ -135,19 +135,11 @@ def _ecos(program):
     return (list(range(steps + 1)) if record else [steps]), rows, seconds, steps
 
 
-def _libcosim(program):
-    from libcosimpy.CosimEnums import CosimVariableType
+def _libcosim_execution(program, step_ns):
+    """A libcosim execution with the program's components: (execution, component -> slave index)."""
     from libcosimpy.CosimExecution import CosimExecution
-    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
-    from libcosimpy.CosimObserver import CosimObserver
     from libcosimpy.CosimSlave import CosimLocalSlave
-    from libcosimpy._internal import get_last_error_message
 
-    log_output_level(CosimLogLevel.WARNING)
-    h, steps = program["step_size"], program["steps"]
-    step_ns = round(h * 1e9)                  # libcosim time is integer nanoseconds
-    if step_ns <= 0 or abs(step_ns * 1e-9 - h) > 1e-15 * max(1.0, h):
-        raise HostError(f"step_size {h!r} s is not a whole number of nanoseconds")
     if program["host"] == "libcosim-ssp":
         execution = CosimExecution.from_ssp_file(program["ssp"], step_size=step_ns)
         indices = {info.name.decode(): info.index for info in execution.slave_infos()}
@@ -158,8 +150,14 @@ def _libcosim(program):
         indices = {name: execution.add_local_slave(CosimLocalSlave(fmu_path=program["fmu"],
                                                                    instance_name=name))
                    for name in program["components"]}
-    observer = CosimObserver.create_last_value()
-    execution.add_observer(observer)
+    return execution, indices
+
+
+def _libcosim_slaves(execution, indices, program):
+    """Set each component's parameters; (component -> slave index, component -> output references)."""
+    from libcosimpy._internal import get_last_error_message
+    from libcosimpy.CosimEnums import CosimVariableType
+
     setters = {CosimVariableType.REAL: execution.real_initial_value,
                CosimVariableType.BOOLEAN: execution.boolean_initial_value,
                CosimVariableType.STRING: execution.string_initial_value}
@@ -176,6 +174,23 @@ def _libcosim(program):
                                 f"{get_last_error_message()}")
         slaves[name] = index
         refs[name] = [variables[v].reference for v in program["outputs"]]
+    return slaves, refs
+
+
+def _libcosim(program):
+    from libcosimpy._internal import get_last_error_message
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+
+    log_output_level(CosimLogLevel.WARNING)
+    h, steps = program["step_size"], program["steps"]
+    step_ns = round(h * 1e9)                  # libcosim time is integer nanoseconds
+    if step_ns <= 0 or abs(step_ns * 1e-9 - h) > 1e-15 * max(1.0, h):
+        raise HostError(f"step_size {h!r} s is not a whole number of nanoseconds")
+    execution, indices = _libcosim_execution(program, step_ns)
+    observer = CosimObserver.create_last_value()
+    execution.add_observer(observer)
+    slaves, refs = _libcosim_slaves(execution, indices, program)
     rows = {name: [] for name in slaves}
 
     def read():

@@ -209,8 +209,8 @@ def compare(reference: dict, result: dict, steps: int, *, relative_to: str = "po
                          f"expected 1..{steps}")
     worst = {}
     for component, rows in reference["outputs"].items():
-        ref_at = dict(zip(reference["steps"], rows))
-        got_at = dict(zip(result["steps"], result["outputs"][component]))
+        ref_at = dict(zip(reference["steps"], rows, strict=False))
+        got_at = dict(zip(result["steps"], result["outputs"][component], strict=False))
         ref = np.array([ref_at[n] for n in common])
         got = np.array([got_at[n] for n in common])
         if relative_to == "point":

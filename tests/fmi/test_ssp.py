@@ -31,8 +31,8 @@ def archive(fmu, tmp_path_factory):
 
 
 def _schema(name):
-    from lxml import etree
     import fmpy.ssp
+    from lxml import etree
 
     return etree.XMLSchema(file=str(Path(fmpy.ssp.__file__).parent / "schema" / name))
 
@@ -143,7 +143,7 @@ def test_ecos_cli_flies_the_archive_like_fmpy(ecos_cli, archive, reference, exam
         for index, state in enumerate(hosts.STATES):
             expected = ["%f" % row[index] for row in rows]
             got = columns[component][state][:steps + 1]
-            mismatches = [(n, e, g) for n, (e, g) in enumerate(zip(expected, got)) if e != g]
+            mismatches = [(n, e, g) for n, (e, g) in enumerate(zip(expected, got, strict=False)) if e != g]
             assert not mismatches, f"{component}.{state} (step, fmpy, ecos): {mismatches[:5]}"
         for key, value in COMPONENTS[component].items():      # the bound values, as ecos saw them
             assert set(columns[component][key]) == {_ecos_text(value)}, (component, key)

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from orchestrator.config.scenario import load_scenario
-from orchestrator.matching.design_space import DesignSpace
 from orchestrator.engines.serial import SerialEngine
 from orchestrator.matching.cases import CaseEvaluator
+from orchestrator.matching.design_space import DesignSpace
 from orchestrator.matching.optimize import _Objective, optimise
 from orchestrator.matching.similarity import similarity_guess
 

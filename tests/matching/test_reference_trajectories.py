@@ -9,7 +9,6 @@ import math
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 from orchestrator.cli import main
 from orchestrator.fmi.build import source_hash

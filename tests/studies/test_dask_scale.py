@@ -12,16 +12,15 @@ import signal
 import psutil
 import pytest
 
-from orchestrator.matching.cases import Case, CaseEvaluator
 from orchestrator.config.scenario import load_scenario
-from orchestrator.engines.dask_cluster import DaskEngine
 from orchestrator.engines import EngineChoice, make_engine
+from orchestrator.engines.dask_cluster import DaskEngine
 from orchestrator.engines.serial import SerialEngine
 from orchestrator.errors import InputError
-from orchestrator.studies.robustness import robustness_job
 from orchestrator.io.run_folder import read_points
+from orchestrator.matching.cases import Case, CaseEvaluator
+from orchestrator.studies.robustness import robustness_job
 from orchestrator.studies.surface import plan_surface, surface_job
-
 from tests.conftest import ROOT
 
 SAMPLES, SEED = 6, 5

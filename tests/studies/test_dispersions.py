@@ -6,10 +6,10 @@ import math
 import numpy as np
 import pytest
 
-from orchestrator.matching.cases import Case
 from orchestrator.config.scenario import load_scenario
-from orchestrator.studies.sampling import sample, second_design, variates
 from orchestrator.errors import InputError
+from orchestrator.matching.cases import Case
+from orchestrator.studies.sampling import sample, second_design, variates
 
 DESIGN = {"m": 14.996, "x_cm": 0.05, "Ixx": 0.7, "I": 6.2}
 
