@@ -288,8 +288,8 @@ def _check_physics(tables: dict[str, np.ndarray], problems: list[str]) -> None:
                 problems.append(f"coefficients.C_N[{worst}][{col}]: {float(tables['C_N'][worst, j])!r} "
                                 f"must be 0 at alpha_total {label} deg")
     if "C_lp" in tables and np.max(tables["C_lp"]) > 1e-9:
-        i, j = np.unravel_index(np.argmax(tables["C_lp"]), tables["C_lp"].shape)
-        problems.append(f"coefficients.C_lp[{i}][{j}]: {float(tables['C_lp'][i, j])!r} "
+        row, col = np.unravel_index(np.argmax(tables["C_lp"]), tables["C_lp"].shape)
+        problems.append(f"coefficients.C_lp[{row}][{col}]: {float(tables['C_lp'][row, col])!r} "
                         "must be <= 0 (roll damping)")
 
 
@@ -314,6 +314,9 @@ def check_database(data: Any, source: str | Path = "<database>") -> AeroDatabase
         problems.append("assumptions: must be a list of strings")
     if problems:
         raise AeroInputError(source, problems)
+    # no problems: every field was read
+    assert length is not None and d is not None and station is not None and kn_length is not None
+    assert alpha is not None and log_kn is not None and shape is not None
     tables.setdefault("C_l0", np.zeros(shape))
     return AeroDatabase(name=name, length_m=length, reference_length_m=d,
                         moment_station_m=station, knudsen_length_m=kn_length,

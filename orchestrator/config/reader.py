@@ -5,6 +5,7 @@ Used by orchestrator.config; nothing here knows the scenario's meaning.
 
 import math
 from pathlib import Path
+from typing import Any
 
 import yaml
 
@@ -72,7 +73,8 @@ class Reader:
                 self.problem(where, f"unknown key (allowed: {', '.join(sorted(allowed))})")
 
     def number(self, data, key: str, path: str, default=MISSING, *, gt=None, ge=None,
-               le=None, lt=None) -> float:
+               le=None, lt=None) -> Any:
+        """A finite float (nan when bad); None only when the default is None and the key absent."""
         value = data.get(key, default) if isinstance(data, dict) else default
         if value is MISSING:
             self.problem(path, "missing")

@@ -105,11 +105,11 @@ class Scenario:
     name: str
     fmu: Path
     components: dict = field(hash=False)        # name -> Component
-    initial_state: InitialState = None
+    initial_state: InitialState = None      # type: ignore[assignment]  # each set by load_scenario
     environment: dict = field(default_factory=dict, hash=False)
-    experiment: Experiment = None
-    objective: Objective = None
-    optimization: Optimization = None
+    experiment: Experiment = None           # type: ignore[assignment]
+    objective: Objective = None             # type: ignore[assignment]
+    optimization: Optimization = None       # type: ignore[assignment]
     min_static_margin: float = 0.0
     robustness: Robustness | None = None      # the robustness: section (dispersions, samples)
 
@@ -194,7 +194,7 @@ def _vehicle(read: Reader, path: Path, where: str) -> tuple[str, dict]:
 
 def _vehicle_parameters(read: Reader, parameters: dict, where: str, base: Path) -> dict:
     read.unknown(parameters, VEHICLE_PARAMETERS, where)
-    values = {}
+    values: dict = {}
     for name in VEHICLE_PARAMETERS:
         if name not in parameters:
             continue
@@ -219,7 +219,8 @@ def _components(read: Reader, section: dict, base: Path) -> dict:
             continue
         read.unknown(spec, {"vehicle", "parameters"}, where)
         vehicle_file = read.path(spec, "vehicle", f"{where}.vehicle", base)
-        vehicle_name, parameters = ("", {})
+        vehicle_name: str = ""
+        parameters: dict = {}
         if vehicle_file.is_file():
             vehicle_name, parameters = _vehicle(read, vehicle_file, f"{where}.vehicle")
         overrides = read.section(spec, "parameters", f"{where}.parameters", required=False)

@@ -193,7 +193,7 @@ def dask_setup(_worker) -> None:
 
 def _plugin(name: str) -> PackagePlugin:
     plugin = get_worker().plugins.get(name)
-    if plugin is None:
+    if not isinstance(plugin, PackagePlugin):
         raise RunError(f"worker has no trajmatch package {name!r} (was the run closed?)")
     return plugin
 

@@ -158,7 +158,7 @@ def add_units(model_description: bytes) -> bytes:
     for variable in root.iter("ScalarVariable"):
         real = variable.find("Real")
         if real is not None:
-            real.set("unit", UNITS[variable.get("name")])
+            real.set("unit", UNITS[variable.get("name", "")])
     ElementTree.indent(root)
     return ElementTree.tostring(root, encoding="UTF-8", xml_declaration=True)
 

@@ -86,7 +86,7 @@ def _fmu_parameters(fmu_path: Path) -> tuple[dict[str, str], list[str]]:
     for variable in root.iter("ScalarVariable"):
         if variable.get("causality") == "parameter":
             typed = next(iter(variable), None)    # <Real/>, <Boolean/>, ... comes first
-            variables[variable.get("name")] = "" if typed is None else typed.tag
+            variables[variable.get("name", "")] = "" if typed is None else typed.tag
     return variables, []
 
 

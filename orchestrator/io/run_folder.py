@@ -119,6 +119,8 @@ class RunFolder:
 
     def append(self, row: dict) -> None:
         """One finished point: its row, flushed, then its key in the index."""
+        if self._points is None or self._index is None:
+            raise RuntimeError("RunFolder.append outside its with-block")
         key = str(row[self.columns[0]])
         self._points.write(_csv_line([_cell(row.get(c, "")) for c in self.columns]))
         self._points.flush()
@@ -156,5 +158,5 @@ def read_points(path: Path) -> dict[str, dict]:
     """Rows of a run folder's points.csv by key (the last row of a key wins)."""
     with open(Path(path) / POINTS_FILE, newline="") as handle:
         reader = csv.DictReader(handle)
-        key = reader.fieldnames[0]
+        key = (reader.fieldnames or [""])[0]
         return {row[key]: row for row in reader}

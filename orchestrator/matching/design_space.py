@@ -109,7 +109,7 @@ class DesignSpace:
         from scipy.stats import qmc
 
         sampler = qmc.Sobol(d=len(self.free), scramble=True, seed=seed)
-        starts = []
+        starts: list[np.ndarray] = []
         while len(starts) < count:
             for z in sampler.random(max(8, 2 * count)):
                 if self.feasible(z) and len(starts) < count:

@@ -134,7 +134,8 @@ def optimise(space: DesignSpace, engine, starts: list[tuple[str, dict]], *, pena
              ftol: float, max_iterations: int, fd_step: float, on_iteration=None) -> OptimizationResult:
     """SLSQP from each start in turn; the best local optimum wins. Stops early on Ctrl-C."""
     started = time.perf_counter()
-    history, optima = [], []
+    history: list[IterationRecord] = []
+    optima: list[LocalOptimum] = []
     for label, design in starts:
         optimum = minimise_from(label, space.to_scaled(design), space, engine, penalty=penalty,
                                 ftol=ftol, max_iterations=max_iterations, fd_step=fd_step,

@@ -131,7 +131,9 @@ def similarity_guess(scenario: Scenario, space: DesignSpace, target: Trajectory,
     reference_parameters = scenario.fmu_parameters(scenario.objective.reference)
     reference = MassProperties(*(reference_parameters[k] for k in DESIGN_PARAMETERS))
     fixed = scenario.design(scenario.objective.candidate)
-    vehicle_length = load_model(resources, reference_parameters).aero.vehicle_length
+    aero = load_model(resources, reference_parameters).aero
+    assert aero is not None             # load_model always loads a database
+    vehicle_length = aero.vehicle_length
     x_cp_low = float(target.channel("x_cp")[-1])
     low_altitude = float(target.channel("altitude")[-1])
     rules = []

@@ -14,7 +14,7 @@ FIGURES = (
     ("q", "pitch rate q (rad/s)", 1.0, "pitch_rate.png"),
     ("r", "yaw rate r (rad/s)", 1.0, "yaw_rate.png"),
 )
-STYLES = {"target": dict(color="black", lw=2.0), "guess": dict(color="tab:orange", ls="--"),
+STYLES: dict[str, dict] = {"target": dict(color="black", lw=2.0), "guess": dict(color="tab:orange", ls="--"),
           "optimum": dict(color="tab:blue", ls="-"), "candidate": dict(color="tab:blue")}
 
 

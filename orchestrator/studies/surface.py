@@ -130,7 +130,7 @@ def _cuts(scenario: Scenario, space: DesignSpace, slice_: dict, optimum: dict | 
         notes.append(f"ratio cut: Ixx / I_cm = {ratio:.4g} leaves the bounds; not flown")
     i_max = space.upper(["I"], at)
     points += [point(f"I_max/{k}", "I_max", k, -1, {**slice_, "Ixx": float(v), "I": i_max})
-               for k, v in enumerate(np.linspace(*bounds["Ixx"], cut_points))]
+               for k, v in enumerate(np.linspace(bounds["Ixx"][0], bounds["Ixx"][1], cut_points))]
     return points, notes, ratio, source
 
 
@@ -145,8 +145,8 @@ def plan_surface(scenario: Scenario, *, x: str = "Ixx", y: str = "I", grid=(41, 
     nx, ny = grid
     cut_points = max(nx, ny) if cut_points is None else cut_points
     slice_ = _slice(scenario, space, x, y, fix, optimum)
-    x_values = tuple(float(v) for v in np.linspace(*bounds[x], nx))
-    y_values = tuple(float(v) for v in np.linspace(*bounds[y], ny))
+    x_values = tuple(float(v) for v in np.linspace(bounds[x][0], bounds[x][1], nx))
+    y_values = tuple(float(v) for v in np.linspace(bounds[y][0], bounds[y][1], ny))
 
     def point(key, kind, i, j, design):
         return SurfacePoint(key, kind, i, j, design, space.feasible(space.to_scaled(design)))
@@ -215,21 +215,21 @@ def surface_arrays(plan: SurfacePlan, rows: dict) -> SurfaceArrays:
     J = np.full((ny, nx), np.nan)
     failed = np.zeros((ny, nx), bool)
     feasible = np.ones((ny, nx), bool)
-    cuts = {}
+    cuts: dict[str, dict[str, list]] = {}
     for p in plan.points:
         row = rows.get(p.key)
         value = number(row["J"]) if row and row["status"] == "ok" else math.nan
         if p.kind == "grid":
             J[p.j, p.i] = value
-            failed[p.j, p.i] = bool(row) and row["status"] != "ok"
+            failed[p.j, p.i] = bool(row and row["status"] != "ok")
             feasible[p.j, p.i] = p.feasible
         else:
             cut = cuts.setdefault(p.kind, {"Ixx": [], "I": [], "J": [], "feasible": []})
             for name, v in (("Ixx", p.design["Ixx"]), ("I", p.design["I"]), ("J", value),
                             ("feasible", p.feasible)):
                 cut[name].append(v)
-    cuts = {kind: {k: np.array(v) for k, v in cut.items()} for kind, cut in cuts.items()}
-    return SurfaceArrays(np.array(plan.x_values), np.array(plan.y_values), J, failed, feasible, cuts)
+    arrays = {kind: {k: np.array(v) for k, v in cut.items()} for kind, cut in cuts.items()}
+    return SurfaceArrays(np.array(plan.x_values), np.array(plan.y_values), J, failed, feasible, arrays)
 
 
 def constraint_lines(scenario: Scenario, plan: SurfacePlan) -> list[tuple[str, np.ndarray, np.ndarray]]:
