@@ -6,7 +6,7 @@ looked at and accepted:
     .venv/bin/python scripts/write_reference_trajectories.py
 
 The file records the FMU source hash, the scenario's sha256 and the guess
-design it was flown with; tests/orchestrator/test_reference_trajectories.py
+design it was flown with; tests/matching/test_reference_trajectories.py
 flies both again through the CLI's own path and compares every channel.
 """
 

@@ -6,7 +6,7 @@ shared by both vehicles (a dispersed initial state, environment or aero scale
 factors). Both vehicles start from the same state (method.md), so a case whose
 shared conditions differ from the scenario's flies its own target.
 
-`CaseEvaluator` is an `orchestrator.evaluation.Evaluator` that can re-record its
+`CaseEvaluator` is an `orchestrator.matching.evaluation.Evaluator` that can re-record its
 target under such conditions on the same FMU instances (no new instantiation:
 interop.md); the nominal target is kept and restored without flying again.
 `evaluate_case` is the one function every engine calls (orchestrator.engines).

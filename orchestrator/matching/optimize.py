@@ -1,6 +1,6 @@
 """The method's step 2: SLSQP on scaled parameters and a scaled J.
 
-f(z) = J(design(z)) / J_start, z in [0, 1]^n (orchestrator.design_space).
+f(z) = J(design(z)) / J_start, z in [0, 1]^n (orchestrator.matching.design_space).
 Gradients by forward differences (backward at an upper bound) with a step
 well above the integration's round-off noise; the perturbed evaluations of one
 gradient go to the engine together, so a pool runs them in parallel. A design
