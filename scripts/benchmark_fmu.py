@@ -15,11 +15,10 @@ import time
 
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave, fmi2Real, fmi2ValueReference
+from profile_core import FLOOR_M, STEP, benchmark_case  # the same trajectory as the core profile
 
-from orchestrator.fmi.build import ATMOSPHERE_TABLE, DEFAULT_AERO_DATABASE, ensure_fmu
+from orchestrator.fmi.build import ensure_fmu
 
-STEP = 0.01
-FLOOR_M = 245_000 * 0.3048
 STATES = ("X", "Y", "Z", "psi", "theta", "u", "v", "w", "p_bar", "q", "r")
 
 
@@ -46,20 +45,9 @@ def fly_fmu(slave, names, variables):
 
 
 def fly_direct():
-    import math
-
-    from rv6dof.aero_database import load_aero_database
-    from rv6dof.atmosphere import load_atmosphere_table
-    from rv6dof.initial_state import initial_state
-    from rv6dof.model import Environment, FlightModel
     from rv6dof.simulation import fly
-    from rv6dof.vehicle import MassProperties
 
-    model = FlightModel(MassProperties(149.96, 0.0, 2.56, 22.477),
-                        load_aero_database(DEFAULT_AERO_DATABASE),
-                        Environment(load_atmosphere_table(ATMOSPHERE_TABLE)), 0.91)
-    state0 = initial_state(altitude_m=121920.0, speed=7000.0, flight_path_angle=math.radians(-25),
-                           angle_of_attack=math.radians(3), p_bar=2 * math.pi)
+    model, state0 = benchmark_case()
     start = time.perf_counter()
     flight = fly(state0, model, step=STEP, stop_altitude=FLOOR_M)
     return time.perf_counter() - start, len(flight.times) - 1

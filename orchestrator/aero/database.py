@@ -19,7 +19,7 @@ import numpy as np
 
 from . import bridge as bridge_module
 from .coefficients import RATE_STEP, Reference, case_panels, coefficient_table, regime_models, zero_alpha_derivatives
-from .errors import AeroInputError
+from .errors import AeroInputError, read_input
 from .geometry import AeroCase
 
 FORMAT = "trajmatch-aero"
@@ -325,10 +325,7 @@ def check_database(data: Any, source: str | Path = "<database>") -> AeroDatabase
 
 def load_database_checked(path: str | Path) -> AeroDatabase:
     """Read and check a database file; AeroInputError names the file and each bad field."""
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except OSError as exc:
-        raise AeroInputError(path, [f"cannot read: {exc.strerror or exc}"]) from exc
+    text = read_input(path)
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:

@@ -1,4 +1,4 @@
-"""The one exception type of the aerodynamic database tools."""
+"""The one exception type of the aerodynamic database tools, and reading their input files."""
 
 from __future__ import annotations
 
@@ -18,3 +18,11 @@ class AeroInputError(ValueError):
         self.source = str(source)
         self.problems = tuple(problems)
         super().__init__("; ".join(f"{self.source}: {p}" for p in self.problems))
+
+
+def read_input(path: str | Path) -> str:
+    """A geometry or database file's text; AeroInputError naming the file if unreadable."""
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except OSError as exc:
+        raise AeroInputError(path, [f"cannot read: {exc.strerror or exc}"]) from exc

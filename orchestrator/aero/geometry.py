@@ -19,7 +19,7 @@ import yaml
 from scipy.optimize import brentq
 
 from .bridge import KN_CONTINUUM, KN_FREE_MOLECULAR
-from .errors import AeroInputError
+from .errors import AeroInputError, read_input
 
 __all__ = [
     "AeroCase", "AeroInputError", "FlowModel", "MeshSpec", "SphereConeGeometry",
@@ -356,10 +356,7 @@ def load_geometry(path: str | Path) -> AeroCase:
     Raises AeroInputError (a ValueError) naming the file, every bad key path
     and its value; unreadable files and YAML syntax errors raise it too.
     """
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except OSError as exc:
-        raise AeroInputError(path, [f"cannot read: {exc.strerror or exc}"]) from exc
+    text = read_input(path)
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
