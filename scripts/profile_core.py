@@ -19,7 +19,7 @@ import time
 import timeit
 from pathlib import Path
 
-from orchestrator.fmu_build import ATMOSPHERE_TABLE, DEFAULT_AERO_DATABASE
+from orchestrator.fmi.build import ATMOSPHERE_TABLE, DEFAULT_AERO_DATABASE
 from rv6dof.aero_database import load_aero_database
 from rv6dof.atmosphere import load_atmosphere_table
 from rv6dof.dynamics import state_derivative
@@ -82,7 +82,7 @@ def main() -> None:
         saved = json.loads(args.compare.read_text())
         print(f"vs {args.compare}: steps {steps} (saved {saved['steps']}); relative difference per state:")
         print("  " + ", ".join(f"{name} {abs(a - b) / max(abs(b), 1e-300):.1e}"
-                               for name, a, b in zip(STATE_NAMES, final, saved["final"])))
+                               for name, a, b in zip(STATE_NAMES, final, saved["final"], strict=False)))
     if args.cprofile:
         import cProfile
         import pstats
