@@ -74,7 +74,7 @@ def test_fmu_runs_packed_physics_and_equals_direct_core(run_probe):
 
 def test_substeps_split_the_communication_step(run_probe):
     """A 0.04 s step with max_step 0.01 is four RK4 substeps of 0.01 s."""
-    parameters = {**LIGHT, **START}
+    parameters = {**LIGHT, **START, "max_step": 0.01}
     result = run_probe([{"op": "instantiate", "name": "a"},
                         {"op": "init", "name": "a", "parameters": parameters},
                         {"op": "step", "name": "a", "count": 25, "size": 0.04},
