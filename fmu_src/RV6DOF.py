@@ -12,14 +12,20 @@ every later doStep returns False (fmi2Discard).
 
 from pathlib import Path
 
-from pythonfmu import (Boolean, DefaultExperiment, Fmi2Causality, Fmi2Initial, Fmi2Slave,
-                       Fmi2Variability, Real, String)
+from pythonfmu import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Real, String
 from pythonfmu.enums import Fmi2Status
 
 from rv6dof.assembly import ModelInputError, assemble
 from rv6dof.integrator import advance
-from rv6dof.interface import (INPUTS, OBSERVATION_OUTPUTS, REAL_PARAMETERS, STATE_OUTPUTS, VARIABLES,
-                              Variable, limit_problem)
+from rv6dof.interface import (
+    INPUTS,
+    OBSERVATION_OUTPUTS,
+    REAL_PARAMETERS,
+    STATE_OUTPUTS,
+    VARIABLES,
+    Variable,
+    limit_problem,
+)
 from rv6dof.observations import observe
 
 _CAUSALITY = {"parameter": Fmi2Causality.parameter, "input": Fmi2Causality.input,

@@ -14,22 +14,17 @@ adds a cProfile listing.
 
 import argparse
 import json
-import math
 import time
 import timeit
 from pathlib import Path
 
 from orchestrator.fmi.build import ATMOSPHERE_TABLE, DEFAULT_AERO_DATABASE
-from rv6dof.aero_database import load_aero_database
-from rv6dof.atmosphere import load_atmosphere_table
+from rv6dof.assembly import assemble
 from rv6dof.dynamics import state_derivative
 from rv6dof.frames import STATE_NAMES
-from rv6dof.initial_state import initial_state
 from rv6dof.integrator import advance, rk4_step
-from rv6dof.model import Environment, FlightModel
 from rv6dof.observations import observe
 from rv6dof.simulation import fly
-from rv6dof.vehicle import MassProperties
 
 STEP = 0.01
 FLOOR_M = 245_000 * 0.3048
@@ -37,12 +32,7 @@ FLOOR_M = 245_000 * 0.3048
 
 def benchmark_case():
     """(model, initial state) of the benchmark trajectory."""
-    model = FlightModel(MassProperties(149.96, 0.0, 2.56, 22.477),
-                        load_aero_database(DEFAULT_AERO_DATABASE),
-                        Environment(load_atmosphere_table(ATMOSPHERE_TABLE)), 0.91)
-    state0 = initial_state(altitude_m=121920.0, speed=7000.0, flight_path_angle=math.radians(-25),
-                           angle_of_attack=math.radians(3), p_bar=2 * math.pi)
-    return model, state0
+    return assemble({"aero_database": str(DEFAULT_AERO_DATABASE)}, ATMOSPHERE_TABLE.parent)
 
 
 def per_call_us(function, *args, number: int = 20000) -> float:

@@ -61,7 +61,8 @@ class AeroTable:
 
     def __post_init__(self):
         per_coefficient = [hermite_nodes(grid) for grid in self.grids]
-        nodes = tuple(zip(*per_coefficient))  # nodes[k * n_alpha + a] = one (f, f_a, f_k, f_ak) per coefficient
+        # nodes[k * n_alpha + a]: per coefficient one (f, f_a, f_k, f_ak)
+        nodes = tuple(zip(*per_coefficient, strict=True))
         object.__setattr__(self, "_lookup", (
             self.alpha0_deg, self.dalpha_deg, float(self.n_alpha - 1),
             self.log_kn0, self.dlog_kn, float(self.n_kn - 1), self.n_alpha, nodes))
@@ -84,7 +85,7 @@ class AeroTable:
             + l0 * (a0 * d00 + a1 * d01 + b0 * x00 + b1 * x01)
             + l1 * (a0 * d10 + a1 * d11 + b0 * x10 + b1 * x11)
             for (f00, s00, d00, x00), (f01, s01, d01, x01), (f10, s10, d10, x10), (f11, s11, d11, x11)
-            in zip(nodes[j], nodes[j + 1], nodes[j + row], nodes[j + row + 1]))
+            in zip(nodes[j], nodes[j + 1], nodes[j + row], nodes[j + row + 1], strict=True))
 
     @property
     def first_alpha_rad(self) -> float:
@@ -121,7 +122,7 @@ def _axis_problem(values, key: str) -> str | None:
         if not _number(v):
             return f"{where}[{i}]: {_short(v)} must be a finite number"
     step = (values[-1] - values[0]) / (len(values) - 1)
-    if step <= 0 or any(b <= a for a, b in zip(values, values[1:])) or any(
+    if step <= 0 or any(b <= a for a, b in zip(values, values[1:], strict=False)) or any(
             abs(v - (values[0] + i * step)) > 1e-6 * abs(step) + 1e-9 for i, v in enumerate(values)):
         return f"{where}: must be uniform and increasing"
     return None
@@ -168,20 +169,36 @@ def problems(data) -> list[str]:
         _positive_field(reference, "reference", key, found)
     # A moment point at the nose tip (station 0) is valid.
     _positive_field(reference, "reference", "moment_station_m", found, allow_zero=True)
-    axes = data.get("axes")
-    shape = None
+    shape = _axes_shape(data.get("axes"), found)
+    grids = _coefficient_grids(data.get("coefficients"), shape, found)
+    found += _physical_problems(grids)
+    assumptions = data.get("assumptions")
+    if not (isinstance(assumptions, list) and all(isinstance(a, str) for a in assumptions)):
+        found.append("assumptions: must be a list of strings")
+    if len(found) > _MAX_PROBLEMS:
+        found = found[:_MAX_PROBLEMS] + [f"... and {len(found) - _MAX_PROBLEMS} more problems"]
+    return found
+
+
+def _axes_shape(axes, found: list[str]) -> tuple[int, int] | None:
+    """(rows, columns) = (Kn values, alpha values) of good axes, else None with problems noted."""
     if not isinstance(axes, dict):
         found.append("axes: missing or not an object")
-    else:
-        alpha, log_kn = axes.get("alpha_total_deg"), axes.get("log10_knudsen")
-        alpha_problem = _axis_problem(alpha, "alpha_total_deg")
-        kn_problem = _axis_problem(log_kn, "log10_knudsen")
-        if alpha_problem is None and (abs(alpha[0]) > 1e-9 or abs(alpha[-1] - 180.0) > 1e-9):
-            alpha_problem = f"axes.alpha_total_deg: runs {alpha[0]:g} to {alpha[-1]:g}, must run 0 to 180"
-        found += [p for p in (alpha_problem, kn_problem) if p]
-        if alpha_problem is None and kn_problem is None:
-            shape = (len(log_kn), len(alpha))
-    coefficients = data.get("coefficients")
+        return None
+    alpha, log_kn = axes.get("alpha_total_deg"), axes.get("log10_knudsen")
+    alpha_problem = _axis_problem(alpha, "alpha_total_deg")
+    kn_problem = _axis_problem(log_kn, "log10_knudsen")
+    if isinstance(alpha, list) and alpha_problem is None and (
+            abs(alpha[0]) > 1e-9 or abs(alpha[-1] - 180.0) > 1e-9):
+        alpha_problem = f"axes.alpha_total_deg: runs {alpha[0]:g} to {alpha[-1]:g}, must run 0 to 180"
+    found += [p for p in (alpha_problem, kn_problem) if p]
+    if alpha_problem or kn_problem or not isinstance(alpha, list) or not isinstance(log_kn, list):
+        return None
+    return len(log_kn), len(alpha)
+
+
+def _coefficient_grids(coefficients, shape, found: list[str]) -> dict:
+    """The well-formed coefficient grids by name (all of them only when `shape` is known)."""
     if not isinstance(coefficients, dict):
         found.append("coefficients: missing or not an object")
         coefficients = {}
@@ -198,21 +215,23 @@ def problems(data) -> list[str]:
             found.append(problem)
         elif shape is not None:
             good[key] = coefficients[key]
-    if "C_N" in good:
-        for column, label in ((0, "0"), (shape[1] - 1, "180")):
-            row = max(range(shape[0]), key=lambda i: abs(good["C_N"][i][column]))
-            if abs(good["C_N"][row][column]) > ZERO_TOLERANCE:
-                found.append(f"coefficients.C_N[{row}][{column}]: {good['C_N'][row][column]!r} "
+    return good
+
+
+def _physical_problems(grids: dict) -> list[str]:
+    """C_N vanishes at alpha_total 0 and 180 deg; roll damping C_lp is not positive."""
+    found = []
+    if "C_N" in grids:
+        c_n = grids["C_N"]
+        for column, label in ((0, "0"), (len(c_n[0]) - 1, "180")):
+            row = max(range(len(c_n)), key=lambda i: abs(c_n[i][column]))
+            if abs(c_n[row][column]) > ZERO_TOLERANCE:
+                found.append(f"coefficients.C_N[{row}][{column}]: {c_n[row][column]!r} "
                              f"must be 0 at alpha_total {label} deg")
-    if "C_lp" in good:
-        value, i, j = max((v, i, j) for i, row in enumerate(good["C_lp"]) for j, v in enumerate(row))
+    if "C_lp" in grids:
+        value, i, j = max((v, i, j) for i, row in enumerate(grids["C_lp"]) for j, v in enumerate(row))
         if value > ROLL_DAMPING_TOLERANCE:
             found.append(f"coefficients.C_lp[{i}][{j}]: {value!r} must be <= 0 (roll damping)")
-    assumptions = data.get("assumptions")
-    if not (isinstance(assumptions, list) and all(isinstance(a, str) for a in assumptions)):
-        found.append("assumptions: must be a list of strings")
-    if len(found) > _MAX_PROBLEMS:
-        found = found[:_MAX_PROBLEMS] + [f"... and {len(found) - _MAX_PROBLEMS} more problems"]
     return found
 
 

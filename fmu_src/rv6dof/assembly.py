@@ -42,16 +42,12 @@ def with_defaults(values: Mapping) -> dict:
     return {**DEFAULTS, **values}
 
 
-def mass_properties(values: Mapping) -> MassProperties:
-    return MassProperties(values["m"], values["x_cm"], values["Ixx"], values["I"])
-
-
 def parameter_problems(values: Mapping) -> list[str]:
     """Every invalid Real parameter, each naming the parameter and its value."""
     found = [problem for variable in REAL_PARAMETERS
              if (problem := limit_problem(variable, values[variable.name]))]
     if not found:
-        found = mass_properties(values).problems()
+        found = MassProperties.from_design(values).problems()
     return [f"parameter {problem}" for problem in found]
 
 
@@ -67,7 +63,7 @@ def flight_model(values: Mapping, atmosphere, aero: AeroTable | None) -> FlightM
     environment = Environment(atmosphere, density_scale=values["density_scale"], g0=values["g0"],
                               inverse_square_gravity=bool(values["inverse_square_gravity"]))
     scales = (values["C_A_scale"], values["C_N_scale"], values["C_m_scale"])
-    return FlightModel(mass_properties(values), aero, environment, values["reference_station"], scales)
+    return FlightModel(MassProperties.from_design(values), aero, environment, values["reference_station"], scales)
 
 
 def aero_database_path(name: str, resources: Path) -> Path:

@@ -108,9 +108,9 @@ class AtmosphereTable:
         temperature = cubic_segments(self.temperature_K)
         sound = cubic_segments(self.speed_of_sound_m_s)
         # Per interval: the cubics of ln rho, T, a and ln lambda (see `at`).
-        at_coef = tuple(r + t + a + m for r, t, a, m in zip(log_rho, temperature, sound, log_mfp))
+        at_coef = tuple(r + t + a + m for r, t, a, m in zip(log_rho, temperature, sound, log_mfp, strict=True))
         # Equations of motion: ln rho and log10 lambda (the ln cubic times log10 e).
-        eom_coef = tuple(r + tuple(c * _LOG10_E for c in m) for r, m in zip(log_rho, log_mfp))
+        eom_coef = tuple(r + tuple(c * _LOG10_E for c in m) for r, m in zip(log_rho, log_mfp, strict=True))
         self._at_lookup = (h[0], dh, float(n), at_coef)
         self._eom_lookup = (h[0], dh, float(n), eom_coef)
 
@@ -226,7 +226,7 @@ def load_atmosphere_table(path):
                 for values in columns.values():
                     values.append(math.nan)  # keeps rows aligned; skips the grid check
                 continue
-            for name, text in zip(COLUMNS, fields):
+            for name, text in zip(COLUMNS, fields, strict=True):
                 columns[name].append(_parse_cell(text, name, reader.line_num, problems))
     if header_line is None:
         _fail(path, ["no header row"])

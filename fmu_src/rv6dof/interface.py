@@ -101,9 +101,9 @@ _OBSERVATION_TEXT = (
     "aerodynamic force, n3 component", "centre of pressure from o, positive toward the nose",
     "(x_cm - x_cp) / vehicle length; > 0 statically stable",
 )
-STATE_OUTPUTS = tuple(_output(*row) for row in zip(STATE_NAMES, STATE_UNITS, _STATE_TEXT))
+STATE_OUTPUTS = tuple(_output(*row) for row in zip(STATE_NAMES, STATE_UNITS, _STATE_TEXT, strict=True))
 OBSERVATION_OUTPUTS = tuple(_output(*row) for row in zip(OBSERVATION_NAMES, OBSERVATION_UNITS,
-                                                          _OBSERVATION_TEXT))
+                                                          _OBSERVATION_TEXT, strict=True))
 OTHER_PARAMETERS = (
     Variable("inverse_square_gravity", "Boolean", "parameter", True, "",
              "gravity g0 (R_e / (R_e + h))^2 when true, uniform g0 when false"),

@@ -5,8 +5,10 @@ the atmosphere's lookup for them) so the hot loop reads one attribute each,
 not nested objects.
 """
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from math import inf, log10
+from typing import Protocol
 
 from .aero_database import AeroTable
 from .atmosphere import eom_air_lookup
@@ -14,12 +16,20 @@ from .gravity import STANDARD_GRAVITY
 from .vehicle import MassProperties
 
 
+class Atmosphere(Protocol):
+    """What the model needs of an atmosphere (AtmosphereTable or a closed form)."""
+
+    def at(self, altitude_m: float) -> tuple[float, float, float, float]:
+        """(density kg/m^3, temperature K, speed of sound m/s, mean free path m)."""
+        ...
+
+
 @dataclass(frozen=True, slots=True)
 class Environment:
-    """Atmosphere (any object with `at(h) -> (rho, T, a, lambda)`), a density
-    scale factor (0 = vacuum), and gravity g0 (m/s^2), inverse-square or uniform."""
+    """Atmosphere, a density scale factor (0 = vacuum), and gravity g0 (m/s^2),
+    inverse-square or uniform."""
 
-    atmosphere: object
+    atmosphere: Atmosphere
     density_scale: float = 1.0
     g0: float = STANDARD_GRAVITY
     inverse_square_gravity: bool = True
@@ -58,7 +68,7 @@ class FlightModel:
     c_n_scale: float = field(init=False)
     c_m_scale: float = field(init=False)
     # altitude_m -> (rho kg/m^3 unscaled, log10 mean free path m); see atmosphere.eom_air_lookup
-    air_lookup: object = field(init=False, repr=False, compare=False)
+    air_lookup: Callable[[float], tuple[float, float]] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         put = object.__setattr__
@@ -89,6 +99,9 @@ class FlightModel:
         put(self, "c_m_scale", float(self.aero_scales[2]))
 
     def coefficients(self, alpha_rad: float, log10_kn: float) -> tuple[float, ...]:
-        """The table's (C_A, C_N, C_m, C_mq, C_lp, C_l0) with the aero scale factors applied."""
-        c_a, c_n, c_m, c_mq, c_lp, c_l0 = self.aero.coefficients(alpha_rad, log10_kn)
+        """The table's (C_A, C_N, C_m, C_mq, C_lp, C_l0) with the aero scale factors applied.
+
+        Only for a model with a database (callers check `aero` or `has_aero`)."""
+        c_a, c_n, c_m, c_mq, c_lp, c_l0 = self.aero.coefficients(  # type: ignore[union-attr]
+            alpha_rad, log10_kn)
         return (c_a * self.c_a_scale, c_n * self.c_n_scale, c_m * self.c_m_scale, c_mq, c_lp, c_l0)

@@ -1,5 +1,6 @@
 """Derived flight quantities reported alongside the state (FMU outputs)."""
 
+from .aero_database import AeroTable
 from .loads import air_data_and_loads, centre_of_pressure
 from .model import FlightModel
 
@@ -30,11 +31,11 @@ def observe(state, model: FlightModel, thrust: float = 0.0) -> tuple[float, ...]
     elif coefficients is None:  # no loads without air, but x_cp is still the table's
         coefficients = model.coefficients(alpha, log10_kn)
     x_cp = centre_of_pressure(coefficients[1], coefficients[2], model)
-    return (altitude, speed, alpha, speed / a, qbar, _knudsen(mean_free_path, model),
+    return (altitude, speed, alpha, speed / a, qbar, _knudsen(mean_free_path, aero, model),
             f_x, f_y, f_z, x_cp, (model.x_cm - x_cp) / aero.vehicle_length)
 
 
-def _knudsen(mean_free_path: float, model: FlightModel) -> float:
+def _knudsen(mean_free_path: float, aero: AeroTable, model: FlightModel) -> float:
     """lambda / (density_scale L_kn); +inf in vacuum (density_scale 0)."""
-    scaled_length = model.aero.knudsen_length * model.density_scale
+    scaled_length = aero.knudsen_length * model.density_scale
     return mean_free_path / scaled_length if scaled_length > 0.0 else float("inf")

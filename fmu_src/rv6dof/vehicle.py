@@ -1,7 +1,13 @@
 """Mass properties of an axisymmetric vehicle (constant in time)."""
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from math import isfinite
+
+
+def transfer_inertia(m: float, x_cm: float) -> float:
+    """m x_cm^2 (kg m^2): what the transverse inertia about o exceeds I_cm by (parallel axes)."""
+    return m * x_cm * x_cm
 
 
 @dataclass(frozen=True, slots=True)
@@ -13,12 +19,22 @@ class MassProperties:
     m: float
     x_cm: float
     Ixx: float
-    I: float
+    I: float  # noqa: E741 (the method's symbol for the transverse inertia about o)
+
+    @classmethod
+    def from_design(cls, design: Mapping[str, float]) -> "MassProperties":
+        """From a mapping with keys m, x_cm, Ixx and I (an FMU parameter set or a design)."""
+        return cls(design["m"], design["x_cm"], design["Ixx"], design["I"])
+
+    @staticmethod
+    def inertia_about_o(m: float, x_cm: float, i_cm: float) -> float:
+        """I (kg m^2) about o of a vehicle whose transverse inertia about its centre of mass is i_cm."""
+        return i_cm + transfer_inertia(m, x_cm)
 
     @property
     def I_cm(self) -> float:
         """Transverse moment of inertia about the centre of mass, I - m x_cm^2 (kg m^2)."""
-        return self.I - self.m * self.x_cm * self.x_cm
+        return self.I - transfer_inertia(self.m, self.x_cm)
 
     @property
     def inertia_ratio(self) -> float:

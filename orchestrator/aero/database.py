@@ -17,15 +17,16 @@ from typing import Any
 
 import numpy as np
 
+from rv6dof.aero_database import COEFFICIENTS, FORMAT_NAME, FORMAT_VERSION
+from rv6dof.aero_database import problems as format_problems
+
 from . import bridge as bridge_module
 from .coefficients import RATE_STEP, Reference, case_panels, coefficient_table, regime_models, zero_alpha_derivatives
 from .errors import AeroInputError, read_input
 from .geometry import AeroCase
 
-FORMAT = "trajmatch-aero"
-VERSION = 1
-COEFFICIENTS = ("C_A", "C_N", "C_m", "C_mq", "C_lp", "C_l0")
-REQUIRED_COEFFICIENTS = COEFFICIENTS[:-1]
+FORMAT = FORMAT_NAME
+VERSION = FORMAT_VERSION
 DECIMALS = 7
 """Coefficients are written rounded to 1e-7 (absolute), far below the model error."""
 
@@ -172,154 +173,22 @@ class AeroDatabase:
     coefficients: dict[str, np.ndarray]
 
 
-def _number(value: Any) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-
-
-def _positive_field(section: Any, name: str, key: str, problems: list[str],
-                    allow_zero: bool = False) -> float | None:
-    if not isinstance(section, dict) or key not in section:
-        problems.append(f"{name}.{key}: missing")
-        return None
-    value = section[key]
-    ok = _number(value) and (value >= 0 if allow_zero else value > 0)
-    if not ok:
-        problems.append(f"{name}.{key}: {value!r} must be a number " + (">= 0" if allow_zero else "> 0"))
-        return None
-    return float(value)
-
-
-def _axis(axes: dict, key: str, problems: list[str]) -> np.ndarray | None:
-    value = axes.get(key)
-    where = f"axes.{key}"
-    if not isinstance(value, list) or len(value) < 2:
-        problems.append(f"{where}: must be a list of at least 2 numbers")
-        return None
-    bad = [i for i, v in enumerate(value) if not _number(v)]
-    if bad:
-        problems.append(f"{where}[{bad[0]}]: {value[bad[0]]!r} must be a finite number")
-        return None
-    a = np.asarray(value, dtype=float)
-    step = np.diff(a)
-    if np.any(step <= 0) or not np.allclose(step, step[0], rtol=1e-6, atol=1e-9):
-        problems.append(f"{where}: must be uniform and increasing")
-        return None
-    return a
-
-
-def _table(coefficients: dict, key: str, shape: tuple[int, int] | None,
-           problems: list[str]) -> np.ndarray | None:
-    where = f"coefficients.{key}"
-    rows = coefficients.get(key)
-    if not isinstance(rows, list):
-        problems.append(f"{where}: missing or not a list of rows")
-        return None
-    if shape is None:
-        return None
-    if len(rows) != shape[0]:
-        problems.append(f"{where}: has {len(rows)} rows, expected {shape[0]} "
-                        "(one per axes.log10_knudsen value)")
-        return None
-    for i, row in enumerate(rows):
-        if not isinstance(row, list) or len(row) != shape[1]:
-            n = len(row) if isinstance(row, list) else type(row).__name__
-            problems.append(f"{where}[{i}]: has {n} entries, expected {shape[1]} "
-                            "(one per axes.alpha_total_deg value)")
-            return None
-        for j, v in enumerate(row):
-            if not _number(v):
-                problems.append(f"{where}[{i}][{j}]: {v!r} must be a finite number")
-                return None
-    return np.asarray(rows, dtype=float)
-
-
-def _check_header(data: dict, problems: list[str]) -> str:
-    """format, version and name; the name."""
-    if data.get("format") != FORMAT:
-        problems.append(f"format: {data.get('format')!r} must be {FORMAT!r}")
-    if data.get("version") != VERSION:
-        problems.append(f"version: {data.get('version')!r} must be {VERSION}")
-    name = data.get("name", "")
-    if not isinstance(name, str):
-        problems.append(f"name: {name!r} must be a string")
-    return name
-
-
-def _check_axes(axes: Any, problems: list[str]) -> tuple[np.ndarray | None, np.ndarray | None]:
-    """(alpha_total_deg, log10_knudsen), each None when missing or bad."""
-    if not isinstance(axes, dict):
-        problems.append("axes: missing or not an object")
-        return None, None
-    alpha = _axis(axes, "alpha_total_deg", problems)
-    log_kn = _axis(axes, "log10_knudsen", problems)
-    if alpha is not None and (abs(alpha[0]) > 1e-9 or abs(alpha[-1] - 180.0) > 1e-9):
-        problems.append(f"axes.alpha_total_deg: runs {alpha[0]:g} to {alpha[-1]:g}, "
-                        "must run 0 to 180")
-        alpha = None
-    return alpha, log_kn
-
-
-def _check_tables(coefficients: Any, shape, problems: list[str]) -> dict[str, np.ndarray]:
-    """The coefficient tables that are well formed, by name (C_l0 optional)."""
-    tables: dict[str, np.ndarray] = {}
-    if not isinstance(coefficients, dict):
-        problems.append("coefficients: missing or not an object")
-        return tables
-    for key in coefficients:
-        if key not in COEFFICIENTS:
-            problems.append(f"coefficients.{key}: unknown coefficient "
-                            f"(expected {', '.join(COEFFICIENTS)})")
-    for key in COEFFICIENTS:
-        if key == "C_l0" and key not in coefficients:
-            continue
-        table = _table(coefficients, key, shape, problems)
-        if table is not None:
-            tables[key] = table
-    return tables
-
-
-def _check_physics(tables: dict[str, np.ndarray], problems: list[str]) -> None:
-    """C_N vanishes at alpha_total 0 and 180 deg; roll damping C_lp <= 0."""
-    if "C_N" in tables:
-        for j, label in ((0, "0"), (-1, "180")):
-            worst = int(np.argmax(np.abs(tables["C_N"][:, j])))
-            if abs(tables["C_N"][worst, j]) > 1e-6:
-                col = j % tables["C_N"].shape[1]
-                problems.append(f"coefficients.C_N[{worst}][{col}]: {float(tables['C_N'][worst, j])!r} "
-                                f"must be 0 at alpha_total {label} deg")
-    if "C_lp" in tables and np.max(tables["C_lp"]) > 1e-9:
-        row, col = np.unravel_index(np.argmax(tables["C_lp"]), tables["C_lp"].shape)
-        problems.append(f"coefficients.C_lp[{row}][{col}]: {float(tables['C_lp'][row, col])!r} "
-                        "must be <= 0 (roll damping)")
-
-
 def check_database(data: Any, source: str | Path = "<database>") -> AeroDatabase:
-    """Check a parsed database against docs/aero_database.md; one error lists all problems."""
-    if not isinstance(data, dict):
-        raise AeroInputError(source, [f"top level: expected a JSON object, got {type(data).__name__}"])
-    problems: list[str] = []
-    name = _check_header(data, problems)
-    length = _positive_field(data.get("geometry"), "geometry", "length_m", problems)
-    ref = data.get("reference")
-    _positive_field(ref, "reference", "area_m2", problems)
-    d = _positive_field(ref, "reference", "length_m", problems)
-    station = _positive_field(ref, "reference", "moment_station_m", problems, allow_zero=True)
-    kn_length = _positive_field(ref, "reference", "knudsen_length_m", problems)
-    alpha, log_kn = _check_axes(data.get("axes"), problems)
-    shape = (len(log_kn), len(alpha)) if alpha is not None and log_kn is not None else None
-    tables = _check_tables(data.get("coefficients"), shape, problems)
-    _check_physics(tables, problems)
-    assumptions = data.get("assumptions")
-    if not (isinstance(assumptions, list) and all(isinstance(a, str) for a in assumptions)):
-        problems.append("assumptions: must be a list of strings")
+    """Check a parsed database with the core's one format check (`rv6dof.aero_database.problems`,
+    docs/aero_database.md); one AeroInputError lists all problems."""
+    problems = format_problems(data)
     if problems:
         raise AeroInputError(source, problems)
-    # no problems: every field was read
-    assert length is not None and d is not None and station is not None and kn_length is not None
-    assert alpha is not None and log_kn is not None and shape is not None
-    tables.setdefault("C_l0", np.zeros(shape))
-    return AeroDatabase(name=name, length_m=length, reference_length_m=d,
-                        moment_station_m=station, knudsen_length_m=kn_length,
+    axes, reference = data["axes"], data["reference"]
+    alpha = np.asarray(axes["alpha_total_deg"], dtype=float)
+    log_kn = np.asarray(axes["log10_knudsen"], dtype=float)
+    tables = {name: np.asarray(data["coefficients"][name], dtype=float)
+              for name in COEFFICIENTS if name in data["coefficients"]}
+    tables.setdefault("C_l0", np.zeros((len(log_kn), len(alpha))))
+    return AeroDatabase(name=data.get("name", ""), length_m=float(data["geometry"]["length_m"]),
+                        reference_length_m=float(reference["length_m"]),
+                        moment_station_m=float(reference["moment_station_m"]),
+                        knudsen_length_m=float(reference["knudsen_length_m"]),
                         alpha_deg=alpha, log10_knudsen=log_kn, coefficients=tables)
 
 

@@ -1,7 +1,7 @@
 """The method's step 1: similarity parameters and the rule-of-thumb initial guess.
 
 Subscript 1 = candidate (lightweight), 2 = reference (full weight),
-I_cm = I - m x_cm^2. The ratios (reference method.md, Eqs. 12-19) are
+I_cm = I - m x_cm^2. The ratios (docs/method.md, Eqs. 12-19) are
 evaluated along the reference trajectory with the physics core's own load
 model (rv6dof.loads), so they use exactly the FMU's aerodynamics:
 
@@ -20,10 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
-from rv6dof.aero_database import load_aero_database
-from rv6dof.atmosphere import load_atmosphere_table
+from rv6dof.assembly import flight_model, load_tables, with_defaults
 from rv6dof.loads import air_data_and_loads
-from rv6dof.model import Environment, FlightModel
+from rv6dof.model import FlightModel
 from rv6dof.vehicle import MassProperties
 
 from ..config.parameters import DESIGN_PARAMETERS
@@ -75,15 +74,11 @@ class SimilarityGuess:
 
 
 def load_model(resources: Path, parameters: dict) -> FlightModel:
-    """The physics core's model for a component, from the FMU's own resources."""
-    database = parameters.get("aero_database") or str(resources / "example_sphere_cone.json")
-    mass = MassProperties(parameters["m"], parameters["x_cm"], parameters["Ixx"], parameters["I"])
-    environment = Environment(load_atmosphere_table(resources / "us1976.csv"),
-                              density_scale=parameters.get("density_scale", 1.0),
-                              g0=parameters.get("g0", 9.80665),
-                              inverse_square_gravity=parameters.get("inverse_square_gravity", True))
-    return FlightModel(mass, load_aero_database(database), environment,
-                       parameters.get("reference_station", 0.91))
+    """The physics core's model for a component, from the FMU's own resources
+    (the core's one assembly: the FMU's defaults and tables)."""
+    values = with_defaults(parameters)
+    atmosphere, aero = load_tables(resources, values["aero_database"])
+    return flight_model(values, atmosphere, aero)
 
 
 def loads_along(target: Trajectory, model: FlightModel) -> np.ndarray:
@@ -152,10 +147,9 @@ def similarity_guess(scenario: Scenario, space: DesignSpace, target: Trajectory,
     settle("x_cm", x_cp_low + scenario.min_static_margin * vehicle_length,
            f"aft-most centre of mass with static margin >= {scenario.min_static_margin:g} at "
            f"{low_altitude / 0.3048:,.0f} ft (x_cp there {x_cp_low:+.4f} m from o)")
-    i_cm = design["I"] - design["m"] * design["x_cm"] ** 2
-    settle("Ixx", reference.inertia_ratio * i_cm,
+    settle("Ixx", reference.inertia_ratio * MassProperties.from_design({**design, "Ixx": 1.0}).I_cm,
            f"match the inertia ratio Ixx/I_cm = {reference.inertia_ratio:.4f} (Eq. 13)")
-    candidate = MassProperties(design["m"], design["x_cm"], design["Ixx"], design["I"])
+    candidate = MassProperties.from_design(design)
     loads = loads_along(target, load_model(resources, reference_parameters))
     return SimilarityGuess(design, tuple(rules), similarity_ratios(candidate, reference, loads),
                            x_cp_low, low_altitude, vehicle_length)

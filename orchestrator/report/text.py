@@ -4,6 +4,7 @@ Formatting only: every number comes in computed.
 """
 
 from rv6dof.frames import STATE_NAMES
+from rv6dof.vehicle import MassProperties
 
 from ..matching.similarity import SimilarityGuess
 
@@ -13,7 +14,7 @@ ROWS = (("m", "m (kg)", "{:.4f}"), ("x_cm", "x_cm (m)", "{:+.4f}"), ("Ixx", "Ixx
 
 def inertia_ratio(design: dict) -> float:
     """Ixx / (I - m x_cm^2)."""
-    return design["Ixx"] / (design["I"] - design["m"] * design["x_cm"] ** 2)
+    return MassProperties.from_design(design).inertia_ratio
 
 
 def design_table(columns: dict[str, dict], scores: dict[str, tuple[float, float]] | None = None) -> str:

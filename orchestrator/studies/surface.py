@@ -19,6 +19,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from rv6dof.vehicle import MassProperties, transfer_inertia
+
 from ..config.parameters import DESIGN_PARAMETERS
 from ..config.scenario import Scenario
 from ..engines import DEFAULT_ENGINE, EngineChoice
@@ -120,11 +122,11 @@ def _cuts(scenario: Scenario, space: DesignSpace, slice_: dict, optimum: dict | 
     points, notes = [], []
     # I within its bounds and constraints at the slice, Ixx = ratio I_cm within its bounds
     at = {**slice_, "Ixx": bounds["Ixx"][0], "I": bounds["I"][0]}
-    i_low = max(space.clip("I", -math.inf, at), bounds["Ixx"][0] / ratio + m * x_cm**2)
-    i_high = min(space.clip("I", math.inf, at), bounds["Ixx"][1] / ratio + m * x_cm**2)
+    i_low = max(space.clip("I", -math.inf, at), MassProperties.inertia_about_o(m, x_cm, bounds["Ixx"][0] / ratio))
+    i_high = min(space.clip("I", math.inf, at), MassProperties.inertia_about_o(m, x_cm, bounds["Ixx"][1] / ratio))
     if i_low < i_high:
         points += [point(f"ratio/{k}", "ratio", k, -1,
-                         {**slice_, "I": float(i), "Ixx": float(ratio * (i - m * x_cm**2))})
+                         {**slice_, "I": float(i), "Ixx": float(ratio * (i - transfer_inertia(m, x_cm)))})
                    for k, i in enumerate(np.linspace(i_low, i_high, cut_points))]
     else:
         notes.append(f"ratio cut: Ixx / I_cm = {ratio:.4g} leaves the bounds; not flown")

@@ -16,9 +16,16 @@ import sys
 from ctypes import byref
 
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Real, fmi2ValueReference)
 from fmpy.fmi1 import FMICallException, calloc, free
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+    fmi2Real,
+    fmi2ValueReference,
+)
 from fmpy.logging import addLoggerProxy
 
 
@@ -28,6 +35,18 @@ def _status(function, *args) -> int:
         return function(*args)
     except FMICallException as error:
         return error.status
+
+
+def _set_parameters(slave, variables, parameters) -> None:
+    """Set each named parameter with the setter of its type."""
+    for key, value in parameters.items():
+        variable = variables[key]
+        if variable.type == "Real":
+            slave.setReal([variable.valueReference], [float(value)])
+        elif variable.type == "Boolean":
+            slave.setBoolean([variable.valueReference], [bool(value)])
+        else:
+            slave.setString([variable.valueReference], [str(value)])
 
 
 def main() -> None:
@@ -64,14 +83,7 @@ def main() -> None:
             if op.get("reset"):
                 slave.reset()
             slave.setupExperiment(startTime=0.0)
-            for key, value in op.get("parameters", {}).items():
-                variable = variables[key]
-                if variable.type == "Real":
-                    slave.setReal([variable.valueReference], [float(value)])
-                elif variable.type == "Boolean":
-                    slave.setBoolean([variable.valueReference], [bool(value)])
-                else:
-                    slave.setString([variable.valueReference], [str(value)])
+            _set_parameters(slave, variables, op.get("parameters", {}))
             slave.enterInitializationMode()
             status = _status(slave.fmi2ExitInitializationMode, slave.component)
             report.append({"op": "init", "status": status})

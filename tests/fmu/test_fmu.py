@@ -8,13 +8,10 @@ import numpy as np
 import pytest
 
 from orchestrator.fmi.build import ATMOSPHERE_TABLE, BASE_UNITS, DEFAULT_AERO_DATABASE, validate
-from rv6dof.aero_database import load_aero_database
-from rv6dof.atmosphere import load_atmosphere_table
+from rv6dof.assembly import assemble
 from rv6dof.frames import STATE_NAMES
-from rv6dof.model import Environment, FlightModel
 from rv6dof.observations import OBSERVATION_NAMES, observe
 from rv6dof.simulation import fly
-from rv6dof.vehicle import MassProperties
 
 FMI_OK, FMI_DISCARD = 0, 2
 LIGHT = {"m": 14.996, "x_cm": -0.05, "Ixx": 0.6, "I": 5.2, "q0": 0.02, "r0": 0.01}
@@ -22,14 +19,9 @@ START = {"h0": 121920.0, "theta0": math.radians(-22.0), "u0": 7000 * math.cos(ma
          "w0": 7000 * math.sin(math.radians(3)), "p_bar0": 2 * math.pi}
 
 
-def _direct_model(parameters):
-    mass = MassProperties(parameters["m"], parameters["x_cm"], parameters["Ixx"], parameters["I"])
-    environment = Environment(load_atmosphere_table(ATMOSPHERE_TABLE))
-    return FlightModel(mass, load_aero_database(DEFAULT_AERO_DATABASE), environment, 0.91)
-
-
-def _direct_state0(p):
-    return (0.0, 0.0, -p["h0"], 0.0, p["theta0"], p["u0"], 0.0, p["w0"], p["p_bar0"], p["q0"], p["r0"])
+def _direct(parameters):
+    """(model, initial state) of the direct core for FMU parameter values (the core's assembly)."""
+    return assemble({**parameters, "aero_database": str(DEFAULT_AERO_DATABASE)}, ATMOSPHERE_TABLE.parent)
 
 
 def _steps(report, index=-1):
@@ -64,8 +56,8 @@ def test_fmu_runs_packed_physics_and_equals_direct_core(run_probe):
     outputs, statuses = _steps(result)
     assert statuses == [FMI_OK] * 400
 
-    model = _direct_model(parameters)
-    flight = fly(_direct_state0(parameters), model, step=0.01, n_steps=400)
+    model, state0 = _direct(parameters)
+    flight = fly(state0, model, step=0.01, n_steps=400)
     direct = np.array(flight.states[1:])
     np.testing.assert_array_equal(outputs[:, :11], direct)     # same code, same steps: bit for bit
     observed = np.array([observe(s, model) for s in flight.states[1:]])

@@ -8,7 +8,7 @@ from rv6dof.model import Environment, FlightModel
 from rv6dof.vehicle import MassProperties
 
 
-def analytic_model(atmosphere, *, m=150.0, x_cm=0.0, Ixx=2.5, I=15.0, g0=0.0,
+def analytic_model(atmosphere, *, m=150.0, x_cm=0.0, Ixx=2.5, I=15.0, g0=0.0,  # noqa: E741
                    inverse_square=False, density_scale=1.0, **coefficients) -> FlightModel:
     """A FlightModel on the analytic database (C_N = C_Na sin a, C_m = C_ma sin a)."""
     aero = aero_table_from_dict(analytic_database(**coefficients)) if coefficients else None

@@ -124,7 +124,10 @@ GOOD_ROWS = [  # first rows of the 1000 m subset of us1976.csv
 ]
 
 
-def write_table(tmp_path, rows, header=",".join(COLUMNS)):
+HEADER = ",".join(COLUMNS)
+
+
+def write_table(tmp_path, rows, header=HEADER):
     """Write a small table (data rows start on line 4) and return its path."""
     path = tmp_path / "bad_table.csv"
     path.write_text("# test table\n# units: SI\n" + header + "\n" + "\n".join(rows) + "\n", encoding="utf-8")

@@ -38,9 +38,10 @@ def test_torque_free_coning_and_precession(x_cm):
     transverse = np.hypot(states[:, 9], states[:, 10])
     np.testing.assert_allclose(transverse, 0.1, rtol=1e-9)
 
-    axes, momenta = zip(*(_axis_and_momentum(s, model) for s in flight.states))
+    axes, momenta = zip(*(_axis_and_momentum(s, model) for s in flight.states), strict=True)
     momenta = np.array(momenta)
-    np.testing.assert_allclose(momenta, np.broadcast_to(momenta[0], momenta.shape), rtol=0, atol=1e-9 * np.linalg.norm(momenta[0]))
+    np.testing.assert_allclose(momenta, np.broadcast_to(momenta[0], momenta.shape), rtol=0,
+                               atol=1e-9 * np.linalg.norm(momenta[0]))
 
     h_hat = momenta[0] / np.linalg.norm(momenta[0])
     cone = np.degrees(np.arccos(np.array(axes) @ h_hat))
@@ -145,5 +146,5 @@ def test_rk4_keeps_fourth_order_through_the_tables():
     reference = flown(grid / 64)
     scale = np.ptp(reference, axis=0)
     errors = [np.max(np.abs(flown(grid / 2**k) - reference) / scale) for k in range(4)]
-    ratios = [fine / coarse for coarse, fine in zip(errors, errors[1:])]
+    ratios = [fine / coarse for coarse, fine in zip(errors, errors[1:], strict=False)]
     assert all(abs(ratio * 16.0 - 1.0) <= 0.25 for ratio in ratios), (errors, ratios)

@@ -63,8 +63,8 @@ def test_one_database_written_about_two_moment_points_flies_one_flight(tmp_path)
     moved["reference"]["moment_station_m"] = s_new
     # C_m,new = C_m,old + C_N (s_new - s_old) / d
     moved["coefficients"]["C_m"] = [
-        [c_m + c_n * (s_new - s_old) / d for c_m, c_n in zip(row_m, row_n)]
-        for row_m, row_n in zip(data["coefficients"]["C_m"], data["coefficients"]["C_N"])]
+        [c_m + c_n * (s_new - s_old) / d for c_m, c_n in zip(row_m, row_n, strict=True)]
+        for row_m, row_n in zip(data["coefficients"]["C_m"], data["coefficients"]["C_N"], strict=True)]
     path = tmp_path / "about_nose.json"
     path.write_text(json.dumps(moved), encoding="utf-8")
     model_a, state0 = example_model(**LIGHT)
