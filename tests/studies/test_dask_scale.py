@@ -158,7 +158,7 @@ def test_failures_are_recorded_with_their_reason(scenario, cluster):
         expected = serial.evaluator.evaluate_case(rejected)
     assert results["good"].status == "ok"
     assert results["rejected"].status == "failed"
-    assert "parameter Ixx = -1.0 must be > 0" in results["rejected"].evaluation.message
+    assert "parameter Ixx = -1.0 must be >= 1e-12 kg.m2" in results["rejected"].evaluation.message
     assert results["rejected"].evaluation.message == expected.evaluation.message
     assert results["broken"].status == "error" and "no_such_field" in results["broken"].evaluation.message
 
