@@ -1,6 +1,6 @@
 """Equations of motion of an axisymmetric vehicle in the nonrolling frame.
 
-Source: the project's reference equations (method Eq. 6, translational; Eq. 7,
+Source: docs/equations.md (method Eq. 6, translational; Eq. 7,
 rotational, derived), state layout as in `rv6dof.frames`:
 
     (X, Y, Z)' = C(psi, theta) (u, v, w),  psi' = r / cos(theta),  theta' = q

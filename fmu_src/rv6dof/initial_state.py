@@ -1,4 +1,4 @@
-"""Initial state from flight conditions (reference equations, "Sign check")."""
+"""Initial state from flight conditions (docs/equations.md, "Initial state" and "Sign check")."""
 
 from math import cos, sin
 

@@ -1,6 +1,6 @@
 """Air data and aerodynamic loads on the vehicle, N components, moments about point o.
 
-Source: the project's reference equations ("Aerodynamic loads (no wind)").
+Source: docs/equations.md ("Aerodynamic loads (no wind)").
     V = |(u, v, w)|, qbar = rho V^2 / 2, alpha_t = atan2(sqrt(v^2 + w^2), u)
     F_Ax = -qbar A C_A + T,  F_N = qbar A C_N,
     F_Ay = -F_N v / sqrt(v^2 + w^2),  F_Az = -F_N w / sqrt(v^2 + w^2)

@@ -1,4 +1,5 @@
-# Example sphere-cone of the trajectory-matching method (shared/reference/aerodynamics.md).
+# Example sphere-cone of the trajectory-matching method (docs/method.md, Table 1;
+# aerodynamics: models/aero/README.md).
 # Regenerate the bundled database (see models/aero/README.md):
 #   .venv/bin/trajmatch aero generate models/aero/example_geometry.yaml -o models/aero/example_sphere_cone.json
 # All values SI.

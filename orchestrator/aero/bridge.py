@@ -1,7 +1,8 @@
 """Bridging between continuum and free-molecular coefficients in Knudsen number.
 
 Sine-squared bridge of Wilmoth, Mitcheltree and Moss, J. Spacecraft and
-Rockets 36(3), 1999, constants as commonly quoted (aerodynamics.md):
+Rockets 36(3), 1999, constants as commonly quoted (models/aero/README.md,
+"Assumptions of the example database"):
 
     f(Kn) = sin^2( pi (3/8 + (1/8) log10 Kn) ),  1e-3 <= Kn <= 10,
     f = 0 below, 1 above;  C = C_cont + (C_fm - C_cont) f(Kn).

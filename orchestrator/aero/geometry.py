@@ -1,8 +1,8 @@
 """Sphere-cone geometry and the flow and table settings of a database run.
 
-Parsed once, at the edge, from YAML into frozen dataclasses (STYLE.md 5).
+Parsed once, at the edge, from YAML into frozen dataclasses.
 Everything is SI; angles of the table are in degrees. The cone half-angle
-follows from the total length (aerodynamics.md):
+follows from the total length (models/aero/README.md, "The geometry file"):
 
     L = R_b / tan(th_c) - r_n (1/sin(th_c) - 1).
 """

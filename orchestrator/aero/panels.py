@@ -1,6 +1,6 @@
 """Surface panels of a sphere-cone: nose cap, cone and flat base.
 
-Body frame (equations.md, frame N without roll): x on the symmetry axis,
+Body frame (docs/equations.md, "Frames": frame N without roll): x on the symmetry axis,
 positive toward the nose, origin at the nose tip, so a point at station s
 (m behind the nose) has x = -s; y, z = r cos(psi), r sin(psi). Each panel
 is one parameter cell (meridional x azimuthal); its point and outward

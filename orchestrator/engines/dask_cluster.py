@@ -4,7 +4,7 @@ Default: a local cluster started and stopped by the engine, one worker process
 per core (processes=True, threads_per_worker=1), listening on 127.0.0.1 only,
 no dashboard. With `scheduler="tcp://HOST:PORT"` the same work runs on an
 existing cluster, whose workers need the same trajmatch environment (fmpy,
-numpy, scipy: the FMU's slave runs in the worker's interpreter, interop.md) but
+numpy, scipy: the FMU's slave runs in the worker's interpreter, docs/interop.md) but
 no shared filesystem.
 
 What a worker gets: the FMU's bytes and the parsed Scenario (a picklable frozen

@@ -3,12 +3,13 @@
 A `Case` is what the long commands (surface, robustness) send to an engine: a
 candidate design, the candidate's own extra FMU parameters, and conditions
 shared by both vehicles (a dispersed initial state, environment or aero scale
-factors). Both vehicles start from the same state (method.md), so a case whose
-shared conditions differ from the scenario's flies its own target.
+factors). Both vehicles start from the same state (docs/method.md, "The problem"), so a
+case whose shared conditions differ from the scenario's flies its own target.
 
 `CaseEvaluator` is an `orchestrator.matching.evaluation.Evaluator` that can re-record its
 target under such conditions on the same FMU instances (no new instantiation:
-interop.md); the nominal target is kept and restored without flying again.
+fmpy and pythonfmu degrade over many fresh instances, see docs/interop.md,
+"What the host needs"); the nominal target is kept and restored without flying again.
 `evaluate_case` is the one function every engine calls (orchestrator.engines).
 """
 

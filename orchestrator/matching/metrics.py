@@ -1,4 +1,4 @@
-"""Tracking error J and the SMM measure epsilon (reference method.md).
+"""Tracking error J and the SMM measure epsilon (docs/method.md, "Measures of the match").
 
     J = integral (x - x~)^T W (x - x~) dt         (trapezoid on the grid)
     epsilon_i = max_t | k_i (x_i - x~_i) |,  k_i = 1 / max_t |x~_i|

@@ -1,4 +1,4 @@
-"""PNG plots of the long commands: the performance surface and its cuts (method.md, Figs.
+"""PNG plots of the long commands: the performance surface and its cuts (docs/method.md, Figs.
 4-6) and the Monte Carlo histograms. Drawing only: every array comes in computed
 (orchestrator.studies.surface, orchestrator.studies.robustness). Each PNG replaces its file
 atomically, so a run folder never holds half an image.

@@ -7,7 +7,8 @@ values). A sample whose initial state, environment or aero scales apply to
 both vehicles is scored against a target flown from the same dispersed
 conditions (orchestrator.matching.cases). Two more points: the nominal design
 itself and the second design (the nominal moved by second_design, e.g. centre
-of mass 20 %, inertias 5 %: method.md), both against the nominal target.
+of mass 20 %, inertias 5 %: docs/method.md, "Dispersions and robustness"), both against the
+nominal target.
 
 Statistics over the samples: J and SMM epsilon (overall and per channel), and
 the probability that epsilon stays at or under objective.epsilon_tolerance. A

@@ -1,4 +1,4 @@
-"""The performance surface J over two design parameters, and its cuts (method.md, Figs. 4-6).
+"""The performance surface J over two design parameters, and its cuts (docs/method.md, Figs. 4-6).
 
 Defaults as in the method: J over (Ixx, I), each spanning its bounds, with the
 mass at its upper bound and x_cm = 0; the scenario's linear constraints (e.g.

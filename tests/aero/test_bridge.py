@@ -1,4 +1,4 @@
-"""Knudsen-number bridge (Wilmoth, Mitcheltree and Moss 1999; aerodynamics.md)."""
+"""Knudsen-number bridge (Wilmoth, Mitcheltree and Moss 1999; models/aero/README.md)."""
 
 import numpy as np
 import pytest
@@ -26,7 +26,7 @@ def test_monotone():
     (4.04, 1.52, 0.950),      # 121.9 km, Kn on L
 ])
 def test_reference_factors(mean_free_path_m, length_m, expected):
-    # Quoted values rounded to their last digit (aerodynamics.md); mean free paths
+    # Quoted values rounded to their last digit (models/aero/README.md); mean free paths
     # to 3 digits add up to 4e-4 in the factor.
     f = bridge_factor(np.log10(mean_free_path_m / length_m))
     assert f == pytest.approx(expected, abs=5e-4)

@@ -1,9 +1,10 @@
-"""Integrated coefficients against shared/reference/aerodynamics.md.
+"""Integrated coefficients against the reference values of models/aero/README.md.
 
 Tolerance on a quoted reference value: half a unit in its last quoted digit
 (the reference's rounding) plus 1e-4 relative (the example mesh's
 discretisation error, from the refinement test below); every one of these is
-also checked against the issue's 0.5 % acceptance band.
+also checked against the 0.5 % band of the database's acceptance test
+(README.md, "Tests").
 """
 
 import math
@@ -88,7 +89,10 @@ def test_free_molecular_reference_1000K(fm_1000):
 
 
 def test_continuum_closed_forms(continuum):
-    """Bertin's sphere-cone Newtonian closed forms (aerodynamics.md), tighter than the quotes."""
+    """Bertin's sphere-cone Newtonian closed forms, tighter than the quotes.
+
+    The forms: models/aero/README.md, "Continuum limit".
+    """
     g = CASE.geometry
     th, b, cp = g.cone_half_angle_rad, g.nose_radius_m / g.base_radius_m, CONTINUUM.cp_max
     cap = cp * b * b / 2 * math.cos(th) ** 4
@@ -112,7 +116,7 @@ def test_continuum_closed_forms(continuum):
 
 
 def test_continuum_skin_friction_option():
-    # aerodynamics.md: C_lp ~ -C_f / (4 sin th_c) (cone only; the cap adds ~1 %),
+    # models/aero/README.md: C_lp ~ -C_f / (4 sin th_c) (cone estimate; the panels give ~1 % more),
     # roughly +0.03 in C_A for C_f ~ 0.004.
     case = CASE.with_flow(skin_friction_coefficient=0.004)
     model = regime_models(case)[0]

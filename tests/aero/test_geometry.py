@@ -1,6 +1,7 @@
 """Geometry file parsing and the derived sphere-cone shape.
 
-Reference values: shared/reference/aerodynamics.md (example vehicle).
+Reference values: models/aero/README.md, "Reference values and closed forms"
+(example vehicle; docs/method.md, Table 1).
 """
 
 import copy

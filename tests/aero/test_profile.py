@@ -29,7 +29,7 @@ def profile(db):
 def test_window_and_knudsen(profile):
     kft = profile.altitude_m / FT_TO_M / 1000
     assert kft[0] == pytest.approx(245.0) and kft[-1] == pytest.approx(400.0)
-    # aerodynamics.md: lambda 1.94 mm at 74.7 km, 4.04 m at 121.9 km (3 digits: 0.5 %).
+    # models/aero/README.md: lambda 1.94 mm at 74.7 km, 4.04 m at 121.9 km (3 digits: 0.5 %).
     assert profile.knudsen[0] == pytest.approx(1.94e-3 / 0.5, rel=5e-3)
     assert profile.knudsen[-1] == pytest.approx(4.04 / 0.5, rel=5e-3)
     assert np.all(np.diff(profile.knudsen) > 0)

@@ -18,7 +18,7 @@ def velocity(theta_deg, speed=1.0):
 
 
 def test_cp_max_rayleigh():
-    # aerodynamics.md: 1.8394 for gamma = 1.4 as M -> inf (quoted to 4 decimals).
+    # models/aero/README.md: 1.8394 for gamma = 1.4 as M -> inf (quoted to 4 decimals).
     assert cp_max_rayleigh(1.4) == pytest.approx(1.8394, abs=5e-5)
     assert cp_max_rayleigh(1.4, mach=1e4) == pytest.approx(cp_max_rayleigh(1.4), rel=1e-7)
     # Mach 10 pitot: p02/p1 = 129.22 (NACA 1135 tables), Cp = (129.22 - 1)/70.
@@ -45,7 +45,7 @@ def test_newtonian_skin_friction_along_tangential_flow():
 
 
 def schaaf_chambre(s, theta, t_ratio, sn=1.0, st=1.0):
-    """aerodynamics.md formulas, written out with math for one panel."""
+    """models/aero/README.md, "Free-molecular limit": the formulas written out with math for one panel."""
     x = s * math.sin(theta)
     k = math.sqrt(t_ratio)
     cp = ((((2 - sn) * x / math.sqrt(math.pi) + sn / 2 * k) * math.exp(-x * x)

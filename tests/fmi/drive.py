@@ -2,7 +2,7 @@
 
 Reads a JSON program on stdin, prints a JSON report on stdout. Like
 tests/fmu/probe.py, this process never imports the project's packages, so the
-FMU runs on the physics packed in its resources (shared/reference/interop.md).
+FMU runs on the physics packed in its resources (docs/interop.md, "What the host needs").
 
 Program:
   {"host": "fmpy" | "ecos-api" | "ecos-ssp" | "libcosim" | "libcosim-ssp",

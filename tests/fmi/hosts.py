@@ -84,7 +84,7 @@ def native_python_env() -> dict[str, str]:
     """LD_PRELOAD and PYTHONPATH a native (C/C++) host needs to run the pythonfmu slave.
 
     The FMU bundles no Python: its binary needs this interpreter's libpython
-    loaded, and numpy/scipy on the path (shared/reference/interop.md).
+    loaded, and numpy/scipy on the path (docs/interop.md, "What the host needs").
     """
     libpython = Path(sysconfig.get_config_var("LIBDIR")) / sysconfig.get_config_var("INSTSONAME")
     if not libpython.is_file():

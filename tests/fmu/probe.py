@@ -2,7 +2,7 @@
 
 Reads a JSON program on stdin and prints a JSON report on stdout. This process
 never imports the project's source packages, so the FMU runs on the physics
-packed in its resources (see shared/reference/interop.md).
+packed in its resources (see docs/interop.md, "What the host needs").
 
 Program: {"fmu": PATH, "ops": [...]}, each op one of
   {"op": "instantiate", "name": N}

@@ -1,4 +1,4 @@
-"""Tests for rv6dof.atmosphere against aerodynamics.md check values and ussa1976."""
+"""Tests for rv6dof.atmosphere against the check values of models/aero/README.md and ussa1976."""
 
 import importlib
 import math
@@ -38,7 +38,7 @@ def test_shipped_table_grid(table):
     assert "# Source: ussa1976 0.3.4" in TABLE.read_text(encoding="ascii")
 
 
-# aerodynamics.md "Atmosphere" and "Between them": 245 kft and 400 kft. Density
+# models/aero/README.md, "Flight conditions along the window": 245 kft and 400 kft. Density
 # is quoted to 5 digits (rounding <= 2.8e-5) and the 250 m table is within
 # 3e-5 of ussa1976 there, so rtol 1e-4; T and lambda to half a unit of the last digit.
 @pytest.mark.parametrize(
@@ -57,7 +57,7 @@ def test_check_values(table, altitude_m, rho, temperature, t_abs, mfp, mfp_abs):
 
 
 def test_speed_of_sound_matches_molar_mass_at_400_kft(table):
-    # aerodynamics.md: M = 25.9 g/mol at 121.92 km (3 digits: 0.2 % in M, 0.1 % in a).
+    # models/aero/README.md: M = 25.9 g/mol at 121.92 km (3 digits: 0.2 % in M, 0.1 % in a).
     _, t, a, _ = table.at(121_920.0)
     assert a == pytest.approx(math.sqrt(1.4 * 8.31446 * t / 0.0259), rel=1e-3)
 

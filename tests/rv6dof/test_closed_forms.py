@@ -1,4 +1,4 @@
-"""The core against closed-form solutions (shared/reference/validation.md)."""
+"""The core against closed-form solutions (docs/validation.md)."""
 
 import math
 
