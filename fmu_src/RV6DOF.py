@@ -57,6 +57,7 @@ class RV6DOF(Fmi2Slave):
         self._state: tuple[float, ...] = ()
         self._max_step = 0.01
         self._stopped: str | None = "not initialised"
+        self._time = 0.0  # of the published state (s)
         self._observations_stale = False
         # The last getReal request and what serving it needs (a master asks the same each step).
         self._request: list[int] | None = None
@@ -109,7 +110,7 @@ class RV6DOF(Fmi2Slave):
     def exit_initialization_mode(self):
         values = {variable.name: self._real[self._vr[variable.name]] for variable in REAL_PARAMETERS}
         values.update(inverse_square_gravity=bool(self.inverse_square_gravity),
-                      aero_database=str(self.aero_database or ""))
+                      aero_database=str(self.aero_database or ""), earth=str(self.earth or "flat"))
         try:
             self._model, self._state = assemble(values, Path(self.resources or "."))
         except ModelInputError as error:
@@ -126,7 +127,7 @@ class RV6DOF(Fmi2Slave):
         self._observations_stale = True
 
     def _publish_observations(self) -> None:
-        observations = observe(self._state, self._model, self._real[self._thrust_vr])
+        observations = observe(self._state, self._model, self._real[self._thrust_vr], self._time)
         start = self._first_observation
         self._real[start:start + len(observations)] = observations
         self._observations_stale = False
@@ -143,6 +144,7 @@ class RV6DOF(Fmi2Slave):
             self._stopped = f"stopped at t = {current_time!r} s: {problem}"  # input or domain
             self._error(self._stopped)
             return False
+        self._time = current_time + step_size
         self._publish()
         return True
 

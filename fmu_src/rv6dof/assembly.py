@@ -7,12 +7,14 @@ defaults and checks are stated once.
 """
 
 from collections.abc import Mapping
+from math import cos, sin
 from pathlib import Path
 
 from .aero_database import AeroDatabaseError, AeroTable, load_aero_database
 from .atmosphere import AtmosphereTableError, load_atmosphere_table
 from .domain import domain_problem
-from .interface import DEFAULTS, INITIAL_STATE_PARAMETERS, REAL_PARAMETERS, limit_problem
+from .earth import RoundEarth, air_velocity, from_centre, round_earth
+from .interface import DEFAULTS, INITIAL_STATE_PARAMETERS, REAL_PARAMETERS, choice_problem, limit_problem
 from .model import Environment, FlightModel
 from .vehicle import MassProperties
 
@@ -43,25 +45,53 @@ def with_defaults(values: Mapping) -> dict:
 
 
 def parameter_problems(values: Mapping) -> list[str]:
-    """Every invalid Real parameter, each naming the parameter and its value."""
+    """Every invalid parameter, each naming the parameter and its value."""
     found = [problem for variable in REAL_PARAMETERS
              if (problem := limit_problem(variable, values[variable.name]))]
     if not found:
         found = MassProperties.from_design(values).problems()
-    return [f"parameter {problem}" for problem in found]
+    choice = choice_problem("earth", values["earth"])
+    return [f"parameter {problem}" for problem in found + ([choice] if choice else [])]
 
 
-def initial_state(values: Mapping) -> tuple[float, ...]:
-    """The state vector at t = 0 from X0 ... r0 (Z = -h0)."""
+def earth_of(values: Mapping) -> RoundEarth | None:
+    """The round Earth the parameters select, or None for the flat Earth."""
+    if values["earth"] == "flat":
+        return None
+    return round_earth(values["earth"], values["latitude0"], values["longitude0"], values["g0"])
+
+
+def initial_state(values: Mapping, earth: RoundEarth | None = None) -> tuple[float, ...]:
+    """The state vector at t = 0 from X0 ... r0 (Z = -h0).
+
+    On a round Earth (u0, v0, w0) is the velocity relative to the Earth, in N;
+    the state's is inertial: the Earth's rotation omega_e k x rho is added.
+    """
     state = [float(values[name]) for name in INITIAL_STATE_PARAMETERS]
     state[2] = -state[2]
+    if earth is not None and earth.omega != 0.0:
+        state[5:8] = inertial_velocity(earth, state[:3], state[3], state[4], state[5:8])
     return tuple(state)
+
+
+def inertial_velocity(earth: RoundEarth, position, psi: float, theta: float, relative_n) -> list[float]:
+    """N components of the inertial velocity of a point moving at relative_n (N) over the Earth."""
+    cp, sp, ct, st = cos(psi), sin(psi), cos(theta), sin(theta)
+    u, v, w = relative_n
+    along = ct * u + st * w
+    relative = (cp * along - sp * v, sp * along + cp * v, -st * u + ct * w)
+    rho = from_centre(earth, position)
+    still_air = air_velocity(earth, rho, (0.0, 0.0, 0.0))  # -omega_e k x rho
+    x, y, z = (a - b for a, b in zip(relative, still_air, strict=True))
+    horizontal = cp * x + sp * y
+    return [ct * horizontal - st * z, -sp * x + cp * y, st * horizontal + ct * z]
 
 
 def flight_model(values: Mapping, atmosphere, aero: AeroTable | None) -> FlightModel:
     """The FlightModel of checked parameter values with the given tables."""
     environment = Environment(atmosphere, density_scale=values["density_scale"], g0=values["g0"],
-                              inverse_square_gravity=bool(values["inverse_square_gravity"]))
+                              inverse_square_gravity=bool(values["inverse_square_gravity"]),
+                              earth=earth_of(values), site=(values["latitude0"], values["longitude0"]))
     scales = (values["C_A_scale"], values["C_N_scale"], values["C_m_scale"])
     return FlightModel(MassProperties.from_design(values), aero, environment, values["reference_station"], scales)
 
@@ -99,11 +129,12 @@ def assemble(values: Mapping, resources: Path) -> tuple[FlightModel, tuple[float
     if found:
         raise ModelInputError(found)
     atmosphere, aero = load_tables(resources, values["aero_database"])
-    state = initial_state(values)
-    outside = domain_problem(state)
+    model = flight_model(values, atmosphere, aero)
+    state = initial_state(values, model.earth)
+    outside = domain_problem(state, model.earth)
     if outside:
         raise ModelInputError([f"initial state: {outside}"])
-    return flight_model(values, atmosphere, aero), state
+    return model, state
 
 
 def _cached(loader, path: Path):

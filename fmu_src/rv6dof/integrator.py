@@ -66,7 +66,7 @@ def advance(state, dt: float, max_step: float, model: FlightModel,
             trial = rk4_step(state, h, model, thrust)
         except (ArithmeticError, ValueError) as error:
             return state, f"state is not finite within an RK4 stage ({error})"
-        problem = domain_problem(trial)
+        problem = domain_problem(trial, model.earth)
         if problem:
             return state, problem
         state = trial

@@ -16,6 +16,7 @@ finite input can overflow inside the integrator (docs/equations.md, "Domain").
 import math
 from dataclasses import dataclass
 
+from .earth import EARTH_MODELS
 from .frames import STATE_NAMES, STATE_UNITS
 from .gravity import STANDARD_GRAVITY
 from .observations import OBSERVATION_NAMES, OBSERVATION_UNITS
@@ -61,7 +62,8 @@ REAL_PARAMETERS = (
     _real("reference_station", 0.91, "m", "distance of point o behind the nose", 0.0, 1.0e3),
     _real("X0", 0.0, "m", "initial X of point o, inertial frame (i1 horizontal)", -1.0e8, 1.0e8),
     _real("Y0", 0.0, "m", "initial Y of point o, inertial frame (i2 horizontal)", -1.0e8, 1.0e8),
-    _real("h0", 121920.0, "m", "initial altitude of point o (h = -Z)", 0.0, 1.0e6),
+    _real("h0", 121920.0, "m", "initial altitude of point o (h = -Z; geodetic on a round Earth)",
+          0.0, 1.0e8),
     _real("psi0", 0.0, "rad", "initial yaw angle of the nonrolling frame", -100.0, 100.0),
     _real("theta0", _GAMMA0 + _ALPHA0, "rad", "initial pitch angle of the nonrolling frame",
           -math.pi / 2, math.pi / 2),
@@ -83,6 +85,10 @@ REAL_PARAMETERS = (
           "factor on the database's pitching moment coefficient C_m (about its point)", 0.0, SCALE_LIMIT),
     _real("max_step", 0.02, "s",
           "longest RK4 substep; a communication step is split into equal substeps", 1.0e-6, 10.0),
+    _real("latitude0", 0.0, "rad", "geodetic latitude of the start point (round Earth: origin of I0)",
+          -math.pi / 2, math.pi / 2),
+    _real("longitude0", 0.0, "rad", "longitude of the start point (round Earth: origin of I0)",
+          -2 * math.pi, 2 * math.pi),
 )
 INPUTS = (
     Variable("thrust", "Real", "input", 0.0, "N", "thrust along n1", -1.0e9, 1.0e9),
@@ -100,6 +106,9 @@ _OBSERVATION_TEXT = (
     "aerodynamic plus thrust force, n1 component", "aerodynamic force, n2 component",
     "aerodynamic force, n3 component", "centre of pressure from o, positive toward the nose",
     "(x_cm - x_cp) / vehicle length; > 0 statically stable",
+    "geodetic latitude of o (flat Earth: latitude0)", "longitude of o (flat Earth: longitude0)",
+    "flight-path angle of the velocity relative to the Earth, positive climbing",
+    "heading of the velocity relative to the Earth, from north toward east",
 )
 STATE_OUTPUTS = tuple(_output(*row) for row in zip(STATE_NAMES, STATE_UNITS, _STATE_TEXT, strict=True))
 OBSERVATION_OUTPUTS = tuple(_output(*row) for row in zip(OBSERVATION_NAMES, OBSERVATION_UNITS,
@@ -110,6 +119,9 @@ OTHER_PARAMETERS = (
     Variable("aero_database", "String", "parameter", "", "",
              "aero database: absolute path, or a file name in the FMU resources; "
              "empty = the bundled example sphere-cone"),
+    Variable("earth", "String", "parameter", "flat", "",
+             "Earth model: flat (the method's), spherical (non-rotating, inverse-square) "
+             "or wgs84 (rotating ellipsoid, J2)"),
 )
 VARIABLES = REAL_PARAMETERS + INPUTS + STATE_OUTPUTS + OBSERVATION_OUTPUTS + OTHER_PARAMETERS
 """Every variable in value-reference order (value reference = index)."""
@@ -127,4 +139,11 @@ def limit_problem(variable: Variable, value: float) -> str | None:
         return f"{variable.name} = {value!r} must be >= {variable.lower!r} {variable.unit}".rstrip()
     if variable.upper is not None and value > variable.upper:
         return f"{variable.name} = {value!r} must be <= {variable.upper!r} {variable.unit}".rstrip()
+    return None
+
+
+def choice_problem(name: str, value: str) -> str | None:
+    """Why a String parameter's value is not one of its choices, or None."""
+    if name == "earth" and value not in EARTH_MODELS:
+        return f"earth = {value!r} must be one of {', '.join(EARTH_MODELS)}"
     return None

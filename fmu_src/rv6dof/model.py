@@ -12,6 +12,7 @@ from typing import Protocol
 
 from .aero_database import AeroTable
 from .atmosphere import eom_air_lookup
+from .earth import RoundEarth
 from .gravity import STANDARD_GRAVITY
 from .vehicle import MassProperties
 
@@ -26,13 +27,17 @@ class Atmosphere(Protocol):
 
 @dataclass(frozen=True, slots=True)
 class Environment:
-    """Atmosphere, a density scale factor (0 = vacuum), and gravity g0 (m/s^2),
-    inverse-square or uniform."""
+    """Atmosphere, a density scale factor (0 = vacuum), gravity g0 (m/s^2),
+    inverse-square or uniform, and the Earth: None for the method's flat Earth,
+    else a round model (rv6dof.earth), which sets gravity itself."""
 
     atmosphere: Atmosphere
     density_scale: float = 1.0
     g0: float = STANDARD_GRAVITY
     inverse_square_gravity: bool = True
+    earth: RoundEarth | None = None
+    site: tuple[float, float] = (0.0, 0.0)
+    """Geodetic latitude and longitude (rad) of the start point."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -67,6 +72,7 @@ class FlightModel:
     c_a_scale: float = field(init=False)
     c_n_scale: float = field(init=False)
     c_m_scale: float = field(init=False)
+    earth: RoundEarth | None = field(init=False)
     # altitude_m -> (rho kg/m^3 unscaled, log10 mean free path m); see atmosphere.eom_air_lookup
     air_lookup: Callable[[float], tuple[float, float]] = field(init=False, repr=False, compare=False)
 
@@ -80,6 +86,7 @@ class FlightModel:
         put(self, "g0", float(environment.g0))
         put(self, "inverse_square_gravity", bool(environment.inverse_square_gravity))
         put(self, "density_scale", float(environment.density_scale))
+        put(self, "earth", environment.earth)
         put(self, "air_lookup", eom_air_lookup(environment.atmosphere))
         aero = self.aero
         has_aero = aero is not None and self.environment.density_scale > 0.0

@@ -10,6 +10,7 @@ import pytest
 from orchestrator.fmi.build import ATMOSPHERE_TABLE, BASE_UNITS, DEFAULT_AERO_DATABASE, validate
 from rv6dof.assembly import assemble
 from rv6dof.frames import STATE_NAMES
+from rv6dof.interface import DEFAULTS
 from rv6dof.observations import OBSERVATION_NAMES, observe
 from rv6dof.simulation import fly
 
@@ -192,3 +193,24 @@ def test_aero_scale_factors_reach_the_loads(run_probe):
     assert scaled[f_x] == pytest.approx(2.0 * nominal[f_x], rel=1e-14)
     assert scaled[f_z] == pytest.approx(0.5 * nominal[f_z], rel=1e-14)
     assert nominal[f_x] < 0 and nominal[f_z] < 0      # drag rearward; w > 0 pushes toward -n3
+
+
+def test_round_earth_through_the_fmu_equals_the_direct_core(run_probe, tmp_path):
+    """NASA check-case 9 (WGS-84, J2, rotating air) flown by the FMU: the state and every
+    output bit for bit or to round-off against the core, time-dependent longitude included."""
+    from tests.rv6dof.nesc import CASES, SPHERE, sphere_database
+
+    database = sphere_database(tmp_path / "sphere.json")
+    parameters = {**SPHERE, **CASES["9"], "aero_database": str(database)}
+    result = run_probe([{"op": "instantiate", "name": "a"},
+                        {"op": "init", "name": "a", "parameters": parameters},
+                        {"op": "step", "name": "a", "count": 300, "size": 0.1}])
+    outputs, statuses = _steps(result)
+    assert statuses == [FMI_OK] * 300
+    model, state0 = assemble(parameters, ATMOSPHERE_TABLE.parent)
+    flight = fly(state0, model, step=0.1, max_step=DEFAULTS["max_step"], n_steps=300)
+    np.testing.assert_array_equal(outputs[:, :11], np.array(flight.states[1:]))
+    observed = np.array([observe(s, model, 0.0, 0.1 * (n + 1)) for n, s in enumerate(flight.states[1:])])
+    np.testing.assert_allclose(outputs[:, 11:], observed, rtol=1e-15, atol=1e-15)
+    names = result["output_names"]
+    assert outputs[-1, names.index("longitude")] == pytest.approx(math.radians(6.1647e-2), rel=1e-4)
