@@ -1,0 +1,30 @@
+/* Aerodynamic coefficient tables (mirror of rv6dof/aero_database.py). */
+#ifndef RV_AERO_DATABASE_H
+#define RV_AERO_DATABASE_H
+
+#include "memory.h"
+
+enum { AERO_COEFFICIENTS = 6 };  /* C_A, C_N, C_m, C_mq, C_lp, C_l0 */
+
+/* Interpolating view of one database; lengths in m, area in m^2 (docs/aero_database.md). */
+typedef struct {
+    double area, ref_length, moment_station, knudsen_length, vehicle_length;
+    double alpha0_deg, dalpha_deg, log_kn0, dlog_kn;
+    size_t n_alpha, n_kn;
+    double alpha_top, kn_top;
+    double *nodes;  /* nodes[((k n_alpha + a) 6 + c) 4 + 0..3] = (f, f_a, f_k, f_ak) */
+} AeroTable;
+
+/* Read a converted database (`trajmatch aero convert`, docs/native_fmu.md). 0 on
+   success; else -1 and error names the field ("reference.area_m2: missing"). */
+int load_aero_database(const char *path, const rv_allocator *memory, AeroTable *table,
+                       int *not_found, char *error, size_t size);
+void free_aero_database(AeroTable *table, const rv_allocator *memory);
+
+/* (C_A, C_N, C_m, C_mq, C_lp, C_l0) at total angle of attack (rad) and log10 Kn. */
+void aero_coefficients(const AeroTable *table, double alpha_rad, double log10_kn, double out[6]);
+
+/* The first alpha node above zero (rad): where x_cp is taken at alpha = 0. */
+double first_alpha_rad(const AeroTable *table);
+
+#endif

@@ -1,0 +1,42 @@
+/* Where the nonrolling-frame model is valid: psi' = r / cos(theta) is singular at
+   theta = +-90 deg, and the flat-Earth frame ends at the ground. */
+#include "domain.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "text.h"
+
+#define RV_PI 3.14159265358979323846
+
+int domain_problem(const double state[STATE_SIZE], char *problem, size_t size)
+{
+    /* THETA_LIMIT_RAD = radians(89.5) and its cosine by libm at run time, as Python does */
+    volatile double limit_deg = 89.5;
+    double theta_limit = limit_deg * (RV_PI / 180.0);
+    double cos_theta_limit = cos(theta_limit);
+    double theta = state[4];
+    double sum = 0.0;  /* sum(state): left to right, so a sum that overflows is not finite either */
+    for (int i = 0; i < STATE_SIZE; i++) sum += state[i];
+    char a[RV_REPR_SIZE], b[RV_REPR_SIZE];
+    if (!isfinite(sum)) {
+        size_t n = (size_t)snprintf(problem, size, "state is not finite: (");
+        for (int i = 0; i < STATE_SIZE && n < size; i++)
+            n += (size_t)snprintf(problem + n, size - n, "%s%s", repr_double(state[i], a),
+                                  i + 1 < STATE_SIZE ? ", " : ")");
+        return 1;
+    }
+    if (cos(theta) < cos_theta_limit) {
+        double theta_deg = theta * (180.0 / RV_PI);
+        snprintf(problem, size, "pitch angle theta = %s deg is within %s deg of the +-90 deg "
+                 "singularity of the nonrolling frame", fixed_double(theta_deg, 3, a),
+                 fixed_double(90 - theta_limit * (180.0 / RV_PI), 1, b));
+        return 1;
+    }
+    if (-state[2] < 0.0) {
+        snprintf(problem, size, "altitude %s m is below the ground (0 m)", fixed_double(-state[2], 1, a));
+        return 1;
+    }
+    return 0;
+}

@@ -1,0 +1,603 @@
+/* Generic FMI 2.0 co-simulation layer: instance, state machine, callbacks, logging,
+   FMU state. Knows nothing of the model behind fmu_model.h.
+
+   Every fmi2* function is exported; what is not supported (model exchange,
+   directional derivatives, input derivatives, asynchronous steps) returns
+   fmi2Error with a logged message. Errors are always logged through the
+   host's logger, whatever loggingOn says. */
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fmi2Functions.h"
+#include "fmu_model.h"
+
+typedef enum {
+    PHASE_INSTANTIATED = 1 << 0,
+    PHASE_INITIALIZATION = 1 << 1,
+    PHASE_STEP_COMPLETE = 1 << 2,
+    PHASE_TERMINATED = 1 << 3,
+} phase;
+
+#define ANY_PHASE (PHASE_INSTANTIATED | PHASE_INITIALIZATION | PHASE_STEP_COMPLETE | PHASE_TERMINATED)
+#define STATE_MAGIC 0x52563646u  /* "RV6F" */
+#define STATE_VERSION 1u
+
+typedef struct {
+    char *name;
+    fmi2CallbackFunctions callbacks;
+    rv_allocator memory;
+    fmi2Boolean logging_on;
+    phase phase;
+    fmu_model *model;
+} instance;
+
+/* An FMU state: the layer's phase and the model's dynamic part. */
+typedef struct {
+    unsigned magic, version;
+    size_t size;
+    phase phase;
+} state_header;
+
+/* ---- logging ----------------------------------------------------------------- */
+
+/* message is plain text: '%' is doubled, as the logger takes a printf format. */
+static void log_text(const instance *c, fmi2Status status, const char *category, const char *text)
+{
+    if (c->callbacks.logger == NULL) return;
+    char escaped[8192 + 512];
+    size_t n = 0;
+    for (const char *t = text; *t != '\0' && n + 3 < sizeof escaped; t++) {
+        if (*t == '%') escaped[n++] = '%';
+        escaped[n++] = *t;
+    }
+    escaped[n] = '\0';
+    c->callbacks.logger(c->callbacks.componentEnvironment, c->name, status, category, escaped);
+}
+
+static void log_error(const instance *c, const char *format, ...)
+{
+    char text[1024];
+    va_list arguments;
+    va_start(arguments, format);
+    vsnprintf(text, sizeof text, format, arguments);
+    va_end(arguments);
+    log_text(c, fmi2Error, "logStatusError", text);
+}
+
+/* The model's errors, prefixed with the instance name (as the Python slave logs). */
+static void model_logger(void *context, const char *message)
+{
+    const instance *c = context;
+    char text[8192 + 256];
+    snprintf(text, sizeof text, "%s: %s", c->name, message);
+    log_text(c, fmi2Error, "logStatusError", text);
+}
+
+static fmi2Status status_of(fmu_model_status status)
+{
+    return status == FMU_MODEL_OK ? fmi2OK : status == FMU_MODEL_DISCARD ? fmi2Discard : fmi2Error;
+}
+
+static const char *phase_name(phase p)
+{
+    switch (p) {
+    case PHASE_INSTANTIATED: return "instantiated";
+    case PHASE_INITIALIZATION: return "initialization mode";
+    case PHASE_STEP_COMPLETE: return "step mode";
+    case PHASE_TERMINATED: return "terminated";
+    }
+    return "unknown";
+}
+
+/* NULL instance or a call not allowed in its phase: fmi2Error (logged when possible). */
+static int refused(fmi2Component component, const char *function, int allowed)
+{
+    if (component == NULL) return 1;
+    instance *c = component;
+    if ((int)c->phase & allowed) return 0;
+    log_error(c, "%s: not allowed in %s", function, phase_name(c->phase));
+    return 1;
+}
+
+static fmi2Status unsupported(fmi2Component component, const char *function)
+{
+    if (component != NULL) log_error(component, "%s: not supported by this FMU (co-simulation only)", function);
+    return fmi2Error;
+}
+
+/* ---- memory ------------------------------------------------------------------ */
+
+static void *plain_allocate(size_t count, size_t size) { return calloc(count ? count : 1, size ? size : 1); }
+
+/* The model allocates through the host's callbacks when it gave them. */
+static rv_allocator allocator_of(const fmi2CallbackFunctions *functions)
+{
+    rv_allocator memory = {plain_allocate, free};
+    if (functions->allocateMemory != NULL && functions->freeMemory != NULL) {
+        memory.allocate = functions->allocateMemory;
+        memory.release = functions->freeMemory;
+    }
+    return memory;
+}
+
+/* file:///a/b%20c or file:/a/b -> /a/b c (a Windows drive letter keeps no leading '/'). */
+static void path_of_uri(const char *uri, char *path, size_t size)
+{
+    path[0] = '\0';
+    if (uri == NULL) return;
+    const char *p = uri;
+    if (strncmp(p, "file://", 7) == 0) {
+        p += 7;
+        if (strncmp(p, "localhost/", 10) == 0) p += 9;
+    } else if (strncmp(p, "file:", 5) == 0) {
+        p += 5;
+    }
+    if (p[0] == '/' && p[1] != '\0' && p[2] == ':') p++;   /* /C:/... */
+    size_t n = 0;
+    for (; *p != '\0' && n + 1 < size; p++) {
+        if (p[0] == '%' && p[1] != '\0' && p[2] != '\0') {
+            char hex[3] = {p[1], p[2], '\0'};
+            char *end = NULL;
+            long value = strtol(hex, &end, 16);
+            if (end == hex + 2) { path[n++] = (char)value; p += 2; continue; }
+        }
+        path[n++] = *p;
+    }
+    while (n > 1 && path[n - 1] == '/') n--;
+    path[n] = '\0';
+}
+
+/* ---- inquiry, logging -------------------------------------------------------- */
+
+const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
+const char *fmi2GetVersion(void) { return fmi2Version; }
+
+fmi2Status fmi2SetDebugLogging(fmi2Component component, fmi2Boolean loggingOn, size_t nCategories,
+                               const fmi2String categories[])
+{
+    if (refused(component, "fmi2SetDebugLogging", ANY_PHASE)) return fmi2Error;
+    instance *c = component;
+    static const char *const known[] = {"logStatusWarning", "logStatusDiscard", "logStatusError",
+                                        "logStatusFatal", "logAll"};
+    for (size_t i = 0; i < nCategories; i++) {
+        int found = 0;
+        for (size_t k = 0; k < sizeof known / sizeof known[0]; k++)
+            found |= categories[i] != NULL && strcmp(categories[i], known[k]) == 0;
+        if (!found) {
+            log_error(c, "fmi2SetDebugLogging: unknown log category %s", categories[i] ? categories[i] : "(null)");
+            return fmi2Error;
+        }
+    }
+    c->logging_on = loggingOn;
+    return fmi2OK;
+}
+
+/* ---- life cycle -------------------------------------------------------------- */
+
+fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
+                              fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
+                              fmi2Boolean visible, fmi2Boolean loggingOn)
+{
+    (void)visible;
+    if (functions == NULL || functions->logger == NULL) return NULL;
+    instance probe;   /* lets errors be logged before the instance exists */
+    memset(&probe, 0, sizeof probe);
+    probe.callbacks = *functions;
+    probe.name = (char *)(instanceName ? instanceName : "?");
+    if (instanceName == NULL || instanceName[0] == '\0') {
+        log_error(&probe, "fmi2Instantiate: missing instance name");
+        return NULL;
+    }
+    if (fmuType != fmi2CoSimulation) {
+        log_error(&probe, "fmi2Instantiate: only co-simulation is supported (fmuType %d)", (int)fmuType);
+        return NULL;
+    }
+    if (fmuGUID == NULL || strcmp(fmuGUID, fmu_model_guid()) != 0) {
+        log_error(&probe, "fmi2Instantiate: GUID %s is not this FMU's %s", fmuGUID ? fmuGUID : "(null)",
+                  fmu_model_guid());
+        return NULL;
+    }
+    rv_allocator memory = allocator_of(functions);
+    instance *c = memory.allocate(1, sizeof *c);
+    size_t length = strlen(instanceName) + 1;
+    char *name = memory.allocate(length, 1);
+    if (c == NULL || name == NULL) {
+        log_error(&probe, "fmi2Instantiate: out of memory");
+        if (c) memory.release(c);
+        if (name) memory.release(name);
+        return NULL;
+    }
+    memcpy(name, instanceName, length);
+    c->name = name;
+    c->callbacks = *functions;
+    c->memory = memory;
+    c->logging_on = loggingOn;
+    c->phase = PHASE_INSTANTIATED;
+    char resources[1024];
+    path_of_uri(fmuResourceLocation, resources, sizeof resources);
+    c->model = fmu_model_new(&c->memory, resources, model_logger, c);
+    if (c->model == NULL) {
+        log_error(c, "fmi2Instantiate: out of memory");
+        memory.release(name);
+        memory.release(c);
+        return NULL;
+    }
+    return c;
+}
+
+void fmi2FreeInstance(fmi2Component component)
+{
+    if (component == NULL) return;
+    instance *c = component;
+    rv_allocator memory = c->memory;
+    fmu_model_free(c->model);
+    memory.release(c->name);
+    memory.release(c);
+}
+
+fmi2Status fmi2SetupExperiment(fmi2Component component, fmi2Boolean toleranceDefined, fmi2Real tolerance,
+                               fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime)
+{
+    (void)toleranceDefined; (void)tolerance; (void)startTime; (void)stopTimeDefined; (void)stopTime;
+    if (refused(component, "fmi2SetupExperiment", PHASE_INSTANTIATED)) return fmi2Error;
+    return fmi2OK;
+}
+
+fmi2Status fmi2EnterInitializationMode(fmi2Component component)
+{
+    if (refused(component, "fmi2EnterInitializationMode", PHASE_INSTANTIATED)) return fmi2Error;
+    ((instance *)component)->phase = PHASE_INITIALIZATION;
+    return fmi2OK;
+}
+
+fmi2Status fmi2ExitInitializationMode(fmi2Component component)
+{
+    if (refused(component, "fmi2ExitInitializationMode", PHASE_INITIALIZATION)) return fmi2Error;
+    instance *c = component;
+    fmi2Status status = status_of(fmu_model_exit_initialization(c->model));
+    c->phase = PHASE_STEP_COMPLETE;
+    return status;
+}
+
+fmi2Status fmi2Terminate(fmi2Component component)
+{
+    if (refused(component, "fmi2Terminate", PHASE_STEP_COMPLETE | PHASE_INITIALIZATION)) return fmi2Error;
+    ((instance *)component)->phase = PHASE_TERMINATED;
+    return fmi2OK;
+}
+
+fmi2Status fmi2Reset(fmi2Component component)
+{
+    if (refused(component, "fmi2Reset", ANY_PHASE)) return fmi2Error;
+    instance *c = component;
+    fmu_model_reset(c->model);
+    c->phase = PHASE_INSTANTIATED;
+    return fmi2OK;
+}
+
+/* ---- variables --------------------------------------------------------------- */
+
+#define GET_PHASES (PHASE_INSTANTIATED | PHASE_INITIALIZATION | PHASE_STEP_COMPLETE | PHASE_TERMINATED)
+#define SET_PHASES (PHASE_INSTANTIATED | PHASE_INITIALIZATION | PHASE_STEP_COMPLETE)
+
+static int bad_arrays(instance *c, const char *function, const void *vr, size_t n, const void *values)
+{
+    if (n > 0 && (vr == NULL || values == NULL)) {
+        log_error(c, "%s: NULL array for %zu values", function, n);
+        return 1;
+    }
+    return 0;
+}
+
+static int initialized(const instance *c) { return c->phase != PHASE_INSTANTIATED && c->phase != PHASE_INITIALIZATION; }
+
+fmi2Status fmi2GetReal(fmi2Component component, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[])
+{
+    if (refused(component, "fmi2GetReal", GET_PHASES)) return fmi2Error;
+    instance *c = component;
+    if (bad_arrays(c, "fmi2GetReal", vr, nvr, value)) return fmi2Error;
+    return status_of(fmu_model_get_real(c->model, vr, nvr, value));
+}
+
+fmi2Status fmi2GetInteger(fmi2Component component, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[])
+{
+    (void)value;
+    if (refused(component, "fmi2GetInteger", GET_PHASES)) return fmi2Error;
+    if (nvr == 0) return fmi2OK;
+    log_error(component, "fmi2GetInteger: value reference %u is not an Integer variable (there are none)",
+              vr ? vr[0] : 0u);
+    return fmi2Error;
+}
+
+fmi2Status fmi2GetBoolean(fmi2Component component, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[])
+{
+    if (refused(component, "fmi2GetBoolean", GET_PHASES)) return fmi2Error;
+    instance *c = component;
+    if (bad_arrays(c, "fmi2GetBoolean", vr, nvr, value)) return fmi2Error;
+    for (size_t i = 0; i < nvr; i++) {
+        int v = 0;
+        if (fmu_model_get_boolean(c->model, vr[i], &v) != FMU_MODEL_OK) return fmi2Error;
+        value[i] = v ? fmi2True : fmi2False;
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetString(fmi2Component component, const fmi2ValueReference vr[], size_t nvr, fmi2String value[])
+{
+    if (refused(component, "fmi2GetString", GET_PHASES)) return fmi2Error;
+    instance *c = component;
+    if (bad_arrays(c, "fmi2GetString", vr, nvr, value)) return fmi2Error;
+    for (size_t i = 0; i < nvr; i++)
+        if (fmu_model_get_string(c->model, vr[i], &value[i]) != FMU_MODEL_OK) return fmi2Error;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetReal(fmi2Component component, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[])
+{
+    if (refused(component, "fmi2SetReal", SET_PHASES)) return fmi2Error;
+    instance *c = component;
+    if (bad_arrays(c, "fmi2SetReal", vr, nvr, value)) return fmi2Error;
+    for (size_t i = 0; i < nvr; i++)
+        if (fmu_model_set_real(c->model, vr[i], value[i], initialized(c)) != FMU_MODEL_OK) return fmi2Error;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetInteger(fmi2Component component, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[])
+{
+    (void)value;
+    if (refused(component, "fmi2SetInteger", SET_PHASES)) return fmi2Error;
+    if (nvr == 0) return fmi2OK;
+    log_error(component, "fmi2SetInteger: value reference %u is not an Integer variable (there are none)",
+              vr ? vr[0] : 0u);
+    return fmi2Error;
+}
+
+fmi2Status fmi2SetBoolean(fmi2Component component, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[])
+{
+    if (refused(component, "fmi2SetBoolean", SET_PHASES)) return fmi2Error;
+    instance *c = component;
+    if (bad_arrays(c, "fmi2SetBoolean", vr, nvr, value)) return fmi2Error;
+    for (size_t i = 0; i < nvr; i++)
+        if (fmu_model_set_boolean(c->model, vr[i], value[i] != fmi2False, initialized(c)) != FMU_MODEL_OK)
+            return fmi2Error;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetString(fmi2Component component, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[])
+{
+    if (refused(component, "fmi2SetString", SET_PHASES)) return fmi2Error;
+    instance *c = component;
+    if (bad_arrays(c, "fmi2SetString", vr, nvr, value)) return fmi2Error;
+    for (size_t i = 0; i < nvr; i++)
+        if (fmu_model_set_string(c->model, vr[i], value[i], initialized(c)) != FMU_MODEL_OK) return fmi2Error;
+    return fmi2OK;
+}
+
+/* ---- FMU state --------------------------------------------------------------- */
+
+static size_t state_size(void) { return sizeof(state_header) + fmu_model_state_size(); }
+
+fmi2Status fmi2GetFMUstate(fmi2Component component, fmi2FMUstate *FMUstate)
+{
+    if (refused(component, "fmi2GetFMUstate", ANY_PHASE)) return fmi2Error;
+    instance *c = component;
+    if (FMUstate == NULL) { log_error(c, "fmi2GetFMUstate: NULL FMUstate pointer"); return fmi2Error; }
+    unsigned char *buffer = *FMUstate;
+    if (buffer == NULL) {   /* a new state; an existing one is overwritten in place */
+        buffer = c->memory.allocate(1, state_size());
+        if (buffer == NULL) { log_error(c, "fmi2GetFMUstate: out of memory"); return fmi2Error; }
+    }
+    state_header header = {STATE_MAGIC, STATE_VERSION, state_size(), c->phase};
+    memcpy(buffer, &header, sizeof header);
+    fmu_model_state_save(c->model, buffer + sizeof header);
+    *FMUstate = buffer;
+    return fmi2OK;
+}
+
+static fmi2Status restore(instance *c, const unsigned char *buffer, const char *function)
+{
+    state_header header;
+    memcpy(&header, buffer, sizeof header);
+    if (header.magic != STATE_MAGIC || header.version != STATE_VERSION || header.size != state_size() ||
+        !((int)header.phase & ANY_PHASE)) {
+        log_error(c, "%s: not an FMU state of this FMU (version, size or platform differ)", function);
+        return fmi2Error;
+    }
+    if (fmu_model_state_restore(c->model, buffer + sizeof header) != FMU_MODEL_OK) return fmi2Error;
+    c->phase = header.phase;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetFMUstate(fmi2Component component, fmi2FMUstate FMUstate)
+{
+    if (refused(component, "fmi2SetFMUstate", ANY_PHASE)) return fmi2Error;
+    instance *c = component;
+    if (FMUstate == NULL) { log_error(c, "fmi2SetFMUstate: NULL FMU state"); return fmi2Error; }
+    return restore(c, FMUstate, "fmi2SetFMUstate");
+}
+
+fmi2Status fmi2FreeFMUstate(fmi2Component component, fmi2FMUstate *FMUstate)
+{
+    if (refused(component, "fmi2FreeFMUstate", ANY_PHASE)) return fmi2Error;
+    instance *c = component;
+    if (FMUstate == NULL) { log_error(c, "fmi2FreeFMUstate: NULL FMUstate pointer"); return fmi2Error; }
+    if (*FMUstate != NULL) c->memory.release(*FMUstate);
+    *FMUstate = NULL;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SerializedFMUstateSize(fmi2Component component, fmi2FMUstate FMUstate, size_t *size)
+{
+    if (refused(component, "fmi2SerializedFMUstateSize", ANY_PHASE)) return fmi2Error;
+    instance *c = component;
+    if (FMUstate == NULL || size == NULL) {
+        log_error(c, "fmi2SerializedFMUstateSize: NULL argument");
+        return fmi2Error;
+    }
+    *size = state_size();
+    return fmi2OK;
+}
+
+fmi2Status fmi2SerializeFMUstate(fmi2Component component, fmi2FMUstate FMUstate, fmi2Byte serializedState[],
+                                 size_t size)
+{
+    if (refused(component, "fmi2SerializeFMUstate", ANY_PHASE)) return fmi2Error;
+    instance *c = component;
+    if (FMUstate == NULL || serializedState == NULL || size < state_size()) {
+        log_error(c, "fmi2SerializeFMUstate: need a state and %zu bytes, got %zu", state_size(), size);
+        return fmi2Error;
+    }
+    memcpy(serializedState, FMUstate, state_size());
+    return fmi2OK;
+}
+
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component component, const fmi2Byte serializedState[], size_t size,
+                                   fmi2FMUstate *FMUstate)
+{
+    if (refused(component, "fmi2DeSerializeFMUstate", ANY_PHASE)) return fmi2Error;
+    instance *c = component;
+    if (serializedState == NULL || FMUstate == NULL || size != state_size()) {
+        log_error(c, "fmi2DeSerializeFMUstate: expected %zu bytes, got %zu", state_size(), size);
+        return fmi2Error;
+    }
+    state_header header;
+    memcpy(&header, serializedState, sizeof header);
+    if (header.magic != STATE_MAGIC || header.version != STATE_VERSION || header.size != state_size()) {
+        log_error(c, "fmi2DeSerializeFMUstate: not an FMU state of this FMU (version, size or platform differ)");
+        return fmi2Error;
+    }
+    unsigned char *buffer = *FMUstate != NULL ? *FMUstate : c->memory.allocate(1, state_size());
+    if (buffer == NULL) { log_error(c, "fmi2DeSerializeFMUstate: out of memory"); return fmi2Error; }
+    memcpy(buffer, serializedState, state_size());
+    *FMUstate = buffer;
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetDirectionalDerivative(fmi2Component component, const fmi2ValueReference vUnknown_ref[],
+                                        size_t nUnknown, const fmi2ValueReference vKnown_ref[], size_t nKnown,
+                                        const fmi2Real dvKnown[], fmi2Real dvUnknown[])
+{
+    (void)vUnknown_ref; (void)nUnknown; (void)vKnown_ref; (void)nKnown; (void)dvKnown; (void)dvUnknown;
+    return unsupported(component, "fmi2GetDirectionalDerivative");
+}
+
+/* ---- co-simulation ------------------------------------------------------------ */
+
+fmi2Status fmi2SetRealInputDerivatives(fmi2Component component, const fmi2ValueReference vr[], size_t nvr,
+                                       const fmi2Integer order[], const fmi2Real value[])
+{
+    (void)vr; (void)nvr; (void)order; (void)value;
+    return unsupported(component, "fmi2SetRealInputDerivatives");
+}
+
+fmi2Status fmi2GetRealOutputDerivatives(fmi2Component component, const fmi2ValueReference vr[], size_t nvr,
+                                        const fmi2Integer order[], fmi2Real value[])
+{
+    (void)vr; (void)nvr; (void)order; (void)value;
+    return unsupported(component, "fmi2GetRealOutputDerivatives");
+}
+
+fmi2Status fmi2DoStep(fmi2Component component, fmi2Real currentCommunicationPoint,
+                      fmi2Real communicationStepSize, fmi2Boolean noSetFMUStatePriorToCurrentPoint)
+{
+    (void)noSetFMUStatePriorToCurrentPoint;
+    if (refused(component, "fmi2DoStep", PHASE_STEP_COMPLETE)) return fmi2Error;
+    instance *c = component;
+    if (!(communicationStepSize > 0.0) || communicationStepSize > 1.0e9) {
+        log_error(c, "fmi2DoStep: communication step size %g s must be > 0 and finite", communicationStepSize);
+        return fmi2Error;
+    }
+    return status_of(fmu_model_do_step(c->model, currentCommunicationPoint, communicationStepSize));
+}
+
+fmi2Status fmi2CancelStep(fmi2Component component) { return unsupported(component, "fmi2CancelStep"); }
+
+fmi2Status fmi2GetStatus(fmi2Component component, const fmi2StatusKind s, fmi2Status *value)
+{
+    (void)s; (void)value;
+    return unsupported(component, "fmi2GetStatus");
+}
+
+fmi2Status fmi2GetRealStatus(fmi2Component component, const fmi2StatusKind s, fmi2Real *value)
+{
+    (void)s; (void)value;
+    return unsupported(component, "fmi2GetRealStatus");
+}
+
+fmi2Status fmi2GetIntegerStatus(fmi2Component component, const fmi2StatusKind s, fmi2Integer *value)
+{
+    (void)s; (void)value;
+    return unsupported(component, "fmi2GetIntegerStatus");
+}
+
+fmi2Status fmi2GetBooleanStatus(fmi2Component component, const fmi2StatusKind s, fmi2Boolean *value)
+{
+    (void)s; (void)value;
+    return unsupported(component, "fmi2GetBooleanStatus");
+}
+
+fmi2Status fmi2GetStringStatus(fmi2Component component, const fmi2StatusKind s, fmi2String *value)
+{
+    (void)s; (void)value;
+    return unsupported(component, "fmi2GetStringStatus");
+}
+
+/* ---- model exchange (not supported) -------------------------------------------- */
+
+fmi2Status fmi2EnterEventMode(fmi2Component component) { return unsupported(component, "fmi2EnterEventMode"); }
+
+fmi2Status fmi2NewDiscreteStates(fmi2Component component, fmi2EventInfo *eventInfo)
+{
+    (void)eventInfo;
+    return unsupported(component, "fmi2NewDiscreteStates");
+}
+
+fmi2Status fmi2EnterContinuousTimeMode(fmi2Component component)
+{
+    return unsupported(component, "fmi2EnterContinuousTimeMode");
+}
+
+fmi2Status fmi2CompletedIntegratorStep(fmi2Component component, fmi2Boolean noSetFMUStatePriorToCurrentPoint,
+                                       fmi2Boolean *enterEventMode, fmi2Boolean *terminateSimulation)
+{
+    (void)noSetFMUStatePriorToCurrentPoint; (void)enterEventMode; (void)terminateSimulation;
+    return unsupported(component, "fmi2CompletedIntegratorStep");
+}
+
+fmi2Status fmi2SetTime(fmi2Component component, fmi2Real time)
+{
+    (void)time;
+    return unsupported(component, "fmi2SetTime");
+}
+
+fmi2Status fmi2SetContinuousStates(fmi2Component component, const fmi2Real x[], size_t nx)
+{
+    (void)x; (void)nx;
+    return unsupported(component, "fmi2SetContinuousStates");
+}
+
+fmi2Status fmi2GetDerivatives(fmi2Component component, fmi2Real derivatives[], size_t nx)
+{
+    (void)derivatives; (void)nx;
+    return unsupported(component, "fmi2GetDerivatives");
+}
+
+fmi2Status fmi2GetEventIndicators(fmi2Component component, fmi2Real eventIndicators[], size_t ni)
+{
+    (void)eventIndicators; (void)ni;
+    return unsupported(component, "fmi2GetEventIndicators");
+}
+
+fmi2Status fmi2GetContinuousStates(fmi2Component component, fmi2Real x[], size_t nx)
+{
+    (void)x; (void)nx;
+    return unsupported(component, "fmi2GetContinuousStates");
+}
+
+fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component component, fmi2Real x_nominal[], size_t nx)
+{
+    (void)x_nominal; (void)nx;
+    return unsupported(component, "fmi2GetNominalsOfContinuousStates");
+}

@@ -1,0 +1,46 @@
+/* The contract between the generic FMI 2.0 co-simulation layer (fmi2_cosimulation.c)
+   and one model (slave.c): the layer knows nothing of the vehicle, the model
+   knows nothing of FMI. */
+#ifndef RV_FMU_MODEL_H
+#define RV_FMU_MODEL_H
+
+#include <stddef.h>
+
+#include "memory.h"
+
+typedef struct fmu_model fmu_model;
+
+/* Receives every error message of the model (the layer logs it with fmi2Error). */
+typedef void (*fmu_model_logger)(void *context, const char *message);
+
+typedef enum { FMU_MODEL_OK = 0, FMU_MODEL_DISCARD = 1, FMU_MODEL_ERROR = 2 } fmu_model_status;
+
+const char *fmu_model_guid(void);
+
+/* A new model with its variables at their defaults; NULL when out of memory.
+   resources: the FMU's resources folder (a path), or "" when the host gave none. */
+fmu_model *fmu_model_new(const rv_allocator *memory, const char *resources, fmu_model_logger logger,
+                         void *context);
+void fmu_model_free(fmu_model *model);
+/* Back to the state after fmu_model_new (variables at their defaults). */
+void fmu_model_reset(fmu_model *model);
+
+/* initialized: the host has left initialization mode (parameters are then fixed). */
+fmu_model_status fmu_model_set_real(fmu_model *model, unsigned vr, double value, int initialized);
+fmu_model_status fmu_model_get_real(fmu_model *model, const unsigned *vr, size_t n, double *values);
+fmu_model_status fmu_model_set_boolean(fmu_model *model, unsigned vr, int value, int initialized);
+fmu_model_status fmu_model_get_boolean(fmu_model *model, unsigned vr, int *value);
+fmu_model_status fmu_model_set_string(fmu_model *model, unsigned vr, const char *value, int initialized);
+fmu_model_status fmu_model_get_string(fmu_model *model, unsigned vr, const char **value);
+
+/* Check parameters, load tables, build the model. Problems are logged and make
+   every later step return DISCARD; the call itself returns OK then. */
+fmu_model_status fmu_model_exit_initialization(fmu_model *model);
+fmu_model_status fmu_model_do_step(fmu_model *model, double current_time, double step_size);
+
+/* The dynamic part of the model (variables, state, stop reason), as plain bytes. */
+size_t fmu_model_state_size(void);
+void fmu_model_state_save(const fmu_model *model, void *buffer);
+fmu_model_status fmu_model_state_restore(fmu_model *model, const void *buffer);
+
+#endif

@@ -1,0 +1,43 @@
+/* The flight model (mirror of rv6dof/model.py): derived constants as plain doubles. */
+#include "model.h"
+
+#include <math.h>
+
+double transverse_inertia_about_cm(double m, double x_cm, double I)
+{
+    return I - m * x_cm * x_cm;
+}
+
+void flight_model(FlightModel *model, double m, double x_cm, double Ixx, double I, double g0,
+                  int inverse_square_gravity, double density_scale, double reference_station,
+                  const double aero_scales[3], const AtmosphereTable *atmosphere, const AeroTable *aero)
+{
+    model->m = m;
+    model->x_cm = x_cm;
+    model->Ixx = Ixx;
+    model->I_cm = transverse_inertia_about_cm(m, x_cm, I);
+    model->g0 = g0;
+    model->inverse_square_gravity = inverse_square_gravity;
+    model->density_scale = density_scale;
+    model->atmosphere = atmosphere;
+    model->aero = aero;
+    model->has_aero = aero != NULL && density_scale > 0.0;
+    model->area = aero ? aero->area : 0.0;
+    model->ref_length = aero ? aero->ref_length : 1.0;
+    /* C_m,o = C_m,db + C_N (s_o - s_db) / d (docs/equations.md, "Aerodynamic loads") */
+    model->moment_shift = aero ? (reference_station - aero->moment_station) / aero->ref_length : 0.0;
+    /* Kn = lambda / (density_scale L_kn): vacuum reads as the free-molecular edge */
+    model->log10_kn_length = aero ? (model->has_aero ? log10(aero->knudsen_length * density_scale)
+                                                     : -INFINITY) : 0.0;
+    model->c_a_scale = aero_scales[0];
+    model->c_n_scale = aero_scales[1];
+    model->c_m_scale = aero_scales[2];
+}
+
+void model_coefficients(const FlightModel *model, double alpha_rad, double log10_kn, double out[6])
+{
+    aero_coefficients(model->aero, alpha_rad, log10_kn, out);
+    out[0] = out[0] * model->c_a_scale;
+    out[1] = out[1] * model->c_n_scale;
+    out[2] = out[2] * model->c_m_scale;
+}

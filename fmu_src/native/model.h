@@ -1,0 +1,35 @@
+/* The flight model: one vehicle in one environment, with derived constants
+   (mirror of rv6dof/model.py; mass properties of rv6dof/vehicle.py). */
+#ifndef RV_MODEL_H
+#define RV_MODEL_H
+
+#include "aero_database.h"
+#include "atmosphere.h"
+
+typedef struct {
+    double m, x_cm, Ixx, I_cm;            /* kg, m, kg m^2, kg m^2 (about the centre of mass) */
+    double g0;                            /* m/s^2 */
+    int inverse_square_gravity;
+    double density_scale;
+    double area, ref_length;              /* m^2, m */
+    double moment_shift;                  /* (s_o - s_db) / d */
+    double log10_kn_length;               /* log10(L_kn density_scale), -inf in vacuum */
+    int has_aero;
+    double c_a_scale, c_n_scale, c_m_scale;
+    const AtmosphereTable *atmosphere;
+    const AeroTable *aero;
+} FlightModel;
+
+/* The FlightModel of checked values (rv6dof.assembly.flight_model): mass
+   properties, environment, reference station (m behind the nose), aero scales. */
+void flight_model(FlightModel *model, double m, double x_cm, double Ixx, double I, double g0,
+                  int inverse_square_gravity, double density_scale, double reference_station,
+                  const double aero_scales[3], const AtmosphereTable *atmosphere, const AeroTable *aero);
+
+/* I - m x_cm^2 (kg m^2), as MassProperties.I_cm. */
+double transverse_inertia_about_cm(double m, double x_cm, double I);
+
+/* The table's (C_A, C_N, C_m, C_mq, C_lp, C_l0) with the aero scale factors applied. */
+void model_coefficients(const FlightModel *model, double alpha_rad, double log10_kn, double out[6]);
+
+#endif

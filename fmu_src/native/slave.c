@@ -1,0 +1,392 @@
+/* RV6DOF_native: the vehicle behind the FMI layer (mirror of fmu_src/RV6DOF.py and
+   rv6dof/assembly.py).
+
+   Variables, defaults and limits come from the generated interface_table.h
+   (rv6dof/interface.py). Bad input never crashes: each problem is logged
+   naming the parameter and its value, and every later step returns DISCARD. */
+#define _POSIX_C_SOURCE 200809L   /* stat() under -std=c11 */
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "aero_database.h"
+#include "atmosphere.h"
+#include "domain.h"
+#include "fmu_model.h"
+#include "integrator.h"
+#include "interface_table.h"
+#include "model.h"
+#include "observations.h"
+#include "text.h"
+
+enum { PATH_SIZE = 1024 };
+
+/* A loaded table file and what identifies its contents. */
+typedef struct {
+    int loaded;
+    char path[PATH_SIZE];
+    long long mtime, size;
+} table_origin;
+
+/* Everything an FMU state holds: plain data, copied as bytes. */
+typedef struct {
+    double reals[RV_N_REALS];
+    int inverse_square_gravity;
+    char aero_database[PATH_SIZE];
+    int has_model;
+    FlightModel model;            /* its table pointers are re-pointed on restore */
+    double state[STATE_SIZE];
+    double max_step;
+    int stopped;
+    char stopped_reason[RV_MESSAGE_SIZE];
+    int observations_stale;
+    table_origin aero_origin;     /* the database the model was built with */
+} dynamic_part;
+
+struct fmu_model {
+    rv_allocator memory;
+    fmu_model_logger logger;
+    void *context;
+    char resources[PATH_SIZE];
+    AtmosphereTable atmosphere;
+    AeroTable aero;
+    table_origin atmosphere_origin, aero_origin;
+    dynamic_part d;
+    char message[2 * RV_MESSAGE_SIZE + 256];
+};
+
+const char *fmu_model_guid(void) { return RV_GUID; }
+
+static void report(fmu_model *model, const char *message) { model->logger(model->context, message); }
+
+static void set_defaults(fmu_model *model)
+{
+    dynamic_part *d = &model->d;
+    memset(d, 0, sizeof *d);
+    for (int i = 0; i < RV_N_REALS; i++) d->reals[i] = RV_REAL_VARIABLES[i].start;
+    d->inverse_square_gravity = RV_DEFAULT_INVERSE_SQUARE_GRAVITY;
+    snprintf(d->aero_database, sizeof d->aero_database, "%s", RV_DEFAULT_AERO_DATABASE);
+    d->max_step = d->reals[RV_VR_max_step];
+    d->stopped = 1;
+    snprintf(d->stopped_reason, sizeof d->stopped_reason, "not initialised");
+}
+
+fmu_model *fmu_model_new(const rv_allocator *memory, const char *resources, fmu_model_logger logger,
+                         void *context)
+{
+    fmu_model *model = memory->allocate(1, sizeof *model);
+    if (model == NULL) return NULL;
+    model->memory = *memory;
+    model->logger = logger;
+    model->context = context;
+    snprintf(model->resources, sizeof model->resources, "%s", resources ? resources : "");
+    set_defaults(model);
+    return model;
+}
+
+void fmu_model_free(fmu_model *model)
+{
+    if (model == NULL) return;
+    free_atmosphere_table(&model->atmosphere, &model->memory);
+    free_aero_database(&model->aero, &model->memory);
+    rv_allocator memory = model->memory;
+    memory.release(model);
+}
+
+void fmu_model_reset(fmu_model *model) { set_defaults(model); }   /* tables stay loaded */
+
+/* ---- variables ---------------------------------------------------------------- */
+
+static fmu_model_status refuse(fmu_model *model, const char *format, unsigned vr, const char *what)
+{
+    snprintf(model->message, sizeof model->message, format, vr, what);
+    report(model, model->message);
+    return FMU_MODEL_ERROR;
+}
+
+fmu_model_status fmu_model_set_real(fmu_model *model, unsigned vr, double value, int initialized)
+{
+    if (vr >= RV_N_REALS) return refuse(model, "value reference %u is not a Real variable%s", vr, "");
+    const rv_variable *variable = &RV_REAL_VARIABLES[vr];
+    if (variable->causality == RV_OUTPUT)
+        return refuse(model, "value reference %u: %s is an output and cannot be set", vr, variable->name);
+    if (variable->causality == RV_PARAMETER && initialized)
+        return refuse(model, "value reference %u: %s is a fixed parameter, set only before "
+                      "initialization ends", vr, variable->name);
+    model->d.reals[vr] = value;
+    return FMU_MODEL_OK;
+}
+
+fmu_model_status fmu_model_get_real(fmu_model *model, const unsigned *vr, size_t n, double *values)
+{
+    int observes = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (vr[i] >= RV_N_REALS) return refuse(model, "value reference %u is not a Real variable%s", vr[i], "");
+        if (vr[i] >= RV_FIRST_OBSERVATION) observes = 1;
+    }
+    dynamic_part *d = &model->d;
+    if (observes && d->observations_stale) {   /* derived outputs only when asked for */
+        observe(d->state, &d->model, d->reals[RV_VR_thrust], d->reals + RV_FIRST_OBSERVATION);
+        d->observations_stale = 0;
+    }
+    for (size_t i = 0; i < n; i++) values[i] = d->reals[vr[i]];
+    return FMU_MODEL_OK;
+}
+
+fmu_model_status fmu_model_set_boolean(fmu_model *model, unsigned vr, int value, int initialized)
+{
+    if (vr != RV_VR_inverse_square_gravity)
+        return refuse(model, "value reference %u is not a Boolean variable%s", vr, "");
+    if (initialized)
+        return refuse(model, "value reference %u: %s is a fixed parameter, set only before "
+                      "initialization ends", vr, "inverse_square_gravity");
+    model->d.inverse_square_gravity = value != 0;
+    return FMU_MODEL_OK;
+}
+
+fmu_model_status fmu_model_get_boolean(fmu_model *model, unsigned vr, int *value)
+{
+    if (vr != RV_VR_inverse_square_gravity)
+        return refuse(model, "value reference %u is not a Boolean variable%s", vr, "");
+    *value = model->d.inverse_square_gravity;
+    return FMU_MODEL_OK;
+}
+
+fmu_model_status fmu_model_set_string(fmu_model *model, unsigned vr, const char *value, int initialized)
+{
+    if (vr != RV_VR_aero_database)
+        return refuse(model, "value reference %u is not a String variable%s", vr, "");
+    if (initialized)
+        return refuse(model, "value reference %u: %s is a fixed parameter, set only before "
+                      "initialization ends", vr, "aero_database");
+    if (value == NULL) value = "";
+    if (strlen(value) >= PATH_SIZE)
+        return refuse(model, "value reference %u: aero_database is longer than %s characters", vr, "1023");
+    snprintf(model->d.aero_database, sizeof model->d.aero_database, "%s", value);
+    return FMU_MODEL_OK;
+}
+
+fmu_model_status fmu_model_get_string(fmu_model *model, unsigned vr, const char **value)
+{
+    if (vr != RV_VR_aero_database)
+        return refuse(model, "value reference %u is not a String variable%s", vr, "");
+    *value = model->d.aero_database;
+    return FMU_MODEL_OK;
+}
+
+/* ---- parameter checks (rv6dof.interface.limit_problem, rv6dof.assembly) --------- */
+
+/* Why value is not acceptable for the variable, or 0; as limit_problem. */
+static int limit_problem(const rv_variable *variable, double value, char *out, size_t size)
+{
+    char text[RV_REPR_SIZE];
+    if (!isfinite(value)) {
+        snprintf(out, size, "%s = %s is not finite", variable->name, repr_double(value, text));
+        return 1;
+    }
+    if (variable->has_lower && value < variable->lower) {
+        snprintf(out, size, "%s = %s must be >= %s %s", variable->name, repr_double(value, text),
+                 variable->lower_repr, variable->unit);
+        return 1;
+    }
+    if (variable->has_upper && value > variable->upper) {
+        snprintf(out, size, "%s = %s must be <= %s %s", variable->name, repr_double(value, text),
+                 variable->upper_repr, variable->unit);
+        return 1;
+    }
+    return 0;
+}
+
+/* Log one problem and add it to the stop reason ("; "-joined, as the Python slave). */
+static void add_problem(fmu_model *model, const char *problem)
+{
+    dynamic_part *d = &model->d;
+    report(model, problem);
+    size_t used = d->stopped ? strlen(d->stopped_reason) : 0;
+    if (!d->stopped) d->stopped_reason[0] = '\0';
+    d->stopped = 1;
+    snprintf(d->stopped_reason + used, sizeof d->stopped_reason - used, "%s%s", used ? "; " : "", problem);
+}
+
+/* Every invalid Real parameter (rv6dof.assembly.parameter_problems); the count. */
+static int parameter_problems(fmu_model *model)
+{
+    const double *values = model->d.reals;
+    char problem[512], line[600];
+    int found = 0;
+    for (int i = 0; i < RV_N_REAL_PARAMETERS; i++) {
+        if (limit_problem(&RV_REAL_VARIABLES[i], values[i], problem, sizeof problem)) {
+            snprintf(line, sizeof line, "parameter %s", problem);
+            add_problem(model, line);
+            found++;
+        }
+    }
+    if (found) return found;
+    double m = values[RV_VR_m], x_cm = values[RV_VR_x_cm], I = values[RV_VR_I];
+    double i_cm = transverse_inertia_about_cm(m, x_cm, I);
+    if (i_cm <= 0) {   /* m, Ixx > 0 and finite values are guaranteed by the limits */
+        char a[RV_REPR_SIZE], b[RV_REPR_SIZE], c[RV_REPR_SIZE], e[RV_REPR_SIZE];
+        snprintf(line, sizeof line, "parameter I - m x_cm^2 = %s (I = %s, m = %s, x_cm = %s) must be > 0 kg m^2",
+                 repr_double(i_cm, a), repr_double(I, b), repr_double(m, c), repr_double(x_cm, e));
+        add_problem(model, line);
+        found++;
+    }
+    return found;
+}
+
+/* The file a value of aero_database names (rv6dof.assembly.aero_database_path). */
+static void aero_database_path(const fmu_model *model, char *path, size_t size)
+{
+    const char *name = model->d.aero_database;
+    while (*name == ' ' || *name == '\t' || *name == '\n' || *name == '\r') name++;
+    size_t length = strlen(name);
+    while (length > 0 && (name[length - 1] == ' ' || name[length - 1] == '\t' ||
+                          name[length - 1] == '\n' || name[length - 1] == '\r'))
+        length--;
+    if (length == 0) {
+        snprintf(path, size, "%s/%s", model->resources, RV_DEFAULT_AERO_FILE);
+    } else if (name[0] == '/' || (length > 2 && name[1] == ':' && (name[2] == '\\' || name[2] == '/'))) {
+        snprintf(path, size, "%.*s", (int)length, name);
+    } else {
+        snprintf(path, size, "%s/%.*s", model->resources, (int)length, name);
+    }
+}
+
+/* Whether origin already holds path as it is on disk now; fills the new identity. */
+static int same_file(const table_origin *origin, const char *path, table_origin *now)
+{
+    struct stat info;
+    memset(now, 0, sizeof *now);
+    snprintf(now->path, sizeof now->path, "%s", path);
+    if (stat(path, &info) == 0) {
+        now->mtime = (long long)info.st_mtime;
+        now->size = (long long)info.st_size;
+    }
+    return origin->loaded && strcmp(origin->path, path) == 0 && origin->mtime == now->mtime &&
+           origin->size == now->size;
+}
+
+/* Load (or keep) both tables; 0, or -1 after logging the problem. */
+static int load_tables(fmu_model *model)
+{
+    char path[PATH_SIZE + 64], error[1024], line[RV_MESSAGE_SIZE];
+    table_origin now;
+    int not_found = 0;
+    snprintf(path, sizeof path, "%s/%s", model->resources, RV_ATMOSPHERE_FILE);
+    if (!same_file(&model->atmosphere_origin, path, &now)) {
+        free_atmosphere_table(&model->atmosphere, &model->memory);
+        model->atmosphere_origin.loaded = 0;
+        if (load_atmosphere_table(path, &model->memory, &model->atmosphere, &not_found, error, sizeof error)) {
+            snprintf(line, sizeof line, "atmosphere table %s: %s", path, error);
+            add_problem(model, line);
+            return -1;
+        }
+        model->atmosphere_origin = now;
+        model->atmosphere_origin.loaded = 1;
+    }
+    aero_database_path(model, path, sizeof path);
+    if (!same_file(&model->aero_origin, path, &now)) {
+        free_aero_database(&model->aero, &model->memory);
+        model->aero_origin.loaded = 0;
+        if (load_aero_database(path, &model->memory, &model->aero, &not_found, error, sizeof error)) {
+            char name[PATH_SIZE + 64];
+            repr_string(model->d.aero_database, name, sizeof name);
+            if (not_found)
+                snprintf(line, sizeof line, "parameter aero_database = %s: file %s not found", name, path);
+            else
+                snprintf(line, sizeof line, "parameter aero_database = %s: %s: %s", name, path, error);
+            add_problem(model, line);
+            return -1;
+        }
+        model->aero_origin = now;
+        model->aero_origin.loaded = 1;
+    }
+    return 0;
+}
+
+fmu_model_status fmu_model_exit_initialization(fmu_model *model)
+{
+    dynamic_part *d = &model->d;
+    d->stopped = 0;
+    d->stopped_reason[0] = '\0';
+    d->has_model = 0;
+    if (parameter_problems(model) || load_tables(model)) return FMU_MODEL_OK;
+    const double *v = d->reals;
+    static const unsigned initial[STATE_SIZE] = {RV_INITIAL_STATE_VRS};
+    for (int i = 0; i < STATE_SIZE; i++) d->state[i] = v[initial[i]];
+    d->state[2] = -d->state[2];   /* Z = -h0 */
+    char problem[1024], line[1100];
+    if (domain_problem(d->state, problem, sizeof problem)) {
+        snprintf(line, sizeof line, "initial state: %s", problem);
+        add_problem(model, line);
+        return FMU_MODEL_OK;
+    }
+    const double scales[3] = {v[RV_VR_C_A_scale], v[RV_VR_C_N_scale], v[RV_VR_C_m_scale]};
+    flight_model(&d->model, v[RV_VR_m], v[RV_VR_x_cm], v[RV_VR_Ixx], v[RV_VR_I], v[RV_VR_g0],
+                 d->inverse_square_gravity, v[RV_VR_density_scale], v[RV_VR_reference_station], scales,
+                 &model->atmosphere, &model->aero);
+    d->has_model = 1;
+    d->aero_origin = model->aero_origin;
+    d->max_step = v[RV_VR_max_step];
+    memcpy(d->reals + RV_FIRST_STATE, d->state, sizeof d->state);
+    d->observations_stale = 1;
+    return FMU_MODEL_OK;
+}
+
+fmu_model_status fmu_model_do_step(fmu_model *model, double current_time, double step_size)
+{
+    dynamic_part *d = &model->d;
+    char t[RV_REPR_SIZE];
+    if (d->stopped) {
+        snprintf(model->message, sizeof model->message, "refusing to step at t = %s s: %s",
+                 repr_double(current_time, t), d->stopped_reason);
+        report(model, model->message);
+        return FMU_MODEL_DISCARD;
+    }
+    double thrust = d->reals[RV_VR_thrust];
+    char problem[1024];
+    int failed = limit_problem(&RV_REAL_VARIABLES[RV_VR_thrust], thrust, problem, sizeof problem);
+    if (!failed)
+        failed = advance(d->state, step_size, d->max_step, &d->model, thrust, problem, sizeof problem);
+    if (failed) {   /* input or domain: the last good state stays published */
+        d->stopped = 1;
+        snprintf(d->stopped_reason, sizeof d->stopped_reason, "stopped at t = %s s: %s",
+                 repr_double(current_time, t), problem);
+        report(model, d->stopped_reason);
+        return FMU_MODEL_DISCARD;
+    }
+    memcpy(d->reals + RV_FIRST_STATE, d->state, sizeof d->state);
+    d->observations_stale = 1;
+    return FMU_MODEL_OK;
+}
+
+/* ---- FMU state ------------------------------------------------------------------ */
+
+size_t fmu_model_state_size(void) { return sizeof(dynamic_part); }
+
+void fmu_model_state_save(const fmu_model *model, void *buffer)
+{
+    memcpy(buffer, &model->d, sizeof model->d);
+}
+
+fmu_model_status fmu_model_state_restore(fmu_model *model, const void *buffer)
+{
+    dynamic_part saved;
+    memcpy(&saved, buffer, sizeof saved);
+    const table_origin *now = &model->aero_origin, *then = &saved.aero_origin;
+    if (saved.has_model && (!now->loaded || !model->atmosphere_origin.loaded ||
+                            strncmp(now->path, then->path, PATH_SIZE) != 0 ||
+                            now->mtime != then->mtime || now->size != then->size)) {
+        report(model, "the FMU state was taken with tables that are no longer loaded "
+               "(another aero database, or none loaded yet): not restored");
+        return FMU_MODEL_ERROR;
+    }
+    saved.aero_database[PATH_SIZE - 1] = '\0';
+    saved.stopped_reason[RV_MESSAGE_SIZE - 1] = '\0';
+    saved.model.atmosphere = &model->atmosphere;
+    saved.model.aero = &model->aero;
+    model->d = saved;
+    return FMU_MODEL_OK;
+}

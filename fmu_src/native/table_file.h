@@ -1,0 +1,20 @@
+/* Whitespace-separated text tables written by the build (numbers exact, Python repr). */
+#ifndef RV_TABLE_FILE_H
+#define RV_TABLE_FILE_H
+
+#include "memory.h"
+
+typedef struct {
+    char *text;        /* whole file, NUL-terminated; '#' starts a comment to the end of line */
+    char *cursor;
+    const rv_allocator *memory;
+} table_file;
+
+/* 0 and an open file, or -1 with error (file missing: not_found set). */
+int table_file_open(table_file *file, const char *path, const rv_allocator *memory,
+                    int *not_found, char *error, size_t size);
+/* The next token (NUL-terminated in place), or NULL at the end. */
+char *table_file_token(table_file *file);
+void table_file_close(table_file *file);
+
+#endif
