@@ -63,13 +63,29 @@ def run_plot(args: argparse.Namespace) -> int:
     return 0
 
 
+def run_convert(args: argparse.Namespace) -> int:
+    """Check DATABASE.json, write the converted form the native FMU reads."""
+    from rv6dof.aero_database import AeroDatabaseError
+
+    from ..native_build import convert_aero_database
+
+    try:
+        path = convert_aero_database(Path(args.database), Path(args.output))
+    except AeroDatabaseError as exc:
+        return _fail("convert", str(exc))
+    except OSError as exc:
+        return _fail("convert", f"{args.output}: cannot write: {exc.strerror or exc}")
+    print(f"wrote {path}")
+    return 0
+
+
 def add_parser(subparsers) -> argparse.ArgumentParser:
     """Register `aero generate` and `aero plot` on an argparse subparsers object."""
     aero = subparsers.add_parser(
         "aero", help="sphere-cone aerodynamic database (generate, plot)",
         description="Aerodynamic database for sphere-cones across free-molecular, "
                     "transitional and continuum flow (docs/aero_database.md).")
-    commands = aero.add_subparsers(dest="aero_command", metavar="{generate,plot}", required=True)
+    commands = aero.add_subparsers(dest="aero_command", metavar="{generate,plot,convert}", required=True)
 
     gen = commands.add_parser("generate", help="geometry YAML -> database JSON",
                               description="Compute a trajmatch-aero database from a geometry file.")
@@ -85,4 +101,11 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     plot.add_argument("--atmosphere", type=Path, default=DEFAULT_ATMOSPHERE, metavar="CSV",
                       help="US 1976 atmosphere table (default: models/atmosphere/us1976.csv)")
     plot.set_defaults(func=run_plot)
+
+    convert = commands.add_parser("convert", help="database JSON -> the text form the native FMU reads",
+                                  description="Check a database and write it for RV6DOF_native.fmu "
+                                              "(docs/native_fmu.md, 'Resources').")
+    convert.add_argument("database", metavar="DATABASE.json")
+    convert.add_argument("-o", "--output", required=True, metavar="DATABASE.txt")
+    convert.set_defaults(func=run_convert)
     return aero

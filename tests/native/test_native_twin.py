@@ -1,0 +1,213 @@
+"""build/RV6DOF_native.fmu against build/RV6DOF.fmu: the same numbers, statuses and messages.
+
+Both FMUs run through fmpy in fresh interpreters (tests/fmu/probe.py), the
+Python one on the physics packed in its resources. The C core mirrors the
+Python core operation for operation and calls the same libm, so the outputs
+agree bit for bit; `_assert_twins` also states the weaker contract (1e-12 of
+each channel's range) in its failure message.
+"""
+
+import json
+import math
+import re
+
+import numpy as np
+import pytest
+
+from orchestrator.native_build import convert_aero_database
+from orchestrator.fmu_build import DEFAULT_AERO_DATABASE
+from rv6dof.aero_database import analytic_database
+
+FMI_OK, FMI_DISCARD, FMI_ERROR = 0, 2, 3
+STEPS, STEP = 1559, 0.01   # the example: 400,000 ft down to 245,000 ft
+LIGHT = {"m": 14.9843, "x_cm": -0.125, "Ixx": 0.5996, "I": 6.2341}
+CASES = {
+    "target": {},
+    "light": LIGHT,
+    "light_rates": {**LIGHT, "q0": 0.02, "r0": 0.01},
+    "vacuum_offset_cm": {"density_scale": 0.0, "x_cm": 0.05, "q0": 0.01, "r0": -0.02},
+    "station_0_80": {**LIGHT, "reference_station": 0.80, "r0": 0.01},
+    "dispersed_aero": {**LIGHT, "C_A_scale": 1.1, "C_N_scale": 0.9, "C_m_scale": 1.05, "q0": 0.01},
+    "dense": {"density_scale": 1.3, "r0": 0.01},
+    "uniform_gravity_thin_steps": {"inverse_square_gravity": False, "max_step": 0.0025, "q0": 0.03},
+    "thrust": {**LIGHT, "thrust": 2000.0, "q0": 0.01},
+    "thrust_beyond_limit": {"thrust": 1e10},
+    "domain_exit_ground": {"h0": 30.0},
+    "domain_exit_singularity": {"theta0": math.radians(89.0), "q0": 1.0, "u0": 100.0, "w0": 0.0, "h0": 1e5},
+}
+
+
+def _program(cases, steps=STEPS):
+    ops = []
+    for name, parameters in cases.items():
+        ops += [{"op": "instantiate", "name": name},
+                {"op": "init", "name": name, "parameters": parameters},
+                {"op": "step", "name": name, "count": steps, "size": STEP}]
+    return ops
+
+
+def _runs(report, cases):
+    """{case: (init status, step statuses, outputs array)} from a probe report."""
+    runs = {}
+    for k, name in enumerate(cases):
+        init, step = report["report"][3 * k + 1], report["report"][3 * k + 2]
+        runs[name] = (init["status"], step["statuses"], np.array(step["outputs"]))
+    return runs
+
+
+def _errors(report, instance):
+    return [log["message"] for log in report["logs"] if log["instance"] == instance and log["status"] == FMI_ERROR]
+
+
+def _assert_twins(python, native, names):
+    """Same shape, NaN where the other has NaN, and equal bit for bit (within 1e-12 of the range)."""
+    assert python.shape == native.shape
+    for i, name in enumerate(names):
+        a, b = python[:, i], native[:, i]
+        finite = np.isfinite(a)
+        np.testing.assert_array_equal(finite, np.isfinite(b), err_msg=name)
+        span = np.ptp(a[finite]) if finite.any() else 0.0
+        worst = np.max(np.abs(a[finite] - b[finite]), initial=0.0)
+        assert np.array_equal(a, b, equal_nan=True), (
+            f"{name}: max difference {worst:.3e} = {worst / span if span else worst:.3e} of its range")
+
+
+@pytest.fixture(scope="module")
+def matrix(run_probe, native_fmu_path):
+    python = run_probe(_program(CASES))
+    native = run_probe(_program(CASES), fmu=native_fmu_path)
+    return python, native
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_native_flies_every_case_like_the_python_fmu(matrix, case):
+    python, native = matrix
+    assert native["physics_file"] is None      # no Python physics in the native FMU's process
+    init_p, statuses_p, outputs_p = _runs(python, CASES)[case]
+    init_n, statuses_n, outputs_n = _runs(native, CASES)[case]
+    assert (init_n, statuses_n) == (init_p, statuses_p)
+    assert len(outputs_n) >= (STEPS if statuses_p == [FMI_OK] * STEPS else 1)
+    _assert_twins(outputs_p, outputs_n, python["output_names"])
+    assert len(python["output_names"]) == 22 and native["output_names"] == python["output_names"]
+    assert _errors(native, case) == _errors(python, case)
+
+
+def test_domain_exits_discard_with_the_same_reason(matrix):
+    python, native = matrix
+    for case, reason in (("domain_exit_ground", "below the ground"),
+                         ("domain_exit_singularity", "singularity of the nonrolling frame")):
+        statuses = _runs(native, CASES)[case][1]
+        assert statuses[-1] == FMI_DISCARD and set(statuses[:-1]) <= {FMI_OK}
+        assert any(reason in message for message in _errors(native, case))
+
+
+def _converted(tmp_path, edit):
+    """The default database converted for the native FMU, with one edit to its text."""
+    path = tmp_path / "edited.txt"
+    convert_aero_database(DEFAULT_AERO_DATABASE, path)
+    path.write_text(edit(path.read_text()))
+    return path
+
+
+def _bad_json(tmp_path, kind):
+    data = json.loads(DEFAULT_AERO_DATABASE.read_text())
+    if kind == "BROKEN":
+        del data["reference"]["area_m2"]
+    else:
+        data["coefficients"]["C_A"][0][0] = 1e300
+    path = tmp_path / f"{kind.lower()}.json"
+    path.write_text(json.dumps(data))
+    return path
+
+
+BAD = [
+    ({"m": 0.0}, "m = 0.0 must be >= 1e-06 kg"),
+    ({"m": -3.0}, "m = -3.0 must be >= 1e-06 kg"),
+    ({"m": 1e-300}, "m = 1e-300 must be >= 1e-06 kg"),
+    ({"Ixx": 0.0}, "Ixx = 0.0 must be >= 1e-12 kg.m2"),
+    ({"m": 150.0, "x_cm": 0.5, "I": 30.0}, "I - m x_cm^2 = -7.5"),
+    ({"x_cm": float("nan")}, "x_cm = nan is not finite"),
+    ({"u0": float("inf")}, "u0 = inf is not finite"),
+    ({"u0": 1e200}, "u0 = 1e+200 must be <= 100000.0 m/s"),
+    ({"p_bar0": 1e200}, "p_bar0 = 1e+200 must be <= 10000.0 rad/s"),
+    ({"density_scale": 1e300}, "density_scale = 1e+300 must be <= 1000.0"),
+    ({"g0": 1e300}, "g0 = 1e+300 must be <= 1000.0 m/s2"),
+    ({"max_step": 0.0}, "max_step = 0.0 must be >= 1e-06 s"),
+    ({"C_N_scale": -1.0}, "C_N_scale = -1.0 must be >= 0.0"),
+    ({"m": -1.0, "theta0": 2.0, "thrust": -1e10}, "theta0 = 2.0 must be <= 1.5707963267948966 rad"),
+    ({"aero_database": "/nonexistent/db.json"}, "aero_database = '/nonexistent/db.json': file"),
+]
+
+
+def test_every_bad_parameter_gives_the_same_statuses_and_messages(run_probe, native_fmu_path):
+    cases = {f"bad{k}": parameters for k, (parameters, _) in enumerate(BAD)}
+    python = run_probe(_program(cases, steps=3))
+    native = run_probe(_program(cases, steps=3), fmu=native_fmu_path)
+    for k, (name, parameters) in enumerate(cases.items()):
+        init_p, statuses_p, outputs_p = _runs(python, cases)[name]
+        init_n, statuses_n, outputs_n = _runs(native, cases)[name]
+        assert (init_n, statuses_n) == (init_p, statuses_p) == (FMI_OK, [FMI_DISCARD]), parameters
+        np.testing.assert_array_equal(outputs_n, outputs_p)
+        errors = _errors(native, name)
+        assert errors == _errors(python, name), parameters
+        assert any(BAD[k][1] in message for message in errors), errors
+        assert any("refusing to step at t = 0.0 s" in message for message in errors)
+
+
+@pytest.mark.parametrize("kind, expected", [
+    ("BROKEN", "reference.area_m2: missing"),
+    ("HUGE", "coefficients.C_A[0][0]: 1e+300 must be a number within +-10000.0"),
+])
+def test_bad_databases_are_refused_alike(run_probe, native_fmu_path, tmp_path, kind, expected):
+    if kind == "BROKEN":
+        native_db = _converted(tmp_path, lambda text: re.sub(r"reference\.area_m2 .*\n", "", text))
+    else:
+        native_db = _converted(tmp_path, lambda text: re.sub(r"(coefficients\.C_A .*\n)\S+", r"\g<1>1e300", text))
+    for fmu, database in ((None, _bad_json(tmp_path, kind)), (native_fmu_path, native_db)):
+        report = run_probe(_program({"bad": {"aero_database": str(database)}}, steps=3), fmu=fmu)
+        init, statuses, _ = _runs(report, {"bad": None})["bad"]
+        assert (init, statuses) == (FMI_OK, [FMI_DISCARD])
+        errors = _errors(report, "bad")
+        assert any(f"parameter aero_database = '{database}': {database}: {expected}" == e[len("bad: "):]
+                   for e in errors), errors
+
+
+def test_native_fmu_names_a_json_database_and_the_conversion(run_probe, native_fmu_path):
+    report = run_probe(_program({"json": {"aero_database": str(DEFAULT_AERO_DATABASE)}}, steps=1),
+                       fmu=native_fmu_path)
+    assert _runs(report, {"json": None})["json"][1] == [FMI_DISCARD]
+    assert any("trajmatch aero convert" in e for e in _errors(report, "json"))
+
+
+def test_a_converted_database_flies_like_its_json(run_probe, native_fmu_path, tmp_path):
+    """A non-default database (2 Kn rows: the straight-line PCHIP case), given to each FMU in its form."""
+    database = tmp_path / "analytic.json"
+    database.write_text(json.dumps(analytic_database(C_A0=1.5, C_Na=2.2, C_ma=-0.3, C_mq=-0.4,
+                                                     C_lp=-0.01, C_l0=1e-4)))
+    converted = convert_aero_database(database, tmp_path / "analytic.txt")
+    parameters = {**LIGHT, "q0": 0.02, "r0": 0.01}
+    python = run_probe(_program({"a": {**parameters, "aero_database": str(database)}}))
+    native = run_probe(_program({"a": {**parameters, "aero_database": str(converted)}}), fmu=native_fmu_path)
+    (init_p, statuses_p, outputs_p), (init_n, statuses_n, outputs_n) = (
+        _runs(python, {"a": None})["a"], _runs(native, {"a": None})["a"])
+    assert (init_n, statuses_n) == (init_p, statuses_p) == (FMI_OK, [FMI_OK] * STEPS)
+    _assert_twins(outputs_p, outputs_n, python["output_names"])
+
+
+def test_reset_repeats_and_instances_do_not_interfere(run_probe, native_fmu_path):
+    light = {**LIGHT, "q0": 0.02}
+    ops = [{"op": "instantiate", "name": "a"}, {"op": "instantiate", "name": "b"},
+           {"op": "init", "name": "a", "parameters": light}, {"op": "init", "name": "b", "parameters": {}}]
+    for _ in range(100):
+        ops += [{"op": "step", "name": "a", "count": 1, "size": STEP},
+                {"op": "step", "name": "b", "count": 1, "size": STEP}]
+    ops += [{"op": "init", "name": "a", "reset": True, "parameters": light},
+            {"op": "step", "name": "a", "count": 100, "size": STEP}]
+    report = run_probe(ops, fmu=native_fmu_path)
+    rows_a = np.array([r["outputs"][0] for r in report["report"][4:204:2]])
+    rows_b = np.array([r["outputs"][0] for r in report["report"][5:204:2]])
+    again = np.array(report["report"][-1]["outputs"])
+    np.testing.assert_array_equal(again, rows_a)
+    alone = run_probe(_program({"b": {}}, steps=100), fmu=native_fmu_path)
+    np.testing.assert_array_equal(rows_b, np.array(alone["report"][2]["outputs"]))
+    assert not np.array_equal(rows_a, rows_b)
