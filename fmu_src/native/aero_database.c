@@ -4,6 +4,7 @@
    The file is the converted form `trajmatch aero convert` writes after the
    Python check `rv6dof.aero_database.problems`; this reader still checks what
    it reads (keys, sizes, finite values, the coefficient limit). */
+#include "numerics.h"
 #include "aero_database.h"
 
 #include <math.h>

@@ -3,6 +3,7 @@
    Mirror of rv6dof/atmosphere.py: density and mean free path interpolated in
    their logarithm, temperature and speed of sound directly, all by PCHIP
    cubics; log10 lambda is the ln lambda cubic times log10 e. */
+#include "numerics.h"
 #include "atmosphere.h"
 
 #include <math.h>

@@ -1,5 +1,6 @@
 /* Where the nonrolling-frame model is valid: psi' = r / cos(theta) is singular at
    theta = +-90 deg, and the flat-Earth frame ends at the ground. */
+#include "numerics.h"
 #include "domain.h"
 
 #include <math.h>

@@ -3,6 +3,7 @@
      (X, Y, Z)' = C(psi, theta) (u, v, w), psi' = r / cos(theta), theta' = q
      p_bar' = M_Ax / Ixx, q' = (M_Ay + x_cm F_Az - Ixx p_bar r) / I_cm + p r, ...
    with p = -r tan(theta). */
+#include "numerics.h"
 #include "dynamics.h"
 
 #include <math.h>

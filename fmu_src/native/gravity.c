@@ -1,3 +1,4 @@
+#include "numerics.h"
 #include "gravity.h"
 
 double gravity(double altitude_m, double g0, int inverse_square)

@@ -1,5 +1,6 @@
 /* Fixed-step classical Runge-Kutta (RK4) integration of the equations of motion.
    A communication step dt is split into n = ceil(dt / max_step) equal substeps. */
+#include "numerics.h"
 #include "integrator.h"
 
 #include <math.h>

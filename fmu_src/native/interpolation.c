@@ -2,6 +2,7 @@
 
    Mirror of rv6dof/interpolation.py, function for function and in the same
    operation order (Fritsch and Butland 1984 slopes, SciPy's end rule). */
+#include "numerics.h"
 #include "interpolation.h"
 
 #include <math.h>

@@ -3,6 +3,7 @@
      V = |(u, v, w)|, qbar = rho V^2 / 2, alpha_t = atan2(sqrt(v^2 + w^2), u)
      F_Ax = -qbar A C_A + T, F_N = qbar A C_N, F_Ay = -F_N v / sqrt(v^2 + w^2), ...
    One atmosphere lookup and one table lookup per call. */
+#include "numerics.h"
 #include "loads.h"
 
 #include <math.h>

@@ -1,4 +1,5 @@
 /* The flight model (mirror of rv6dof/model.py): derived constants as plain doubles. */
+#include "numerics.h"
 #include "model.h"
 
 #include <math.h>

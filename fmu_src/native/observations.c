@@ -1,6 +1,7 @@
 /* Observations (SI): x_cp from o, positive toward the nose; static margin
    (x_cm - x_cp) / L. At alpha = 0 (C_m / C_N = 0/0) x_cp is taken at the first
    alpha node. The model always has a database here (the FMU loads one). */
+#include "numerics.h"
 #include "observations.h"
 
 #include <math.h>

@@ -4,12 +4,9 @@
    Variables, defaults and limits come from the generated interface_table.h
    (rv6dof/interface.py). Bad input never crashes: each problem is logged
    naming the parameter and its value, and every later step returns DISCARD. */
-#define _POSIX_C_SOURCE 200809L   /* stat() under -std=c11 */
-
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
-#include <sys/stat.h>
 
 #include "aero_database.h"
 #include "atmosphere.h"
@@ -19,6 +16,7 @@
 #include "interface_table.h"
 #include "model.h"
 #include "observations.h"
+#include "table_file.h"
 #include "text.h"
 
 enum { PATH_SIZE = 1024 };
@@ -27,7 +25,8 @@ enum { PATH_SIZE = 1024 };
 typedef struct {
     int loaded;
     char path[PATH_SIZE];
-    long long mtime, size;
+    size_t size;
+    unsigned long long hash;   /* FNV-1a of the file's bytes */
 } table_origin;
 
 /* Everything an FMU state holds: plain data, copied as bytes. */
@@ -254,18 +253,27 @@ static void aero_database_path(const fmu_model *model, char *path, size_t size)
     }
 }
 
-/* Whether origin already holds path as it is on disk now; fills the new identity. */
-static int same_file(const table_origin *origin, const char *path, table_origin *now)
+/* Whether origin already holds path with the bytes it has now; fills the new identity.
+   (Reading and hashing the file costs far less than parsing it again.) */
+static int same_file(fmu_model *model, const table_origin *origin, const char *path, table_origin *now)
 {
-    struct stat info;
+    table_file file;
+    int not_found = 0;
+    char error[256];
     memset(now, 0, sizeof *now);
     snprintf(now->path, sizeof now->path, "%s", path);
-    if (stat(path, &info) == 0) {
-        now->mtime = (long long)info.st_mtime;
-        now->size = (long long)info.st_size;
+    if (table_file_open(&file, path, &model->memory, &not_found, error, sizeof error) != 0) return 0;
+    unsigned long long hash = 14695981039346656037ULL;
+    const unsigned char *c = (const unsigned char *)file.text;
+    for (; *c != '\0'; c++) {
+        hash ^= *c;
+        hash *= 1099511628211ULL;
     }
-    return origin->loaded && strcmp(origin->path, path) == 0 && origin->mtime == now->mtime &&
-           origin->size == now->size;
+    now->size = (size_t)(c - (const unsigned char *)file.text);
+    now->hash = hash;
+    table_file_close(&file);
+    return origin->loaded && strcmp(origin->path, path) == 0 && origin->size == now->size &&
+           origin->hash == now->hash;
 }
 
 /* Load (or keep) both tables; 0, or -1 after logging the problem. */
@@ -275,7 +283,7 @@ static int load_tables(fmu_model *model)
     table_origin now;
     int not_found = 0;
     snprintf(path, sizeof path, "%s/%s", model->resources, RV_ATMOSPHERE_FILE);
-    if (!same_file(&model->atmosphere_origin, path, &now)) {
+    if (!same_file(model, &model->atmosphere_origin, path, &now)) {
         free_atmosphere_table(&model->atmosphere, &model->memory);
         model->atmosphere_origin.loaded = 0;
         if (load_atmosphere_table(path, &model->memory, &model->atmosphere, &not_found, error, sizeof error)) {
@@ -287,7 +295,7 @@ static int load_tables(fmu_model *model)
         model->atmosphere_origin.loaded = 1;
     }
     aero_database_path(model, path, sizeof path);
-    if (!same_file(&model->aero_origin, path, &now)) {
+    if (!same_file(model, &model->aero_origin, path, &now)) {
         free_aero_database(&model->aero, &model->memory);
         model->aero_origin.loaded = 0;
         if (load_aero_database(path, &model->memory, &model->aero, &not_found, error, sizeof error)) {
@@ -378,7 +386,7 @@ fmu_model_status fmu_model_state_restore(fmu_model *model, const void *buffer)
     const table_origin *now = &model->aero_origin, *then = &saved.aero_origin;
     if (saved.has_model && (!now->loaded || !model->atmosphere_origin.loaded ||
                             strncmp(now->path, then->path, PATH_SIZE) != 0 ||
-                            now->mtime != then->mtime || now->size != then->size)) {
+                            now->size != then->size || now->hash != then->hash)) {
         report(model, "the FMU state was taken with tables that are no longer loaded "
                "(another aero database, or none loaded yet): not restored");
         return FMU_MODEL_ERROR;

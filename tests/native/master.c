@@ -1,0 +1,153 @@
+/* A small C co-simulation master for the native FMU (no Python in the process).
+
+   Usage: master LIBRARY RESOURCE_URI GUID. Loads the FMU's binary with dlopen
+   (RTLD_NOW), flies the example 1500 steps of 0.01 s, checks FMU state
+   get/set/serialise, a bad parameter, a domain exit and an unsupported call,
+   and prints one JSON object. Built with the sanitizers by test_native_sanitizers.py. */
+#include <dlfcn.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fmi2Functions.h"
+
+#define STEPS 1500
+#define H 0.01
+#define N_OUT 22
+#define FIRST_OUTPUT 23
+#define VR_M 0
+#define VR_H0 7
+
+static int errors_logged = 0;
+static char last_error[4096];
+
+static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
+                   fmi2String message, ...)
+{
+    (void)env; (void)category;
+    char text[4096];
+    va_list arguments;
+    va_start(arguments, message);
+    vsnprintf(text, sizeof text, message, arguments);
+    va_end(arguments);
+    if (status == fmi2Error) {
+        errors_logged++;
+        snprintf(last_error, sizeof last_error, "%s", text);
+    }
+    fprintf(stderr, "[%s] %d %s\n", name, (int)status, text);
+}
+
+#define LOAD(name) name##TYPE *name = (name##TYPE *)dlsym(library, #name); \
+    if (name == NULL) { printf("{\"error\": \"missing %s\"}\n", #name); return 1; }
+
+#define CHECK(condition, what) if (!(condition)) { printf("{\"error\": \"%s\"}\n", what); return 1; }
+
+int main(int argc, char **argv)
+{
+    if (argc != 4) { fprintf(stderr, "usage: master LIBRARY RESOURCE_URI GUID\n"); return 2; }
+    void *library = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
+    if (library == NULL) { printf("{\"error\": \"dlopen: %s\"}\n", dlerror()); return 1; }
+    LOAD(fmi2Instantiate) LOAD(fmi2FreeInstance) LOAD(fmi2SetupExperiment) LOAD(fmi2EnterInitializationMode)
+    LOAD(fmi2ExitInitializationMode) LOAD(fmi2DoStep) LOAD(fmi2GetReal) LOAD(fmi2SetReal) LOAD(fmi2Reset)
+    LOAD(fmi2Terminate) LOAD(fmi2GetFMUstate) LOAD(fmi2SetFMUstate) LOAD(fmi2FreeFMUstate)
+    LOAD(fmi2SerializedFMUstateSize) LOAD(fmi2SerializeFMUstate) LOAD(fmi2DeSerializeFMUstate)
+    LOAD(fmi2GetDerivatives) LOAD(fmi2GetVersion)
+
+    fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
+    fmi2Component c = fmi2Instantiate("master", fmi2CoSimulation, argv[3], argv[2], &callbacks, fmi2False, fmi2False);
+    CHECK(c != NULL, "instantiate");
+    CHECK(fmi2Instantiate("wrong", fmi2CoSimulation, "{not-the-guid}", argv[2], &callbacks, fmi2False,
+                          fmi2False) == NULL, "a wrong GUID must be refused");
+
+    fmi2ValueReference out_vr[N_OUT];
+    for (int i = 0; i < N_OUT; i++) out_vr[i] = (fmi2ValueReference)(FIRST_OUTPUT + i);
+    double first[N_OUT], outputs[N_OUT], at_700[N_OUT];
+
+    /* the example: default parameters, 1500 steps */
+    CHECK(fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0) == fmi2OK, "setup");
+    CHECK(fmi2EnterInitializationMode(c) == fmi2OK, "enter");
+    CHECK(fmi2ExitInitializationMode(c) == fmi2OK, "exit");
+    CHECK(fmi2GetReal(c, out_vr, N_OUT, first) == fmi2OK, "getReal");
+    fmi2FMUstate state = NULL;
+    int ok_steps = 0;
+    for (int n = 0; n < STEPS; n++) {
+        if (fmi2DoStep(c, n * H, H, fmi2True) != fmi2OK) break;
+        CHECK(fmi2GetReal(c, out_vr, N_OUT, outputs) == fmi2OK, "getReal in the loop");
+        for (int i = 0; i < N_OUT; i++) CHECK(isfinite(outputs[i]), "an output is not finite");
+        ok_steps++;
+        if (n + 1 == 700) {
+            memcpy(at_700, outputs, sizeof outputs);
+            CHECK(fmi2GetFMUstate(c, &state) == fmi2OK, "getFMUstate");
+        }
+    }
+    double final[N_OUT];
+    memcpy(final, outputs, sizeof outputs);
+
+    /* back to step 700 and on again: the same final outputs */
+    CHECK(fmi2SetFMUstate(c, state) == fmi2OK, "setFMUstate");
+    CHECK(fmi2GetReal(c, out_vr, N_OUT, outputs) == fmi2OK, "getReal after setFMUstate");
+    CHECK(memcmp(outputs, at_700, sizeof outputs) == 0, "restored outputs differ from step 700");
+    for (int n = 700; n < STEPS; n++) CHECK(fmi2DoStep(c, n * H, H, fmi2True) == fmi2OK, "doStep after restore");
+    CHECK(fmi2GetReal(c, out_vr, N_OUT, outputs) == fmi2OK, "getReal");
+    int replay_equal = memcmp(outputs, final, sizeof outputs) == 0;
+
+    /* serialise step 700, restore from the bytes */
+    size_t size = 0;
+    CHECK(fmi2SerializedFMUstateSize(c, state, &size) == fmi2OK && size > 0, "serialized size");
+    fmi2Byte *bytes = malloc(size);
+    CHECK(bytes != NULL && fmi2SerializeFMUstate(c, state, bytes, size) == fmi2OK, "serialize");
+    fmi2FMUstate copy = NULL;
+    CHECK(fmi2DeSerializeFMUstate(c, bytes, size, &copy) == fmi2OK, "deserialize");
+    bytes[0] ^= 0x5a;
+    fmi2FMUstate junk = NULL;
+    CHECK(fmi2DeSerializeFMUstate(c, bytes, size, &junk) == fmi2Error && junk == NULL, "corrupt bytes accepted");
+    free(bytes);
+    CHECK(fmi2SetFMUstate(c, copy) == fmi2OK, "setFMUstate from bytes");
+    CHECK(fmi2GetReal(c, out_vr, N_OUT, outputs) == fmi2OK, "getReal");
+    int serialized_equal = memcmp(outputs, at_700, sizeof outputs) == 0;
+    CHECK(fmi2FreeFMUstate(c, &copy) == fmi2OK && copy == NULL, "free state copy");
+    CHECK(fmi2FreeFMUstate(c, &state) == fmi2OK && state == NULL, "free state");
+
+    /* a bad parameter: exit OK, doStep Discard, an error logged */
+    int errors_before = errors_logged;
+    CHECK(fmi2Reset(c) == fmi2OK, "reset");
+    fmi2ValueReference m_vr = VR_M;
+    double zero = 0.0;
+    CHECK(fmi2SetReal(c, &m_vr, 1, &zero) == fmi2OK, "setReal m");
+    CHECK(fmi2EnterInitializationMode(c) == fmi2OK, "enter");
+    fmi2Status bad_exit = fmi2ExitInitializationMode(c);
+    fmi2Status bad_step = fmi2DoStep(c, 0.0, H, fmi2True);
+    int bad_errors = errors_logged - errors_before;
+    CHECK(fmi2SetReal(c, &m_vr, 1, &zero) == fmi2Error, "a parameter set after initialization");
+
+    /* a domain exit: h0 = 30 m goes below the ground within a few steps */
+    CHECK(fmi2Reset(c) == fmi2OK, "reset");
+    fmi2ValueReference h0_vr = VR_H0;
+    double low = 30.0;
+    CHECK(fmi2SetReal(c, &h0_vr, 1, &low) == fmi2OK, "setReal h0");
+    CHECK(fmi2EnterInitializationMode(c) == fmi2OK && fmi2ExitInitializationMode(c) == fmi2OK, "init h0");
+    int exit_step = -1;
+    for (int n = 0; n < 100; n++) {
+        fmi2Status s = fmi2DoStep(c, n * H, H, fmi2True);
+        if (s != fmi2OK) { CHECK(s == fmi2Discard, "domain exit status"); exit_step = n; break; }
+    }
+    char domain_message[4096];
+    snprintf(domain_message, sizeof domain_message, "%s", last_error);
+    CHECK(strstr(domain_message, "below the ground") != NULL, "domain exit message");
+
+    /* model exchange is not supported: fmi2Error, never a crash */
+    double derivatives[11];
+    fmi2Status unsupported = fmi2GetDerivatives(c, derivatives, 11);
+    CHECK(fmi2Terminate(c) == fmi2OK, "terminate");
+    fmi2FreeInstance(c);
+
+    printf("{\"version\": \"%s\", \"ok_steps\": %d, \"altitude_first\": %.17g, \"altitude_final\": %.17g, "
+           "\"replay_equal\": %d, \"serialized_equal\": %d, \"bad_exit\": %d, \"bad_step\": %d, "
+           "\"bad_errors\": %d, \"exit_step\": %d, \"unsupported\": %d}\n",
+           fmi2GetVersion(), ok_steps, first[11], final[11], replay_equal, serialized_equal, (int)bad_exit,
+           (int)bad_step, bad_errors, exit_step, (int)unsupported);
+    dlclose(library);
+    return 0;
+}

@@ -1,0 +1,240 @@
+"""build/RV6DOF_native.fmu: its modelDescription, binary, packed sources and C core.
+
+The C interpolation, atmosphere and aero lookups are called through ctypes and
+compared with the Python core bit for bit (the slopes are computed in C from
+the raw table values, with the same algorithms).
+"""
+
+import ctypes
+import math
+import random
+import re
+import subprocess
+import zipfile
+from pathlib import Path
+from xml.etree import ElementTree
+
+import pytest
+
+from orchestrator.fmu_build import ATMOSPHERE_TABLE, DEFAULT_AERO_DATABASE, validate
+from orchestrator.native_build import (CFLAGS, MODEL_IDENTIFIER, atmosphere_text, compile_library,
+                                       compiler, convert_aero_database, ensure_native_fmu)
+from rv6dof import interpolation
+from rv6dof.aero_database import load_aero_database
+from rv6dof.atmosphere import load_atmosphere_table
+from tests.hosts import hosts
+
+
+def _description(fmu):
+    with zipfile.ZipFile(fmu) as archive:
+        return ElementTree.fromstring(archive.read("modelDescription.xml"))
+
+
+def _variables(root):
+    return [(v.attrib, [(child.tag, child.attrib) for child in v]) for v in root.iter("ScalarVariable")]
+
+
+def test_same_variables_as_the_python_fmu_and_own_capabilities(fmu_path, native_fmu_path):
+    python, native = _description(fmu_path), _description(native_fmu_path)
+    assert _variables(native) == _variables(python)
+    assert len(_variables(native)) == 47
+    for tag in ("UnitDefinitions", "LogCategories", "DefaultExperiment", "ModelStructure"):
+        assert ElementTree.tostring(native.find(tag)) == ElementTree.tostring(python.find(tag)), tag
+    cs = native.find("CoSimulation")
+    assert cs.get("modelIdentifier") == MODEL_IDENTIFIER == native_fmu_path.stem
+    assert (cs.get("needsExecutionTool"), cs.get("canGetAndSetFMUstate"), cs.get("canSerializeFMUstate"),
+            cs.get("providesDirectionalDerivative")) == ("false", "true", "true", "false")
+    with zipfile.ZipFile(native_fmu_path) as archive:
+        packed = sorted(Path(n).name for n in archive.namelist() if n.startswith("sources/") and n.endswith(".c"))
+        assert f"binaries/linux64/{MODEL_IDENTIFIER}.so" in archive.namelist()
+        assert {"resources/us1976.txt", "resources/example_sphere_cone.txt"} <= set(archive.namelist())
+    assert [f.get("name") for f in cs.find("SourceFiles")] == packed
+
+
+def test_fmpy_validate_and_fmutool_check_are_clean(native_fmu_path):
+    assert validate(native_fmu_path) == []
+    try:
+        fmutool = hosts.fmutool_executable()
+    except hosts.HostUnavailable as error:
+        pytest.fail(str(error))
+    done = subprocess.run([str(fmutool), "-input", str(native_fmu_path), "-check"], capture_output=True,
+                          text=True, timeout=300)
+    output = re.sub(r"\x1b\[[0-9;]*m", "", done.stdout + done.stderr)
+    levels = {line.partition("|")[0].strip() for line in output.splitlines() if "|" in line}
+    assert done.returncode == 0 and levels <= {"INFO", "DEBUG"}, output
+    assert "No semantic error against the FMI-2 standard." in output
+
+
+def test_rebuild_only_when_sources_change(native_fmu_path):
+    before = native_fmu_path.stat().st_mtime_ns
+    assert ensure_native_fmu(native_fmu_path).rebuilt is False
+    assert native_fmu_path.stat().st_mtime_ns == before
+
+
+def _binary(fmu, folder):
+    with zipfile.ZipFile(fmu) as archive:
+        path = folder / f"{MODEL_IDENTIFIER}.so"
+        path.write_bytes(archive.read(f"binaries/linux64/{MODEL_IDENTIFIER}.so"))
+    return path
+
+
+def test_binary_needs_only_libc_and_libm(native_fmu_path, tmp_path):
+    binary = _binary(native_fmu_path, tmp_path)
+    undefined = subprocess.run(["nm", "-D", "--undefined-only", str(binary)], capture_output=True, text=True,
+                               check=True).stdout.split()
+    assert not [s for s in undefined if s.startswith(("Py", "_Py", "_Z")) or "GLIBCXX" in s or "CXXABI" in s]
+    dynamic = subprocess.run(["readelf", "-d", str(binary)], capture_output=True, text=True, check=True).stdout
+    assert sorted(re.findall(r"Shared library: \[(.+?)\]", dynamic)) == ["libc.so.6", "libm.so.6"]
+    exported = subprocess.run(["nm", "-D", "--defined-only", str(binary)], capture_output=True, text=True,
+                              check=True).stdout
+    names = {line.split()[-1] for line in exported.splitlines() if " T " in line}
+    assert len(names) == 44 and all(name.startswith("fmi2") for name in names)
+    versions = subprocess.run(["objdump", "-T", str(binary)], capture_output=True, text=True, check=True).stdout
+    needed = max(tuple(map(int, v.split("."))) for v in re.findall(r"GLIBC_([0-9.]+)", versions))
+    assert needed <= (2, 29), needed      # docs/native_fmu.md states the requirement
+
+
+def test_recompiled_sources_give_the_same_numbers(run_probe, native_fmu_path, native_sources, tmp_path):
+    """The packed sources/ rebuilt with the system compiler fly the candidate identically."""
+    recompiled = tmp_path / f"{MODEL_IDENTIFIER}.fmu"
+    library = tmp_path / "recompiled.so"
+    compile_library(native_sources, library)
+    with zipfile.ZipFile(native_fmu_path) as source, zipfile.ZipFile(recompiled, "w") as target:
+        for item in source.infolist():
+            data = source.read(item.filename)
+            if item.filename.startswith("binaries/"):
+                data = library.read_bytes()
+            target.writestr(item, data)
+    ops = [{"op": "instantiate", "name": "a"},
+           {"op": "init", "name": "a", "parameters": {"m": 14.9843, "x_cm": -0.125, "Ixx": 0.5996,
+                                                      "I": 6.2341, "q0": 0.02}},
+           {"op": "step", "name": "a", "count": 300, "size": 0.01}]
+    assert run_probe(ops, fmu=recompiled)["report"][2] == run_probe(ops, fmu=native_fmu_path)["report"][2]
+
+
+# ---- the C core through ctypes -----------------------------------------------------------
+
+class _Allocator(ctypes.Structure):
+    _fields_ = [("allocate", ctypes.c_void_p), ("release", ctypes.c_void_p)]
+
+
+@pytest.fixture(scope="module")
+def core(native_sources, tmp_path_factory):
+    """The model files of the native FMU as one shared library with every function visible."""
+    work = tmp_path_factory.mktemp("core")
+    library = work / "core.so"
+    files = [str(native_sources / f"{name}.c") for name in
+             ("interpolation", "atmosphere", "aero_database", "table_file", "text")]
+    flags = [f for f in CFLAGS if f != "-fvisibility=hidden"]
+    done = subprocess.run([compiler(), *flags, "-shared", "-I", str(native_sources), *files, "-o",
+                           str(library), "-lm"], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    lib = ctypes.CDLL(str(library))
+    libc = ctypes.CDLL(None)
+    allocator = _Allocator(ctypes.cast(libc.calloc, ctypes.c_void_p), ctypes.cast(libc.free, ctypes.c_void_p))
+    return lib, allocator, work
+
+
+def _doubles(values):
+    return (ctypes.c_double * len(values))(*values)
+
+
+def _samples(seed, n):
+    rng = random.Random(seed)
+    shapes = [[rng.uniform(-1, 1) for _ in range(rng.randint(3, 12))] for _ in range(n)]
+    shapes += [[1.0, 2.0], [3.0, -1.0], [0.0, 0.0, 0.0], [1.0, 1.0, 5.0, 5.0, 2.0], [0.0, 1e-300, 2.0, -3.0]]
+    return shapes
+
+
+def test_pchip_slopes_and_cubic_segments_equal_the_python_core(core):
+    lib = core[0]
+    for values in _samples(1, 300):
+        n = len(values)
+        slopes = (ctypes.c_double * n)()
+        lib.pchip_slopes(_doubles(values), ctypes.c_size_t(n), ctypes.c_size_t(1), slopes)
+        assert list(slopes) == interpolation.pchip_slopes(values)
+        segments = (ctypes.c_double * (4 * (n - 1)))()
+        lib.cubic_segments(_doubles(values), ctypes.c_size_t(n), (ctypes.c_double * n)(), segments)
+        assert list(segments) == [c for segment in interpolation.cubic_segments(values) for c in segment]
+
+
+def test_grid_coordinate_and_hermite_equal_the_python_core(core):
+    lib = core[0]
+    lib.grid_coordinate.argtypes = [ctypes.c_double, ctypes.c_double, ctypes.POINTER(ctypes.c_size_t),
+                                    ctypes.POINTER(ctypes.c_double)]
+    lib.hermite_weights.argtypes = [ctypes.c_double, ctypes.POINTER(ctypes.c_double)]
+    rng = random.Random(2)
+    xs = [rng.uniform(-3, 40) for _ in range(500)] + [math.nan, math.inf, -math.inf, 0.0, 36.0, 35.999999]
+    for x in xs:
+        i, t = ctypes.c_size_t(), ctypes.c_double()
+        lib.grid_coordinate(x, 36.0, ctypes.byref(i), ctypes.byref(t))
+        assert (i.value, t.value) == interpolation.grid_coordinate(x, 36.0)
+        weights = (ctypes.c_double * 4)()
+        tt = min(max(x / 40.0, 0.0), 1.0) if math.isfinite(x) else 0.5
+        lib.hermite_weights(tt, weights)
+        assert tuple(weights) == interpolation.hermite_weights(tt)
+    for rows, cols in ((2, 5), (3, 3), (7, 11)):
+        grid = [[rng.uniform(-2, 2) for _ in range(cols)] for _ in range(rows)]
+        nodes = (ctypes.c_double * (4 * rows * cols))()
+        lib.hermite_nodes(_doubles([v for row in grid for v in row]), ctypes.c_size_t(rows),
+                          ctypes.c_size_t(cols), nodes, (ctypes.c_double * (rows + cols))())
+        assert list(nodes) == [c for node in interpolation.hermite_nodes(grid) for c in node]
+
+
+class _Atmosphere(ctypes.Structure):
+    _fields_ = [("rows", ctypes.c_size_t), ("h0", ctypes.c_double), ("dh", ctypes.c_double),
+                ("top", ctypes.c_double), ("at_coef", ctypes.c_void_p), ("eom_coef", ctypes.c_void_p)]
+
+
+class _Aero(ctypes.Structure):
+    _fields_ = [(name, ctypes.c_double) for name in (
+        "area", "ref_length", "moment_station", "knudsen_length", "vehicle_length", "alpha0_deg",
+        "dalpha_deg", "log_kn0", "dlog_kn")] + [("n_alpha", ctypes.c_size_t), ("n_kn", ctypes.c_size_t),
+                                                 ("alpha_top", ctypes.c_double), ("kn_top", ctypes.c_double),
+                                                 ("nodes", ctypes.c_void_p)]
+
+
+def _load(lib, allocator, loader, path, table):
+    not_found, error = ctypes.c_int(), ctypes.create_string_buffer(1024)
+    status = getattr(lib, loader)(str(path).encode(), ctypes.byref(allocator), ctypes.byref(table),
+                                  ctypes.byref(not_found), error, ctypes.c_size_t(1024))
+    assert status == 0, error.value.decode()
+
+
+def test_atmosphere_lookups_equal_the_python_core(core):
+    lib, allocator, work = core
+    python = load_atmosphere_table(ATMOSPHERE_TABLE)
+    path = work / "us1976.txt"
+    path.write_text(atmosphere_text(python, ATMOSPHERE_TABLE.name))
+    table = _Atmosphere()
+    _load(lib, allocator, "load_atmosphere_table", path, table)
+    lib.atmosphere_at.argtypes = [ctypes.POINTER(_Atmosphere), ctypes.c_double, ctypes.POINTER(ctypes.c_double)]
+    lib.density_and_log10_mean_free_path.argtypes = [ctypes.POINTER(_Atmosphere), ctypes.c_double,
+                                                     ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_double)]
+    rng = random.Random(3)
+    for h in [rng.uniform(-1e3, 1.1e6) for _ in range(3000)] + [0.0, 1e6, math.nan, 250.0, 121920.0]:
+        out = (ctypes.c_double * 4)()
+        lib.atmosphere_at(ctypes.byref(table), h, out)
+        assert tuple(out) == python.at(h), h
+        rho, log_mfp = ctypes.c_double(), ctypes.c_double()
+        lib.density_and_log10_mean_free_path(ctypes.byref(table), h, ctypes.byref(rho), ctypes.byref(log_mfp))
+        assert (rho.value, log_mfp.value) == python.density_and_log10_mean_free_path(h), h
+    lib.free_atmosphere_table(ctypes.byref(table), ctypes.byref(allocator))
+
+
+def test_aero_coefficients_equal_the_python_core(core):
+    lib, allocator, work = core
+    python = load_aero_database(DEFAULT_AERO_DATABASE)
+    path = convert_aero_database(DEFAULT_AERO_DATABASE, work / "example.txt")
+    table = _Aero()
+    _load(lib, allocator, "load_aero_database", path, table)
+    lib.aero_coefficients.argtypes = [ctypes.POINTER(_Aero), ctypes.c_double, ctypes.c_double,
+                                      ctypes.POINTER(ctypes.c_double)]
+    rng = random.Random(4)
+    points = [(rng.uniform(-0.1, 3.3), rng.uniform(-5.0, 3.0)) for _ in range(3000)]
+    points += [(0.0, -4.0), (math.pi, 2.0), (math.nan, math.inf), (1e-9, -math.inf), (0.5, math.nan)]
+    for alpha, log_kn in points:
+        out = (ctypes.c_double * 6)()
+        lib.aero_coefficients(ctypes.byref(table), alpha, log_kn, out)
+        assert tuple(out) == python.coefficients(alpha, log_kn), (alpha, log_kn)
+    lib.free_aero_database(ctypes.byref(table), ctypes.byref(allocator))
