@@ -98,18 +98,22 @@ const char *repr_string(const char *s, char *out, size_t size)
 
 int parse_double(const char *token, double *value)
 {
-    char local[64];
-    size_t length = strlen(token);
-    if (length == 0 || length >= sizeof local) return 0;
-    char point = decimal_point();
-    for (size_t i = 0; i <= length; i++) {
-        char c = token[i];
-        if (c != '\0' && !((c >= '0' && c <= '9') || c == '-' || c == '+' || c == '.' ||
-                           c == 'e' || c == 'E'))
+    size_t length = 0;
+    int has_point = 0;
+    for (const char *c = token; *c != '\0'; c++, length++) {
+        if (!((*c >= '0' && *c <= '9') || *c == '-' || *c == '+' || *c == '.' || *c == 'e' || *c == 'E'))
             return 0;   /* decimal numbers only: no nan, inf, hex */
-        local[i] = (c == '.') ? point : c;
+        has_point |= (*c == '.');
+    }
+    if (length == 0 || length >= 64) return 0;
+    const char *text = token;
+    char local[64];
+    char point = has_point ? decimal_point() : '.';
+    if (point != '.') {   /* a host set a locale with another decimal point */
+        for (size_t i = 0; i <= length; i++) local[i] = (token[i] == '.') ? point : token[i];
+        text = local;
     }
     char *end = NULL;
-    *value = strtod(local, &end);
-    return end == local + length && isfinite(*value);
+    *value = strtod(text, &end);
+    return end == text + length && isfinite(*value);
 }
