@@ -24,6 +24,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from xml.etree import ElementTree
 
+from .fmu_build import BASE_UNITS, BuildError, validate
+
 PROJECT_ROOT = Path(__file__).resolve().parents[1]
 NATIVE_SOURCES = PROJECT_ROOT / "fmu_src" / "native"
 PHYSICS_PACKAGE = PROJECT_ROOT / "fmu_src" / "rv6dof"
@@ -49,7 +51,7 @@ LOG_CATEGORIES = (
 )
 
 
-class NativeBuildError(RuntimeError):
+class NativeBuildError(BuildError):
     """The native FMU could not be generated, compiled or validated."""
 
 
@@ -188,8 +190,6 @@ def model_description(guid: str, source_files: list[str]) -> bytes:
     """modelDescription.xml of the native FMU: the Python FMU's variables, its own capabilities."""
     from rv6dof.interface import UNITS, VARIABLES
 
-    from .fmu_build import BASE_UNITS
-
     slave = _slave_attributes()
     root = ElementTree.Element("fmiModelDescription", {
         "fmiVersion": "2.0", "modelName": MODEL_IDENTIFIER, "guid": guid,
@@ -308,8 +308,6 @@ def stored_hash(fmu: Path) -> str | None:
 def ensure_native_fmu(dest: Path = DEFAULT_NATIVE_FMU, aero_database: Path = DEFAULT_AERO_DATABASE,
                       force: bool = False) -> NativeBuildResult:
     """Build `dest` unless it is already up to date with its sources."""
-    from .fmu_build import validate
-
     dest = Path(dest)
     if dest.stem != MODEL_IDENTIFIER:
         raise NativeBuildError(f"{dest}: the file name must be {MODEL_IDENTIFIER}.fmu (its modelIdentifier)")
