@@ -159,6 +159,10 @@ fmi2Status fmi2SetDebugLogging(fmi2Component component, fmi2Boolean loggingOn, s
 {
     if (refused(component, "fmi2SetDebugLogging", ANY_PHASE)) return fmi2Error;
     instance *c = component;
+    if (nCategories > 0 && categories == NULL) {
+        log_error(c, "fmi2SetDebugLogging: NULL categories for %zu categories", nCategories);
+        return fmi2Error;
+    }
     static const char *const known[] = {"logStatusWarning", "logStatusDiscard", "logStatusError",
                                         "logStatusFatal", "logAll"};
     for (size_t i = 0; i < nCategories; i++) {

@@ -32,19 +32,19 @@ int rk4_step(const double state[STATE_SIZE], double h, const FlightModel *model,
     return 0;
 }
 
-long substep_count(double dt, double max_step)
+long long substep_count(double dt, double max_step)
 {
     if (dt <= max_step) return 1;  /* the usual case, answered without the float round trip */
-    return (long)ceil(dt / max_step * (1.0 - 1e-12));
+    return (long long)ceil(dt / max_step * (1.0 - 1e-12));
 }
 
 int advance(double state[STATE_SIZE], double dt, double max_step, const FlightModel *model,
             double thrust, char *problem, size_t size)
 {
-    long n = substep_count(dt, max_step);
+    long long n = substep_count(dt, max_step);
     double h = dt / (double)n;
     double trial[STATE_SIZE];
-    for (long i = 0; i < n; i++) {
+    for (long long i = 0; i < n; i++) {
         if (rk4_step(state, h, model, thrust, trial) != 0) {
             snprintf(problem, size, "state is not finite within an RK4 stage (math domain error)");
             return 1;

@@ -12,7 +12,7 @@ int rk4_step(const double state[STATE_SIZE], double h, const FlightModel *model,
              double out[STATE_SIZE]);
 
 /* Number of equal substeps no longer than max_step that make up dt. */
-long substep_count(double dt, double max_step);
+long long substep_count(double dt, double max_step);
 
 /* Integrate state over one communication step dt in place. 0, or 1 with the last
    good state kept and the reason in problem (domain exit or a non-finite stage). */
