@@ -7,7 +7,7 @@ FMU runs on the physics packed in its resources (docs/interop.md, "What the host
 Program:
   {"host": "fmpy" | "ecos-api" | "ecos-ssp" | "libcosim" | "libcosim-ssp",
    "fmu": PATH,                          # fmpy, ecos-api, libcosim
-   "ssp": PATH, "parameter_set": NAME,   # *-ssp: an archive from orchestrator.ssp.write_ssp
+   "ssp": PATH, "parameter_set": NAME,   # *-ssp: an archive from orchestrator.fmi.ssp.write_ssp
    "components": {NAME: {PARAMETER: VALUE}},   # instances, in order; for *-ssp the
                                                # parameters come from the archive instead
    "step_size": H, "steps": N, "outputs": [VARIABLE, ...],
