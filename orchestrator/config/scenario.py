@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from rv6dof.earth import EARTH_MODELS
 from rv6dof.frames import STATE_NAMES
 from rv6dof.initial_state import initial_state
 
@@ -34,7 +35,12 @@ class Component:
 
 @dataclass(frozen=True)
 class InitialState:
-    """Common start state (SI: m, m/s, rad, rad/s)."""
+    """Common start state (SI: m, m/s, rad, rad/s).
+
+    On a round Earth the altitude is geodetic, speed and flight-path angle are
+    relative to the Earth, psi is the heading from north, and latitude and
+    longitude (geodetic, rad) place the start point.
+    """
 
     altitude_m: float
     speed: float
@@ -44,6 +50,8 @@ class InitialState:
     p_bar: float
     q: float
     r: float
+    latitude: float = 0.0
+    longitude: float = 0.0
 
     def fmu_parameters(self) -> dict:
         state = initial_state(altitude_m=self.altitude_m, speed=self.speed,
@@ -51,8 +59,9 @@ class InitialState:
                               angle_of_attack=self.angle_of_attack, psi=self.psi,
                               p_bar=self.p_bar, q=self.q, r=self.r)
         names = ("X0", "Y0", "h0", "psi0", "theta0", "u0", "v0", "w0", "p_bar0", "q0", "r0")
-        values = dict(zip(names, state, strict=False))
+        values = dict(zip(names, state, strict=True))
         values["h0"] = self.altitude_m
+        values.update(latitude0=self.latitude, longitude0=self.longitude)
         return values
 
 
@@ -155,8 +164,8 @@ def load_scenario(path) -> Scenario:
     fmu_text = read.string(head, "fmu", "scenario.fmu", "../../build/RV6DOF.fmu")
     fmu = (base / fmu_text).resolve()
     components = _components(read, read.section(data, "components", "components"), base)
-    state = _initial_state(read, read.section(data, "initial_state", "initial_state"))
     environment = _environment(read, read.section(data, "environment", "environment", required=False))
+    state = _initial_state(read, read.section(data, "initial_state", "initial_state"), environment["earth"])
     experiment = _experiment(read, read.section(data, "experiment", "experiment"), components)
     objective = _objective(read, read.section(data, "objective", "objective"), components)
     similarity = read.section(data, "similarity", "similarity", required=False)
@@ -232,12 +241,24 @@ def _components(read: Reader, section: dict, base: Path) -> dict:
     return components
 
 
-def _initial_state(read: Reader, s: dict) -> InitialState:
+ROUND_EARTH_KEYS = ("latitude_deg", "longitude_deg", "heading_deg")
+"""Initial-state keys that only a round Earth gives a meaning."""
+
+
+def _initial_state(read: Reader, s: dict, earth: str) -> InitialState:
     keys = {"altitude_ft": "ft", "speed_m_s": "", "flight_path_angle_deg": "deg",
             "angle_of_attack_deg": "deg", "psi_deg": "deg", "p_bar_rad_s": "",
-            "q_rad_s": "", "r_rad_s": ""}
+            "q_rad_s": "", "r_rad_s": "", **dict.fromkeys(ROUND_EARTH_KEYS, "deg")}
     read.unknown(s, keys, "initial_state")
     deg = math.radians
+    given = [key for key in ROUND_EARTH_KEYS if isinstance(s, dict) and key in s]
+    if earth == "flat":
+        for key in given:
+            read.problem(f"initial_state.{key}", "needs a round Earth (environment.earth: spherical "
+                                                 "or wgs84); the flat Earth has no latitude, longitude or heading")
+    if isinstance(s, dict) and "heading_deg" in s and "psi_deg" in s:
+        read.problem("initial_state.heading_deg", "give heading_deg or psi_deg, not both (the same angle)")
+    heading_key = "heading_deg" if isinstance(s, dict) and "heading_deg" in s else "psi_deg"
     return InitialState(
         altitude_m=read.number(s, "altitude_ft", "initial_state.altitude_ft", gt=0) * FT,
         speed=read.number(s, "speed_m_s", "initial_state.speed_m_s", gt=0),
@@ -245,15 +266,19 @@ def _initial_state(read: Reader, s: dict) -> InitialState:
                                           "initial_state.flight_path_angle_deg", gt=-90, lt=90)),
         angle_of_attack=deg(read.number(s, "angle_of_attack_deg", "initial_state.angle_of_attack_deg",
                                         0.0, gt=-90, lt=90)),
-        psi=deg(read.number(s, "psi_deg", "initial_state.psi_deg", 0.0)),
+        psi=deg(read.number(s, heading_key, f"initial_state.{heading_key}", 0.0)),
         p_bar=read.number(s, "p_bar_rad_s", "initial_state.p_bar_rad_s", 0.0),
         q=read.number(s, "q_rad_s", "initial_state.q_rad_s", 0.0),
-        r=read.number(s, "r_rad_s", "initial_state.r_rad_s", 0.0))
+        r=read.number(s, "r_rad_s", "initial_state.r_rad_s", 0.0),
+        latitude=deg(read.number(s, "latitude_deg", "initial_state.latitude_deg", 0.0, ge=-90, le=90)),
+        longitude=deg(read.number(s, "longitude_deg", "initial_state.longitude_deg", 0.0,
+                                  ge=-360, le=360)))
 
 
 def _environment(read: Reader, s: dict) -> dict:
-    read.unknown(s, {"density_scale", "inverse_square_gravity", "g0"}, "environment")
-    return {"density_scale": read.number(s, "density_scale", "environment.density_scale", 1.0, ge=0),
+    read.unknown(s, {"density_scale", "inverse_square_gravity", "g0", "earth"}, "environment")
+    return {"earth": read.string(s, "earth", "environment.earth", "flat", choices=EARTH_MODELS),
+            "density_scale": read.number(s, "density_scale", "environment.density_scale", 1.0, ge=0),
             "inverse_square_gravity": read.boolean(s, "inverse_square_gravity",
                                                    "environment.inverse_square_gravity", True),
             "g0": read.number(s, "g0", "environment.g0", 9.80665, ge=0)}

@@ -1,5 +1,6 @@
 """Scenario files: parsed once, every problem reported at once with its key path."""
 
+import math
 import shutil
 from pathlib import Path
 
@@ -109,3 +110,35 @@ def test_cli_bad_input_exits_2_with_a_message_and_no_traceback(tmp_path, capsys)
     assert "optimization.bounds.m: lower 20 >= upper 10" in captured.err
     assert "Traceback" not in captured.err
     assert not (tmp_path / "out").exists()
+
+
+def _earth_copy(tmp_path, environment=None, initial=None):
+    data = yaml.safe_load(EXAMPLE.read_text())
+    data["environment"].update(environment or {})
+    data["initial_state"].update(initial or {})
+    data["initial_state"] = {k: v for k, v in data["initial_state"].items() if v is not None}
+    return _write(_copy_models(tmp_path), data)
+
+
+def test_round_earth_keys_reach_the_fmu_parameters(tmp_path):
+    s = load_scenario(_earth_copy(tmp_path, {"earth": "wgs84"},
+                                  {"latitude_deg": 28.5, "longitude_deg": -80.6, "heading_deg": 90.0,
+                                   "psi_deg": None}))
+    target = s.fmu_parameters("target")
+    assert target["earth"] == "wgs84"
+    assert target["latitude0"] == pytest.approx(math.radians(28.5), rel=1e-15)
+    assert target["longitude0"] == pytest.approx(math.radians(-80.6), rel=1e-15)
+    assert target["psi0"] == pytest.approx(math.radians(90.0), rel=1e-15)
+
+
+@pytest.mark.parametrize("environment, initial, expected", [
+    ({}, {"latitude_deg": 10.0}, "initial_state.latitude_deg: needs a round Earth"),
+    ({}, {"heading_deg": 10.0}, "initial_state.heading_deg: needs a round Earth"),
+    ({"earth": "wgs84"}, {"latitude_deg": 91.0}, "initial_state.latitude_deg: 91.0 must be <= 90"),
+    ({"earth": "wgs84"}, {"heading_deg": 10.0}, "initial_state.heading_deg: give heading_deg or psi_deg"),
+    ({"earth": "round"}, {}, "environment.earth: 'round' must be one of flat, spherical, wgs84"),
+])
+def test_bad_earth_combinations_exit_2(tmp_path, capsys, environment, initial, expected):
+    path = _earth_copy(tmp_path, environment, initial)
+    assert main(["similarity", str(path)]) == 2
+    assert expected in capsys.readouterr().err
