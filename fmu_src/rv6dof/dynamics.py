@@ -10,7 +10,9 @@ rotational, derived), state layout as in `rv6dof.frames`:
     u'     = F_Ax/m + g_x - q w + r v + x_cm (q^2 + r^2)
     v'     = F_Ay/m + g_y - r u + p w - x_cm (r' + p q)
     w'     = F_Az/m + g_z - p v + q u + x_cm (q' - p r)
-with p = -r tan(theta), g_x = -g sin(theta), g_y = 0, g_z = g cos(theta).
+with p = -r tan(theta); on the flat Earth g_x = -g sin(theta), g_y = 0,
+g_z = g cos(theta), on a round one gravity and the air's velocity come from
+rv6dof.earth (docs/equations.md, "Earth models").
 (r' + p q) and (q' - p r) are the brackets of the rotational equations over
 I_cm, so v' and w' use those brackets directly.
 """
