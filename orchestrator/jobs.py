@@ -6,7 +6,7 @@ through callbacks.
 
 import platform
 from contextlib import ExitStack
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -47,17 +47,35 @@ def _score(evaluation: Evaluation) -> dict:
             "epsilon_channels": list(evaluation.epsilon_channels)}
 
 
-def _fly_and_write(out: OutputFolder, evaluator: Evaluator, designs: dict[str, dict],
-                   labels: dict[str, str]) -> dict[str, Evaluation]:
-    """Fly each design once: its score, and the CSV and plots beside the target."""
+@dataclass(frozen=True)
+class Flights:
+    """Designs flown once beside the target: their scores and states on the target's grid."""
+
+    times: np.ndarray
+    runs: dict          # "target" and each design's name -> states (n, 11)
+    scores: dict        # design's name -> Evaluation
+
+    def write(self, out: OutputFolder, labels: dict[str, str]) -> None:
+        """trajectories.csv and the trajectory plots."""
+        write_trajectories_csv(out.file("trajectories.csv"), self.times, self.runs)
+        trajectory_figures(out.staging, self.times, {k: flight_columns(v) for k, v in self.runs.items()},
+                           labels)
+
+
+def _fly(evaluator: Evaluator, designs: dict[str, dict]) -> Flights:
     runs, scores = {"target": evaluator.target_states}, {}
     for name, design in designs.items():
         scores[name], trajectory = evaluator.evaluate_flown(design)
         runs[name] = trajectory.values if trajectory is not None else np.empty((0, 11))
-    times = evaluator.target.times
-    write_trajectories_csv(out.file("trajectories.csv"), times, runs)
-    trajectory_figures(out.staging, times, {k: flight_columns(v) for k, v in runs.items()}, labels)
-    return scores
+    return Flights(evaluator.target.times, runs, scores)
+
+
+def _fly_and_write(out: OutputFolder, evaluator: Evaluator, designs: dict[str, dict],
+                   labels: dict[str, str]) -> dict[str, Evaluation]:
+    """Fly each design once: its score, and the CSV and plots beside the target."""
+    flights = _fly(evaluator, designs)
+    flights.write(out, labels)
+    return flights.scores
 
 
 def similarity_job(scenario: Scenario) -> dict:
@@ -103,8 +121,13 @@ def export_ssp_job(scenario: Scenario, design: dict, path: Path) -> dict:
 def optimize_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, seed: int = 0,
                  workers: int | None = None, start: str | dict | None = None,
                  engine: str = "pool", scheduler: str | None = None,
-                 on_iteration=None, on_guess=None) -> dict:
-    """Similarity guess, then SLSQP (optionally from more spread starts); write every output."""
+                 on_iteration=None, on_guess=None, on_result=None, should_stop=None) -> dict:
+    """Similarity guess, then SLSQP (optionally from more spread starts); write every output.
+
+    should_stop(): polled between evaluations; true ends the optimisation with the
+    best point so far (status "interrupted"). on_result(summary) gets the summary
+    before any output is written, so a failed write loses no numbers.
+    """
     fmu = scenario_fmu(scenario)
     config = scenario.optimization
     workers = config.workers if workers is None else workers
@@ -116,18 +139,19 @@ def optimize_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, 
         if on_guess:
             on_guess(guess)
         starts = _starts(start or config.start, guess, space, multistart, seed)
-        runner = stack.enter_context(make_engine(optimize_engine_kind(engine, workers, scheduler),
-                                                 scenario, fmu, workers=workers, scheduler=scheduler,
-                                                 evaluator=evaluator))
-        result = optimise(space, runner, starts, penalty=config.penalty, ftol=config.ftol,
-                          max_iterations=config.max_iterations,
-                          fd_step=config.finite_difference_step, on_iteration=on_iteration)
-        best = result.best.design
-        scores = _fly_and_write(out, evaluator, {"guess": guess.design, "optimum": best},
-                                {"target": "full weight (target)", "guess": "similarity guess",
-                                 "optimum": "optimum"})
+        with make_engine(optimize_engine_kind(engine, workers, scheduler), scenario, fmu,
+                         workers=workers, scheduler=scheduler, evaluator=evaluator) as runner:
+            result = optimise(space, runner, starts, penalty=config.penalty, ftol=config.ftol,
+                              max_iterations=config.max_iterations,
+                              fd_step=config.finite_difference_step, on_iteration=on_iteration,
+                              should_stop=should_stop or (lambda: False))
+        flights = _fly(evaluator, {"guess": guess.design, "optimum": result.best.design})
+    summary = _optimize_summary(scenario, fmu, result, guess, flights.scores, workers)
+    if on_result:
+        on_result(summary)
+    flights.write(out, {"target": "full weight (target)", "guess": "similarity guess",
+                        "optimum": "optimum"})
     history_figure(out.file("J_history.png"), result.history)
-    summary = _optimize_summary(scenario, fmu, result, guess, scores, workers)
     write_result(out.staging, summary)
     return summary
 

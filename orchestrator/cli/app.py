@@ -13,6 +13,7 @@ from ..config.parameters import DESIGN_PARAMETERS
 from ..config.scenario import load_scenario
 from ..errors import InputError, RunError
 from ..fmi.build import DEFAULT_FMU, BuildError, ensure_fmu
+from ..interrupt import stop_on_signals
 from .common import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, say
 
 
@@ -73,54 +74,67 @@ def cmd_simulate(args) -> int:
     return EXIT_OK
 
 
+def optimize_report(summary: dict) -> list[str]:
+    """The optimisation's numbers as text: the design table, local optima, status."""
+    from types import SimpleNamespace
+
+    from ..report.text import design_table, local_optima_table
+
+    lines = ["", design_table(
+        {"full weight": summary["reference"], "similarity guess": summary["initial_guess"],
+         "optimum": summary["parameters"]},
+        {"full weight": (0.0, 0.0), "similarity guess": (summary["J_initial"], summary["epsilon_initial"]),
+         "optimum": (summary["J"], summary["epsilon"])})]
+    optima = summary["local_optima"]
+    if len(optima) > 1:
+        lines += ["", "Local optima:", local_optima_table([SimpleNamespace(**o) for o in optima])]
+    lines += ["", f"status: {summary['status']} ({summary['message']})",
+              f"active: {', '.join(summary['active_bounds']) or 'none'}",
+              f"{summary['iterations']} iterations, {summary['evaluations']} trajectory evaluations, "
+              f"{summary['wall_time_s']:.1f} s"]
+    return lines
+
+
 def cmd_optimize(args) -> int:
+    """Optimise; SIGINT/SIGTERM stop it between evaluations, the best point is written (exit 130/143)."""
     from tqdm import tqdm
 
     from ..io.output_folder import OutputFolder
     from ..jobs import optimize_job
-    from ..report.text import design_table, local_optima_table, similarity_report
+    from ..report.text import similarity_report
 
-    scenario = load_scenario(args.scenario)
-    out = OutputFolder(args.out, args.force)
-    total = scenario.optimization.max_iterations * (1 + args.multistart)
-    bar = tqdm(total=total, desc="SLSQP", unit="it", file=sys.stderr, dynamic_ncols=True,
-               disable=args.quiet)
+    with stop_on_signals() as stop:
+        scenario = load_scenario(args.scenario)
+        out = OutputFolder(args.out, args.force)
+        total = scenario.optimization.max_iterations * (1 + args.multistart)
+        bar = tqdm(total=total, desc="SLSQP", unit="it", file=sys.stderr, dynamic_ncols=True,
+                   disable=args.quiet)
 
-    def on_guess(guess):
-        bar.write(similarity_report(guess) + "\n")
+        def on_guess(guess):
+            bar.write(similarity_report(guess) + "\n")
 
-    def on_iteration(entry):
-        design = ", ".join(f"{k}={entry.design[k]:.4g}" for k in DESIGN_PARAMETERS)
-        bar.set_description(f"SLSQP [{entry.start}]")
-        bar.set_postfix_str(f"J={entry.J:.5g} {design} evals={entry.evaluations}")
-        if entry.iteration > 0:
-            bar.update(1)
+        def on_iteration(entry):
+            design = ", ".join(f"{k}={entry.design[k]:.4g}" for k in DESIGN_PARAMETERS)
+            bar.set_description(f"SLSQP [{entry.start}]")
+            bar.set_postfix_str(f"J={entry.J:.5g} {design} evals={entry.evaluations}")
+            if entry.iteration > 0:
+                bar.update(1)
 
-    try:
-        with out:
-            summary = optimize_job(scenario, out, multistart=args.multistart, seed=args.seed,
-                                   workers=args.workers, start=args.start, engine=args.engine,
-                                   scheduler=args.scheduler,
-                                   on_iteration=on_iteration, on_guess=on_guess)
-    finally:
-        bar.close()
-    path = out.path
-    optima = summary["local_optima"]
-    say("", design_table(
-        {"full weight": summary["reference"], "similarity guess": summary["initial_guess"],
-         "optimum": summary["parameters"]},
-        {"full weight": (0.0, 0.0), "similarity guess": (summary["J_initial"], summary["epsilon_initial"]),
-         "optimum": (summary["J"], summary["epsilon"])}))
-    if len(optima) > 1:
-        from types import SimpleNamespace
+        def on_result(summary):
+            bar.close()
+            say(*optimize_report(summary))
 
-        say("", "Local optima:", local_optima_table([SimpleNamespace(**o) for o in optima]))
-    say("", f"status: {summary['status']} ({summary['message']})",
-         f"active: {', '.join(summary['active_bounds']) or 'none'}",
-         f"{summary['iterations']} iterations, {summary['evaluations']} trajectory evaluations, "
-         f"{summary['wall_time_s']:.1f} s", f"wrote {path}")
-    if summary["status"] == "interrupted":
-        return EXIT_INTERRUPTED
+        try:
+            with out:
+                summary = optimize_job(scenario, out, multistart=args.multistart, seed=args.seed,
+                                       workers=args.workers, start=args.start, engine=args.engine,
+                                       scheduler=args.scheduler, on_iteration=on_iteration,
+                                       on_guess=on_guess, on_result=on_result, should_stop=stop)
+        finally:
+            bar.close()
+    say(f"wrote {out.path}")
+    if stop.requested:
+        return stop.exit_code
     return EXIT_OK if summary["status"] in ("converged", "max_iterations") else EXIT_FAILED
 
 

@@ -41,6 +41,7 @@ from distributed.diagnostics.plugin import WorkerPlugin
 
 from ..config.scenario import Scenario
 from ..errors import RunError
+from ..interrupt import ignore_interrupts, signals_blocked
 from ..matching.cases import Case, CaseEvaluator, CaseResult
 from .base import Engine
 
@@ -185,10 +186,8 @@ def dask_setup(_worker) -> None:
     The terminal sends SIGINT to the whole process group; the command then stops
     the cluster itself (as a process pool's workers do).
     """
-    import signal
-
     if threading.current_thread() is threading.main_thread():
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        ignore_interrupts()
 
 
 def _plugin(name: str) -> PackagePlugin:
@@ -231,7 +230,7 @@ class DaskEngine(Engine):
             except (OSError, TimeoutError) as error:
                 raise RunError(f"cannot reach the Dask scheduler {scheduler}: {error}") from None
         else:
-            with dask.config.set(LOCAL_CLUSTER_CONFIG):
+            with dask.config.set(LOCAL_CLUSTER_CONFIG), signals_blocked():
                 self.cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1,
                                             threads_per_worker=1, processes=True, host="127.0.0.1",
                                             dashboard_address=None, silence_logs=logging.ERROR,

@@ -2,9 +2,9 @@
 
 import multiprocessing
 import os
-import signal
 
 from ..config.scenario import Scenario
+from ..interrupt import ignore_interrupts, signals_blocked
 from ..matching.cases import CaseEvaluator, CaseResult
 from .base import Engine
 
@@ -13,7 +13,7 @@ _WORKER: dict = {}      # this worker process's CaseEvaluator, built once by _in
 
 def _init_worker(scenario: Scenario, fmu_path) -> None:
     """Pool initializer: build this process's evaluator; Ctrl-C is the parent's to handle."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    ignore_interrupts()
     _WORKER["evaluator"] = CaseEvaluator(scenario, fmu_path)
 
 
@@ -28,7 +28,9 @@ class ProcessPoolEngine(Engine):
     def __init__(self, scenario: Scenario, fmu_path, workers: int | None = None):
         context = multiprocessing.get_context("spawn")
         self.workers = workers or os.cpu_count() or 1
-        self._pool = context.Pool(self.workers, initializer=_init_worker, initargs=(scenario, fmu_path))
+        with signals_blocked():
+            self._pool = context.Pool(self.workers, initializer=_init_worker,
+                                      initargs=(scenario, fmu_path))
 
     def describe(self) -> str:
         return f"process pool ({self.workers} workers)"

@@ -4,8 +4,10 @@ f(z) = J(design(z)) / J_start, z in [0, 1]^n (orchestrator.matching.design_space
 Gradients by forward differences (backward at an upper bound) with a step
 well above the integration's round-off noise; the perturbed evaluations of one
 gradient go to the engine together, so a pool runs them in parallel. A design
-the FMU rejects scores `penalty` (a large finite value). Ctrl-C returns the
-best feasible point found so far with status "interrupted".
+the FMU rejects scores `penalty` (a large finite value). A stop request
+(`should_stop()` true, checked before each batch of evaluations) returns the
+best feasible point found so far with status "interrupted". A run in which no
+evaluation succeeded has status "failed" and the first failure's reason.
 """
 
 import time
@@ -53,23 +55,38 @@ class OptimizationResult:
     wall_time_s: float
 
 
-class _Objective:
-    """Scaled J with a cache, an evaluation count and the best feasible point seen."""
+class StopRequested(Exception):
+    """Raised inside the objective when a stop was requested; ends one SLSQP run."""
 
-    def __init__(self, space: DesignSpace, engine, penalty: float, fd_step: float):
+
+def _never() -> bool:
+    return False
+
+
+class _Objective:
+    """Scaled J with a cache, an evaluation count, the best feasible point seen
+    and the first failure's reason."""
+
+    def __init__(self, space: DesignSpace, engine, penalty: float, fd_step: float, should_stop=_never):
         self.space, self.engine, self.penalty, self.fd_step = space, engine, penalty, fd_step
+        self.should_stop = should_stop
         self.cache: dict[bytes, Evaluation] = {}
         self.scale = 1.0
         self.count = 0
         self.best: tuple[float, np.ndarray, Evaluation] | None = None
+        self.first_failure = ""
 
-    def _evaluate(self, points: list[np.ndarray]) -> list[Evaluation]:
+    def _evaluate(self, points: list[np.ndarray], *, stoppable: bool = True) -> list[Evaluation]:
         missing = [z for z in points if z.tobytes() not in self.cache]
         if missing:
+            if stoppable and self.should_stop():
+                raise StopRequested
             evaluations = self.engine.map([self.space.to_design(z) for z in missing])
             for z, evaluation in zip(missing, evaluations, strict=True):
                 self.cache[z.tobytes()] = evaluation
                 self.count += 1
+                if not evaluation.ok and not self.first_failure:
+                    self.first_failure = evaluation.message
                 if evaluation.ok and self.space.feasible(z, 1e-7) and (
                         self.best is None or evaluation.J < self.best[0]):
                     self.best = (evaluation.J, z.copy(), evaluation)
@@ -91,17 +108,20 @@ class _Objective:
 
 def minimise_from(label: str, z0: np.ndarray, space: DesignSpace, engine, *, penalty: float,
                   ftol: float, max_iterations: int, fd_step: float, history: list,
-                  on_iteration=None, started: float | None = None) -> LocalOptimum:
-    """One SLSQP run from scaled start z0; appends IterationRecords to `history`."""
+                  on_iteration=None, started: float | None = None, should_stop=_never) -> LocalOptimum:
+    """One SLSQP run from scaled start z0; appends IterationRecords to `history`.
+
+    The start is always evaluated, so even a run stopped at once has a best point.
+    """
     started = time.perf_counter() if started is None else started
-    objective = _Objective(space, engine, penalty, fd_step)
-    start_eval = objective._evaluate([np.asarray(z0, dtype=float)])[0]
+    objective = _Objective(space, engine, penalty, fd_step, should_stop)
+    start_eval = objective._evaluate([np.asarray(z0, dtype=float)], stoppable=False)[0]
     if start_eval.ok and start_eval.J > 0:
         objective.scale = start_eval.J
     iterations = [0]
 
     def record(z):
-        evaluation = objective._evaluate([np.asarray(z, dtype=float)])[0]
+        evaluation = objective._evaluate([np.asarray(z, dtype=float)], stoppable=False)[0]
         entry = IterationRecord(label, iterations[0], evaluation.J, space.to_design(z),
                                 objective.count, time.perf_counter() - started)
         history.append(entry)
@@ -119,10 +139,13 @@ def minimise_from(label: str, z0: np.ndarray, space: DesignSpace, engine, *, pen
                           callback=record, options={"maxiter": max_iterations, "ftol": ftol})
         message = str(result.message)
         status = "converged" if result.success else ("max_iterations" if result.status == 9 else "failed")
-    except KeyboardInterrupt:
-        status, message = "interrupted", "interrupted by the user (Ctrl-C); best point so far"
+    except StopRequested:
+        status, message = "interrupted", "interrupted (stop signal); best point so far"
     if objective.best is None:
         best_z, best_eval = np.asarray(z0, dtype=float), start_eval
+        if status != "interrupted":
+            status, message = "failed", f"no candidate could be scored; the first failure: " \
+                                        f"{objective.first_failure or 'infeasible start'}"
     else:
         _, best_z, best_eval = objective.best
     return LocalOptimum(label, space.to_design(z0), space.to_design(best_z), best_eval.J,
@@ -131,20 +154,25 @@ def minimise_from(label: str, z0: np.ndarray, space: DesignSpace, engine, *, pen
 
 
 def optimise(space: DesignSpace, engine, starts: list[tuple[str, dict]], *, penalty: float,
-             ftol: float, max_iterations: int, fd_step: float, on_iteration=None) -> OptimizationResult:
-    """SLSQP from each start in turn; the best local optimum wins. Stops early on Ctrl-C."""
+             ftol: float, max_iterations: int, fd_step: float, on_iteration=None,
+             should_stop=_never) -> OptimizationResult:
+    """SLSQP from each start in turn; the best local optimum wins. Stops early when
+    `should_stop()` turns true."""
     started = time.perf_counter()
     history: list[IterationRecord] = []
     optima: list[LocalOptimum] = []
     for label, design in starts:
         optimum = minimise_from(label, space.to_scaled(design), space, engine, penalty=penalty,
                                 ftol=ftol, max_iterations=max_iterations, fd_step=fd_step,
-                                history=history, on_iteration=on_iteration, started=started)
+                                history=history, on_iteration=on_iteration, started=started,
+                                should_stop=should_stop)
         optima.append(optimum)
         if optimum.status == "interrupted":
             break
     finite = [o for o in optima if np.isfinite(o.J)]
     best = min(finite, key=lambda o: o.J) if finite else optima[0]
-    status = "interrupted" if optima[-1].status == "interrupted" else best.status
-    return OptimizationResult(status, best.message, best, optima, history,
+    status, message = best.status, best.message
+    if optima[-1].status == "interrupted":
+        status, message = "interrupted", optima[-1].message
+    return OptimizationResult(status, message, best, optima, history,
                               sum(o.evaluations for o in optima), time.perf_counter() - started)

@@ -1,9 +1,8 @@
-"""optimize end to end: outputs, multistart, the process pool, Ctrl-C."""
+"""optimize end to end: outputs, multistart, the process pool (Ctrl-C: tests/cli/test_interrupt.py)."""
 
 import json
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from orchestrator.cli import main
@@ -11,8 +10,6 @@ from orchestrator.config.scenario import load_scenario
 from orchestrator.engines.pool import ProcessPoolEngine
 from orchestrator.engines.serial import SerialEngine
 from orchestrator.matching.cases import CaseEvaluator
-from orchestrator.matching.design_space import DesignSpace
-from orchestrator.matching.optimize import optimise
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLE = ROOT / "models" / "scenarios" / "example.yaml"
@@ -50,32 +47,3 @@ def test_process_pool_gives_the_serial_numbers(fmu_path):
         pool.close()
     assert [e.J for e in parallel] == [e.J for e in serial]
     assert [e.epsilon_channels for e in parallel] == [e.epsilon_channels for e in serial]
-
-
-class _InterruptingEngine:
-    """Raises KeyboardInterrupt (as Ctrl-C would) after `after` evaluations."""
-
-    def __init__(self, engine, after):
-        self.engine, self.after, self.count = engine, after, 0
-
-    def map(self, designs):
-        self.count += len(designs)
-        if self.count > self.after:
-            raise KeyboardInterrupt
-        return self.engine.map(designs)
-
-
-def test_ctrl_c_keeps_the_best_point_and_the_history(fmu_path):
-    scenario = load_scenario(EXAMPLE)
-    space = DesignSpace.for_scenario(scenario)
-    start = {"m": 14.996, "x_cm": -0.0742, "Ixx": 0.7, "I": 6.234}
-    with CaseEvaluator(scenario, fmu_path) as evaluator:
-        engine = _InterruptingEngine(SerialEngine(evaluator), after=12)
-        result = optimise(space, engine, [("similarity", start), ("spread 1", start)],
-                          penalty=1e3, ftol=1e-9, max_iterations=40, fd_step=1e-4)
-        best_check = evaluator.evaluate(result.best.design).J
-    assert result.status == "interrupted"
-    assert len(result.local_optima) == 1               # the second start never ran
-    assert result.history and result.history[0].iteration == 0
-    assert result.best.J == best_check <= result.best.J_start
-    assert np.isfinite(result.best.J)

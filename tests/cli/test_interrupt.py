@@ -1,0 +1,147 @@
+"""Ctrl-C and SIGTERM during `trajmatch optimize`: real signals to a real process.
+
+Each run is a short copy of the example (a higher stop altitude, 4 SLSQP
+iterations per start, two spread starts: about 4 s). A stopped run must exit
+128 + the signal, write the best point, the history and the CSV, and leave no
+staging folder and no process of its own behind.
+"""
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+TRAJMATCH = Path(sys.executable).with_name("trajmatch")
+OUTPUTS = ("result.json", "trajectories.csv", "J_history.png", "altitude.png")
+
+
+@pytest.fixture(scope="module")
+def short_scenario(scenario_file, tmp_path_factory) -> Path:
+    text = scenario_file.read_text()
+    text = text.replace("altitude_below_ft: 245000", "altitude_below_ft: 350000")
+    text = re.sub(r"max_iterations: \d+", "max_iterations: 3", text)
+    path = tmp_path_factory.mktemp("short") / "short.yaml"
+    path.write_text(text)
+    return path
+
+
+class Run:
+    """`trajmatch optimize` in its own session (its own process group), output to files."""
+
+    def __init__(self, scenario: Path, out: Path, *extra: str):
+        self.out = out
+        self.stdout, self.stderr = out.with_suffix(".stdout"), out.with_suffix(".stderr")
+        env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+        with open(self.stdout, "w") as stdout, open(self.stderr, "w") as stderr:
+            self.process = subprocess.Popen(
+                [str(TRAJMATCH), "optimize", str(scenario), "-o", str(out), "--multistart", "2", *extra],
+                stdout=stdout, stderr=stderr, env=env, start_new_session=True)
+
+    def wait_for(self, condition, timeout: float = 60.0) -> None:
+        deadline = time.monotonic() + timeout
+        while not condition():
+            assert self.process.poll() is None, f"exited before the signal: {self.read()}"
+            assert time.monotonic() < deadline, f"timed out: {self.read()}"
+            time.sleep(0.02)
+
+    def staging_exists(self) -> bool:
+        return any(self.out.parent.glob(f".{self.out.name}.partial-*"))
+
+    def said(self, text: str, stream: str = "stderr") -> bool:
+        return text in (self.stderr if stream == "stderr" else self.stdout).read_text()
+
+    def send(self, signum: int, group: bool = False) -> None:
+        if group:
+            os.killpg(self.process.pid, signum)     # as a terminal's Ctrl-C: every process of the run
+        else:
+            self.process.send_signal(signum)
+
+    def finish(self, timeout: float = 120.0) -> int:
+        code = self.process.wait(timeout)
+        deadline = time.monotonic() + 10
+        while _group_alive(self.process.pid):
+            assert time.monotonic() < deadline, "processes of the run are left behind"
+            time.sleep(0.05)
+        return code
+
+    def read(self) -> str:
+        return f"stdout:\n{self.stdout.read_text()}\nstderr:\n{self.stderr.read_text()[-3000:]}"
+
+
+def _group_alive(pgid: int) -> bool:
+    try:
+        os.killpg(pgid, 0)
+    except ProcessLookupError:
+        return False
+    return True
+
+
+def _assert_stopped_cleanly(run: Run, code: int, expected: int) -> dict:
+    assert code == expected, run.read()
+    for name in OUTPUTS:
+        assert (run.out / name).stat().st_size > 0, f"{name} missing\n{run.read()}"
+    assert not list(run.out.parent.glob(f".{run.out.name}.*-*")), "a staging folder was left behind"
+    assert "Traceback" not in run.stderr.read_text() and "fmi2Fatal" not in run.stderr.read_text()
+    result = json.loads((run.out / "result.json").read_text())
+    assert result["history"] and result["history"][0]["iteration"] == 0
+    assert result["J"] == result["J"] and result["J"] <= result["J_initial"]     # finite, no worse
+    return result
+
+
+def test_ctrl_c_during_the_similarity_guess_writes_the_start(short_scenario, tmp_path):
+    run = Run(short_scenario, tmp_path / "guess", "--quiet")
+    run.wait_for(run.staging_exists)            # the job has started: target flight, similarity guess
+    run.send(signal.SIGINT, group=True)
+    result = _assert_stopped_cleanly(run, run.finish(), 130)
+    assert result["status"] == "interrupted"
+    assert [o["start"] for o in result["local_optima"]] == ["similarity"]
+
+
+def test_ctrl_c_mid_gradient_keeps_the_best_point_and_the_history(short_scenario, tmp_path):
+    run = Run(short_scenario, tmp_path / "mid")
+    run.wait_for(lambda: run.said("SLSQP [spread 1]"))
+    run.send(signal.SIGINT, group=True)
+    result = _assert_stopped_cleanly(run, run.finish(), 130)
+    assert result["status"] == "interrupted"
+    assert [o["start"] for o in result["local_optima"]] == ["similarity", "spread 1"]
+    assert result["J"] == min(o["J"] for o in result["local_optima"])
+
+
+def test_ctrl_c_while_the_outputs_are_written_completes_them(short_scenario, tmp_path):
+    run = Run(short_scenario, tmp_path / "final", "--quiet")
+    run.wait_for(lambda: run.said("status:", "stdout"))     # printed before the CSV and plots
+    run.send(signal.SIGINT, group=True)
+    result = _assert_stopped_cleanly(run, run.finish(), 130)
+    assert len(result["local_optima"]) == 3                  # the optimisation had finished
+
+
+def test_sigterm_stops_a_process_pool_run_and_its_workers(short_scenario, tmp_path):
+    run = Run(short_scenario, tmp_path / "term", "--workers", "2")
+    run.wait_for(lambda: run.said("SLSQP [spread 1]"))
+    run.send(signal.SIGTERM)                                  # the parent only, as `kill PID` does
+    result = _assert_stopped_cleanly(run, run.finish(), 143)
+    assert result["status"] == "interrupted"
+
+
+def test_ctrl_c_at_any_moment_is_never_lost(short_scenario, tmp_path):
+    """Signals spread over the whole run (seconds after its job started), two runs at a
+    time: each ends 130 with its outputs."""
+    delays = (0.0, 0.9, 1.8, 2.7)
+    for pair in range(0, len(delays), 2):
+        runs = [(Run(short_scenario, tmp_path / f"any{pair + i}", "--quiet"), delay)
+                for i, delay in enumerate(delays[pair:pair + 2])]
+        for run, _delay in runs:
+            run.wait_for(run.staging_exists)
+        started = time.monotonic()
+        for run, delay in runs:
+            time.sleep(max(0.0, started + delay - time.monotonic()))
+            assert run.process.poll() is None, f"finished before {delay} s: {run.read()}"
+            run.send(signal.SIGINT, group=True)
+        for run, _delay in runs:
+            _assert_stopped_cleanly(run, run.finish(), 130)
