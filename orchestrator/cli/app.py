@@ -9,12 +9,12 @@ import sys
 from pathlib import Path
 
 from ..config.design import parse_design_assignments, read_result_design
-from ..config.parameters import DESIGN_PARAMETERS
+from ..config.parameters import DESIGN_PARAMETERS, mass_property_problems
 from ..config.scenario import load_scenario
 from ..errors import InputError, RunError
 from ..fmi.build import DEFAULT_FMU, BuildError, ensure_fmu
 from ..interrupt import stop_on_signals
-from .common import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, say
+from .common import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, check_count, say
 
 
 def _design_from(args, scenario) -> dict:
@@ -23,6 +23,9 @@ def _design_from(args, scenario) -> dict:
     if getattr(args, "result", None):
         design.update(read_result_design(args.result))
     design.update(parse_design_assignments(getattr(args, "set", None), "--set"))
+    problems = mass_property_problems(design)
+    if problems:
+        raise InputError("command line", [f"design {name}: {reason}" for name, reason in problems])
     return design
 
 
@@ -103,6 +106,8 @@ def cmd_optimize(args) -> int:
     from ..jobs import optimize_job
     from ..report.text import similarity_report
 
+    check_count(args.workers, "--workers", 1)
+    check_count(args.multistart, "--multistart", 0)
     with stop_on_signals() as stop:
         scenario = load_scenario(args.scenario)
         out = OutputFolder(args.out, args.force)

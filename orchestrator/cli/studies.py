@@ -13,7 +13,7 @@ from ..config.design import parse_design_assignments, read_result_design
 from ..config.scenario import load_scenario
 from ..engines import EngineChoice
 from ..errors import InputError
-from .common import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, say
+from .common import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, check_count, say
 
 
 def _common(sub) -> None:
@@ -70,8 +70,7 @@ def add_parsers(commands) -> None:
 
 
 def engine_choice(args) -> EngineChoice:
-    if args.workers is not None and args.workers < 1:
-        raise InputError("command line", [f"--workers {args.workers}: must be >= 1"])
+    check_count(args.workers, "--workers", 1)
     if args.serial:
         return EngineChoice("serial")
     return EngineChoice("dask", workers=args.workers, scheduler=args.scheduler)

@@ -7,3 +7,18 @@ DESIGN_PARAMETERS = ("m", "x_cm", "Ixx", "I")
 """The candidate's design: mass (kg), centre of mass from o (m), roll and transverse inertia (kg m^2)."""
 
 VEHICLE_PARAMETERS = DESIGN_PARAMETERS + ("reference_station", "aero_database")
+
+
+def mass_property_problems(values: dict) -> list[tuple[str, str]]:
+    """(parameter, reason) for each broken rule of a design: m > 0, Ixx > 0, I - m x_cm^2 > 0.
+
+    Overflow-safe (a huge x_cm gives I_cm = -inf, not an exception).
+    """
+    problems = [(name, f"{values[name]!r} must be > 0") for name in ("m", "Ixx")
+                if name in values and not values[name] > 0]
+    if {"m", "x_cm", "I"} <= values.keys():
+        transverse = values["I"] - values["m"] * values["x_cm"] * values["x_cm"]
+        if not transverse > 0:
+            problems.append(("I", f"{values['I']!r}: I - m x_cm^2 must be > 0 "
+                                  f"(m = {values['m']!r}, x_cm = {values['x_cm']!r})"))
+    return problems

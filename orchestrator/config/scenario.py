@@ -17,7 +17,7 @@ from rv6dof.frames import STATE_NAMES
 from rv6dof.initial_state import initial_state
 
 from ..errors import InputError
-from .parameters import DESIGN_PARAMETERS, FT, VEHICLE_PARAMETERS
+from .parameters import DESIGN_PARAMETERS, FT, VEHICLE_PARAMETERS, mass_property_problems
 from .reader import Reader, load_yaml
 from .robustness import Robustness, parse_robustness
 
@@ -164,9 +164,14 @@ def load_scenario(path) -> Scenario:
     margin = read.number(similarity, "min_static_margin", "similarity.min_static_margin", 0.0)
     optimization = _optimization(read, read.section(data, "optimization", "optimization"))
     robustness = parse_robustness(read, data)
+    name = read.string(head, "name", "scenario.name", path.stem)
+    if experiment.stop_altitude_m >= state.altitude_m:
+        read.problem("experiment.stop.altitude_below_ft",
+                     f"{experiment.stop_altitude_m / FT:.6g} must be below initial_state.altitude_ft "
+                     f"({state.altitude_m / FT:.6g})")
     read.raise_if_any()
     return Scenario(source=path, sha256=hashlib.sha256(path.read_bytes()).hexdigest(),
-                    name=read.string(head, "name", "scenario.name", path.stem), fmu=fmu,
+                    name=name, fmu=fmu,
                     components=components, initial_state=state, environment=environment,
                     experiment=experiment, objective=objective, optimization=optimization,
                     min_static_margin=margin, robustness=robustness)
@@ -187,9 +192,10 @@ def _vehicle(read: Reader, path: Path, where: str) -> tuple[str, dict]:
     for name in DESIGN_PARAMETERS:
         if name not in parameters:
             inner.problem(f"vehicle.parameters.{name}", "missing")
+    name = inner.string(vehicle, "name", "vehicle.name", path.stem)
     for problem in inner.problems:
         read.problem(where, f"{path.name}: {problem}")
-    return inner.string(vehicle, "name", "vehicle.name", path.stem), values
+    return name, values
 
 
 def _vehicle_parameters(read: Reader, parameters: dict, where: str, base: Path) -> dict:
@@ -202,11 +208,8 @@ def _vehicle_parameters(read: Reader, parameters: dict, where: str, base: Path) 
             values[name] = str(read.path(parameters, name, f"{where}.{name}", base))
         else:
             values[name] = read.number(parameters, name, f"{where}.{name}")
-    for name in ("m", "Ixx"):
-        if name in values and values[name] <= 0:
-            read.problem(f"{where}.{name}", f"{values[name]!r} must be > 0")
-    if {"m", "x_cm", "I"} <= values.keys() and values["I"] - values["m"] * values["x_cm"] ** 2 <= 0:
-        read.problem(f"{where}.I", f"{values['I']!r}: I - m x_cm^2 must be > 0")
+    for name, reason in mass_property_problems({k: v for k, v in values.items() if v == v}):
+        read.problem(f"{where}.{name}", reason)
     return values
 
 
@@ -343,6 +346,10 @@ def _optimization(read: Reader, s: dict) -> Optimization:
     if isinstance(start, dict):
         read.unknown(start, free, "optimization.start")
         start = {k: read.number(start, k, f"optimization.start.{k}") for k in free}
+        for k, value in start.items():
+            if k in bounds and not bounds[k][0] <= value <= bounds[k][1]:
+                read.problem(f"optimization.start.{k}", f"{value!r} is outside its bounds "
+                             f"[{bounds[k][0]!r}, {bounds[k][1]!r}]")
     elif start not in ("similarity", "box_centre"):
         read.problem("optimization.start", f"{start!r} must be similarity, box_centre or a mapping")
     return Optimization(

@@ -1,0 +1,112 @@
+"""Bad input and failed runs through the command line: exit 2 or 1 with a clear message, no traceback."""
+
+import json
+import re
+
+import pytest
+
+from orchestrator.cli import main
+
+
+def _variant(scenario_file, tmp_path, *replacements, name="variant.yaml"):
+    """The test scenario with (pattern, replacement) regex substitutions applied."""
+    text = scenario_file.read_text()
+    for pattern, replacement in replacements:
+        text, count = re.subn(pattern, replacement, text, flags=re.M)
+        assert count, pattern
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("assignment, fragment", [
+    ("x_cm=1e200", "design I: 6.2: I - m x_cm^2 must be > 0"),
+    ("m=-1", "design m: -1.0 must be > 0"),
+    ("Ixx=0", "design Ixx: 0.0 must be > 0"),
+])
+def test_simulate_refuses_a_design_it_can_tell_is_impossible(scenario_file, tmp_path, capsys,
+                                                             assignment, fragment):
+    argv = ["simulate", str(scenario_file), "--set", "m=14,I=6.2", "--set", assignment,
+            "-o", str(tmp_path / "out")]
+    assert main(argv) == 2
+    assert fragment in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("assignment", ["m=1e-300", "m=1e300", "Ixx=1e-300", "I=1e308"])
+def test_simulate_reports_a_design_the_fmu_refuses_as_a_failed_run(scenario_file, tmp_path, capsys,
+                                                                   assignment):
+    assert main(["simulate", str(scenario_file), "--set", assignment, "-o", str(tmp_path / "out")]) == 1
+    printed = capsys.readouterr()
+    name = assignment.split("=")[0]
+    assert f"candidate failed: candidate: parameter {name} = " in printed.out
+    assert "Traceback" not in printed.err
+    assert json.loads((tmp_path / "out" / "result.json").read_text())["status"] == "failed"
+
+
+def test_an_extreme_entry_speed_fails_the_reference_cleanly(scenario_file, tmp_path, capsys):
+    path = _variant(scenario_file, tmp_path, (r"^  speed_m_s: .*$", "  speed_m_s: 1.0e300"))
+    assert main(["simulate", str(path), "-o", str(tmp_path / "out")]) == 1
+    err = capsys.readouterr().err
+    assert "the reference component 'target' failed" in err and "Traceback" not in err
+
+
+def test_optimize_with_no_scored_candidate_fails_with_the_first_reason(scenario_file, tmp_path, capsys):
+    database = tmp_path / "unusable.json"
+    database.write_text('{"format": "not an aero database"}')
+    path = _variant(scenario_file, tmp_path,
+                    (r"^(    vehicle: .*lightweight\.yaml)$", rf"\1\n    parameters: {{aero_database: {database}}}"),
+                    (r"max_iterations: \d+", "max_iterations: 2"))
+    out = tmp_path / "out"
+    assert main(["optimize", str(path), "-o", str(out), "--quiet"]) == 1
+    result = json.loads((out / "result.json").read_text())
+    assert result["status"] == "failed"
+    assert result["message"].startswith("no candidate could be scored; the first failure: candidate:")
+    assert "unusable.json" in result["message"] or "aero" in result["message"]
+    assert "status: failed (no candidate could be scored" in capsys.readouterr().out
+
+
+def test_a_start_outside_the_bounds_is_bad_input(scenario_file, tmp_path, capsys):
+    path = _variant(scenario_file, tmp_path, (r"start: similarity .*$",
+                                              "start: {m: 100.0, x_cm: 0.0, Ixx: 0.6, I: 5.0}"))
+    assert main(["optimize", str(path), "-o", str(tmp_path / "out"), "--quiet"]) == 2
+    assert "optimization.start.m: 100.0 is outside its bounds [0.0, 14.996]" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("stop_ft", ["400000", "450000"])
+def test_a_stop_altitude_not_below_the_start_is_bad_input(scenario_file, tmp_path, capsys, stop_ft):
+    path = _variant(scenario_file, tmp_path, (r"altitude_below_ft: \d+", f"altitude_below_ft: {stop_ft}"))
+    assert main(["optimize", str(path), "-o", str(tmp_path / "out"), "--quiet"]) == 2
+    assert (f"experiment.stop.altitude_below_ft: {stop_ft} must be below initial_state.altitude_ft "
+            f"(400000)") in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("pattern, replacement, fragment", [
+    (r"^  name: .*$", "  name: 42", "scenario.name: 42 must be a string"),
+    (r"^  name: .*$", "  name: [a, b]", "scenario.name: ['a', 'b'] must be a string"),
+])
+def test_a_name_that_is_not_a_string_is_bad_input(scenario_file, tmp_path, capsys, pattern, replacement,
+                                                  fragment):
+    path = _variant(scenario_file, tmp_path, (pattern, replacement))
+    assert main(["similarity", str(path)]) == 2
+    assert fragment in capsys.readouterr().err
+
+
+def test_a_vehicle_name_that_is_not_a_string_is_bad_input(scenario_file, tmp_path, capsys):
+    vehicle = tmp_path / "vehicle.yaml"
+    source = re.search(r"vehicle: (.*lightweight\.yaml)", scenario_file.read_text()).group(1)
+    vehicle.write_text(re.sub(r"^  name: .*$", "  name: 7", open(source).read(), flags=re.M))
+    path = _variant(scenario_file, tmp_path, (r"vehicle: .*lightweight\.yaml", f"vehicle: {vehicle}"))
+    assert main(["similarity", str(path)]) == 2
+    assert "vehicle.yaml: vehicle.name: 7 must be a string" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("option, value, fragment", [
+    ("--workers", "0", "--workers 0: must be >= 1"),
+    ("--workers", "-3", "--workers -3: must be >= 1"),
+    ("--multistart", "-1", "--multistart -1: must be >= 0"),
+])
+def test_optimize_refuses_counts_out_of_range(scenario_file, tmp_path, capsys, option, value, fragment):
+    assert main(["optimize", str(scenario_file), "-o", str(tmp_path / "out"), option, value]) == 2
+    assert fragment in capsys.readouterr().err
+    assert not (tmp_path / "out").exists() and not list(tmp_path.glob(".out.*"))
