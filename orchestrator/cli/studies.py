@@ -12,7 +12,6 @@ import sys
 from ..config.design import parse_design_assignments, read_result_design
 from ..config.scenario import load_scenario
 from ..engines import EngineChoice
-from ..errors import InputError
 from .common import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, check_count, say
 
 

@@ -342,16 +342,7 @@ def _optimization(read: Reader, s: dict) -> Optimization:
             read.problem(where, "needs lower, upper or both")
         constraints.append(LinearConstraint(read.string(spec, "name", f"{where}.name", f"c{i}"),
                                             coefficients, lower, upper))
-    start = s.get("start", "similarity")
-    if isinstance(start, dict):
-        read.unknown(start, free, "optimization.start")
-        start = {k: read.number(start, k, f"optimization.start.{k}") for k in free}
-        for k, value in start.items():
-            if k in bounds and not bounds[k][0] <= value <= bounds[k][1]:
-                read.problem(f"optimization.start.{k}", f"{value!r} is outside its bounds "
-                             f"[{bounds[k][0]!r}, {bounds[k][1]!r}]")
-    elif start not in ("similarity", "box_centre"):
-        read.problem("optimization.start", f"{start!r} must be similarity, box_centre or a mapping")
+    start = _start(read, s.get("start", "similarity"), free, bounds)
     return Optimization(
         free=tuple(free), bounds=bounds, constraints=tuple(constraints),
         method=read.string(s, "method", "optimization.method", "SLSQP", choices=("SLSQP",)),
@@ -363,3 +354,17 @@ def _optimization(read: Reader, s: dict) -> Optimization:
         penalty=read.number(s, "penalty", "optimization.penalty", 1e3, gt=0),
         workers=read.integer(s, "workers", "optimization.workers", 1, ge=1),
         static_margin_min=read.number(s, "static_margin_min", "optimization.static_margin_min", None))
+
+
+def _start(read: Reader, start, free: list, bounds: dict) -> str | dict:
+    """optimization.start: similarity, box_centre, or a design inside the bounds."""
+    if isinstance(start, dict):
+        read.unknown(start, free, "optimization.start")
+        start = {k: read.number(start, k, f"optimization.start.{k}") for k in free}
+        for k, value in start.items():
+            if k in bounds and not bounds[k][0] <= value <= bounds[k][1]:
+                read.problem(f"optimization.start.{k}", f"{value!r} is outside its bounds "
+                             f"[{bounds[k][0]!r}, {bounds[k][1]!r}]")
+    elif start not in ("similarity", "box_centre"):
+        read.problem("optimization.start", f"{start!r} must be similarity, box_centre or a mapping")
+    return start
