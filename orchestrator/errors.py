@@ -1,5 +1,6 @@
 """The orchestrator's exception types."""
 
+import reprlib
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -15,3 +16,16 @@ class InputError(ValueError):
 
 class RunError(RuntimeError):
     """A run that could not be carried out (FMU missing, target rejected, ...)."""
+
+
+SHOWN_CHARACTERS = 80
+"""At most this many characters of a value quoted in a message."""
+
+_REPR = reprlib.Repr()
+_REPR.maxlevel, _REPR.maxstring, _REPR.maxother = 3, SHOWN_CHARACTERS, SHOWN_CHARACTERS
+
+
+def shown(value) -> str:
+    """A value's repr for a message, bounded: nested and long values are cut (never built whole)."""
+    text = _REPR.repr(value)
+    return text if len(text) <= SHOWN_CHARACTERS else text[:SHOWN_CHARACTERS - 3] + "..."

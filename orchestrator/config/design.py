@@ -4,8 +4,9 @@ import json
 import math
 from pathlib import Path
 
-from ..errors import InputError
+from ..errors import InputError, shown
 from .parameters import DESIGN_PARAMETERS
+from .reader import read_input_text
 
 
 def parse_design_assignments(items, option: str) -> dict:
@@ -18,12 +19,12 @@ def parse_design_assignments(items, option: str) -> dict:
         for part in filter(None, (p.strip() for p in item.split(","))):
             name, _, text = part.partition("=")
             if name not in DESIGN_PARAMETERS:
-                problems.append(f"{option} {part}: {name!r} is not one of {', '.join(DESIGN_PARAMETERS)}")
+                problems.append(f"{option} {part}: {shown(name)} is not one of {', '.join(DESIGN_PARAMETERS)}")
                 continue
             try:
                 value = float(text)
             except ValueError:
-                problems.append(f"{option} {part}: {text!r} is not a number")
+                problems.append(f"{option} {part}: {shown(text)} is not a number")
                 continue
             if not math.isfinite(value):
                 problems.append(f"{option} {part}: must be finite")
@@ -37,11 +38,10 @@ def parse_design_assignments(items, option: str) -> dict:
 def read_result_design(path) -> dict:
     """The design (m, x_cm, Ixx, I) of a trajmatch result.json (optimize: parameters; simulate: design)."""
     path = Path(path)
+    text = read_input_text(path)
     try:
-        data = json.loads(path.read_text())
+        data = json.loads(text)
         parameters = data.get("parameters") or data.get("design")
         return {k: float(parameters[k]) for k in DESIGN_PARAMETERS}
-    except FileNotFoundError:
-        raise InputError(path, ["file not found"]) from None
-    except (OSError, ValueError, KeyError, TypeError, AttributeError) as error:
+    except (ValueError, KeyError, TypeError, AttributeError) as error:
         raise InputError(path, [f"parameters: not a trajmatch result.json ({error})"]) from None

@@ -1,5 +1,7 @@
 """Names and units shared by the scenario's sections."""
 
+from ..errors import shown
+
 FT = 0.3048
 """Metres per foot (altitude_ft keys)."""
 
@@ -14,11 +16,11 @@ def mass_property_problems(values: dict) -> list[tuple[str, str]]:
 
     Overflow-safe (a huge x_cm gives I_cm = -inf, not an exception).
     """
-    problems = [(name, f"{values[name]!r} must be > 0") for name in ("m", "Ixx")
+    problems = [(name, f"{shown(values[name])} must be > 0") for name in ("m", "Ixx")
                 if name in values and not values[name] > 0]
     if {"m", "x_cm", "I"} <= values.keys():
         transverse = values["I"] - values["m"] * values["x_cm"] * values["x_cm"]
         if not transverse > 0:
-            problems.append(("I", f"{values['I']!r}: I - m x_cm^2 must be > 0 "
-                                  f"(m = {values['m']!r}, x_cm = {values['x_cm']!r})"))
+            problems.append(("I", f"{shown(values['I'])}: I - m x_cm^2 must be > 0 "
+                                  f"(m = {shown(values['m'])}, x_cm = {shown(values['x_cm'])})"))
     return problems

@@ -9,19 +9,36 @@ from typing import Any
 
 import yaml
 
-from ..errors import InputError
+from ..errors import SHOWN_CHARACTERS, InputError, shown
 
 MISSING = object()
 
 
-def load_yaml(path: Path) -> dict:
-    """yaml.safe_load of a mapping file; InputError naming the file otherwise."""
+MAX_INPUT_BYTES = 1_000_000
+"""Largest scenario, vehicle or result file read (1 MB): larger is refused before parsing."""
+
+
+def read_input_text(path) -> str:
+    """A user's input file as UTF-8 text, at most MAX_INPUT_BYTES (reads no more than that
+    plus one byte, so a device or a huge file is refused at once); InputError otherwise."""
     try:
-        text = Path(path).read_text(encoding="utf-8")
+        with open(path, "rb") as handle:
+            data = handle.read(MAX_INPUT_BYTES + 1)
     except FileNotFoundError:
         raise InputError(path, ["file not found"]) from None
-    except (OSError, UnicodeDecodeError) as error:
-        raise InputError(path, [f"cannot read: {error}"]) from None
+    except OSError as error:
+        raise InputError(path, [f"cannot read: {error.strerror or error}"]) from None
+    if len(data) > MAX_INPUT_BYTES:
+        raise InputError(path, [f"larger than the {MAX_INPUT_BYTES:,} byte limit of an input file"])
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise InputError(path, [f"cannot read: not UTF-8 text ({error.reason} at byte {error.start})"]) from None
+
+
+def load_yaml(path: Path) -> dict:
+    """yaml.safe_load of a mapping file; InputError naming the file otherwise."""
+    text = read_input_text(path)
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as error:
@@ -62,14 +79,15 @@ class Reader:
                 self.problem(path, "missing")
             return {}
         if not isinstance(value, dict):
-            self.problem(path, f"{value!r} must be a mapping")
+            self.problem(path, f"{shown(value)} must be a mapping")
             return {}
         return value
 
     def unknown(self, data: dict, allowed, path: str) -> None:
         for key in data:
             if key not in allowed:
-                where = f"{path}.{key}" if path else str(key)
+                name = key if isinstance(key, str) and len(key) <= SHOWN_CHARACTERS else shown(key)
+                where = f"{path}.{name}" if path else name
                 self.problem(where, f"unknown key (allowed: {', '.join(sorted(allowed))})")
 
     def number(self, data, key: str, path: str, default=MISSING, *, gt=None, ge=None,
@@ -83,12 +101,12 @@ class Reader:
             return None
         value = _yaml11_float(value)
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            self.problem(path, f"{value!r} must be a finite number")
+            self.problem(path, f"{shown(value)} must be a finite number")
             return math.nan
         for bound, ok, text in ((gt, lambda b: value > b, "> "), (ge, lambda b: value >= b, ">= "),
                                 (lt, lambda b: value < b, "< "), (le, lambda b: value <= b, "<= ")):
             if bound is not None and not ok(bound):
-                self.problem(path, f"{value!r} must be {text}{bound!r}")
+                self.problem(path, f"{shown(value)} must be {text}{shown(bound)}")
         return float(value)
 
     def integer(self, data, key: str, path: str, default=MISSING, *, ge=None) -> int:
@@ -97,10 +115,10 @@ class Reader:
             self.problem(path, "missing")
             return 0
         if isinstance(value, bool) or not isinstance(value, int):
-            self.problem(path, f"{value!r} must be a whole number")
+            self.problem(path, f"{shown(value)} must be a whole number")
             return 0
         if ge is not None and value < ge:
-            self.problem(path, f"{value!r} must be >= {ge}")
+            self.problem(path, f"{shown(value)} must be >= {ge}")
         return value
 
     def string(self, data, key: str, path: str, default=MISSING, choices=None) -> str:
@@ -109,10 +127,10 @@ class Reader:
             self.problem(path, "missing")
             return ""
         if not isinstance(value, str):
-            self.problem(path, f"{value!r} must be a string")
+            self.problem(path, f"{shown(value)} must be a string")
             return ""
         if choices is not None and value not in choices:
-            self.problem(path, f"{value!r} must be one of {', '.join(choices)}")
+            self.problem(path, f"{shown(value)} must be one of {', '.join(choices)}")
         return value
 
     def boolean(self, data, key: str, path: str, default=MISSING) -> bool:
@@ -121,7 +139,7 @@ class Reader:
             self.problem(path, "missing")
             return False
         if not isinstance(value, bool):
-            self.problem(path, f"{value!r} must be true or false")
+            self.problem(path, f"{shown(value)} must be true or false")
             return False
         return value
 
@@ -132,5 +150,5 @@ class Reader:
             return Path()
         resolved = (base / text).resolve() if not Path(text).is_absolute() else Path(text)
         if must_exist and not resolved.is_file():
-            self.problem(path, f"{text!r}: file {resolved} not found")
+            self.problem(path, f"{shown(text)}: file {resolved} not found")
         return resolved

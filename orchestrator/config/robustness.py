@@ -27,6 +27,7 @@ are orchestrator.studies.sampling's.
 import math
 from dataclasses import dataclass
 
+from ..errors import shown
 from .parameters import DESIGN_PARAMETERS, FT
 from .reader import Reader
 
@@ -107,7 +108,7 @@ def parse_robustness(read: Reader, data: dict) -> Robustness | None:
     moves = section.get("second_design", DEFAULT_SECOND_DESIGN)
     second = {}
     if not isinstance(moves, dict):
-        read.problem("robustness.second_design", f"{moves!r} must be a mapping of relative moves")
+        read.problem("robustness.second_design", f"{shown(moves)} must be a mapping of relative moves")
     else:
         read.unknown(moves, DESIGN_PARAMETERS, "robustness.second_design")
         second = {k: read.number(moves, k, f"robustness.second_design.{k}", gt=-1)
@@ -118,7 +119,7 @@ def parse_robustness(read: Reader, data: dict) -> Robustness | None:
 def _dispersion(read: Reader, key: str, spec) -> Dispersion | None:
     where = f"robustness.dispersions.{key}"
     if not isinstance(spec, dict):
-        read.problem(where, f"{spec!r} must be a mapping (distribution, half_width or sigma, ...)")
+        read.problem(where, f"{shown(spec)} must be a mapping (distribution, half_width or sigma, ...)")
         return None
     read.unknown(spec, {"distribution", "half_width", "sigma", "relative", "applies_to"}, where)
     distribution = read.string(spec, "distribution", f"{where}.distribution",

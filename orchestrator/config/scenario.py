@@ -16,7 +16,7 @@ from pathlib import Path
 from rv6dof.frames import STATE_NAMES
 from rv6dof.initial_state import initial_state
 
-from ..errors import InputError
+from ..errors import InputError, shown
 from .parameters import DESIGN_PARAMETERS, FT, VEHICLE_PARAMETERS, mass_property_problems
 from .reader import Reader, load_yaml
 from .robustness import Robustness, parse_robustness
@@ -218,7 +218,7 @@ def _components(read: Reader, section: dict, base: Path) -> dict:
     for name, spec in section.items():
         where = f"components.{name}"
         if not isinstance(spec, dict):
-            read.problem(where, f"{spec!r} must be a mapping with a 'vehicle' file")
+            read.problem(where, f"{shown(spec)} must be a mapping with a 'vehicle' file")
             continue
         read.unknown(spec, {"vehicle", "parameters"}, where)
         vehicle_file = read.path(spec, "vehicle", f"{where}.vehicle", base)
@@ -269,7 +269,7 @@ def _experiment(read: Reader, s: dict, components: dict) -> Experiment:
     read.unknown(stop, {"component", "altitude_below_ft"}, "experiment.stop")
     component = read.string(stop, "component", "experiment.stop.component")
     if components and component and component not in components:
-        read.problem("experiment.stop.component", f"{component!r} is not a component "
+        read.problem("experiment.stop.component", f"{shown(component)} is not a component "
                      f"(components: {', '.join(components)})")
     return Experiment(step=step,
                       max_step=read.number(s, "max_step_s", "experiment.max_step_s", step, gt=0),
@@ -285,11 +285,11 @@ def _objective(read: Reader, s: dict, components: dict) -> Objective:
     for role in ("reference", "candidate"):
         name = read.string(s, role, f"objective.{role}")
         if components and name and name not in components:
-            read.problem(f"objective.{role}", f"{name!r} is not a component "
+            read.problem(f"objective.{role}", f"{shown(name)} is not a component "
                          f"(components: {', '.join(components)})")
         names.append(name)
     if names[0] and names[0] == names[1]:
-        read.problem("objective.candidate", f"{names[1]!r} is also the reference")
+        read.problem("objective.candidate", f"{shown(names[1])} is also the reference")
     weights = read.section(s, "weights", "objective.weights")
     read.unknown(weights, STATE_NAMES, "objective.weights")
     values = tuple(read.number(weights, name, f"objective.weights.{name}", 0.0, ge=0)
@@ -306,7 +306,7 @@ def _optimization(read: Reader, s: dict) -> Optimization:
                 "optimization")
     free = s.get("free", list(DESIGN_PARAMETERS))
     if not isinstance(free, list) or not free or any(p not in DESIGN_PARAMETERS for p in free):
-        read.problem("optimization.free", f"{free!r} must be a non-empty list of "
+        read.problem("optimization.free", f"{shown(free)} must be a non-empty list of "
                      f"{', '.join(DESIGN_PARAMETERS)}")
         free = []
     bounds = {}
@@ -318,17 +318,17 @@ def _optimization(read: Reader, s: dict) -> Optimization:
         if (not isinstance(pair, list) or len(pair) != 2
                 or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
                            and math.isfinite(v) for v in pair)):
-            read.problem(where, f"{pair!r} must be [lower, upper]")
+            read.problem(where, f"{shown(pair)} must be [lower, upper]")
             continue
         if pair[0] >= pair[1]:
-            read.problem(where, f"lower {pair[0]!r} >= upper {pair[1]!r}")
+            read.problem(where, f"lower {shown(pair[0])} >= upper {shown(pair[1])}")
             continue
         bounds[name] = (float(pair[0]), float(pair[1]))
     constraints = []
     for i, spec in enumerate(s.get("constraints", []) or []):
         where = f"optimization.constraints[{i}]"
         if not isinstance(spec, dict):
-            read.problem(where, f"{spec!r} must be a mapping")
+            read.problem(where, f"{shown(spec)} must be a mapping")
             continue
         read.unknown(spec, {"name", "linear", "lower", "upper"}, where)
         linear = read.section(spec, "linear", f"{where}.linear")
@@ -363,8 +363,8 @@ def _start(read: Reader, start, free: list, bounds: dict) -> str | dict:
         start = {k: read.number(start, k, f"optimization.start.{k}") for k in free}
         for k, value in start.items():
             if k in bounds and not bounds[k][0] <= value <= bounds[k][1]:
-                read.problem(f"optimization.start.{k}", f"{value!r} is outside its bounds "
-                             f"[{bounds[k][0]!r}, {bounds[k][1]!r}]")
+                read.problem(f"optimization.start.{k}", f"{shown(value)} is outside its bounds "
+                             f"[{shown(bounds[k][0])}, {shown(bounds[k][1])}]")
     elif start not in ("similarity", "box_centre"):
-        read.problem("optimization.start", f"{start!r} must be similarity, box_centre or a mapping")
+        read.problem("optimization.start", f"{shown(start)} must be similarity, box_centre or a mapping")
     return start
