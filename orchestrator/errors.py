@@ -29,3 +29,14 @@ def shown(value) -> str:
     """A value's repr for a message, bounded: nested and long values are cut (never built whole)."""
     text = _REPR.repr(value)
     return text if len(text) <= SHOWN_CHARACTERS else text[:SHOWN_CHARACTERS - 3] + "..."
+
+
+class OutputError(RunError):
+    """Outputs that could not be written or put in place; the message says where what was
+    written is kept."""
+
+
+def os_error_text(error: OSError) -> str:
+    """'PATH: reason' of a failed file operation."""
+    reason = error.strerror or str(error)
+    return f"{error.filename}: {reason}" if error.filename else reason

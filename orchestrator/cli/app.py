@@ -11,7 +11,7 @@ from pathlib import Path
 from ..config.design import parse_design_assignments, read_result_design
 from ..config.parameters import DESIGN_PARAMETERS, mass_property_problems
 from ..config.scenario import load_scenario
-from ..errors import InputError, RunError
+from ..errors import InputError, RunError, os_error_text
 from ..fmi.build import DEFAULT_FMU, BuildError, ensure_fmu
 from ..interrupt import stop_on_signals
 from .common import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, check_count, say
@@ -232,6 +232,9 @@ def main(argv=None) -> int:
         return EXIT_BAD_INPUT
     except (RunError, BuildError) as error:
         print(f"trajmatch {args.command}: failed: {error}", file=sys.stderr)
+        return EXIT_FAILED
+    except OSError as error:
+        print(f"trajmatch {args.command}: failed: {os_error_text(error)}", file=sys.stderr)
         return EXIT_FAILED
     except KeyboardInterrupt:
         print(f"trajmatch {args.command}: interrupted", file=sys.stderr)

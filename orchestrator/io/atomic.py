@@ -42,12 +42,53 @@ def write_atomic(path, content: str | bytes) -> Path:
 
 
 def replace_folder(staging: Path, path: Path) -> Path:
-    """Move a complete staging folder onto `path`, replacing a previous folder there."""
+    """Move a complete staging folder onto `path`, replacing a previous folder there.
+
+    OSError if another process put a folder there meanwhile; `path` then holds that
+    folder, whole, and `staging` is untouched.
+    """
     old = None
     if path.exists():
         old = partial_path(path, "old")
         os.replace(path, old)
-    os.replace(staging, path)
+    try:
+        os.replace(staging, path)
+    except OSError:
+        if old is not None:
+            try:
+                os.replace(old, path)          # put the previous folder back ...
+            except OSError:
+                shutil.rmtree(old, ignore_errors=True)   # ... unless a newer one took its place
+        raise
     if old is not None:
         shutil.rmtree(old, ignore_errors=True)
     return path
+
+
+STAGING_KINDS = ("partial", "old")
+
+
+def remove_stale_staging(folder: Path) -> list[Path]:
+    """Remove .NAME.partial-PID / .NAME.old-PID entries in `folder` whose process is gone
+    (a killed run's leftovers); the removed paths."""
+    removed = []
+    for entry in Path(folder).glob(".*.*-*"):
+        kind, _, pid = entry.name.rpartition(".")[2].partition("-")
+        if kind not in STAGING_KINDS or not pid.isdigit() or _alive(int(pid)):
+            continue
+        if entry.is_dir() and not entry.is_symlink():
+            shutil.rmtree(entry, ignore_errors=True)
+        else:
+            entry.unlink(missing_ok=True)
+        removed.append(entry)
+    return removed
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:        # another user's live process
+        return True
+    return True

@@ -3,13 +3,18 @@
 A run writes into a hidden staging folder beside OUTDIR and renames it into
 place when complete, so OUTDIR is either absent, the previous run's, or this
 run's, never half-written. An existing OUTDIR is replaced only with force.
+Staging folders of killed runs (their process gone) are removed by the next
+run into the same parent. When writing fails (a full disk) or another run put
+its OUTDIR in place at the same moment, what this run wrote is kept, visibly,
+as OUTDIR.kept-PID, and OutputError says so.
 """
 
+import os
 import shutil
 from pathlib import Path
 
-from ..errors import InputError
-from .atomic import partial_path, replace_folder
+from ..errors import InputError, OutputError, os_error_text
+from .atomic import partial_path, remove_stale_staging, replace_folder
 from .serialise import write_json
 
 
@@ -23,6 +28,7 @@ class OutputFolder:
         if self.path.exists() and not self.path.is_dir():
             raise InputError(self.path, ["exists and is not a folder"])
         self.path.parent.mkdir(parents=True, exist_ok=True)
+        remove_stale_staging(self.path.parent)
         self.staging = partial_path(self.path)
         shutil.rmtree(self.staging, ignore_errors=True)
         self.staging.mkdir()
@@ -34,7 +40,20 @@ class OutputFolder:
         return write_json(self.file(name), data)
 
     def commit(self) -> Path:
-        return replace_folder(self.staging, self.path)
+        try:
+            return replace_folder(self.staging, self.path)
+        except OSError as error:
+            raise OutputError(f"cannot put the outputs in place at {self.path} ({error.strerror}: "
+                              f"another run may have written it meanwhile); {self._keep()}") from None
+
+    def _keep(self) -> str:
+        """Move the staging folder to OUTDIR.kept-PID; where the outputs now are, as text."""
+        kept = self.path.with_name(f"{self.path.name}.kept-{os.getpid()}")
+        try:
+            os.replace(self.staging, kept)
+        except OSError:
+            return f"what was written is in {self.staging}"
+        return f"what was written is in {kept}"
 
     def discard(self) -> None:
         shutil.rmtree(self.staging, ignore_errors=True)
@@ -42,9 +61,11 @@ class OutputFolder:
     def __enter__(self):
         return self
 
-    def __exit__(self, kind, _value, _traceback):
-        """Commit on success; drop the staging folder if the run raised."""
+    def __exit__(self, kind, value, _traceback):
+        """Commit on success; keep what was written if writing failed; else drop it."""
         if kind is None:
             self.commit()
+        elif issubclass(kind, OSError) and self.staging.is_dir() and any(self.staging.iterdir()):
+            raise OutputError(f"cannot write {os_error_text(value)}; {self._keep()}") from None
         else:
             self.discard()
