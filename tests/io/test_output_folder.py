@@ -80,10 +80,17 @@ def test_cli_simulate_writes_J_epsilon_csv_and_plots(tmp_path, fmu_path):
         assert (out / name).stat().st_size > 0
 
 
-def test_cli_simulate_of_a_rejected_design_exits_1_and_says_why(tmp_path, capsys, fmu_path):
+def test_cli_simulate_of_an_impossible_design_exits_2_and_says_why(tmp_path, capsys, fmu_path):
     code = main(["simulate", str(EXAMPLE), "--set", "x_cm=0.9", "-o", str(tmp_path / "bad")])
+    assert code == 2
+    assert "I - m x_cm^2 must be > 0" in capsys.readouterr().err
+    assert not (tmp_path / "bad").exists()
+
+
+def test_cli_simulate_of_a_design_the_fmu_rejects_exits_1_and_says_why(tmp_path, capsys, fmu_path):
+    code = main(["simulate", str(EXAMPLE), "--set", "m=1e-300", "-o", str(tmp_path / "bad")])
     assert code == 1
-    assert "I - m x_cm^2" in capsys.readouterr().out
+    assert "parameter m = 1e-300 must be >= " in capsys.readouterr().out
     assert json.loads((tmp_path / "bad" / "result.json").read_text())["status"] == "failed"
 
 
