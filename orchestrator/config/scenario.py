@@ -17,8 +17,8 @@ from rv6dof.earth import EARTH_MODELS
 from rv6dof.frames import STATE_NAMES
 from rv6dof.initial_state import initial_state
 
-from ..errors import InputError
-from .parameters import DESIGN_PARAMETERS, FT, VEHICLE_PARAMETERS
+from ..errors import InputError, shown
+from .parameters import DESIGN_PARAMETERS, FT, VEHICLE_PARAMETERS, mass_property_problems
 from .reader import Reader, load_yaml
 from .robustness import Robustness, parse_robustness
 
@@ -173,9 +173,14 @@ def load_scenario(path) -> Scenario:
     margin = read.number(similarity, "min_static_margin", "similarity.min_static_margin", 0.0)
     optimization = _optimization(read, read.section(data, "optimization", "optimization"))
     robustness = parse_robustness(read, data)
+    name = read.string(head, "name", "scenario.name", path.stem)
+    if experiment.stop_altitude_m >= state.altitude_m:
+        read.problem("experiment.stop.altitude_below_ft",
+                     f"{experiment.stop_altitude_m / FT:.6g} must be below initial_state.altitude_ft "
+                     f"({state.altitude_m / FT:.6g})")
     read.raise_if_any()
     return Scenario(source=path, sha256=hashlib.sha256(path.read_bytes()).hexdigest(),
-                    name=read.string(head, "name", "scenario.name", path.stem), fmu=fmu,
+                    name=name, fmu=fmu,
                     components=components, initial_state=state, environment=environment,
                     experiment=experiment, objective=objective, optimization=optimization,
                     min_static_margin=margin, robustness=robustness)
@@ -196,9 +201,10 @@ def _vehicle(read: Reader, path: Path, where: str) -> tuple[str, dict]:
     for name in DESIGN_PARAMETERS:
         if name not in parameters:
             inner.problem(f"vehicle.parameters.{name}", "missing")
+    name = inner.string(vehicle, "name", "vehicle.name", path.stem)
     for problem in inner.problems:
         read.problem(where, f"{path.name}: {problem}")
-    return inner.string(vehicle, "name", "vehicle.name", path.stem), values
+    return name, values
 
 
 def _vehicle_parameters(read: Reader, parameters: dict, where: str, base: Path) -> dict:
@@ -211,11 +217,8 @@ def _vehicle_parameters(read: Reader, parameters: dict, where: str, base: Path) 
             values[name] = str(read.path(parameters, name, f"{where}.{name}", base))
         else:
             values[name] = read.number(parameters, name, f"{where}.{name}")
-    for name in ("m", "Ixx"):
-        if name in values and values[name] <= 0:
-            read.problem(f"{where}.{name}", f"{values[name]!r} must be > 0")
-    if {"m", "x_cm", "I"} <= values.keys() and values["I"] - values["m"] * values["x_cm"] ** 2 <= 0:
-        read.problem(f"{where}.I", f"{values['I']!r}: I - m x_cm^2 must be > 0")
+    for name, reason in mass_property_problems({k: v for k, v in values.items() if v == v}):
+        read.problem(f"{where}.{name}", reason)
     return values
 
 
@@ -224,7 +227,7 @@ def _components(read: Reader, section: dict, base: Path) -> dict:
     for name, spec in section.items():
         where = f"components.{name}"
         if not isinstance(spec, dict):
-            read.problem(where, f"{spec!r} must be a mapping with a 'vehicle' file")
+            read.problem(where, f"{shown(spec)} must be a mapping with a 'vehicle' file")
             continue
         read.unknown(spec, {"vehicle", "parameters"}, where)
         vehicle_file = read.path(spec, "vehicle", f"{where}.vehicle", base)
@@ -291,7 +294,7 @@ def _experiment(read: Reader, s: dict, components: dict) -> Experiment:
     read.unknown(stop, {"component", "altitude_below_ft"}, "experiment.stop")
     component = read.string(stop, "component", "experiment.stop.component")
     if components and component and component not in components:
-        read.problem("experiment.stop.component", f"{component!r} is not a component "
+        read.problem("experiment.stop.component", f"{shown(component)} is not a component "
                      f"(components: {', '.join(components)})")
     return Experiment(step=step,
                       max_step=read.number(s, "max_step_s", "experiment.max_step_s", step, gt=0),
@@ -307,11 +310,11 @@ def _objective(read: Reader, s: dict, components: dict) -> Objective:
     for role in ("reference", "candidate"):
         name = read.string(s, role, f"objective.{role}")
         if components and name and name not in components:
-            read.problem(f"objective.{role}", f"{name!r} is not a component "
+            read.problem(f"objective.{role}", f"{shown(name)} is not a component "
                          f"(components: {', '.join(components)})")
         names.append(name)
     if names[0] and names[0] == names[1]:
-        read.problem("objective.candidate", f"{names[1]!r} is also the reference")
+        read.problem("objective.candidate", f"{shown(names[1])} is also the reference")
     weights = read.section(s, "weights", "objective.weights")
     read.unknown(weights, STATE_NAMES, "objective.weights")
     values = tuple(read.number(weights, name, f"objective.weights.{name}", 0.0, ge=0)
@@ -328,7 +331,7 @@ def _optimization(read: Reader, s: dict) -> Optimization:
                 "optimization")
     free = s.get("free", list(DESIGN_PARAMETERS))
     if not isinstance(free, list) or not free or any(p not in DESIGN_PARAMETERS for p in free):
-        read.problem("optimization.free", f"{free!r} must be a non-empty list of "
+        read.problem("optimization.free", f"{shown(free)} must be a non-empty list of "
                      f"{', '.join(DESIGN_PARAMETERS)}")
         free = []
     bounds = {}
@@ -340,17 +343,17 @@ def _optimization(read: Reader, s: dict) -> Optimization:
         if (not isinstance(pair, list) or len(pair) != 2
                 or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
                            and math.isfinite(v) for v in pair)):
-            read.problem(where, f"{pair!r} must be [lower, upper]")
+            read.problem(where, f"{shown(pair)} must be [lower, upper]")
             continue
         if pair[0] >= pair[1]:
-            read.problem(where, f"lower {pair[0]!r} >= upper {pair[1]!r}")
+            read.problem(where, f"lower {shown(pair[0])} >= upper {shown(pair[1])}")
             continue
         bounds[name] = (float(pair[0]), float(pair[1]))
     constraints = []
     for i, spec in enumerate(s.get("constraints", []) or []):
         where = f"optimization.constraints[{i}]"
         if not isinstance(spec, dict):
-            read.problem(where, f"{spec!r} must be a mapping")
+            read.problem(where, f"{shown(spec)} must be a mapping")
             continue
         read.unknown(spec, {"name", "linear", "lower", "upper"}, where)
         linear = read.section(spec, "linear", f"{where}.linear")
@@ -364,12 +367,7 @@ def _optimization(read: Reader, s: dict) -> Optimization:
             read.problem(where, "needs lower, upper or both")
         constraints.append(LinearConstraint(read.string(spec, "name", f"{where}.name", f"c{i}"),
                                             coefficients, lower, upper))
-    start = s.get("start", "similarity")
-    if isinstance(start, dict):
-        read.unknown(start, free, "optimization.start")
-        start = {k: read.number(start, k, f"optimization.start.{k}") for k in free}
-    elif start not in ("similarity", "box_centre"):
-        read.problem("optimization.start", f"{start!r} must be similarity, box_centre or a mapping")
+    start = _start(read, s.get("start", "similarity"), free, bounds)
     return Optimization(
         free=tuple(free), bounds=bounds, constraints=tuple(constraints),
         method=read.string(s, "method", "optimization.method", "SLSQP", choices=("SLSQP",)),
@@ -381,3 +379,17 @@ def _optimization(read: Reader, s: dict) -> Optimization:
         penalty=read.number(s, "penalty", "optimization.penalty", 1e3, gt=0),
         workers=read.integer(s, "workers", "optimization.workers", 1, ge=1),
         static_margin_min=read.number(s, "static_margin_min", "optimization.static_margin_min", None))
+
+
+def _start(read: Reader, start, free: list, bounds: dict) -> str | dict:
+    """optimization.start: similarity, box_centre, or a design inside the bounds."""
+    if isinstance(start, dict):
+        read.unknown(start, free, "optimization.start")
+        start = {k: read.number(start, k, f"optimization.start.{k}") for k in free}
+        for k, value in start.items():
+            if k in bounds and not bounds[k][0] <= value <= bounds[k][1]:
+                read.problem(f"optimization.start.{k}", f"{shown(value)} is outside its bounds "
+                             f"[{shown(bounds[k][0])}, {shown(bounds[k][1])}]")
+    elif start not in ("similarity", "box_centre"):
+        read.problem("optimization.start", f"{shown(start)} must be similarity, box_centre or a mapping")
+    return start
