@@ -30,6 +30,8 @@ from rv6dof.frames import STATE_NAMES
 from ..errors import RunError
 
 FMI_OK, FMI_WARNING = 0, 1
+_CHUNK_ROWS = 4096
+"""Rows preallocated for a run of unknown length (doubled when reached)."""
 STATUS_NAMES = ("ok", "warning", "discard", "error", "fatal", "pending")
 
 
@@ -110,34 +112,50 @@ class FmuInstance:
 
     def run(self, parameters: dict, names: tuple[str, ...], step: float, *, n_steps: int | None = None,
             stop_below: float | None = None, max_steps: int = 10**7) -> RunOutcome:
-        """Fly n_steps, or until `altitude` <= stop_below (m); one getReal per step."""
+        """Fly n_steps, or until `altitude` <= stop_below (m); one getReal per step.
+
+        The loop calls the FMU's own fmi2DoStep and fmi2GetReal (the ctypes
+        functions, without fmpy's per-call Python wrapper) and copies each
+        step's values into a preallocated array: with a native FMU the
+        master's own cost per step is then a few microseconds.
+        """
         problem = self.initialise(parameters)
-        vrs = [self.session.variables[n].valueReference for n in names]
-        vr_array = (fmi2ValueReference * len(vrs))(*vrs)
-        values = (fmi2Real * len(vrs))()
-        slave, component = self._slave, self._slave.component
-        get_real, do_step = slave.fmi2GetReal, slave.fmi2DoStep
-        rows = []
-        if problem is None:
-            get_real(component, vr_array, len(vrs), values)
-            rows.append(tuple(values))
+        width = len(names)
+        vr_array = (fmi2ValueReference * width)(*[self.session.variables[n].valueReference for n in names])
+        values = (fmi2Real * width)()
+        latest = np.frombuffer(values, dtype=np.float64)  # a view of `values`, no copy
+        component = self._slave.component
+        do_step, get_real = self._raw("fmi2DoStep"), self._raw("fmi2GetReal")
         limit = n_steps if n_steps is not None else max_steps
-        altitude_index = names.index("altitude") if stop_below is not None else None
+        rows = np.empty((min(limit, _CHUNK_ROWS) + 1, width))
+        count = 0
+        if problem is None:
+            get_real(component, vr_array, width, values)
+            rows[0] = latest
+            count = 1
+        altitude = names.index("altitude") if stop_below is not None else -1
         n = 0
         while problem is None and n < limit:
-            status = self._call(do_step, component, n * step, step, 1)
+            status = do_step(component, n * step, step, 1)
             if status > FMI_WARNING:
                 problem = (self.log_text() or f"doStep returned {STATUS_NAMES[status]}") + \
                     f" (at t = {n * step:.4g} s)"
                 break
             n += 1
-            get_real(component, vr_array, len(vrs), values)
-            rows.append(tuple(values))
-            if altitude_index is not None and values[altitude_index] <= stop_below:
+            get_real(component, vr_array, width, values)
+            if count == len(rows):
+                rows = np.concatenate([rows, np.empty_like(rows)])
+            rows[count] = latest
+            count += 1
+            if altitude >= 0 and values[altitude] <= stop_below:
                 break
-        times = np.arange(len(rows)) * step
-        trajectory = Trajectory(tuple(names), times, np.array(rows, dtype=float).reshape(-1, len(names)))
+        times = np.arange(count) * step
+        trajectory = Trajectory(tuple(names), times, rows[:count].copy())
         return RunOutcome(trajectory, problem is None, problem or "", list(self.log))
+
+    def _raw(self, name: str):
+        """The FMU's own C function `name` (ctypes, returns the fmi2Status as an int)."""
+        return self._slave._functions[name]
 
     def close(self) -> None:
         try:
