@@ -14,7 +14,8 @@ import numpy as np
 from .config.parameters import DESIGN_PARAMETERS
 from .config.scenario import LinearConstraint, Scenario
 from .engines import make_engine
-from .fmi.build import fmu_sha256, prepare_fmu
+from .fmi.build import fmu_sha256
+from .fmi.prepare import prepare_fmu
 from .io.output_folder import OutputFolder
 from .io.results import write_result
 from .io.trajectories import flight_columns, write_trajectories_csv
@@ -23,12 +24,18 @@ from .matching.design_space import DesignSpace
 from .matching.evaluation import Evaluation, Evaluator
 from .matching.optimize import OptimizationResult, optimise
 from .matching.similarity import SimilarityGuess, guess_for
+from .paths import fmu_kind
 from .report.plots import history_figure, trajectory_figures
 
 
 def scenario_fmu(scenario: Scenario) -> Path:
     """The scenario's FMU, built first when it is the project's own and stale."""
     return prepare_fmu(scenario.fmu, scenario.source.name)
+
+
+def fmu_record(fmu: Path) -> dict:
+    """Which FMU flew (native, python or a given file), its path and sha256, for result.json."""
+    return {"fmu": str(fmu), "fmu_kind": fmu_kind(fmu), "fmu_sha256": fmu_sha256(fmu)}
 
 
 def versions() -> dict:
@@ -94,7 +101,7 @@ def simulate_job(scenario: Scenario, design: dict, out: OutputFolder) -> dict:
         evaluation = _fly_and_write(out, evaluator, {"candidate": design},
                                     {"target": "target (reference)", "candidate": "candidate"})["candidate"]
     summary = {"status": "ok" if evaluation.ok else "failed", "design": design, **_score(evaluation),
-               "reference": scenario.design(scenario.objective.reference), "fmu_sha256": fmu_sha256(fmu),
+               "reference": scenario.design(scenario.objective.reference), **fmu_record(fmu),
                "config_sha256": scenario.sha256, "versions": versions()}
     write_result(out.staging, summary)
     return summary
@@ -206,6 +213,6 @@ def _optimize_summary(scenario, fmu, result: OptimizationResult, guess, scores, 
         "similarity": {"rules": [vars(r) for r in guess.rules],
                        "ratios": [{**vars(r), "matched": r.matched} for r in guess.ratios],
                        "x_cp_low_m": guess.x_cp_low, "low_altitude_m": guess.low_altitude_m},
-        "fmu_sha256": fmu_sha256(fmu), "config_sha256": scenario.sha256,
+        **fmu_record(fmu), "config_sha256": scenario.sha256,
         "config": str(scenario.source), "versions": versions(),
     }

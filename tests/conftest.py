@@ -24,6 +24,14 @@ def fmu_path() -> Path:
 
 
 @pytest.fixture(scope="session")
+def native_fmu_path() -> Path:
+    """build/RV6DOF_native.fmu, rebuilt first if its sources changed."""
+    from orchestrator.fmi.native_build import ensure_native_fmu
+
+    return ensure_native_fmu().path
+
+
+@pytest.fixture(scope="session")
 def run_probe(fmu_path):
     """Run a probe program (tests/fmu/probe.py) on the FMU in a fresh interpreter."""
 

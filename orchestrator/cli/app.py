@@ -10,11 +10,19 @@ from pathlib import Path
 
 from ..config.design import parse_design_assignments, read_result_design
 from ..config.parameters import DESIGN_PARAMETERS, mass_property_problems
-from ..config.scenario import load_scenario
 from ..errors import InputError, RunError, os_error_text
 from ..fmi.build import DEFAULT_FMU, BuildError, ensure_fmu
 from ..interrupt import stop_on_signals
-from .common import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, check_count, say
+from .common import (
+    EXIT_BAD_INPUT,
+    EXIT_FAILED,
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    add_scenario_argument,
+    check_count,
+    load_scenario_of,
+    say,
+)
 
 
 def _design_from(args, scenario) -> dict:
@@ -42,7 +50,7 @@ def cmd_similarity(args) -> int:
     from ..jobs import similarity_job
     from ..report.text import design_table, similarity_report
 
-    scenario = load_scenario(args.scenario)
+    scenario = load_scenario_of(args)
     summary = similarity_job(scenario)
     guess, evaluation = summary["guess"], summary["evaluation"]
     say(similarity_report(guess), "",
@@ -65,7 +73,7 @@ def cmd_simulate(args) -> int:
     from ..jobs import simulate_job
     from ..report.text import channel_table, design_table
 
-    scenario = load_scenario(args.scenario)
+    scenario = load_scenario_of(args)
     design = _design_from(args, scenario)
     with OutputFolder(args.out, args.force) as out:
         summary = simulate_job(scenario, design, out)
@@ -112,7 +120,7 @@ def cmd_optimize(args) -> int:
     check_count(args.workers, "--workers", 1)
     check_count(args.multistart, "--multistart", 0)
     with stop_on_signals() as stop:
-        scenario = load_scenario(args.scenario)
+        scenario = load_scenario_of(args)
         out = OutputFolder(args.out, args.force)
         total = scenario.optimization.max_iterations * (1 + args.multistart)
         bar = tqdm(total=total, desc="SLSQP", unit="it", file=sys.stderr, dynamic_ncols=True,
@@ -150,7 +158,7 @@ def cmd_export_ssp(args) -> int:
     from ..fmi.ssp import SSPError
     from ..jobs import export_ssp_job
 
-    scenario = load_scenario(args.scenario)
+    scenario = load_scenario_of(args)
     design = _design_from(args, scenario)
     try:
         summary = export_ssp_job(scenario, design, Path(args.out))
@@ -180,7 +188,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     def scenario_command(name, help_text, func, writes=True, out_required=True):
         sub = commands.add_parser(name, help=help_text, description=help_text)
-        sub.add_argument("scenario", metavar="SCENARIO.yaml")
+        add_scenario_argument(sub)
         if writes:
             sub.add_argument("-o", "--out", required=out_required, metavar="OUTDIR",
                              help="output folder (written atomically)")
@@ -214,7 +222,7 @@ def build_parser() -> argparse.ArgumentParser:
     export = commands.add_parser("export-ssp", help="the matching experiment as an SSP 1.0 archive",
                                  description="Write an SSP 1.0 archive: the FMU, the reference and "
                                  "the candidate as two components, their parameters, the experiment.")
-    export.add_argument("scenario", metavar="SCENARIO.yaml")
+    add_scenario_argument(export)
     export.add_argument("-o", "--out", required=True, metavar="NAME.ssp")
     export.add_argument("--result", metavar="result.json", help="candidate design from a result")
     export.add_argument("--set", action="append", metavar="NAME=VALUE",

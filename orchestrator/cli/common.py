@@ -15,3 +15,26 @@ def check_count(value: int | None, option: str, minimum: int) -> None:
 
     if value is not None and value < minimum:
         raise InputError("command line", [f"{option} {value}: must be >= {minimum}"])
+
+
+def add_scenario_argument(parser) -> None:
+    """The SCENARIO.yaml argument and the --fmu choice every scenario command takes."""
+    parser.add_argument("scenario", metavar="SCENARIO.yaml")
+    parser.add_argument("--fmu", metavar="native|python|PATH", default=None,
+                        help="the FMU to fly: native (build/RV6DOF_native.fmu), python "
+                             "(build/RV6DOF.fmu) or an FMU file; default: the scenario's "
+                             "scenario.fmu (native when absent)")
+
+
+def load_scenario_of(args):
+    """The scenario of args.scenario, with the FMU that --fmu names, if given."""
+    from dataclasses import replace
+    from pathlib import Path
+
+    from ..config.scenario import load_scenario
+    from ..paths import fmu_path
+
+    scenario = load_scenario(args.scenario)
+    if getattr(args, "fmu", None):
+        scenario = replace(scenario, fmu=fmu_path(args.fmu, Path.cwd()))
+    return scenario

@@ -10,13 +10,12 @@ orchestrator.studies.
 import sys
 
 from ..config.design import parse_design_assignments, read_result_design
-from ..config.scenario import load_scenario
 from ..engines import EngineChoice
-from .common import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, check_count, say
+from .common import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, add_scenario_argument, check_count, load_scenario_of, say
 
 
 def _common(sub) -> None:
-    sub.add_argument("scenario", metavar="SCENARIO.yaml")
+    add_scenario_argument(sub)
     sub.add_argument("-o", "--out", required=True, metavar="OUTDIR",
                      help="output folder, filled as points finish (see docs/scale.md)")
     again = sub.add_mutually_exclusive_group()
@@ -104,7 +103,7 @@ class _Progress:
 def cmd_surface(args) -> int:
     from ..studies.surface import parse_grid, plan_surface, surface_job
 
-    scenario = load_scenario(args.scenario)
+    scenario = load_scenario_of(args)
     engine = engine_choice(args)
     optimum = read_result_design(args.result) if args.result else None
     plan = plan_surface(scenario, x=args.x, y=args.y, grid=parse_grid(args.grid),
@@ -138,7 +137,7 @@ def cmd_surface(args) -> int:
 def cmd_robustness(args) -> int:
     from ..studies.robustness import robustness_job
 
-    scenario = load_scenario(args.scenario)
+    scenario = load_scenario_of(args)
     robustness = scenario.robustness_section()
     engine = engine_choice(args)
     design = read_result_design(args.result) if args.result else scenario.design(scenario.objective.candidate)

@@ -18,6 +18,7 @@ from rv6dof.frames import STATE_NAMES
 from rv6dof.initial_state import initial_state
 
 from ..errors import InputError, shown
+from ..paths import DEFAULT_FMU_KIND, fmu_path
 from .parameters import DESIGN_PARAMETERS, FT, VEHICLE_PARAMETERS, mass_property_problems
 from .reader import Reader, load_yaml
 from .robustness import Robustness, parse_robustness
@@ -161,8 +162,7 @@ def load_scenario(path) -> Scenario:
                         "objective", "similarity", "optimization", "robustness"}, "")
     head = read.section(data, "scenario", "scenario")
     read.unknown(head, {"name", "fmu", "description"}, "scenario")
-    fmu_text = read.string(head, "fmu", "scenario.fmu", "../../build/RV6DOF.fmu")
-    fmu = (base / fmu_text).resolve()
+    fmu = fmu_path(read.string(head, "fmu", "scenario.fmu", DEFAULT_FMU_KIND), base)
     components = _components(read, read.section(data, "components", "components"), base)
     environment = _environment(read, read.section(data, "environment", "environment", required=False))
     state = _initial_state(read, read.section(data, "initial_state", "initial_state"), environment["earth"])

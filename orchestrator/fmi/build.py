@@ -15,15 +15,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from xml.etree import ElementTree
 
-from ..errors import InputError
 from ..io.atomic import write_atomic
+from ..paths import ATMOSPHERE_TABLE, DEFAULT_AERO_DATABASE, PROJECT_ROOT, PYTHON_FMU
 
-PROJECT_ROOT = Path(__file__).resolve().parents[2]
 SLAVE_SCRIPT = PROJECT_ROOT / "fmu_src" / "RV6DOF.py"
 PHYSICS_PACKAGE = PROJECT_ROOT / "fmu_src" / "rv6dof"
-ATMOSPHERE_TABLE = PROJECT_ROOT / "models" / "atmosphere" / "us1976.csv"
-DEFAULT_AERO_DATABASE = PROJECT_ROOT / "models" / "aero" / "example_sphere_cone.json"
-DEFAULT_FMU = PROJECT_ROOT / "build" / "RV6DOF.fmu"
+DEFAULT_FMU = PYTHON_FMU
 BUILD_INFO = "resources/build_info.json"
 
 # FMI 2.0 base-unit exponents of every unit the FMU uses.
@@ -97,18 +94,6 @@ def ensure_fmu(dest: Path = DEFAULT_FMU, aero_database: Path = DEFAULT_AERO_DATA
         dest.parent.mkdir(parents=True, exist_ok=True)
         write_atomic(dest, finished.read_bytes())
     return BuildResult(dest, wanted, rebuilt=True)
-
-
-def prepare_fmu(fmu: Path, source: str) -> Path:
-    """A scenario's FMU: the project's build (rebuilt when stale) or an existing file.
-
-    source: the scenario file's name, for the error when the file is missing.
-    """
-    if fmu == DEFAULT_FMU.resolve():
-        return ensure_fmu().path
-    if not fmu.is_file():
-        raise InputError(source, [f"scenario.fmu: {fmu} not found"])
-    return fmu
 
 
 def _pythonfmu_build(work: Path, aero_database: Path) -> Path:

@@ -10,6 +10,7 @@ candidate can say why.
 import shutil
 from ctypes import byref
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 from fmpy import extract, read_model_description
@@ -28,6 +29,10 @@ from fmpy.logging import addLoggerProxy
 from rv6dof.frames import STATE_NAMES
 
 from ..errors import RunError
+from ..io.native_tables import convert_aero_database
+from ..paths import NATIVE_FMU
+
+NATIVE_MODEL_IDENTIFIER = NATIVE_FMU.stem
 
 FMI_OK, FMI_WARNING = 0, 1
 _CHUNK_ROWS = 4096
@@ -99,7 +104,11 @@ class FmuInstance:
             elif variable.type == "Boolean":
                 slave.setBoolean([variable.valueReference], [bool(value)])
             elif variable.type == "String":
-                slave.setString([variable.valueReference], [str(value)])
+                try:
+                    text = self.session.string_value(name, str(value))
+                except (OSError, ValueError) as error:
+                    return f"parameter {name} = {str(value)!r}: {error}"
+                slave.setString([variable.valueReference], [text])
         slave.setReal(list(reals), list(reals.values()))
         slave.enterInitializationMode()
         status = self._call(slave.fmi2ExitInitializationMode, slave.component)
@@ -179,10 +188,25 @@ class FmuSession:
         self.variables = {v.name: v for v in description.modelVariables}
         self.outputs = tuple(v.name for v in description.modelVariables if v.causality == "output")
         self.unzipped = extract(str(fmu_path))
+        self.native = self.model_identifier == NATIVE_MODEL_IDENTIFIER
+        self._converted: dict[str, str] = {}
         self._logs: dict[str, FmuInstance] = {}
         self.callbacks = self._make_callbacks()
         self.instances = {name: FmuInstance(self, name) for name in instance_names}
         self._logs.update(self.instances)
+
+    def string_value(self, name: str, value: str) -> str:
+        """The value to set for a String parameter: the native FMU reads aero databases
+        as converted text (docs/native_fmu.md), so a JSON database is converted once
+        per session into the extracted FMU's folder."""
+        if not (self.native and name == "aero_database" and value.lower().endswith(".json")):
+            return value
+        if value not in self._converted:
+            target = Path(self.unzipped) / "converted" / f"{len(self._converted)}-{Path(value).stem}.txt"
+            target.parent.mkdir(exist_ok=True)
+            convert_aero_database(Path(value), target)  # OSError, AeroDatabaseError
+            self._converted[value] = str(target)
+        return self._converted[value]
 
     def _make_callbacks(self):
         def on_log(_env, instance, status, _category, message):

@@ -25,16 +25,12 @@ from pathlib import Path
 from xml.etree import ElementTree
 
 from ..io.native_tables import aero_database_text, atmosphere_text
-from .build import BASE_UNITS, BuildError, validate
+from ..paths import ATMOSPHERE_TABLE, DEFAULT_AERO_DATABASE, NATIVE_FMU, PROJECT_ROOT
+from .build import BASE_UNITS, PHYSICS_PACKAGE, SLAVE_SCRIPT, BuildError, validate
 
-PROJECT_ROOT = Path(__file__).resolve().parents[2]
 NATIVE_SOURCES = PROJECT_ROOT / "fmu_src" / "native"
-PHYSICS_PACKAGE = PROJECT_ROOT / "fmu_src" / "rv6dof"
-SLAVE_SCRIPT = PROJECT_ROOT / "fmu_src" / "RV6DOF.py"
-ATMOSPHERE_TABLE = PROJECT_ROOT / "models" / "atmosphere" / "us1976.csv"
-DEFAULT_AERO_DATABASE = PROJECT_ROOT / "models" / "aero" / "example_sphere_cone.json"
-MODEL_IDENTIFIER = "RV6DOF_native"
-DEFAULT_NATIVE_FMU = PROJECT_ROOT / "build" / f"{MODEL_IDENTIFIER}.fmu"
+MODEL_IDENTIFIER = NATIVE_FMU.stem
+DEFAULT_NATIVE_FMU = NATIVE_FMU
 BUILD_INFO = "resources/build_info.json"
 ATMOSPHERE_RESOURCE = "us1976.txt"
 FMI_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rv6dof.assembly import flight_model, load_tables, with_defaults
+from rv6dof.assembly import ATMOSPHERE_FILE, flight_model, load_tables, with_defaults
 from rv6dof.loads import air_data_and_loads
 from rv6dof.model import FlightModel
 from rv6dof.vehicle import MassProperties
@@ -28,6 +28,7 @@ from rv6dof.vehicle import MassProperties
 from ..config.parameters import DESIGN_PARAMETERS
 from ..config.scenario import Scenario
 from ..fmi.master import Trajectory
+from ..paths import ATMOSPHERE_TABLE, DEFAULT_AERO_DATABASE
 from .design_space import DesignSpace
 from .evaluation import Evaluator
 
@@ -77,6 +78,10 @@ def load_model(resources: Path, parameters: dict) -> FlightModel:
     """The physics core's model for a component, from the FMU's own resources
     (the core's one assembly: the FMU's defaults and tables)."""
     values = with_defaults(parameters)
+    if not (resources / ATMOSPHERE_FILE).is_file():
+        # the native FMU packs text versions of the same tables: read their sources
+        resources = ATMOSPHERE_TABLE.parent
+        values["aero_database"] = values["aero_database"] or str(DEFAULT_AERO_DATABASE)
     atmosphere, aero = load_tables(resources, values["aero_database"])
     return flight_model(values, atmosphere, aero)
 

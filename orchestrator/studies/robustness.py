@@ -28,8 +28,8 @@ from ..config.robustness import KEYS, Robustness
 from ..config.scenario import Scenario
 from ..engines import DEFAULT_ENGINE, EngineChoice
 from ..errors import InputError
-from ..fmi.build import prepare_fmu
 from ..fmi.model_description import variable_names
+from ..fmi.prepare import prepare_fmu
 from ..io.atomic import write_atomic
 from ..io.run_folder import RunFolder
 from ..io.serialise import write_json

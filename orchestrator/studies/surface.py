@@ -25,7 +25,7 @@ from ..config.parameters import DESIGN_PARAMETERS
 from ..config.scenario import Scenario
 from ..engines import DEFAULT_ENGINE, EngineChoice
 from ..errors import InputError
-from ..fmi.build import prepare_fmu
+from ..fmi.prepare import prepare_fmu
 from ..io.run_folder import RunFolder
 from ..io.serialise import write_json
 from ..matching.cases import Case

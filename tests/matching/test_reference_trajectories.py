@@ -9,6 +9,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from orchestrator.cli import main
 from orchestrator.fmi.build import source_hash
@@ -37,10 +38,12 @@ def test_reference_records_its_provenance():
     assert set(_guess_design()) == {"m", "x_cm", "Ixx", "I"}
 
 
-def test_example_flies_as_the_reference_through_the_cli(tmp_path, fmu_path):
+@pytest.mark.parametrize("fmu", ["native", "python"])
+def test_example_flies_as_the_reference_through_the_cli(tmp_path, fmu_path, native_fmu_path, fmu):
     guess = _guess_design()
     out = tmp_path / "sim"
-    args = ["simulate", str(EXAMPLE), "-o", str(out)] + [f"--set={k}={v!r}" for k, v in guess.items()]
+    args = ["simulate", str(EXAMPLE), "-o", str(out), "--fmu", fmu] + [f"--set={k}={v!r}"
+                                                                      for k, v in guess.items()]
     assert main(args) == 0
     times, flown = read_trajectories_csv(out / "trajectories.csv")
     ref_times, reference = read_trajectories_csv(REFERENCE)
@@ -55,8 +58,9 @@ def test_example_flies_as_the_reference_through_the_cli(tmp_path, fmu_path):
             assert error <= RELATIVE_TOLERANCE, f"{run}.{name}: relative error {error:.3g}{stale}"
 
 
-def test_similarity_guess_is_the_referenced_one(tmp_path, capsys, fmu_path):
-    assert main(["similarity", str(EXAMPLE), "-o", str(tmp_path / "sim")]) == 0
+@pytest.mark.parametrize("fmu", ["native", "python"])
+def test_similarity_guess_is_the_referenced_one(tmp_path, capsys, fmu_path, native_fmu_path, fmu):
+    assert main(["similarity", str(EXAMPLE), "-o", str(tmp_path / "sim"), "--fmu", fmu]) == 0
     import json
 
     stored = json.loads((tmp_path / "sim" / "similarity.json").read_text())["initial_guess"]

@@ -7,13 +7,6 @@ import pytest
 
 
 @pytest.fixture(scope="session")
-def native_fmu_path() -> Path:
-    from orchestrator.fmi.native_build import ensure_native_fmu
-
-    return ensure_native_fmu().path
-
-
-@pytest.fixture(scope="session")
 def native_sources(native_fmu_path, tmp_path_factory) -> Path:
     """The sources/ folder packed in the native FMU, extracted."""
     folder = tmp_path_factory.mktemp("native_sources")

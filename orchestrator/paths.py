@@ -1,0 +1,31 @@
+"""Where the project's files are, and which FMU a scenario or `--fmu` names.
+
+The two FMUs of the vehicle are built from the same sources (`trajmatch build`):
+`native` (build/RV6DOF_native.fmu, compiled C, the default) and `python`
+(build/RV6DOF.fmu, pythonfmu). A scenario's `scenario.fmu` or the `--fmu`
+option names one of them or an FMU file.
+"""
+
+from pathlib import Path
+
+PROJECT_ROOT = Path(__file__).resolve().parents[1]
+BUILD = PROJECT_ROOT / "build"
+ATMOSPHERE_TABLE = PROJECT_ROOT / "models" / "atmosphere" / "us1976.csv"
+DEFAULT_AERO_DATABASE = PROJECT_ROOT / "models" / "aero" / "example_sphere_cone.json"
+PYTHON_FMU = BUILD / "RV6DOF.fmu"
+NATIVE_FMU = BUILD / "RV6DOF_native.fmu"
+FMU_KINDS = {"native": NATIVE_FMU, "python": PYTHON_FMU}
+DEFAULT_FMU_KIND = "native"
+
+
+def fmu_path(text: str, base: Path) -> Path:
+    """The FMU that `text` names: a kind in FMU_KINDS, or a path (relative to `base`)."""
+    if text in FMU_KINDS:
+        return FMU_KINDS[text]
+    return (base / text).resolve() if not Path(text).is_absolute() else Path(text)
+
+
+def fmu_kind(path: Path) -> str:
+    """native, python, or file (an FMU that is not one of the project's builds)."""
+    resolved = Path(path).resolve()
+    return next((kind for kind, built in FMU_KINDS.items() if built.resolve() == resolved), "file")
