@@ -72,7 +72,7 @@ def main() -> None:
         rows.setdefault("1,000 Monte Carlo samples, 2 workers (s)", {})[kind] = command_seconds(
             "robustness", str(EXAMPLE), "--fmu", kind, "-o", str(out / "robustness"), "--force", "--quiet",
             "--samples", "1000", "--seed", "1", "--workers", "2")
-    print(f"| workload | native | python | python / native |\n|---|---|---|---|")
+    print("| workload | native | python | python / native |\n|---|---|---|---|")
     for label, values in rows.items():
         native, python = values["native"], values.get("python")
         ratio = f"{python / native:.1f}" if python else "-"
