@@ -1,5 +1,5 @@
 /* Where the nonrolling-frame model is valid: psi' = r / cos(theta) is singular at
-   theta = +-90 deg, and the flat-Earth frame ends at the ground. */
+   theta = +-90 deg, and the model ends at the ground (mirror of rv6dof/domain.py). */
 #include "numerics.h"
 #include "domain.h"
 
@@ -11,7 +11,18 @@
 
 #define RV_PI 3.14159265358979323846
 
-int domain_problem(const double state[STATE_SIZE], char *problem, size_t size)
+int altitude_of(const double state[STATE_SIZE], const FlightModel *model, double *altitude)
+{
+    if (!model->has_earth) {
+        *altitude = -state[2];
+        return RV_OK;
+    }
+    double rho[3], latitude;
+    from_centre(&model->earth, state, rho);
+    return geodetic(&model->earth, rho, &latitude, altitude);
+}
+
+int domain_problem(const double state[STATE_SIZE], const FlightModel *model, char *problem, size_t size)
 {
     /* THETA_LIMIT_RAD = radians(89.5) and its cosine by libm at run time, as Python does */
     volatile double limit_deg = 89.5;
@@ -35,8 +46,21 @@ int domain_problem(const double state[STATE_SIZE], char *problem, size_t size)
                  fixed_double(90 - theta_limit * (180.0 / RV_PI), 1, b));
         return 1;
     }
-    if (-state[2] < 0.0) {
-        snprintf(problem, size, "altitude %s m is below the ground (0 m)", fixed_double(-state[2], 1, a));
+    if (!model->has_earth) {
+        if (-state[2] < 0.0) {
+            snprintf(problem, size, "altitude %s m is below the ground (0 m)", fixed_double(-state[2], 1, a));
+            return 1;
+        }
+        return 0;
+    }
+    double altitude;
+    if (altitude_of(state, model, &altitude) != RV_OK) {
+        /* Python raises here (within ~43 km of the Earth's centre): stop with a reason instead */
+        snprintf(problem, size, "the geodetic altitude is not defined at this state (near the Earth's centre)");
+        return 1;
+    }
+    if (altitude < -GROUND_TOLERANCE_M) {
+        snprintf(problem, size, "altitude %s m is below the ground (0 m)", fixed_double(altitude, 3, a));
         return 1;
     }
     return 0;

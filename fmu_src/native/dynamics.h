@@ -6,9 +6,17 @@
 
 enum { STATE_SIZE = 11 };  /* X, Y, Z, psi, theta, u, v, w, p_bar, q, r (rv6dof.frames) */
 
-/* dx/dt (SI) into out; thrust (N) along n1. Returns 0, or -1 where Python's
-   math.cos/sin raise ValueError (an infinite angle): the stage is not finite. */
+/* dx/dt (SI) into out; thrust (N) along n1. RV_OK, or where Python raises
+   (numerics.h; an infinite angle, or a round-Earth term): the stage is not finite. */
 int state_derivative(const double state[STATE_SIZE], const FlightModel *model, double thrust,
                      double out[STATE_SIZE]);
+
+/* (altitude m, gravity in N m/s^2, velocity relative to the air in N m/s) on a
+   round Earth. position: (X, Y, Z) of o in I0 (m); trig: (cos psi, sin psi, cos
+   theta, sin theta); velocity_n: (u, v, w); v_heading = cos(theta) u + sin(theta) w.
+   RV_OK, or where Python raises (numerics.h). */
+int round_earth_terms(const RoundEarth *earth, const double position[3], const double trig[4],
+                      const double velocity_n[3], double v_heading, double *altitude, double gravity_n[3],
+                      double air_n[3]);
 
 #endif

@@ -19,17 +19,18 @@ int rk4_step(const double state[STATE_SIZE], double h, const FlightModel *model,
 {
     double k1[STATE_SIZE], k2[STATE_SIZE], k3[STATE_SIZE], k4[STATE_SIZE], stage[STATE_SIZE];
     double half = 0.5 * h;
-    if (state_derivative(state, model, thrust, k1) != 0) return -1;
+    int status;
+    if ((status = state_derivative(state, model, thrust, k1)) != RV_OK) return status;
     axpy(state, half, k1, stage);
-    if (state_derivative(stage, model, thrust, k2) != 0) return -1;
+    if ((status = state_derivative(stage, model, thrust, k2)) != RV_OK) return status;
     axpy(state, half, k2, stage);
-    if (state_derivative(stage, model, thrust, k3) != 0) return -1;
+    if ((status = state_derivative(stage, model, thrust, k3)) != RV_OK) return status;
     axpy(state, h, k3, stage);
-    if (state_derivative(stage, model, thrust, k4) != 0) return -1;
+    if ((status = state_derivative(stage, model, thrust, k4)) != RV_OK) return status;
     double sixth = h / 6.0;
     for (int i = 0; i < STATE_SIZE; i++)
         out[i] = state[i] + sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
-    return 0;
+    return RV_OK;
 }
 
 long long substep_count(double dt, double max_step)
@@ -45,11 +46,13 @@ int advance(double state[STATE_SIZE], double dt, double max_step, const FlightMo
     double h = dt / (double)n;
     double trial[STATE_SIZE];
     for (long long i = 0; i < n; i++) {
-        if (rk4_step(state, h, model, thrust, trial) != 0) {
-            snprintf(problem, size, "state is not finite within an RK4 stage (math domain error)");
+        int status = rk4_step(state, h, model, thrust, trial);
+        if (status != RV_OK) {   /* Python's ArithmeticError or ValueError, named as Python names it */
+            snprintf(problem, size, "state is not finite within an RK4 stage (%s)",
+                     status == RV_FLOAT_DIVISION_BY_ZERO ? "float division by zero" : "math domain error");
             return 1;
         }
-        if (domain_problem(trial, problem, size)) return 1;
+        if (domain_problem(trial, model, problem, size)) return 1;
         memcpy(state, trial, sizeof trial);
     }
     return 0;

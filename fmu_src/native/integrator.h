@@ -7,7 +7,7 @@
 #include "dynamics.h"
 
 /* One classical RK4 step of length h (s): out = x + h/6 (k1 + 2 (k2 + k3) + k4).
-   Returns 0, or -1 where a stage is not finite (an infinite angle). */
+   RV_OK, or where Python raises in a stage (numerics.h). */
 int rk4_step(const double state[STATE_SIZE], double h, const FlightModel *model, double thrust,
              double out[STATE_SIZE]);
 

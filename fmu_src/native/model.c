@@ -3,6 +3,7 @@
 #include "model.h"
 
 #include <math.h>
+#include <string.h>
 
 double transverse_inertia_about_cm(double m, double x_cm, double I)
 {
@@ -10,8 +11,9 @@ double transverse_inertia_about_cm(double m, double x_cm, double I)
 }
 
 void flight_model(FlightModel *model, double m, double x_cm, double Ixx, double I, double g0,
-                  int inverse_square_gravity, double density_scale, double reference_station,
-                  const double aero_scales[3], const AtmosphereTable *atmosphere, const AeroTable *aero)
+                  int inverse_square_gravity, double density_scale, const RoundEarth *earth,
+                  const double site[2], double reference_station, const double aero_scales[3],
+                  const AtmosphereTable *atmosphere, const AeroTable *aero)
 {
     model->m = m;
     model->x_cm = x_cm;
@@ -20,6 +22,11 @@ void flight_model(FlightModel *model, double m, double x_cm, double Ixx, double 
     model->g0 = g0;
     model->inverse_square_gravity = inverse_square_gravity;
     model->density_scale = density_scale;
+    model->has_earth = earth != NULL;
+    if (earth != NULL) model->earth = *earth;
+    else memset(&model->earth, 0, sizeof model->earth);
+    model->site[0] = site[0];
+    model->site[1] = site[1];
     model->atmosphere = atmosphere;
     model->aero = aero;
     model->has_aero = aero != NULL && density_scale > 0.0;

@@ -5,6 +5,7 @@
 
 #include "aero_database.h"
 #include "atmosphere.h"
+#include "earth.h"
 
 typedef struct {
     double m, x_cm, Ixx, I_cm;            /* kg, m, kg m^2, kg m^2 (about the centre of mass) */
@@ -16,15 +17,20 @@ typedef struct {
     double log10_kn_length;               /* log10(L_kn density_scale), -inf in vacuum */
     int has_aero;
     double c_a_scale, c_n_scale, c_m_scale;
+    int has_earth;                        /* 0: the method's flat Earth (Python's earth None) */
+    RoundEarth earth;                     /* the round Earth when has_earth */
+    double site[2];                       /* geodetic latitude and longitude of the start point (rad) */
     const AtmosphereTable *atmosphere;
     const AeroTable *aero;
 } FlightModel;
 
 /* The FlightModel of checked values (rv6dof.assembly.flight_model): mass
-   properties, environment, reference station (m behind the nose), aero scales. */
+   properties, environment (earth NULL: flat; site: latitude0, longitude0),
+   reference station (m behind the nose), aero scales. */
 void flight_model(FlightModel *model, double m, double x_cm, double Ixx, double I, double g0,
-                  int inverse_square_gravity, double density_scale, double reference_station,
-                  const double aero_scales[3], const AtmosphereTable *atmosphere, const AeroTable *aero);
+                  int inverse_square_gravity, double density_scale, const RoundEarth *earth,
+                  const double site[2], double reference_station, const double aero_scales[3],
+                  const AtmosphereTable *atmosphere, const AeroTable *aero);
 
 /* I - m x_cm^2 (kg m^2), as MassProperties.I_cm. */
 double transverse_inertia_about_cm(double m, double x_cm, double I);

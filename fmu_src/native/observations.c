@@ -1,6 +1,8 @@
-/* Observations (SI): x_cp from o, positive toward the nose; static margin
-   (x_cm - x_cp) / L. At alpha = 0 (C_m / C_N = 0/0) x_cp is taken at the first
-   alpha node. The model always has a database here (the FMU loads one). */
+/* Observations (SI): altitude geodetic on a round Earth; speed, alpha, Mach and
+   qbar relative to the air (the Earth, no wind). x_cp from o, positive toward the
+   nose; static margin (x_cm - x_cp) / L. At alpha = 0 (C_m / C_N = 0/0) x_cp is
+   taken at the first alpha node. The model always has a database here (the FMU
+   loads one). The state is inside the domain, so no round-Earth term raises. */
 #include "numerics.h"
 #include "observations.h"
 
@@ -8,18 +10,72 @@
 
 #include "loads.h"
 
-static double knudsen(double mean_free_path, const FlightModel *model)
+static double knudsen(double mean_free_path, const AeroTable *aero, const FlightModel *model)
 {
-    double scaled_length = model->aero->knudsen_length * model->density_scale;
+    double scaled_length = aero->knudsen_length * model->density_scale;
     return scaled_length > 0.0 ? mean_free_path / scaled_length : INFINITY;
 }
 
-void observe(const double state[STATE_SIZE], const FlightModel *model, double thrust,
+/* (altitude m, velocity relative to the air in N m/s), as the equations of motion see them. */
+static void air_state(const double state[STATE_SIZE], const FlightModel *model, double *altitude,
+                      double air_n[3])
+{
+    if (!model->has_earth) {
+        *altitude = -state[2];
+        air_n[0] = state[5];
+        air_n[1] = state[6];
+        air_n[2] = state[7];
+        return;
+    }
+    double psi = state[3], theta = state[4], u = state[5], v = state[6], w = state[7];
+    const double trig[4] = {cos(psi), sin(psi), cos(theta), sin(theta)}, velocity_n[3] = {u, v, w};
+    double gravity_n[3];
+    (void)round_earth_terms(&model->earth, state, trig, velocity_n, trig[2] * u + trig[3] * w, altitude,
+                            gravity_n, air_n);
+}
+
+/* sum(a * b for a, b in zip(x, y)) as Python 3.11 adds: from the int 0, left to right. */
+static double python_sum_of_products(const double x[3], const double y[3])
+{
+    return 0.0 + x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
+}
+
+void ground_track(const double state[STATE_SIZE], const FlightModel *model, const double air_n[3],
+                  double time_s, double out[4])
+{
+    double psi = state[3], theta = state[4];
+    double cp = cos(psi), sp = sin(psi), ct = cos(theta), st = sin(theta);
+    double u = air_n[0], v = air_n[1], w = air_n[2];
+    double along = ct * u + st * w;
+    const double velocity[3] = {cp * along - sp * v, sp * along + cp * v, -st * u + ct * w};  /* I0 (flat: I) */
+    double latitude, lon, v_n, v_e, v_d;
+    if (!model->has_earth) {
+        latitude = model->site[0];
+        lon = model->site[1];
+        v_n = velocity[0]; v_e = velocity[1]; v_d = velocity[2];
+    } else {
+        double rho[3], altitude, north[3], east[3], down[3];
+        from_centre(&model->earth, state, rho);
+        (void)geodetic(&model->earth, rho, &latitude, &altitude);
+        lon = longitude(&model->earth, rho, time_s);
+        local_north_east_down(&model->earth, rho, latitude, north, east, down);
+        v_n = python_sum_of_products(north, velocity);
+        v_e = python_sum_of_products(east, velocity);
+        v_d = python_sum_of_products(down, velocity);
+    }
+    out[0] = latitude;
+    out[1] = lon;
+    out[2] = atan2(-v_d, sqrt(v_n * v_n + v_e * v_e));
+    out[3] = atan2(v_e, v_n);
+}
+
+void observe(const double state[STATE_SIZE], const FlightModel *model, double thrust, double time_s,
              double out[OBSERVATION_SIZE])
 {
-    double altitude = -state[2];
+    double altitude, air_n[3];
+    air_state(state, model, &altitude, air_n);
     AirDataAndLoads loads;
-    air_data_and_loads(altitude, state[5], state[6], state[7], state[8], state[9], state[10], thrust,
+    air_data_and_loads(altitude, air_n[0], air_n[1], air_n[2], state[8], state[9], state[10], thrust,
                        model, &loads);
     double air[4];
     atmosphere_at(model->atmosphere, altitude, air);
@@ -41,10 +97,11 @@ void observe(const double state[STATE_SIZE], const FlightModel *model, double th
     out[2] = loads.alpha;
     out[3] = loads.speed / a;
     out[4] = loads.qbar;
-    out[5] = knudsen(mean_free_path, model);
+    out[5] = knudsen(mean_free_path, aero, model);
     out[6] = loads.f_x;
     out[7] = loads.f_y;
     out[8] = loads.f_z;
     out[9] = x_cp;
     out[10] = (model->x_cm - x_cp) / aero->vehicle_length;
+    ground_track(state, model, air_n, time_s, out + 11);
 }

@@ -11,6 +11,7 @@
 #include "aero_database.h"
 #include "atmosphere.h"
 #include "domain.h"
+#include "earth.h"
 #include "fmu_model.h"
 #include "integrator.h"
 #include "interface_table.h"
@@ -19,7 +20,7 @@
 #include "table_file.h"
 #include "text.h"
 
-enum { PATH_SIZE = 1024 };
+enum { PATH_SIZE = 1024, EARTH_SIZE = 64 };
 
 /* A loaded table file and what identifies its contents. */
 typedef struct {
@@ -34,10 +35,12 @@ typedef struct {
     double reals[RV_N_REALS];
     int inverse_square_gravity;
     char aero_database[PATH_SIZE];
+    char earth[EARTH_SIZE];       /* as set; "" reads as the default, as the Python slave's `or` */
     int has_model;
     FlightModel model;            /* its table pointers are re-pointed on restore */
     double state[STATE_SIZE];
     double max_step;
+    double time;                  /* of the published state (s): the observations' ground track */
     int stopped;
     char stopped_reason[RV_MESSAGE_SIZE];
     int observations_stale;
@@ -67,6 +70,7 @@ static void set_defaults(fmu_model *model)
     for (int i = 0; i < RV_N_REALS; i++) d->reals[i] = RV_REAL_VARIABLES[i].start;
     d->inverse_square_gravity = RV_DEFAULT_INVERSE_SQUARE_GRAVITY;
     snprintf(d->aero_database, sizeof d->aero_database, "%s", RV_DEFAULT_AERO_DATABASE);
+    snprintf(d->earth, sizeof d->earth, "%s", RV_DEFAULT_EARTH);
     d->max_step = d->reals[RV_VR_max_step];
     d->stopped = 1;
     snprintf(d->stopped_reason, sizeof d->stopped_reason, "not initialised");
@@ -127,7 +131,7 @@ fmu_model_status fmu_model_get_real(fmu_model *model, const unsigned *vr, size_t
     }
     dynamic_part *d = &model->d;
     if (observes && d->observations_stale) {   /* derived outputs only when asked for */
-        observe(d->state, &d->model, d->reals[RV_VR_thrust], d->reals + RV_FIRST_OBSERVATION);
+        observe(d->state, &d->model, d->reals[RV_VR_thrust], d->time, d->reals + RV_FIRST_OBSERVATION);
         d->observations_stale = 0;
     }
     for (size_t i = 0; i < n; i++) values[i] = d->reals[vr[i]];
@@ -153,25 +157,49 @@ fmu_model_status fmu_model_get_boolean(fmu_model *model, unsigned vr, int *value
     return FMU_MODEL_OK;
 }
 
+/* The buffer of a String parameter, its size and name; NULL for another value reference. */
+static char *string_slot(dynamic_part *d, unsigned vr, size_t *size, const char **name)
+{
+    if (vr == RV_VR_aero_database) {
+        *size = sizeof d->aero_database;
+        *name = "aero_database";
+        return d->aero_database;
+    }
+    if (vr == RV_VR_earth) {
+        *size = sizeof d->earth;
+        *name = "earth";
+        return d->earth;
+    }
+    return NULL;
+}
+
 fmu_model_status fmu_model_set_string(fmu_model *model, unsigned vr, const char *value, int initialized)
 {
-    if (vr != RV_VR_aero_database)
-        return refuse(model, "value reference %u is not a String variable%s", vr, "");
+    size_t size = 0;
+    const char *name = "";
+    char *slot = string_slot(&model->d, vr, &size, &name);
+    if (slot == NULL) return refuse(model, "value reference %u is not a String variable%s", vr, "");
     if (initialized)
         return refuse(model, "value reference %u: %s is a fixed parameter, set only before "
-                      "initialization ends", vr, "aero_database");
+                      "initialization ends", vr, name);
     if (value == NULL) value = "";
-    if (strlen(value) >= PATH_SIZE)
-        return refuse(model, "value reference %u: aero_database is longer than %s characters", vr, "1023");
-    snprintf(model->d.aero_database, sizeof model->d.aero_database, "%s", value);
+    if (strlen(value) >= size) {
+        snprintf(model->message, sizeof model->message, "value reference %u: %s is longer than %zu characters",
+                 vr, name, size - 1);
+        report(model, model->message);
+        return FMU_MODEL_ERROR;
+    }
+    snprintf(slot, size, "%s", value);
     return FMU_MODEL_OK;
 }
 
 fmu_model_status fmu_model_get_string(fmu_model *model, unsigned vr, const char **value)
 {
-    if (vr != RV_VR_aero_database)
-        return refuse(model, "value reference %u is not a String variable%s", vr, "");
-    *value = model->d.aero_database;
+    size_t size = 0;
+    const char *name = "";
+    const char *slot = string_slot(&model->d, vr, &size, &name);
+    if (slot == NULL) return refuse(model, "value reference %u is not a String variable%s", vr, "");
+    *value = slot;
     return FMU_MODEL_OK;
 }
 
@@ -209,7 +237,27 @@ static void add_problem(fmu_model *model, const char *problem)
     snprintf(d->stopped_reason + used, sizeof d->stopped_reason - used, "%s%s", used ? "; " : "", problem);
 }
 
-/* Every invalid Real parameter (rv6dof.assembly.parameter_problems); the count. */
+/* The value of `earth` the model is built with: str(earth or "flat"), as the Python slave. */
+static const char *earth_value(const dynamic_part *d)
+{
+    return d->earth[0] != '\0' ? d->earth : RV_DEFAULT_EARTH;
+}
+
+/* Why `earth` is not one of its choices, or 0 (rv6dof.interface.choice_problem). */
+static int choice_problem(const char *value, char *out, size_t size)
+{
+    static const char *const choices[RV_N_EARTH_MODELS] = {RV_EARTH_MODELS};
+    for (int i = 0; i < RV_N_EARTH_MODELS; i++)
+        if (strcmp(value, choices[i]) == 0) return 0;
+    char text[4 * EARTH_SIZE + 8];
+    size_t n = (size_t)snprintf(out, size, "earth = %s must be one of ", repr_string(value, text, sizeof text));
+    for (int i = 0; i < RV_N_EARTH_MODELS && n < size; i++)
+        n += (size_t)snprintf(out + n, size - n, "%s%s", i ? ", " : "", choices[i]);
+    return 1;
+}
+
+/* Every invalid parameter (rv6dof.assembly.parameter_problems): the Real limits, else
+   the mass properties; then the choice of `earth`. The count. */
 static int parameter_problems(fmu_model *model)
 {
     const double *values = model->d.reals;
@@ -222,13 +270,17 @@ static int parameter_problems(fmu_model *model)
             found++;
         }
     }
-    if (found) return found;
     double m = values[RV_VR_m], x_cm = values[RV_VR_x_cm], I = values[RV_VR_I];
     double i_cm = transverse_inertia_about_cm(m, x_cm, I);
-    if (i_cm <= 0) {   /* m, Ixx > 0 and finite values are guaranteed by the limits */
+    if (!found && i_cm <= 0) {   /* m, Ixx > 0 and finite values are guaranteed by the limits */
         char a[RV_REPR_SIZE], b[RV_REPR_SIZE], c[RV_REPR_SIZE], e[RV_REPR_SIZE];
         snprintf(line, sizeof line, "parameter I - m x_cm^2 = %s (I = %s, m = %s, x_cm = %s) must be > 0 kg m^2",
                  repr_double(i_cm, a), repr_double(I, b), repr_double(m, c), repr_double(x_cm, e));
+        add_problem(model, line);
+        found++;
+    }
+    if (choice_problem(earth_value(&model->d), problem, sizeof problem)) {
+        snprintf(line, sizeof line, "parameter %s", problem);
         add_problem(model, line);
         found++;
     }
@@ -314,27 +366,68 @@ static int load_tables(fmu_model *model)
     return 0;
 }
 
+/* N components of the inertial velocity of a point moving at relative_n (N) over
+   the Earth (rv6dof.assembly.inertial_velocity). */
+static void inertial_velocity(const RoundEarth *earth, const double position[3], double psi, double theta,
+                              const double relative_n[3], double out[3])
+{
+    double cp = cos(psi), sp = sin(psi), ct = cos(theta), st = sin(theta);
+    double u = relative_n[0], v = relative_n[1], w = relative_n[2];
+    double along = ct * u + st * w;
+    const double relative[3] = {cp * along - sp * v, sp * along + cp * v, -st * u + ct * w};
+    double rho[3], still_air[3];
+    const double rest[3] = {0.0, 0.0, 0.0};
+    from_centre(earth, position, rho);
+    air_velocity(earth, rho, rest, still_air);  /* -omega_e k x rho */
+    double x = relative[0] - still_air[0], y = relative[1] - still_air[1], z = relative[2] - still_air[2];
+    double horizontal = cp * x + sp * y;
+    out[0] = ct * horizontal - st * z;
+    out[1] = -sp * x + cp * y;
+    out[2] = st * horizontal + ct * z;
+}
+
+/* The state at t = 0 from X0 ... r0, Z = -h0; on a rotating Earth (u0, v0, w0)
+   is relative to the Earth (rv6dof.assembly.initial_state). */
+static void initial_state(const double *values, const FlightModel *model, double state[STATE_SIZE])
+{
+    static const unsigned initial[STATE_SIZE] = {RV_INITIAL_STATE_VRS};
+    for (int i = 0; i < STATE_SIZE; i++) state[i] = values[initial[i]];
+    state[2] = -state[2];   /* Z = -h0 */
+    if (model->has_earth && model->earth.omega != 0.0) {
+        double inertial[3];
+        inertial_velocity(&model->earth, state, state[3], state[4], state + 5, inertial);
+        memcpy(state + 5, inertial, sizeof inertial);
+    }
+}
+
 fmu_model_status fmu_model_exit_initialization(fmu_model *model)
 {
     dynamic_part *d = &model->d;
     d->stopped = 0;
     d->stopped_reason[0] = '\0';
     d->has_model = 0;
+    d->time = 0.0;
     if (parameter_problems(model) || load_tables(model)) return FMU_MODEL_OK;
     const double *v = d->reals;
-    static const unsigned initial[STATE_SIZE] = {RV_INITIAL_STATE_VRS};
-    for (int i = 0; i < STATE_SIZE; i++) d->state[i] = v[initial[i]];
-    d->state[2] = -d->state[2];   /* Z = -h0 */
+    /* the model first (its Earth), then the state (rv6dof.assembly.assemble) */
+    const char *earth_name = earth_value(d);
+    RoundEarth earth;
+    int round = strcmp(earth_name, "flat") != 0;
+    if (round)   /* rv6dof.assembly.earth_of: "spherical", else the checked choice is "wgs84" */
+        round_earth(&earth, strcmp(earth_name, "spherical") == 0 ? EARTH_SPHERICAL : EARTH_WGS84,
+                    v[RV_VR_latitude0], v[RV_VR_longitude0], v[RV_VR_g0]);
+    const double scales[3] = {v[RV_VR_C_A_scale], v[RV_VR_C_N_scale], v[RV_VR_C_m_scale]};
+    const double site[2] = {v[RV_VR_latitude0], v[RV_VR_longitude0]};
+    flight_model(&d->model, v[RV_VR_m], v[RV_VR_x_cm], v[RV_VR_Ixx], v[RV_VR_I], v[RV_VR_g0],
+                 d->inverse_square_gravity, v[RV_VR_density_scale], round ? &earth : NULL, site,
+                 v[RV_VR_reference_station], scales, &model->atmosphere, &model->aero);
+    initial_state(v, &d->model, d->state);
     char problem[1024], line[1100];
-    if (domain_problem(d->state, problem, sizeof problem)) {
+    if (domain_problem(d->state, &d->model, problem, sizeof problem)) {
         snprintf(line, sizeof line, "initial state: %s", problem);
         add_problem(model, line);
         return FMU_MODEL_OK;
     }
-    const double scales[3] = {v[RV_VR_C_A_scale], v[RV_VR_C_N_scale], v[RV_VR_C_m_scale]};
-    flight_model(&d->model, v[RV_VR_m], v[RV_VR_x_cm], v[RV_VR_Ixx], v[RV_VR_I], v[RV_VR_g0],
-                 d->inverse_square_gravity, v[RV_VR_density_scale], v[RV_VR_reference_station], scales,
-                 &model->atmosphere, &model->aero);
     d->has_model = 1;
     d->aero_origin = model->aero_origin;
     d->max_step = v[RV_VR_max_step];
@@ -365,6 +458,7 @@ fmu_model_status fmu_model_do_step(fmu_model *model, double current_time, double
         report(model, d->stopped_reason);
         return FMU_MODEL_DISCARD;
     }
+    d->time = current_time + step_size;
     memcpy(d->reals + RV_FIRST_STATE, d->state, sizeof d->state);
     d->observations_stale = 1;
     return FMU_MODEL_OK;

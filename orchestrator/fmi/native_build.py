@@ -50,6 +50,10 @@ LOG_CATEGORIES = (
 )
 
 
+C_EARTH_MODELS = ("flat", "spherical", "wgs84")
+"""The Earth models fmu_src/native/earth.c mirrors (flat: no object), in rv6dof.earth's order."""
+
+
 class NativeBuildError(BuildError):
     """The native FMU could not be generated, compiled or validated."""
 
@@ -69,9 +73,12 @@ def _c_string(text: str) -> str:
 
 def interface_sources(guid: str, default_aero_file: str) -> dict[str, str]:
     """interface_table.h and interface_table.c from rv6dof.interface."""
-    from rv6dof import interface
+    from rv6dof import earth, interface
 
     reals = [v for v in interface.VARIABLES if v.kind == "Real"]
+    if earth.EARTH_MODELS != C_EARTH_MODELS:
+        raise NativeBuildError(f"rv6dof.earth.EARTH_MODELS is {earth.EARTH_MODELS}; the C twin "
+                               f"(fmu_src/native/earth.c) mirrors {C_EARTH_MODELS}")
     index = interface.VALUE_REFERENCES
     if [index[v.name] for v in reals] != list(range(len(reals))):
         raise NativeBuildError("the Real variables must come first in rv6dof.interface.VARIABLES")
@@ -91,6 +98,9 @@ def interface_sources(guid: str, default_aero_file: str) -> dict[str, str]:
         f"#define RV_DEFAULT_INVERSE_SQUARE_GRAVITY {int(bool(defaults['inverse_square_gravity']))}",
         f"#define RV_DEFAULT_AERO_DATABASE {_c_string(str(defaults['aero_database']))}",
         f"#define RV_DEFAULT_AERO_FILE {_c_string(default_aero_file)}",
+        f"#define RV_DEFAULT_EARTH {_c_string(str(defaults['earth']))}",
+        "#define RV_EARTH_MODELS " + ", ".join(_c_string(name) for name in earth.EARTH_MODELS),
+        f"#define RV_N_EARTH_MODELS {len(earth.EARTH_MODELS)}",
         f"#define RV_ATMOSPHERE_FILE {_c_string(ATMOSPHERE_RESOURCE)}",
         "#define RV_INITIAL_STATE_VRS " + ", ".join(
             f"RV_VR_{name}" for name in interface.INITIAL_STATE_PARAMETERS), "",

@@ -1,0 +1,60 @@
+/* Round Earth models seen from the launch frame I0 (mirror of rv6dof/earth.py;
+   docs/equations.md, "Earth models"). The flat Earth has no object here: a
+   FlightModel without a round Earth keeps gravity along i3 and h = -Z.
+
+   spherical: non-rotating sphere of radius R_e (US 1976), gravity g0 (R_e / r)^2;
+   wgs84: the rotating WGS-84 ellipsoid, J2 gravitation, geodetic altitude
+   (Heikkinen's closed form), the air turning with the Earth. */
+#ifndef RV_EARTH_H
+#define RV_EARTH_H
+
+#include "numerics.h"
+
+#define WGS84_A 6378137.0                 /* equatorial radius (m) */
+#define WGS84_F (1.0 / 298.257223563)     /* flattening */
+#define WGS84_GM 3.986004418e14           /* gravitational parameter (m^3/s^2) */
+#define WGS84_J2 1.08262982e-3            /* second zonal harmonic */
+#define WGS84_OMEGA 7.292115e-5           /* rotation rate (rad/s) */
+
+typedef enum { EARTH_SPHERICAL = 1, EARTH_WGS84 = 2 } EarthKind;
+
+/* A round Earth in I0 components (RoundEarth): k the unit spin axis, centre the
+   Earth's centre (m), omega the rotation rate (rad/s), i0_to_eci the rows of the
+   matrix taking I0 components to ECI components. */
+typedef struct {
+    EarthKind kind;
+    double a, e2, gm, j2, omega;
+    double k[3];
+    double centre[3];
+    double i0_to_eci[3][3];
+} RoundEarth;
+
+/* Polar radius (m), RoundEarth.b. */
+double earth_b(const RoundEarth *earth);
+
+/* The model `kind` with I0 at geodetic (latitude0, longitude0) (rad); g0 (m/s^2)
+   sets the sphere's surface gravity, WGS-84 uses its own GM. */
+void round_earth(RoundEarth *earth, EarthKind kind, double latitude0, double longitude0, double g0);
+
+/* The position (m, I0) relative to the Earth's centre. */
+void from_centre(const RoundEarth *earth, const double position[3], double rho[3]);
+
+/* Gravitational acceleration (m/s^2, I0) at rho (m, from the centre), J2 included.
+   RV_OK, or where Python raises (see numerics.h). */
+int gravitation(const RoundEarth *earth, const double rho[3], double out[3]);
+
+/* Velocity relative to the air turning with the Earth, v - omega_e k x rho (m/s, I0). */
+void air_velocity(const RoundEarth *earth, const double rho[3], const double velocity[3], double out[3]);
+
+/* Geodetic latitude (rad) and altitude (m) at rho (m, from the centre).
+   RV_OK, or where Python raises (see numerics.h; only within ~43 km of the centre). */
+int geodetic(const RoundEarth *earth, const double rho[3], double *latitude, double *altitude);
+
+/* Longitude (rad, in [-pi, pi)) at rho (m, from the centre) and time (s). */
+double longitude(const RoundEarth *earth, const double rho[3], double time_s);
+
+/* The local north, east and down unit vectors (I0 components) at rho, geodetic latitude (rad). */
+void local_north_east_down(const RoundEarth *earth, const double rho[3], double latitude,
+                           double north[3], double east[3], double down[3]);
+
+#endif
