@@ -2,8 +2,10 @@
 
    Usage: master LIBRARY RESOURCE_URI GUID. Loads the FMU's binary with dlopen
    (RTLD_NOW), flies the example 1500 steps of 0.01 s, checks FMU state
-   get/set/serialise, a bad parameter, a domain exit and an unsupported call,
-   and prints one JSON object. Built with the sanitizers by test_native_sanitizers.py. */
+   get/set/serialise, a bad parameter, a domain exit, the example over the
+   rotating WGS-84 Earth, a bad Earth model and an unsupported call, and prints
+   one JSON object. Value references come from the FMU's generated
+   interface_table.h. Built with the sanitizers by test_native_sanitizers.py. */
 #include <dlfcn.h>
 #include <math.h>
 #include <stdarg.h>
@@ -12,13 +14,13 @@
 #include <string.h>
 
 #include "fmi2Functions.h"
+#include "interface_table.h"
 
 #define STEPS 1500
 #define H 0.01
-#define N_OUT 22
-#define FIRST_OUTPUT 23
-#define VR_M 0
-#define VR_H0 7
+#define N_OUT (RV_N_REALS - RV_FIRST_STATE)
+#define FIRST_OUTPUT RV_FIRST_STATE
+#define ALTITUDE (RV_VR_altitude - RV_FIRST_STATE)
 
 static int errors_logged = 0;
 static char last_error[4096];
@@ -53,7 +55,7 @@ int main(int argc, char **argv)
     LOAD(fmi2ExitInitializationMode) LOAD(fmi2DoStep) LOAD(fmi2GetReal) LOAD(fmi2SetReal) LOAD(fmi2Reset)
     LOAD(fmi2Terminate) LOAD(fmi2GetFMUstate) LOAD(fmi2SetFMUstate) LOAD(fmi2FreeFMUstate)
     LOAD(fmi2SerializedFMUstateSize) LOAD(fmi2SerializeFMUstate) LOAD(fmi2DeSerializeFMUstate)
-    LOAD(fmi2GetDerivatives) LOAD(fmi2GetVersion)
+    LOAD(fmi2GetDerivatives) LOAD(fmi2GetVersion) LOAD(fmi2SetString) LOAD(fmi2GetString)
 
     fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
     fmi2Component c = fmi2Instantiate("master", fmi2CoSimulation, argv[3], argv[2], &callbacks, fmi2False, fmi2False);
@@ -113,7 +115,7 @@ int main(int argc, char **argv)
     /* a bad parameter: exit OK, doStep Discard, an error logged */
     int errors_before = errors_logged;
     CHECK(fmi2Reset(c) == fmi2OK, "reset");
-    fmi2ValueReference m_vr = VR_M;
+    fmi2ValueReference m_vr = RV_VR_m;
     double zero = 0.0;
     CHECK(fmi2SetReal(c, &m_vr, 1, &zero) == fmi2OK, "setReal m");
     CHECK(fmi2EnterInitializationMode(c) == fmi2OK, "enter");
@@ -124,7 +126,7 @@ int main(int argc, char **argv)
 
     /* a domain exit: h0 = 30 m goes below the ground within a few steps */
     CHECK(fmi2Reset(c) == fmi2OK, "reset");
-    fmi2ValueReference h0_vr = VR_H0;
+    fmi2ValueReference h0_vr = RV_VR_h0;
     double low = 30.0;
     CHECK(fmi2SetReal(c, &h0_vr, 1, &low) == fmi2OK, "setReal h0");
     CHECK(fmi2EnterInitializationMode(c) == fmi2OK && fmi2ExitInitializationMode(c) == fmi2OK, "init h0");
@@ -137,6 +139,32 @@ int main(int argc, char **argv)
     snprintf(domain_message, sizeof domain_message, "%s", last_error);
     CHECK(strstr(domain_message, "below the ground") != NULL, "domain exit message");
 
+    /* the example over the rotating WGS-84 Earth, 1500 steps, the ground track finite and moving */
+    CHECK(fmi2Reset(c) == fmi2OK, "reset");
+    fmi2ValueReference earth_vr = RV_VR_earth, site_vr[2] = {RV_VR_latitude0, RV_VR_longitude0};
+    fmi2String wgs84 = "wgs84", bad_earth = "round";
+    double site[2] = {0.5, -1.0};
+    CHECK(fmi2SetString(c, &earth_vr, 1, &wgs84) == fmi2OK && fmi2SetReal(c, site_vr, 2, site) == fmi2OK,
+          "set earth, latitude0, longitude0");
+    CHECK(fmi2EnterInitializationMode(c) == fmi2OK && fmi2ExitInitializationMode(c) == fmi2OK, "init wgs84");
+    int wgs84_steps = 0;
+    double track_first = NAN;
+    for (int n = 0; n < STEPS; n++) {
+        if (fmi2DoStep(c, n * H, H, fmi2True) != fmi2OK) break;
+        CHECK(fmi2GetReal(c, out_vr, N_OUT, outputs) == fmi2OK, "getReal wgs84");
+        for (int i = 0; i < N_OUT; i++) CHECK(isfinite(outputs[i]), "a wgs84 output is not finite");
+        if (n == 0) track_first = outputs[RV_VR_longitude - RV_FIRST_STATE];
+        wgs84_steps++;
+    }
+    int wgs84_moved = outputs[RV_VR_longitude - RV_FIRST_STATE] != track_first;
+    fmi2String earth_now = NULL;
+    CHECK(fmi2GetString(c, &earth_vr, 1, &earth_now) == fmi2OK && strcmp(earth_now, "wgs84") == 0, "get earth");
+    CHECK(fmi2Reset(c) == fmi2OK, "reset");
+    CHECK(fmi2SetString(c, &earth_vr, 1, &bad_earth) == fmi2OK, "set a bad earth");
+    CHECK(fmi2EnterInitializationMode(c) == fmi2OK && fmi2ExitInitializationMode(c) == fmi2OK, "init bad earth");
+    CHECK(fmi2DoStep(c, 0.0, H, fmi2True) == fmi2Discard, "a bad earth must discard");
+    int bad_earth_named = strstr(last_error, "parameter earth = 'round' must be one of flat, spherical, wgs84") != NULL;
+
     /* model exchange is not supported: fmi2Error, never a crash */
     double derivatives[11];
     fmi2Status unsupported = fmi2GetDerivatives(c, derivatives, 11);
@@ -145,9 +173,11 @@ int main(int argc, char **argv)
 
     printf("{\"version\": \"%s\", \"ok_steps\": %d, \"altitude_first\": %.17g, \"altitude_final\": %.17g, "
            "\"replay_equal\": %d, \"serialized_equal\": %d, \"bad_exit\": %d, \"bad_step\": %d, "
-           "\"bad_errors\": %d, \"exit_step\": %d, \"unsupported\": %d}\n",
-           fmi2GetVersion(), ok_steps, first[11], final[11], replay_equal, serialized_equal, (int)bad_exit,
-           (int)bad_step, bad_errors, exit_step, (int)unsupported);
+           "\"bad_errors\": %d, \"exit_step\": %d, \"wgs84_steps\": %d, \"wgs84_moved\": %d, "
+           "\"bad_earth_named\": %d, \"unsupported\": %d}\n",
+           fmi2GetVersion(), ok_steps, first[ALTITUDE], final[ALTITUDE], replay_equal, serialized_equal,
+           (int)bad_exit, (int)bad_step, bad_errors, exit_step, wgs84_steps, wgs84_moved, bad_earth_named,
+           (int)unsupported);
     dlclose(library);
     return 0;
 }

@@ -19,9 +19,11 @@ import pytest
 from orchestrator.fmi.build import ATMOSPHERE_TABLE, DEFAULT_AERO_DATABASE, validate
 from orchestrator.fmi.native_build import CFLAGS, MODEL_IDENTIFIER, compile_library, compiler, ensure_native_fmu
 from orchestrator.io.native_tables import atmosphere_text, convert_aero_database
+from rv6dof import earth as python_earth
 from rv6dof import interpolation
 from rv6dof.aero_database import load_aero_database
 from rv6dof.atmosphere import load_atmosphere_table
+from rv6dof.interface import VARIABLES
 from tests.fmi import hosts
 
 
@@ -37,7 +39,7 @@ def _variables(root):
 def test_same_variables_as_the_python_fmu_and_own_capabilities(fmu_path, native_fmu_path):
     python, native = _description(fmu_path), _description(native_fmu_path)
     assert _variables(native) == _variables(python)
-    assert len(_variables(native)) == 47
+    assert [v[0]["name"] for v in _variables(native)] == [v.name for v in VARIABLES]   # 54 today
     for tag in ("UnitDefinitions", "LogCategories", "DefaultExperiment", "ModelStructure"):
         assert ElementTree.tostring(native.find(tag)) == ElementTree.tostring(python.find(tag)), tag
     cs = native.find("CoSimulation")
@@ -105,11 +107,15 @@ def test_recompiled_sources_give_the_same_numbers(run_probe, native_fmu_path, na
             if item.filename.startswith("binaries/"):
                 data = library.read_bytes()
             target.writestr(item, data)
-    ops = [{"op": "instantiate", "name": "a"},
-           {"op": "init", "name": "a", "parameters": {"m": 14.9843, "x_cm": -0.125, "Ixx": 0.5996,
-                                                      "I": 6.2341, "q0": 0.02}},
-           {"op": "step", "name": "a", "count": 300, "size": 0.01}]
-    assert run_probe(ops, fmu=recompiled)["report"][2] == run_probe(ops, fmu=native_fmu_path)["report"][2]
+    light = {"m": 14.9843, "x_cm": -0.125, "Ixx": 0.5996, "I": 6.2341, "q0": 0.02}
+    ops = []
+    for name, parameters in (("flat", light), ("wgs84", {**light, "earth": "wgs84", "latitude0": 0.5,
+                                                          "longitude0": -1.0})):
+        ops += [{"op": "instantiate", "name": name}, {"op": "init", "name": name, "parameters": parameters},
+                {"op": "step", "name": name, "count": 300, "size": 0.01}]
+    again, packed = run_probe(ops, fmu=recompiled)["report"], run_probe(ops, fmu=native_fmu_path)["report"]
+    assert again[2] == packed[2] and again[5] == packed[5]
+    assert again[2]["statuses"] == again[5]["statuses"] == [0] * 300 and again[2] != again[5]
 
 
 # ---- the C core through ctypes -----------------------------------------------------------
@@ -124,7 +130,7 @@ def core(native_sources, tmp_path_factory):
     work = tmp_path_factory.mktemp("core")
     library = work / "core.so"
     files = [str(native_sources / f"{name}.c") for name in
-             ("interpolation", "atmosphere", "aero_database", "table_file", "text")]
+             ("interpolation", "atmosphere", "aero_database", "table_file", "text", "earth")]
     flags = [f for f in CFLAGS if f != "-fvisibility=hidden"]
     done = subprocess.run([compiler(), *flags, "-shared", "-I", str(native_sources), *files, "-o",
                            str(library), "-lm"], capture_output=True, text=True, timeout=300)
@@ -238,3 +244,75 @@ def test_aero_coefficients_equal_the_python_core(core):
         lib.aero_coefficients(ctypes.byref(table), alpha, log_kn, out)
         assert tuple(out) == python.coefficients(alpha, log_kn), (alpha, log_kn)
     lib.free_aero_database(ctypes.byref(table), ctypes.byref(allocator))
+
+
+class _RoundEarth(ctypes.Structure):
+    _fields_ = [("kind", ctypes.c_int)] + [(name, ctypes.c_double) for name in ("a", "e2", "gm", "j2", "omega")] + [
+        ("k", ctypes.c_double * 3), ("centre", ctypes.c_double * 3), ("i0_to_eci", (ctypes.c_double * 3) * 3)]
+
+
+def _vector(values):
+    return tuple(values)
+
+
+def _earth_points(earth, rng):
+    """Points (rho from the centre) over the globe and in space, on the axis, and in the Earth's core."""
+    k = earth.k
+    points = []
+    for _ in range(400):
+        direction = [rng.gauss(0, 1) for _ in range(3)]
+        n = math.sqrt(sum(c * c for c in direction))
+        radius = earth.a + rng.choice([rng.uniform(-2e4, 2e5), rng.uniform(0, 1e8), rng.uniform(-6e6, 0)])
+        points.append(tuple(radius / n * c for c in direction))
+    points += [tuple(s * earth.a * c for c in k) for s in (1.0, -1.001)]      # the poles: east undefined
+    points += [tuple(1e3 * c for c in k), (1.0, 2.0, 3.0)]                    # near the centre
+    return points
+
+
+@pytest.mark.parametrize("kind, latitude0, longitude0, g0", [
+    ("spherical", 0.3, 2.0, 9.80665), ("wgs84", 0.5, -1.0, 9.80665), ("wgs84", -1.5707963267948966, 6.0, 1.0),
+    ("wgs84", 0.0, 0.0, 9.80665), ("spherical", 1.2, -5.5, 3.7)])
+def test_round_earth_functions_equal_the_python_core(core, kind, latitude0, longitude0, g0):
+    """earth.c against rv6dof.earth, function for function, bit for bit (where Python raises, C says so)."""
+    lib = core[0]
+    earth = python_earth.round_earth(kind, latitude0, longitude0, g0)
+    c_earth = _RoundEarth()
+    lib.round_earth.argtypes = [ctypes.POINTER(_RoundEarth), ctypes.c_int] + [ctypes.c_double] * 3
+    lib.round_earth(ctypes.byref(c_earth), {"spherical": 1, "wgs84": 2}[kind], latitude0, longitude0, g0)
+    assert (c_earth.a, c_earth.e2, c_earth.gm, c_earth.j2, c_earth.omega) == (
+        earth.a, earth.e2, earth.gm, earth.j2, earth.omega)
+    assert (_vector(c_earth.k), _vector(c_earth.centre)) == (earth.k, earth.centre)
+    assert tuple(_vector(row) for row in c_earth.i0_to_eci) == earth.i0_to_eci
+    lib.earth_b.restype = ctypes.c_double
+    assert lib.earth_b(ctypes.byref(c_earth)) == earth.b
+    lib.longitude.restype = ctypes.c_double
+    lib.longitude.argtypes = [ctypes.POINTER(_RoundEarth), ctypes.POINTER(ctypes.c_double), ctypes.c_double]
+    lib.geodetic.argtypes = [ctypes.POINTER(_RoundEarth), ctypes.POINTER(ctypes.c_double),
+                             ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_double)]
+    rng = random.Random(5)
+    raised = []
+    for rho in _earth_points(earth, rng):
+        c_rho = _doubles(rho)
+        out = (ctypes.c_double * 3)()
+        assert lib.gravitation(ctypes.byref(c_earth), c_rho, out) == 0
+        assert tuple(out) == python_earth.gravitation(earth, rho)
+        velocity = tuple(rng.uniform(-8e3, 8e3) for _ in range(3))
+        lib.air_velocity(ctypes.byref(c_earth), c_rho, _doubles(velocity), out)
+        assert tuple(out) == python_earth.air_velocity(earth, rho, velocity)
+        latitude, altitude = ctypes.c_double(), ctypes.c_double()
+        status = lib.geodetic(ctypes.byref(c_earth), c_rho, ctypes.byref(latitude), ctypes.byref(altitude))
+        try:
+            expected = python_earth.geodetic(earth, rho)
+        except (ArithmeticError, ValueError) as error:
+            raised.append(math.sqrt(sum(c * c for c in rho)))
+            assert status == {"math domain error": -1, "float division by zero": -2}[str(error)], rho
+            continue
+        assert status == 0 and (latitude.value, altitude.value) == expected, rho
+        t = rng.uniform(0.0, 1e4)
+        assert lib.longitude(ctypes.byref(c_earth), c_rho, t) == python_earth.longitude(earth, rho, t)
+        north, east, down = (ctypes.c_double * 3)(), (ctypes.c_double * 3)(), (ctypes.c_double * 3)()
+        lib.local_north_east_down(ctypes.byref(c_earth), c_rho, ctypes.c_double(latitude.value), north, east, down)
+        assert (tuple(north), tuple(east), tuple(down)) == python_earth.local_north_east_down(earth, rho,
+                                                                                              latitude.value)
+    # only the ellipsoid's closed form fails, and only within ~43 km of the centre (1, 2, 3)
+    assert (raised == []) if kind == "spherical" else (len(raised) >= 1 and max(raised) < 43e3), raised

@@ -17,6 +17,9 @@ import pytest
 from orchestrator.fmi.build import DEFAULT_AERO_DATABASE
 from orchestrator.io.native_tables import convert_aero_database
 from rv6dof.aero_database import analytic_database
+from rv6dof.interface import OBSERVATION_OUTPUTS, STATE_OUTPUTS
+from tests.rv6dof.nesc import CASES as NESC_CASES
+from tests.rv6dof.nesc import SPHERE, sphere_database
 
 FMI_OK, FMI_DISCARD, FMI_ERROR = 0, 2, 3
 STEPS, STEP = 1559, 0.01   # the example: 400,000 ft down to 245,000 ft
@@ -34,6 +37,19 @@ CASES = {
     "thrust_beyond_limit": {"thrust": 1e10},
     "domain_exit_ground": {"h0": 30.0},
     "domain_exit_singularity": {"theta0": math.radians(89.0), "q0": 1.0, "u0": 100.0, "w0": 0.0, "h0": 1e5},
+    "empty_earth_reads_flat": {"earth": "", "latitude0": 0.25, "longitude0": -0.5},
+}
+OUTPUT_NAMES = [v.name for v in STATE_OUTPUTS + OBSERVATION_OUTPUTS]
+# Round Earth: the example vehicle, and NASA check-cases 1 and 9 (the sphere, which needs its
+# own database) flown until they land: {case: (parameters, steps, uses the sphere database)}.
+ROUND_CASES = {
+    "spherical": ({**LIGHT, "earth": "spherical", "latitude0": 0.3, "longitude0": 2.0, "psi0": 0.7,
+                   "q0": 0.02, "r0": 0.01}, STEPS, False),
+    "wgs84_example": ({"earth": "wgs84", "latitude0": 0.5, "longitude0": -1.0}, STEPS, False),
+    "wgs84_polar_thin_steps": ({**LIGHT, "earth": "wgs84", "latitude0": -1.4, "longitude0": 6.0,
+                                "psi0": 2.5, "max_step": 0.004, "r0": 0.01}, STEPS, False),
+    "nesc_1": ({**SPHERE, **NESC_CASES["1"]}, 4400, True),    # dragless drop, lands at 43.3 s
+    "nesc_9": ({**SPHERE, **NESC_CASES["9"]}, 5200, True),    # C_D = 0.1 from the ground, lands at 51.6 s
 }
 
 
@@ -88,8 +104,71 @@ def test_native_flies_every_case_like_the_python_fmu(matrix, case):
     assert (init_n, statuses_n) == (init_p, statuses_p)
     assert len(outputs_n) >= (STEPS if statuses_p == [FMI_OK] * STEPS else 1)
     _assert_twins(outputs_p, outputs_n, python["output_names"])
-    assert len(python["output_names"]) == 22 and native["output_names"] == python["output_names"]
+    assert python["output_names"] == native["output_names"] == OUTPUT_NAMES and len(OUTPUT_NAMES) == 26
     assert _errors(native, case) == _errors(python, case)
+
+
+def test_the_flat_earth_reports_the_start_point(matrix):
+    outputs = _runs(matrix[1], CASES)["empty_earth_reads_flat"][2]
+    latitude, longitude = OUTPUT_NAMES.index("latitude"), OUTPUT_NAMES.index("longitude")
+    assert set(outputs[:, latitude]) == {0.25} and set(outputs[:, longitude]) == {-0.5}
+    np.testing.assert_array_equal(np.delete(outputs, [latitude, longitude], axis=1),
+                                  np.delete(_runs(matrix[1], CASES)["target"][2], [latitude, longitude], axis=1))
+
+
+def _round_program(database):
+    ops = []
+    for name, (parameters, steps, sphere) in ROUND_CASES.items():
+        ops += [{"op": "instantiate", "name": name},
+                {"op": "init", "name": name, "parameters": {**parameters, **(
+                    {"aero_database": str(database)} if sphere else {})}},
+                {"op": "step", "name": name, "count": steps, "size": STEP}]
+    return ops
+
+
+@pytest.fixture(scope="module")
+def round_matrix(run_probe, native_fmu_path, tmp_path_factory):
+    """Both FMUs on the round-Earth cases, each given the sphere database in its form."""
+    folder = tmp_path_factory.mktemp("round")
+    database = sphere_database(folder / "sphere.json")
+    converted = convert_aero_database(database, folder / "sphere.txt")
+    return run_probe(_round_program(database)), run_probe(_round_program(converted), fmu=native_fmu_path)
+
+
+@pytest.mark.parametrize("case", list(ROUND_CASES))
+def test_native_flies_the_round_earth_like_the_python_fmu(round_matrix, case):
+    python, native = round_matrix
+    assert native["physics_file"] is None
+    init_p, statuses_p, outputs_p = _runs(python, ROUND_CASES)[case]
+    init_n, statuses_n, outputs_n = _runs(native, ROUND_CASES)[case]
+    assert (init_n, statuses_n) == (init_p, statuses_p)
+    _assert_twins(outputs_p, outputs_n, OUTPUT_NAMES)
+    assert _errors(native, case) == _errors(python, case)
+    steps = ROUND_CASES[case][1]
+    if case.startswith("nesc"):   # flown to the ground: the round-Earth domain exit, same words
+        assert 4000 < len(statuses_n) < steps and statuses_n[-1] == FMI_DISCARD
+        assert re.fullmatch(r"\S+: stopped at t = [0-9.]+ s: altitude -[0-9]+\.[0-9]{3} m is below the ground "
+                            r"\(0 m\)", _errors(native, case)[-1])
+    else:
+        assert statuses_n == [FMI_OK] * steps
+    track = outputs_n[:, [OUTPUT_NAMES.index(n) for n in ("latitude", "longitude", "flight_path_angle", "heading")]]
+    if case.startswith("nesc"):   # on the equator, flying east or falling: it stays there (latitude
+        # within 1e-18 rad), while longitude and flight-path angle change
+        assert np.all(np.abs(track[:, 0]) < 1e-18) and np.all(np.ptp(track[:, 1:3], axis=0) > 0.0)
+    else:                  # the ground track moves: latitude, longitude, flight-path angle, heading
+        assert np.all(np.ptp(track, axis=0) > 0.0), case
+
+
+def test_wgs84_start_point_and_rotation(round_matrix):
+    """At t = 0 the ground track is the start point; the Earth's rotation is in the inertial velocity."""
+    outputs = _runs(round_matrix[1], ROUND_CASES)["wgs84_example"][2]
+    first = dict(zip(OUTPUT_NAMES, outputs[0], strict=True))
+    assert first["latitude"] == pytest.approx(0.5, abs=1e-4)       # one step in
+    assert first["longitude"] == pytest.approx(-1.0, abs=1e-4)
+    dropped = _runs(round_matrix[1], ROUND_CASES)["nesc_1"][2]
+    # case 1 starts at rest relative to the Earth: its inertial v is omega_e r cos(latitude) east
+    v = dropped[0, OUTPUT_NAMES.index("v")]
+    assert v == pytest.approx(7.292115e-5 * (6378137.0 + 9144.0), rel=1e-3)
 
 
 def test_domain_exits_discard_with_the_same_reason(matrix):
@@ -136,6 +215,11 @@ BAD = [
     ({"C_N_scale": -1.0}, "C_N_scale = -1.0 must be >= 0.0"),
     ({"m": -1.0, "theta0": 2.0, "thrust": -1e10}, "theta0 = 2.0 must be <= 1.5707963267948966 rad"),
     ({"aero_database": "/nonexistent/db.json"}, "aero_database = '/nonexistent/db.json': file"),
+    ({"earth": "round"}, "parameter earth = 'round' must be one of flat, spherical, wgs84"),
+    ({"earth": "WGS84", "m": -1.0}, "parameter m = -1.0 must be >= 1e-06 kg; parameter earth = 'WGS84' must be"),
+    ({"earth": "it's \"x\"\n"}, "parameter earth = 'it\\'s \"x\"\\n' must be one of flat, spherical, wgs84"),
+    ({"earth": "wgs84", "latitude0": 2.0}, "latitude0 = 2.0 must be <= 1.5707963267948966 rad"),
+    ({"earth": "spherical", "h0": 2e8}, "h0 = 200000000.0 must be <= 100000000.0 m"),
 ]
 
 
