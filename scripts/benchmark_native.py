@@ -4,13 +4,15 @@ The example (the FMU defaults: full-weight vehicle at 400,000 ft, 7,000 m/s,
 flight-path angle -25 deg) flown to 245,000 ft on a 0.01 s grid (1559 steps),
 through fmpy's raw fmi2DoStep / fmi2GetReal with preallocated ctypes arrays as
 orchestrator.master does. Per FMU, medians over --repeats flights:
-  full loop      doStep + getReal of the 22 outputs per step (the master's loop)
+  full loop      doStep + getReal of every output (26) per step (the master's loop)
   doStep alone   the same 1559 doSteps, no getReal
-  getReal alone  1559 getReals of the 22 outputs at one state (no new observations)
+  getReal alone  1559 getReals of every output at one state (no new observations)
   call overhead  1559 getReals of 0 values: fmpy/ctypes and the Python loop, no FMU work
 Then instantiate + initialise + free cycles: resident memory (VmRSS) growth.
+--earth spherical or wgs84 flies the example over a round Earth from latitude0
+0.5 rad, longitude0 -1.0 rad (the default: the method's flat Earth).
 
-    .venv/bin/python scripts/benchmark_native.py [--repeats 7] [--cycles 2000]
+    .venv/bin/python scripts/benchmark_native.py [--repeats 7] [--cycles 2000] [--earth wgs84]
 """
 
 import argparse
@@ -39,8 +41,11 @@ def rss_kib() -> int:
 class Bench:
     """One FMU instance driven through fmpy's raw C functions."""
 
-    def __init__(self, fmu: Path, name: str):
+    def __init__(self, fmu: Path, name: str, earth: str = "flat"):
         md = read_model_description(str(fmu))
+        by_name = {v.name: v.valueReference for v in md.modelVariables}
+        self.earth_vr, self.earth = by_name["earth"], earth
+        self.site_vrs = (by_name["latitude0"], by_name["longitude0"])
         self.guid, self.identifier = md.guid, md.coSimulation.modelIdentifier
         self.unzipped = extract(str(fmu))
         outputs = [v for v in md.modelVariables if v.causality == "output"]
@@ -56,6 +61,7 @@ class Bench:
         slave = self.slave
         slave.reset()
         slave.setupExperiment(startTime=0.0)
+        set_earth(slave, self.earth_vr, self.site_vrs, self.earth)
         slave.enterInitializationMode()
         slave.exitInitializationMode()
 
@@ -96,6 +102,13 @@ class Bench:
         self.slave.freeInstance()
 
 
+def set_earth(slave, earth_vr: int, site_vrs: tuple[int, int], earth: str) -> None:
+    """Select the Earth model; a round one starts at latitude0 0.5 rad, longitude0 -1.0 rad."""
+    if earth != "flat":
+        slave.setString([earth_vr], [earth])
+        slave.setReal(list(site_vrs), [0.5, -1.0])
+
+
 def timings(bench: Bench, repeats: int) -> dict:
     full = [bench.full_loop() for _ in range(repeats)]
     steps = full[0][1]
@@ -108,17 +121,19 @@ def timings(bench: Bench, repeats: int) -> dict:
     }
 
 
-def memory_growth(fmu: Path, cycles: int) -> tuple[int, int, float]:
+def memory_growth(fmu: Path, cycles: int, earth: str) -> tuple[int, int, float]:
     """(RSS KiB after a 10 % warm-up, RSS KiB after `cycles` more, seconds per cycle) of
     instantiate + initialise + 10 steps + free."""
     md = read_model_description(str(fmu))
     unzipped = extract(str(fmu))
     slave = FMU2Slave(guid=md.guid, unzipDirectory=unzipped, instanceName="cycle",
                       modelIdentifier=md.coSimulation.modelIdentifier)
+    by_name = {v.name: v.valueReference for v in md.modelVariables}
 
     def cycle():
         slave.instantiate()
         slave.setupExperiment(startTime=0.0)
+        set_earth(slave, by_name["earth"], (by_name["latitude0"], by_name["longitude0"]), earth)
         slave.enterInitializationMode()
         slave.exitInitializationMode()
         for n in range(10):
@@ -142,19 +157,20 @@ def main() -> None:
     parser.add_argument("--python-repeats", type=int, default=3)
     parser.add_argument("--cycles", type=int, default=2000)
     parser.add_argument("--python-cycles", type=int, default=100)
+    parser.add_argument("--earth", choices=("flat", "spherical", "wgs84"), default="flat")
     args = parser.parse_args()
     python_fmu, native_fmu = ensure_fmu().path, ensure_native_fmu().path
-    native, python = Bench(native_fmu, "native"), Bench(python_fmu, "python")
+    native, python = Bench(native_fmu, "native", args.earth), Bench(python_fmu, "python", args.earth)
     results = {"native": timings(native, args.repeats), "python": timings(python, args.python_repeats)}
     native.free()
     python.free()
 
     steps = results["native"]["steps"]
     assert results["python"]["steps"] == steps, results
-    print(f"example: {steps} steps of {STEP} s to 245,000 ft; medians; us per step")
+    print(f"example ({args.earth} Earth): {steps} steps of {STEP} s to 245,000 ft; medians; us per step")
     print(f"{'':30s} {'native':>10s} {'python':>10s} {'ratio':>8s}")
-    rows = (("full loop (doStep + getReal 22)", "full"), ("doStep alone", "do_step"),
-            ("getReal 22 alone (cached)", "get_real"), ("call overhead (getReal 0)", "overhead"))
+    rows = ((f"full loop (doStep + getReal {native.n})", "full"), ("doStep alone", "do_step"),
+            (f"getReal {native.n} alone (cached)", "get_real"), ("call overhead (getReal 0)", "overhead"))
     for label, key in rows:
         n, p = (results[k][key] / steps * 1e6 for k in ("native", "python"))
         print(f"{label:30s} {n:10.2f} {p:10.2f} {p / n:8.1f}")
@@ -166,7 +182,7 @@ def main() -> None:
               f" + observations {max(observe, 0.0) / steps * 1e6:.2f} us; master call overhead "
               f"~ {2 * r['overhead'] / steps * 1e6:.2f} us (two calls)")
     for label, fmu, cycles in (("native", native_fmu, args.cycles), ("python", python_fmu, args.python_cycles)):
-        before, after, seconds = memory_growth(fmu, cycles)
+        before, after, seconds = memory_growth(fmu, cycles, args.earth)
         print(f"{label}: {cycles} x (instantiate + initialise + 10 steps + free): RSS {before} -> {after} KiB "
               f"({(after - before) / cycles * 1024:+.1f} B per cycle), {seconds * 1e3:.3f} ms per cycle")
 

@@ -11,7 +11,7 @@ typedef struct {
     double *eom_coef;     /* per interval: cubics of ln rho and log10 lambda (8) */
 } AtmosphereTable;
 
-/* Read a table file written by the build (orchestrator/native_build.py, "Resources").
+/* Read a table file written by the build (orchestrator/io/native_tables.py; docs/native_fmu.md, "Resources").
    0 on success; else -1, error says why (not_found: the file does not exist). */
 int load_atmosphere_table(const char *path, const rv_allocator *memory, AtmosphereTable *table,
                           int *not_found, char *error, size_t size);
