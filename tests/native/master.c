@@ -154,9 +154,21 @@ int main(int argc, char **argv)
         CHECK(fmi2GetReal(c, out_vr, N_OUT, outputs) == fmi2OK, "getReal wgs84");
         for (int i = 0; i < N_OUT; i++) CHECK(isfinite(outputs[i]), "a wgs84 output is not finite");
         if (n == 0) track_first = outputs[RV_VR_longitude - RV_FIRST_STATE];
+        if (n + 1 == 700) {
+            memcpy(at_700, outputs, sizeof outputs);
+            CHECK(fmi2GetFMUstate(c, &state) == fmi2OK, "getFMUstate wgs84");
+        }
         wgs84_steps++;
     }
     int wgs84_moved = outputs[RV_VR_longitude - RV_FIRST_STATE] != track_first;
+    memcpy(final, outputs, sizeof outputs);
+    /* the state's time comes back with it: the longitude (Earth-fixed) depends on it */
+    CHECK(fmi2SetFMUstate(c, state) == fmi2OK && fmi2GetReal(c, out_vr, N_OUT, outputs) == fmi2OK, "restore wgs84");
+    int wgs84_replay_equal = memcmp(outputs, at_700, sizeof outputs) == 0;
+    for (int n = 700; n < STEPS; n++) CHECK(fmi2DoStep(c, n * H, H, fmi2True) == fmi2OK, "doStep wgs84 restored");
+    CHECK(fmi2GetReal(c, out_vr, N_OUT, outputs) == fmi2OK, "getReal");
+    wgs84_replay_equal = wgs84_replay_equal && memcmp(outputs, final, sizeof outputs) == 0;
+    CHECK(fmi2FreeFMUstate(c, &state) == fmi2OK, "free wgs84 state");
     fmi2String earth_now = NULL;
     CHECK(fmi2GetString(c, &earth_vr, 1, &earth_now) == fmi2OK && strcmp(earth_now, "wgs84") == 0, "get earth");
     CHECK(fmi2Reset(c) == fmi2OK, "reset");
@@ -174,9 +186,9 @@ int main(int argc, char **argv)
     printf("{\"version\": \"%s\", \"ok_steps\": %d, \"altitude_first\": %.17g, \"altitude_final\": %.17g, "
            "\"replay_equal\": %d, \"serialized_equal\": %d, \"bad_exit\": %d, \"bad_step\": %d, "
            "\"bad_errors\": %d, \"exit_step\": %d, \"wgs84_steps\": %d, \"wgs84_moved\": %d, "
-           "\"bad_earth_named\": %d, \"unsupported\": %d}\n",
+           "\"wgs84_replay_equal\": %d, \"bad_earth_named\": %d, \"unsupported\": %d}\n",
            fmi2GetVersion(), ok_steps, first[ALTITUDE], final[ALTITUDE], replay_equal, serialized_equal,
-           (int)bad_exit, (int)bad_step, bad_errors, exit_step, wgs84_steps, wgs84_moved, bad_earth_named,
+           (int)bad_exit, (int)bad_step, bad_errors, exit_step, wgs84_steps, wgs84_moved, wgs84_replay_equal, bad_earth_named,
            (int)unsupported);
     dlclose(library);
     return 0;

@@ -55,5 +55,6 @@ def test_c_master_flies_the_fmu_clean_under_asan_and_ubsan(sanitized):
     assert (result["bad_exit"], result["bad_step"]) == (0, 2)          # fmi2OK, fmi2Discard
     assert result["bad_errors"] == 2                                    # the parameter, the refusal
     assert 0 <= result["exit_step"] < 100
-    assert (result["wgs84_steps"], result["wgs84_moved"], result["bad_earth_named"]) == (1500, 1, 1)
+    assert (result["wgs84_steps"], result["wgs84_moved"], result["wgs84_replay_equal"],
+            result["bad_earth_named"]) == (1500, 1, 1, 1)
     assert result["unsupported"] == 3                                   # fmi2Error

@@ -295,3 +295,18 @@ def test_reset_repeats_and_instances_do_not_interfere(run_probe, native_fmu_path
     alone = run_probe(_program({"b": {}}, steps=100), fmu=native_fmu_path)
     np.testing.assert_array_equal(rows_b, np.array(alone["report"][2]["outputs"]))
     assert not np.array_equal(rows_a, rows_b)
+
+
+def test_round_earth_observations_at_t0_and_after_reset_match(run_probe, native_fmu_path):
+    """The ground track's time is the published state's: 0 after (re-)initialisation."""
+    parameters = {"earth": "wgs84", "latitude0": 0.5, "longitude0": -1.0}
+    ops = [{"op": "instantiate", "name": "a"}, {"op": "init", "name": "a", "parameters": parameters},
+           {"op": "get", "name": "a"}, {"op": "step", "name": "a", "count": 500, "size": STEP},
+           {"op": "init", "name": "a", "reset": True, "parameters": parameters}, {"op": "get", "name": "a"},
+           {"op": "step", "name": "a", "count": 3, "size": STEP}]
+    python, native = run_probe(ops)["report"], run_probe(ops, fmu=native_fmu_path)["report"]
+    assert native == python
+    start = dict(zip(OUTPUT_NAMES, native[2]["outputs"], strict=True))
+    # the start point, to the geodetic conversion's round-off (one ulp of 0.5 here)
+    assert (start["latitude"], start["longitude"]) == (pytest.approx(0.5, abs=1e-15), -1.0)
+    assert start["altitude"] == pytest.approx(121920.0, abs=1e-6) and native[5] == native[2]
