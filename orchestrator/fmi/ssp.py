@@ -13,6 +13,23 @@ literally named "target.m"), while per-component files without prefix are
 read by ecos and are equally valid SSP. The XML uses the literal prefixes ssd:,
 ssv: and ssc:, the only ones ecos recognises. Reference: SSP 1.0 standard,
 Modelica Association, 2019 (ssp-standard.org).
+
+SSP 1.0 has no step-size attribute, so the communication step travels in two
+vendor annotations, each where its reader looks (docs/interop.md, "Step size"):
+- Open Simulation Platform (libcosim; ecos 0.7.2 takes the step from its caller):
+  ssd:DefaultExperiment/ssd:Annotations/ssc:Annotation type="com.opensimulationplatform"/
+  osp:Algorithm/osp:FixedStepAlgorithm @baseStepSize;
+- OMSimulator: ssd:System/ssd:Annotations/ssc:Annotation type="org.openmodelica"/
+  oms:Annotations/oms:SimulationInformation. Its 2.x C++ reader
+  (SystemWC::importFromSSD_SimulationInformation) takes the child
+  oms:FixedStepMaster @stepSize; its 3.x Python reader (OMSimulatorPython/utils.py
+  parseSimulationInformation) takes the element's own attributes name, method,
+  fixedStepSize, as the settings of the solver of that name. Components that name no
+  solver get the solver "oms_ma_default" (system.py processElements), which is why
+  the element has that name: a component annotation naming a solver would make the
+  2.x reader reject the component (ComponentFMUCS::NewComponent). Without either,
+  OMSimulator steps by its default 1e-3 s, silently.
+Start and stop times are ssd:DefaultExperiment @startTime, @stopTime, read by all.
 """
 
 import math
@@ -30,7 +47,13 @@ NAMESPACES = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
     "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
     "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations",
+    "oms": "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd",
 }
+OMS_SOLVER = "oms_ma_default"
+"""Name of the OMSimulator 3.x solver every component without a solver annotation gets."""
+OMS_TOLERANCE = "0.0001"
+"""OMSimulator's default relative (2.1: and absolute) tolerance, System.h; written because its
+2.x reader takes a missing one as 0."""
 _NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 _SUPPORTED_TYPES = ("Real", "Boolean", "String")
 
@@ -46,9 +69,9 @@ def write_ssp(path, fmu_path, components: Mapping[str, Mapping[str, float | bool
 
     components: ordered {component name: {FMU parameter name: value}}; a value is
     a float for a Real parameter, a bool for a Boolean, a str for a String.
-    Times in seconds; step_size goes into the DefaultExperiment as the
-    Open Simulation Platform FixedStepAlgorithm annotation (SSP 1.0 has no step
-    attribute). Raises SSPError naming every bad input before anything is written.
+    Times in seconds; step_size goes into the Open Simulation Platform and the
+    OMSimulator annotations (SSP 1.0 has no step attribute; see the module's
+    docstring). Raises SSPError naming every bad input before anything is written.
     """
     path, fmu_path = Path(path), Path(fmu_path)
     variables, problems = _fmu_parameters(fmu_path)
@@ -154,6 +177,7 @@ def _ssd(components, fmu_source, start_time, stop_time, step_size, system_name) 
         bindings = _element(component, "ssd:ParameterBindings")
         _element(bindings, "ssd:ParameterBinding", type="application/x-ssp-parameter-set",
                  source=f"parameters/{name}.ssv")
+    _oms_solver(system, step_size)
     experiment = _element(root, "ssd:DefaultExperiment", startTime=repr(float(start_time)),
                           stopTime=repr(float(stop_time)))
     annotation = _element(_element(experiment, "ssd:Annotations"), "ssc:Annotation",
@@ -161,6 +185,21 @@ def _ssd(components, fmu_source, start_time, stop_time, step_size, system_name) 
     _element(_element(annotation, "osp:Algorithm"), "osp:FixedStepAlgorithm",
              baseStepSize=repr(float(step_size)))
     return _xml(root)
+
+
+def _oms_solver(system, step_size) -> None:
+    """OMSimulator's fixed-step master with the step, for its 2.x and 3.x readers at once.
+
+    Last in ssd:System (the SSP sequence ends with Annotations), and its only
+    ssc:Annotation: the 2.x reader looks at the first one only. One
+    oms:SimulationInformation: the 2.x reader fails on one without a master child.
+    """
+    step = repr(float(step_size))
+    annotation = _element(_element(system, "ssd:Annotations"), "ssc:Annotation", type="org.openmodelica")
+    information = _element(_element(annotation, "oms:Annotations"), "oms:SimulationInformation",
+                           name=OMS_SOLVER, method="oms_ma", fixedStepSize=step)
+    _element(information, "oms:FixedStepMaster", description="oms-ma", stepSize=step,
+             absoluteTolerance=OMS_TOLERANCE, relativeTolerance=OMS_TOLERANCE)
 
 
 def _ssv(parameters, variables: dict[str, str]) -> bytes:
