@@ -56,17 +56,17 @@ AERO_SCALES = ("C_A_scale", "C_N_scale", "C_m_scale")
 
 
 @pytest.fixture(scope="session")
-def scenario_file(tmp_path_factory, fmu_path) -> Path:
-    """example.yaml with absolute paths and its own FMU copy; its aero-scale dispersions
-    dropped while the FMU lacks them."""
+def scenario_file(tmp_path_factory, native_fmu_path) -> Path:
+    """example.yaml with absolute paths and its own copy of its (native) FMU; its
+    aero-scale dispersions dropped while the FMU lacks them."""
     from orchestrator.fmi.model_description import variable_names
 
     folder = tmp_path_factory.mktemp("scenario")
-    fmu = folder / "RV6DOF.fmu"            # a copy: a rebuild of build/ during the run changes nothing
-    shutil.copyfile(fmu_path, fmu)
+    fmu = folder / native_fmu_path.name    # a copy: a rebuild of build/ during the run changes nothing
+    shutil.copyfile(native_fmu_path, fmu)
     text = EXAMPLE.read_text()
     text = text.replace("../vehicles/", f"{ROOT / 'models' / 'vehicles'}/")
-    text = text.replace("../../build/RV6DOF.fmu", str(fmu))
+    text = re.sub(r"^  fmu: .*$", f"  fmu: {fmu}", text, count=1, flags=re.M)
     missing = [name for name in AERO_SCALES if name not in variable_names(fmu)]
     for name in missing:
         text = re.sub(rf"^\s+{name}:.*\n", "", text, flags=re.M)

@@ -64,9 +64,9 @@ def advance(state, dt: float, max_step: float, model: FlightModel,
     for _ in range(n):
         try:
             trial = rk4_step(state, h, model, thrust)
+            problem = domain_problem(trial, model.earth)
         except (ArithmeticError, ValueError) as error:
             return state, f"state is not finite within an RK4 stage ({error})"
-        problem = domain_problem(trial, model.earth)
         if problem:
             return state, problem
         state = trial

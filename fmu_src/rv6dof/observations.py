@@ -75,7 +75,7 @@ def ground_track(state, model: FlightModel, air_n, time_s: float) -> tuple[float
         rho = from_centre(earth, state[:3])
         latitude = geodetic(earth, rho)[0]
         lon = longitude(earth, rho, time_s)
-        v_n, v_e, v_d = (sum(a * b for a, b in zip(axis, velocity, strict=True))
+        v_n, v_e, v_d = (axis[0] * velocity[0] + axis[1] * velocity[1] + axis[2] * velocity[2]
                          for axis in local_north_east_down(earth, rho, latitude))
     return latitude, lon, atan2(-v_d, sqrt(v_n * v_n + v_e * v_e)), atan2(v_e, v_n)
 

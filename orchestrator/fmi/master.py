@@ -107,7 +107,7 @@ class FmuInstance:
                 try:
                     text = self.session.string_value(name, str(value))
                 except (OSError, ValueError) as error:
-                    return f"parameter {name} = {str(value)!r}: {error}"
+                    return f"{self.name}: parameter {name} = {str(value)!r}: {error}"
                 slave.setString([variable.valueReference], [text])
         slave.setReal(list(reals), list(reals.values()))
         slave.enterInitializationMode()
