@@ -66,3 +66,11 @@ def ignore_interrupts() -> None:
     take signals again (SIGTERM keeps its default: the parent's way to stop it)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.pthread_sigmask(signal.SIG_UNBLOCK, STOP_SIGNALS)
+
+
+def ignore_stop_signals() -> None:
+    """Ignore SIGINT and SIGTERM from now on: for the last moments of a command whose
+    outcome is written and whose exit code is decided (the interpreter's shutdown
+    would otherwise die of the signal's default action)."""
+    for signum in STOP_SIGNALS:
+        signal.signal(signum, signal.SIG_IGN)

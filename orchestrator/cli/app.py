@@ -12,7 +12,7 @@ from ..config.design import parse_design_assignments, read_result_design
 from ..config.parameters import DESIGN_PARAMETERS, mass_property_problems
 from ..errors import InputError, RunError, os_error_text
 from ..fmi.build import DEFAULT_FMU, BuildError, ensure_fmu
-from ..interrupt import stop_on_signals
+from ..interrupt import ignore_stop_signals, stop_on_signals
 from .common import (
     EXIT_BAD_INPUT,
     EXIT_FAILED,
@@ -239,6 +239,14 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    try:
+        return _run(args)
+    finally:
+        if argv is None:  # the console command: its exit code is decided, so a Ctrl-C
+            ignore_stop_signals()  # during interpreter shutdown must not kill it (-2)
+
+
+def _run(args) -> int:
     try:
         return args.func(args)
     except InputError as error:

@@ -35,12 +35,14 @@ class Run:
     """`trajmatch optimize` in its own session (its own process group), output to files."""
 
     def __init__(self, scenario: Path, out: Path, *extra: str):
+        # the pythonfmu FMU: runs of about 4 s, so every delay below lands while the job computes
         self.out = out
         self.stdout, self.stderr = out.with_suffix(".stdout"), out.with_suffix(".stderr")
         env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
         with open(self.stdout, "w") as stdout, open(self.stderr, "w") as stderr:
             self.process = subprocess.Popen(
-                [str(TRAJMATCH), "optimize", str(scenario), "-o", str(out), "--multistart", "2", *extra],
+                [str(TRAJMATCH), "optimize", str(scenario), "-o", str(out), "--multistart", "2",
+                 "--fmu", "python", *extra],
                 stdout=stdout, stderr=stderr, env=env, start_new_session=True)
 
     def wait_for(self, condition, timeout: float = 60.0) -> None:
