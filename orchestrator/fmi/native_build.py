@@ -26,12 +26,11 @@ from xml.etree import ElementTree
 
 from ..io.native_tables import aero_database_text, atmosphere_text
 from ..paths import ATMOSPHERE_TABLE, DEFAULT_AERO_DATABASE, NATIVE_FMU, PROJECT_ROOT
-from .build import BASE_UNITS, PHYSICS_PACKAGE, SLAVE_SCRIPT, BuildError, validate
+from .build import BASE_UNITS, PHYSICS_PACKAGE, SLAVE_SCRIPT, BuildError, stored_hash, validate
 
 NATIVE_SOURCES = PROJECT_ROOT / "fmu_src" / "native"
 MODEL_IDENTIFIER = NATIVE_FMU.stem
 DEFAULT_NATIVE_FMU = NATIVE_FMU
-BUILD_INFO = "resources/build_info.json"
 ATMOSPHERE_RESOURCE = "us1976.txt"
 FMI_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
 CFLAGS = ("-std=c11", "-O2", "-ffp-contract=off", "-fno-fast-math", "-Wall", "-Wextra", "-Werror",
@@ -250,14 +249,6 @@ def source_hash(aero_database: Path = DEFAULT_AERO_DATABASE) -> str:
         digest.update(path.name.encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()
-
-
-def stored_hash(fmu: Path) -> str | None:
-    try:
-        with zipfile.ZipFile(fmu) as archive:
-            return json.loads(archive.read(BUILD_INFO))["source_hash"]
-    except (OSError, KeyError, ValueError, zipfile.BadZipFile):
-        return None
 
 
 def ensure_native_fmu(dest: Path = DEFAULT_NATIVE_FMU, aero_database: Path = DEFAULT_AERO_DATABASE,

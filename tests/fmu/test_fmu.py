@@ -13,6 +13,7 @@ from rv6dof.frames import STATE_NAMES
 from rv6dof.interface import DEFAULTS
 from rv6dof.observations import OBSERVATION_NAMES, observe
 from rv6dof.simulation import fly
+from tests.fmu.bad_parameters import BAD_PARAMETERS
 
 FMI_OK, FMI_DISCARD = 0, 2
 LIGHT = {"m": 14.996, "x_cm": -0.05, "Ixx": 0.6, "I": 5.2, "q0": 0.02, "r0": 0.01}
@@ -125,24 +126,7 @@ def _bad_database(tmp_path, kind="BROKEN"):
     return path
 
 
-@pytest.mark.parametrize("parameters, expected", [
-    ({"m": 0.0}, "m = 0.0 must be >= 1e-06 kg"),
-    ({"m": -3.0}, "m = -3.0 must be >= 1e-06 kg"),
-    ({"m": 1e-300}, "m = 1e-300 must be >= 1e-06 kg"),
-    ({"Ixx": 0.0}, "Ixx = 0.0 must be >= 1e-12 kg.m2"),
-    ({"m": 150.0, "x_cm": 0.5, "I": 30.0}, "I - m x_cm^2 = -7.5"),
-    ({"x_cm": float("nan")}, "x_cm = nan is not finite"),
-    ({"u0": float("inf")}, "u0 = inf is not finite"),
-    ({"u0": 1e200}, "u0 = 1e+200 must be <= 100000.0 m/s"),
-    ({"p_bar0": 1e200}, "p_bar0 = 1e+200 must be <= 10000.0 rad/s"),
-    ({"density_scale": 1e300}, "density_scale = 1e+300 must be <= 1000.0"),
-    ({"g0": 1e300}, "g0 = 1e+300 must be <= 1000.0 m/s2"),
-    ({"max_step": 0.0}, "max_step = 0.0 must be >= 1e-06 s"),
-    ({"C_N_scale": -1.0}, "C_N_scale = -1.0 must be >= 0.0"),
-    ({"aero_database": "/nonexistent/db.json"}, "aero_database = '/nonexistent/db.json': file"),
-    ({"aero_database": "BROKEN"}, "reference.area_m2: missing"),
-    ({"aero_database": "HUGE"}, "coefficients.C_A[0][0]: 1e+300 must be a number within +-10000.0"),
-])
+@pytest.mark.parametrize("parameters, expected", BAD_PARAMETERS)
 def test_bad_parameters_log_an_error_and_refuse_to_step(run_probe, tmp_path, parameters, expected):
     if parameters.get("aero_database") in ("BROKEN", "HUGE"):
         parameters = {"aero_database": str(_bad_database(tmp_path, parameters["aero_database"]))}

@@ -18,6 +18,7 @@ from orchestrator.fmi.build import DEFAULT_AERO_DATABASE
 from orchestrator.io.native_tables import convert_aero_database
 from rv6dof.aero_database import analytic_database
 from rv6dof.interface import OBSERVATION_OUTPUTS, STATE_OUTPUTS
+from tests.fmu.bad_parameters import BAD_PARAMETERS
 from tests.rv6dof.nesc import CASES as NESC_CASES
 from tests.rv6dof.nesc import SPHERE, sphere_database
 
@@ -199,22 +200,9 @@ def _bad_json(tmp_path, kind):
     return path
 
 
-BAD = [
-    ({"m": 0.0}, "m = 0.0 must be >= 1e-06 kg"),
-    ({"m": -3.0}, "m = -3.0 must be >= 1e-06 kg"),
-    ({"m": 1e-300}, "m = 1e-300 must be >= 1e-06 kg"),
-    ({"Ixx": 0.0}, "Ixx = 0.0 must be >= 1e-12 kg.m2"),
-    ({"m": 150.0, "x_cm": 0.5, "I": 30.0}, "I - m x_cm^2 = -7.5"),
-    ({"x_cm": float("nan")}, "x_cm = nan is not finite"),
-    ({"u0": float("inf")}, "u0 = inf is not finite"),
-    ({"u0": 1e200}, "u0 = 1e+200 must be <= 100000.0 m/s"),
-    ({"p_bar0": 1e200}, "p_bar0 = 1e+200 must be <= 10000.0 rad/s"),
-    ({"density_scale": 1e300}, "density_scale = 1e+300 must be <= 1000.0"),
-    ({"g0": 1e300}, "g0 = 1e+300 must be <= 1000.0 m/s2"),
-    ({"max_step": 0.0}, "max_step = 0.0 must be >= 1e-06 s"),
-    ({"C_N_scale": -1.0}, "C_N_scale = -1.0 must be >= 0.0"),
+FILE_CASES = ("BROKEN", "HUGE")  # databases the FMU test writes; the JSON/text twins have their own cases
+BAD = [case for case in BAD_PARAMETERS if case[0].get("aero_database") not in FILE_CASES] + [
     ({"m": -1.0, "theta0": 2.0, "thrust": -1e10}, "theta0 = 2.0 must be <= 1.5707963267948966 rad"),
-    ({"aero_database": "/nonexistent/db.json"}, "aero_database = '/nonexistent/db.json': file"),
     ({"earth": "round"}, "parameter earth = 'round' must be one of flat, spherical, wgs84"),
     ({"earth": "WGS84", "m": -1.0}, "parameter m = -1.0 must be >= 1e-06 kg; parameter earth = 'WGS84' must be"),
     ({"earth": "it's \"x\"\n"}, "parameter earth = 'it\\'s \"x\"\\n' must be one of flat, spherical, wgs84"),
