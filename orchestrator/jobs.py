@@ -21,9 +21,10 @@ from .io.trajectories import flight_columns, write_trajectories_csv
 from .matching.cases import CaseEvaluator
 from .matching.design_space import DesignSpace
 from .matching.evaluation import Evaluation, Evaluator
-from .matching.optimize import OptimizationResult, optimise
+from .matching.optimize import OptimizationResult
 from .matching.similarity import SimilarityGuess, guess_for
 from .report.plots import history_figure, trajectory_figures
+from .studies.design_plan import design_plan, plan_summary
 
 
 def scenario_fmu(scenario: Scenario) -> Path:
@@ -48,11 +49,15 @@ def _score(evaluation: Evaluation) -> dict:
 
 
 def _fly_and_write(out: OutputFolder, evaluator: Evaluator, designs: dict[str, dict],
-                   labels: dict[str, str]) -> dict[str, Evaluation]:
-    """Fly each design once: its score, and the CSV and plots beside the target."""
+                   labels: dict[str, str], flown: dict | None = None) -> dict[str, Evaluation]:
+    """Fly each design once (or take flown[name] = (Evaluation, Trajectory)): its score,
+    and the CSV and plots beside the target."""
     runs, scores = {"target": evaluator.target_states}, {}
     for name, design in designs.items():
-        scores[name], trajectory = evaluator.evaluate_flown(design)
+        if flown and name in flown and flown[name][0].design == design:
+            scores[name], trajectory = flown[name]
+        else:
+            scores[name], trajectory = evaluator.evaluate_flown(design)
         runs[name] = trajectory.values if trajectory is not None else np.empty((0, 11))
     times = evaluator.target.times
     write_trajectories_csv(out.file("trajectories.csv"), times, runs)
@@ -103,8 +108,11 @@ def export_ssp_job(scenario: Scenario, design: dict, path: Path) -> dict:
 def optimize_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, seed: int = 0,
                  workers: int | None = None, start: str | dict | None = None,
                  engine: str = "pool", scheduler: str | None = None,
-                 on_iteration=None, on_guess=None) -> dict:
-    """Similarity guess, then SLSQP (optionally from more spread starts); write every output."""
+                 on_iteration=None, on_guess=None, robust: int = 0, robust_k: float = 0.0,
+                 robust_check: int | None = None) -> dict:
+    """Similarity guess, then SLSQP (optionally from more spread starts) under the scenario's
+    weighting; the identifiability report and flat fallback; with robust = N, the robust design
+    from the nominal optimum. Write every output."""
     fmu = scenario_fmu(scenario)
     config = scenario.optimization
     workers = config.workers if workers is None else workers
@@ -119,15 +127,22 @@ def optimize_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, 
         runner = stack.enter_context(make_engine(optimize_engine_kind(engine, workers, scheduler),
                                                  scenario, fmu, workers=workers, scheduler=scheduler,
                                                  evaluator=evaluator))
-        result = optimise(space, runner, starts, penalty=config.penalty, ftol=config.ftol,
-                          max_iterations=config.max_iterations,
-                          fd_step=config.finite_difference_step, on_iteration=on_iteration)
-        best = result.best.design
-        scores = _fly_and_write(out, evaluator, {"guess": guess.design, "optimum": best},
+        plan = design_plan(scenario, evaluator, runner, space, starts, guess, on_iteration=on_iteration,
+                           robust=robust, robust_k=robust_k, robust_check=robust_check)
+        result = plan.result
+        designs = {"guess": guess.design, **({"nominal": plan.nominal_design} if robust else {}),
+                   "optimum": plan.design}
+        scores = _fly_and_write(out, evaluator, designs,
                                 {"target": "full weight (target)", "guess": "similarity guess",
-                                 "optimum": "optimum"})
+                                 "nominal": "nominal optimum",
+                                 "optimum": "robust optimum" if robust else "optimum"}, plan.flown)
+        write_trajectories_csv(out.file("sensitivity_trajectories.csv"), evaluator.target.times,
+                               plan.stage.report.sensitivity.trajectories,
+                               comments=(f"central differences, step {plan.stage.report.sensitivity.step:g} "
+                                         "of each bound range: <parameter>+ / <parameter>-",))
     history_figure(out.file("J_history.png"), result.history)
     summary = _optimize_summary(scenario, fmu, result, guess, scores, workers)
+    summary.update(plan_summary(plan, scenario, guess))
     write_result(out.staging, summary)
     return summary
 
@@ -185,3 +200,27 @@ def _optimize_summary(scenario, fmu, result: OptimizationResult, guess, scores, 
         "fmu_sha256": fmu_sha256(fmu), "config_sha256": scenario.sha256,
         "config": str(scenario.source), "versions": versions(),
     }
+
+
+def identify_job(scenario: Scenario, design: dict, out: OutputFolder | None = None) -> dict:
+    """The identifiability report at a design: 2 n + 1 flights (the centre and its neighbours)."""
+    from .studies.identification import design_factors, identify, report_summary
+
+    fmu = scenario_fmu(scenario)
+    with Evaluator(scenario, fmu) as evaluator:
+        space = DesignSpace.for_scenario(scenario)
+        guess = guess_for(scenario, evaluator, space)
+        factors = design_factors(scenario, evaluator, design)
+        report = identify(evaluator, space, {**space.fixed, **design}, factors)
+        if out is not None:
+            write_trajectories_csv(out.file("sensitivity_trajectories.csv"), evaluator.target.times,
+                                   report.sensitivity.trajectories,
+                                   comments=(f"central differences, step {report.sensitivity.step:g} "
+                                             "of each bound range: <parameter>+ / <parameter>-",))
+    summary = {"identifiability": report_summary(report, None, guess), "design": design,
+               "weighting": {"normalise": scenario.objective.weighting.normalise,
+                             "cost": scenario.objective.weighting.cost},
+               "fmu_sha256": fmu_sha256(fmu), "config_sha256": scenario.sha256, "versions": versions()}
+    if out is not None:
+        out.write_json("identifiability.json", summary)
+    return summary

@@ -13,7 +13,10 @@ from ..config.parameters import DESIGN_PARAMETERS
 from ..config.scenario import load_scenario
 from ..errors import InputError, RunError
 from ..fmi.build import DEFAULT_FMU, BuildError, ensure_fmu
+from ..studies.design_plan import check_robust
 from .common import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, say
+from .identify import add_parser as add_identify
+from .identify import add_robust_arguments, optimize_reports
 
 
 def _design_from(args, scenario) -> dict:
@@ -81,6 +84,7 @@ def cmd_optimize(args) -> int:
     from ..report.text import design_table, local_optima_table, similarity_report
 
     scenario = load_scenario(args.scenario)
+    check_robust(scenario, args.robust, args.robust_k, args.robust_check)
     out = OutputFolder(args.out, args.force)
     total = scenario.optimization.max_iterations * (1 + args.multistart)
     bar = tqdm(total=total, desc="SLSQP", unit="it", file=sys.stderr, dynamic_ncols=True,
@@ -101,7 +105,9 @@ def cmd_optimize(args) -> int:
             summary = optimize_job(scenario, out, multistart=args.multistart, seed=args.seed,
                                    workers=args.workers, start=args.start, engine=args.engine,
                                    scheduler=args.scheduler,
-                                   on_iteration=on_iteration, on_guess=on_guess)
+                                   on_iteration=on_iteration, on_guess=on_guess,
+                                   robust=args.robust or 0, robust_k=args.robust_k,
+                                   robust_check=args.robust_check)
     finally:
         bar.close()
     path = out.path
@@ -115,6 +121,7 @@ def cmd_optimize(args) -> int:
         from types import SimpleNamespace
 
         say("", "Local optima:", local_optima_table([SimpleNamespace(**o) for o in optima]))
+    say("", *optimize_reports(summary))
     say("", f"status: {summary['status']} ({summary['message']})",
          f"active: {', '.join(summary['active_bounds']) or 'none'}",
          f"{summary['iterations']} iterations, {summary['evaluations']} trajectory evaluations, "
@@ -185,6 +192,7 @@ def build_parser() -> argparse.ArgumentParser:
     optimize.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
                           help="with --engine dask: an existing Dask scheduler (default: a local cluster)")
     optimize.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_robust_arguments(optimize)
 
     export = commands.add_parser("export-ssp", help="the matching experiment as an SSP 1.0 archive",
                                  description="Write an SSP 1.0 archive: the FMU, the reference and "
@@ -200,6 +208,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_aero(commands)
     from .studies import add_parsers as add_scale
     add_scale(commands)
+    add_identify(commands)
     return parser
 
 

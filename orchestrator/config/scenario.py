@@ -20,6 +20,7 @@ from ..errors import InputError
 from .parameters import DESIGN_PARAMETERS, FT, VEHICLE_PARAMETERS
 from .reader import Reader, load_yaml
 from .robustness import Robustness, parse_robustness
+from .weighting import OBJECTIVE_KEYS, Weighting, parse_weighting
 
 
 @dataclass(frozen=True)
@@ -71,6 +72,7 @@ class Objective:
     candidate: str
     weights: tuple[float, ...]      # in rv6dof.frames.STATE_NAMES order
     epsilon_tolerance: float
+    weighting: Weighting = Weighting()  # normalise, cost, noise (orchestrator.config.weighting)
 
 
 @dataclass(frozen=True)
@@ -96,6 +98,7 @@ class Optimization:
     penalty: float
     workers: int
     static_margin_min: float | None = None   # at the bottom of the window; None: no constraint
+    flat_fallback: bool = True      # a flat parameter takes its similarity rule's value (identifiability.md)
 
 
 @dataclass(frozen=True)
@@ -277,7 +280,7 @@ def _experiment(read: Reader, s: dict, components: dict) -> Experiment:
 
 
 def _objective(read: Reader, s: dict, components: dict) -> Objective:
-    read.unknown(s, {"reference", "candidate", "weights", "epsilon_tolerance"}, "objective")
+    read.unknown(s, {"reference", "candidate", "weights", "epsilon_tolerance"} | OBJECTIVE_KEYS, "objective")
     names = []
     for role in ("reference", "candidate"):
         name = read.string(s, role, f"objective.{role}")
@@ -294,12 +297,13 @@ def _objective(read: Reader, s: dict, components: dict) -> Objective:
     if weights and not any(v > 0 for v in values if not math.isnan(v)):
         read.problem("objective.weights", "at least one weight must be > 0")
     return Objective(names[0], names[1], values,
-                     read.number(s, "epsilon_tolerance", "objective.epsilon_tolerance", 0.05, gt=0))
+                     read.number(s, "epsilon_tolerance", "objective.epsilon_tolerance", 0.05, gt=0),
+                     parse_weighting(read, s))
 
 
 def _optimization(read: Reader, s: dict) -> Optimization:
     read.unknown(s, {"free", "bounds", "constraints", "method", "start", "max_iterations", "ftol",
-                     "finite_difference_step", "penalty", "workers", "static_margin_min"},
+                     "finite_difference_step", "penalty", "workers", "static_margin_min", "flat_fallback"},
                 "optimization")
     free = s.get("free", list(DESIGN_PARAMETERS))
     if not isinstance(free, list) or not free or any(p not in DESIGN_PARAMETERS for p in free):
@@ -355,4 +359,5 @@ def _optimization(read: Reader, s: dict) -> Optimization:
                                            "optimization.finite_difference_step", 1e-4, gt=0, lt=0.5),
         penalty=read.number(s, "penalty", "optimization.penalty", 1e3, gt=0),
         workers=read.integer(s, "workers", "optimization.workers", 1, ge=1),
-        static_margin_min=read.number(s, "static_margin_min", "optimization.static_margin_min", None))
+        static_margin_min=read.number(s, "static_margin_min", "optimization.static_margin_min", None),
+        flat_fallback=read.boolean(s, "flat_fallback", "optimization.flat_fallback", True))

@@ -1,6 +1,8 @@
 """The method's step 2: SLSQP on scaled parameters and a scaled J.
 
 f(z) = J(design(z)) / J_start, z in [0, 1]^n (orchestrator.matching.design_space).
+With channel factors (orchestrator.matching.weighting), J is replaced by the
+weighted cost sum_i factor_i J_i; without them it is the method's J exactly.
 Gradients by forward differences (backward at an upper bound) with a step
 well above the integration's round-off noise; the perturbed evaluations of one
 gradient go to the engine together, so a pool runs them in parallel. A design
@@ -16,6 +18,7 @@ from scipy.optimize import minimize
 
 from .design_space import DesignSpace
 from .evaluation import Evaluation
+from .weighting import weighted_cost
 
 
 @dataclass(frozen=True)
@@ -40,6 +43,8 @@ class LocalOptimum:
     iterations: int
     evaluations: int
     active: list = field(default_factory=list)
+    cost: float = float("nan")      # the minimised cost at `design` (J itself without channel factors)
+    J_channels: tuple = ()          # J per channel at `design` (raw W)
 
 
 @dataclass
@@ -56,8 +61,9 @@ class OptimizationResult:
 class _Objective:
     """Scaled J with a cache, an evaluation count and the best feasible point seen."""
 
-    def __init__(self, space: DesignSpace, engine, penalty: float, fd_step: float):
+    def __init__(self, space: DesignSpace, engine, penalty: float, fd_step: float, factors=None):
         self.space, self.engine, self.penalty, self.fd_step = space, engine, penalty, fd_step
+        self.factors = factors
         self.cache: dict[bytes, Evaluation] = {}
         self.scale = 1.0
         self.count = 0
@@ -71,12 +77,15 @@ class _Objective:
                 self.cache[z.tobytes()] = evaluation
                 self.count += 1
                 if evaluation.ok and self.space.feasible(z, 1e-7) and (
-                        self.best is None or evaluation.J < self.best[0]):
-                    self.best = (evaluation.J, z.copy(), evaluation)
+                        self.best is None or self.cost(evaluation) < self.best[0]):
+                    self.best = (self.cost(evaluation), z.copy(), evaluation)
         return [self.cache[z.tobytes()] for z in points]
 
+    def cost(self, evaluation: Evaluation) -> float:
+        return weighted_cost(evaluation, self.factors)
+
     def scaled(self, evaluation: Evaluation) -> float:
-        return evaluation.J / self.scale if evaluation.ok else self.penalty
+        return self.cost(evaluation) / self.scale if evaluation.ok else self.penalty
 
     def value(self, z) -> float:
         return self.scaled(self._evaluate([np.asarray(z, dtype=float)])[0])
@@ -91,13 +100,13 @@ class _Objective:
 
 def minimise_from(label: str, z0: np.ndarray, space: DesignSpace, engine, *, penalty: float,
                   ftol: float, max_iterations: int, fd_step: float, history: list,
-                  on_iteration=None, started: float | None = None) -> LocalOptimum:
+                  on_iteration=None, started: float | None = None, factors=None) -> LocalOptimum:
     """One SLSQP run from scaled start z0; appends IterationRecords to `history`."""
     started = time.perf_counter() if started is None else started
-    objective = _Objective(space, engine, penalty, fd_step)
+    objective = _Objective(space, engine, penalty, fd_step, factors)
     start_eval = objective._evaluate([np.asarray(z0, dtype=float)])[0]
-    if start_eval.ok and start_eval.J > 0:
-        objective.scale = start_eval.J
+    if start_eval.ok and objective.cost(start_eval) > 0:
+        objective.scale = objective.cost(start_eval)
     iterations = [0]
 
     def record(z):
@@ -127,11 +136,12 @@ def minimise_from(label: str, z0: np.ndarray, space: DesignSpace, engine, *, pen
         _, best_z, best_eval = objective.best
     return LocalOptimum(label, space.to_design(z0), space.to_design(best_z), best_eval.J,
                         start_eval.J, status, message, max(iterations[0] - 1, 0), objective.count,
-                        space.active(best_z))
+                        space.active(best_z), objective.cost(best_eval), tuple(best_eval.J_channels))
 
 
 def optimise(space: DesignSpace, engine, starts: list[tuple[str, dict]], *, penalty: float,
-             ftol: float, max_iterations: int, fd_step: float, on_iteration=None) -> OptimizationResult:
+             ftol: float, max_iterations: int, fd_step: float, on_iteration=None,
+             factors=None) -> OptimizationResult:
     """SLSQP from each start in turn; the best local optimum wins. Stops early on Ctrl-C."""
     started = time.perf_counter()
     history: list[IterationRecord] = []
@@ -139,12 +149,13 @@ def optimise(space: DesignSpace, engine, starts: list[tuple[str, dict]], *, pena
     for label, design in starts:
         optimum = minimise_from(label, space.to_scaled(design), space, engine, penalty=penalty,
                                 ftol=ftol, max_iterations=max_iterations, fd_step=fd_step,
-                                history=history, on_iteration=on_iteration, started=started)
+                                history=history, on_iteration=on_iteration, started=started,
+                                factors=factors)
         optima.append(optimum)
         if optimum.status == "interrupted":
             break
-    finite = [o for o in optima if np.isfinite(o.J)]
-    best = min(finite, key=lambda o: o.J) if finite else optima[0]
+    finite = [o for o in optima if np.isfinite(o.cost)]
+    best = min(finite, key=lambda o: o.cost) if finite else optima[0]
     status = "interrupted" if optima[-1].status == "interrupted" else best.status
     return OptimizationResult(status, best.message, best, optima, history,
                               sum(o.evaluations for o in optima), time.perf_counter() - started)

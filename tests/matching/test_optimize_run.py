@@ -29,7 +29,10 @@ def test_optimize_with_multistart_writes_every_output(tmp_path, fmu_path, capsys
     assert RESULT_KEYS <= result.keys()
     assert result["J"] < result["J_initial"]
     assert [o["start"] for o in result["local_optima"]] == ["similarity", "spread 1"]
-    assert result["J"] == min(o["J"] for o in result["local_optima"])
+    fallback = result["identifiability"]["flat_fallback"]     # flat parameters at their similarity values
+    best = min(o["J"] for o in result["local_optima"])
+    assert result["J"] == (fallback["cost_after"] if fallback["applied"] else best)
+    assert fallback["cost_after"] <= 1.01 * best
     assert result["config_sha256"] == load_scenario(EXAMPLE).sha256
     for name in ("trajectories.csv", "altitude.png", "speed.png", "roll_rate.png", "pitch_rate.png",
                  "yaw_rate.png", "J_history.png"):

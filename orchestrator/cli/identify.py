@@ -1,0 +1,72 @@
+"""`trajmatch identify` and the --robust options of `trajmatch optimize`: argparse and printing.
+
+Registered by orchestrator.cli.app. Computing lives in orchestrator.jobs and
+orchestrator.studies.
+"""
+
+from ..config.design import read_result_design
+from ..config.scenario import load_scenario
+from .common import EXIT_OK, say
+
+
+def add_parser(commands) -> None:
+    identify = commands.add_parser(
+        "identify", help="identifiability of a design: sensitivities, Fisher information, "
+                         "Cramer-Rao bounds, flat directions",
+        description="At --result's design (or the candidate's): central-difference sensitivities of "
+                    "every weighted channel to every free parameter (2n + 1 trajectories), the Fisher "
+                    "information matrix, its eigenvalues and condition number, the correlations, "
+                    "Cramer-Rao bounds for objective.noise (or the residuals), and the flat directions.")
+    identify.add_argument("scenario", metavar="SCENARIO.yaml")
+    identify.add_argument("--result", metavar="result.json", help="the design to analyse (default: the candidate's)")
+    identify.add_argument("-o", "--out", metavar="OUTDIR", help="write identifiability.json and the "
+                          "sensitivity trajectories here (atomically)")
+    identify.add_argument("--force", action="store_true", help="replace an existing OUTDIR")
+    identify.set_defaults(func=cmd_identify)
+
+
+def add_robust_arguments(optimize) -> None:
+    optimize.add_argument("--robust", type=int, default=None, metavar="N",
+                          help="after the nominal optimum, minimise the mean cost over N dispersed cases "
+                               "of the scenario's robustness: block (common random numbers)")
+    optimize.add_argument("--robust-k", type=float, default=0.0, metavar="K",
+                          help="with --robust: minimise mean + K std (default 0)")
+    optimize.add_argument("--robust-check", type=int, default=None, metavar="M",
+                          help="with --robust: fresh cases comparing both optima (default: robustness.samples)")
+
+
+def cmd_identify(args) -> int:
+    from ..jobs import identify_job
+    from ..report.identifiability import identifiability_report
+
+    scenario = load_scenario(args.scenario)
+    design = scenario.design(scenario.objective.candidate)
+    if args.result:
+        design.update(read_result_design(args.result))
+    if args.out:
+        from ..io.output_folder import OutputFolder
+
+        with OutputFolder(args.out, args.force) as out:
+            summary = identify_job(scenario, design, out)
+            (out.file("identifiability.txt")).write_text(
+                identifiability_report(summary["identifiability"], centre_reused=False) + "\n")
+    else:
+        summary = identify_job(scenario, design)
+    say("design: " + ", ".join(f"{k} = {v:.6g}" for k, v in design.items()),
+        identifiability_report(summary["identifiability"], centre_reused=False))
+    if args.out:
+        say(f"wrote {args.out}")
+    return EXIT_OK
+
+
+def optimize_reports(summary: dict) -> list[str]:
+    """The lines optimize prints after Table 3: passes, identifiability, robust comparison."""
+    from ..report.identifiability import identifiability_report, passes_report, robust_report
+
+    lines = [f"weighting: {summary['weighting']['description']}"]
+    if "output_error" in summary:
+        lines.append(passes_report(summary["output_error"]))
+    lines += ["", identifiability_report(summary["identifiability"])]
+    if "robust" in summary:
+        lines += ["", robust_report(summary["robust"])]
+    return lines

@@ -1,0 +1,102 @@
+"""Output sensitivities of the candidate's trajectory to its free parameters.
+
+Central differences in the scaled parameters z (each bound range = 1,
+orchestrator.matching.design_space):
+
+    S_c(t, i) = [y_c(t; z + h e_i) - y_c(t; z - h e_i)] / (2 h)
+
+in the channel's SI unit per bound range of parameter i; the error is O(h^2).
+The perturbed designs may lie up to h outside the bounds (the model accepts
+them; only the sensitivity is wanted there). Cost: exactly 2 n trajectories,
+plus the centre unless the caller passes the centre's own trajectory (the
+optimum's, already flown). Every flown trajectory is kept (all 11 states).
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from rv6dof.frames import STATE_NAMES
+
+from ..errors import RunError
+from .design_space import DesignSpace
+from .evaluation import Evaluation, Evaluator
+
+CENTRAL_STEP = 1e-3
+"""h in scaled parameters: truncation O(h^2) ~ 1e-6 of the curvature, far above the
+integration's round-off (~1e-13 of a channel's range): docs/method.md, "Identifiability"."""
+
+
+@dataclass(frozen=True)
+class Sensitivity:
+    """S (n_times, n_channels, n_free) of the weighted channels, and what it came from."""
+
+    free: tuple[str, ...]
+    channels: tuple[str, ...]           # the weighted channels, STATE_NAMES order
+    step: float                         # h (scaled)
+    times: np.ndarray
+    residual: np.ndarray                # (n_times, n_channels): candidate - target at the centre
+    S: np.ndarray                       # (n_times, n_channels, n_free), SI per bound range
+    centre: Evaluation
+    plus: tuple[Evaluation, ...]        # at z + h e_i
+    minus: tuple[Evaluation, ...]       # at z - h e_i
+    trajectories: dict = field(default_factory=dict)    # label -> (n_times, 11) states
+    flown: int = 0                      # trajectories flown for this sensitivity
+
+
+def perturbed_points(z: np.ndarray, step: float) -> list[tuple[str, int, np.ndarray]]:
+    """(sign, i, z +- h e_i) for each free parameter i: the 2 n points of central differences."""
+    points = []
+    for i in range(len(z)):
+        for sign in (+1, -1):
+            points.append(("+" if sign > 0 else "-", i, z + sign * step * np.eye(len(z))[i]))
+    return points
+
+
+def channel_indices(weights) -> list[int]:
+    return [k for k, w in enumerate(weights) if w > 0]
+
+
+def central_differences(values_plus: list[np.ndarray], values_minus: list[np.ndarray], step: float,
+                        channels: list[int]) -> np.ndarray:
+    """S from the +h and -h trajectories ((n_times, 11) each), weighted channels only."""
+    columns = [(p[:, channels] - m[:, channels]) / (2.0 * step)
+               for p, m in zip(values_plus, values_minus, strict=True)]
+    return np.stack(columns, axis=-1)
+
+
+def sensitivity_at(evaluator: Evaluator, space: DesignSpace, z, *, step: float = CENTRAL_STEP,
+                   centre: tuple[Evaluation, np.ndarray] | None = None) -> Sensitivity:
+    """Fly the 2 n perturbed designs (and the centre unless given) and difference them.
+
+    centre: (evaluation, (n_times, 11) states) of the design at z, when already flown.
+    """
+    z = np.asarray(z, dtype=float)
+    flown = 0
+    if centre is None:
+        evaluation, trajectory = evaluator.evaluate_flown(space.to_design(z))
+        flown += 1
+        if not evaluation.ok or trajectory is None:
+            raise RunError(f"sensitivity: the design at the centre failed: {evaluation.message}")
+        centre = (evaluation, trajectory.values)
+    centre_eval, centre_values = centre
+    trajectories = {"centre": np.asarray(centre_values)}
+    results: dict[tuple[str, int], tuple[Evaluation, np.ndarray]] = {}
+    for sign, i, point in perturbed_points(z, step):
+        evaluation, trajectory = evaluator.evaluate_flown(space.to_design(point))
+        flown += 1
+        label = f"{space.free[i]}{sign}"
+        if not evaluation.ok or trajectory is None:
+            raise RunError(f"sensitivity: the design {label}h failed: {evaluation.message}")
+        results[(sign, i)] = (evaluation, trajectory.values)
+        trajectories[label] = trajectory.values
+    n = len(z)
+    weights = evaluator.scenario.objective.weights
+    channels = channel_indices(weights)
+    S = central_differences([results[("+", i)][1] for i in range(n)],
+                            [results[("-", i)][1] for i in range(n)], step, channels)
+    residual = np.asarray(centre_values)[:, channels] - evaluator.target_states[:, channels]
+    return Sensitivity(space.free, tuple(STATE_NAMES[k] for k in channels), step,
+                       np.asarray(evaluator.target.times), residual, S, centre_eval,
+                       tuple(results[("+", i)][0] for i in range(n)),
+                       tuple(results[("-", i)][0] for i in range(n)), trajectories, flown)

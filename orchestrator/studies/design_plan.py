@@ -1,0 +1,130 @@
+"""What `trajmatch optimize` computes after the similarity guess, in order.
+
+1. SLSQP under the scenario's weighting (orchestrator.studies.weighted_run);
+2. the identifiability report at its optimum (2 n more flights: the optimum's own
+   trajectory is the centre) and, with optimization.flat_fallback, the flat
+   parameters at their similarity values and the rest optimised again
+   (orchestrator.studies.identification);
+3. with --robust N: SLSQP on the mean (+ k std) of the cost over N dispersed
+   cases from that nominal optimum, in the same space, and both designs
+   compared on fresh samples (orchestrator.studies.robust_design).
+"""
+
+from dataclasses import dataclass
+
+from ..config.scenario import Scenario
+from ..errors import InputError
+from ..matching.design_space import DesignSpace
+from ..matching.optimize import OptimizationResult
+from ..matching.similarity import SimilarityGuess
+from ..matching.weighting import describe
+from .identification import Stage, identification_stage, report_summary
+from .robust_design import RobustObjective, compare_designs
+from .weighted_run import WeightedRun, run_weighted
+
+
+@dataclass(frozen=True)
+class Plan:
+    result: OptimizationResult          # the run whose optimum is `design` (robust, else nominal)
+    nominal: WeightedRun
+    stage: Stage
+    nominal_design: dict                # after the fallback
+    design: dict                        # the result: the robust optimum with --robust, else nominal_design
+    robust: WeightedRun | None
+    comparison: dict | None
+    flown: dict                         # output name -> (Evaluation, Trajectory) already flown
+    robust_settings: dict
+
+
+def check_robust(scenario: Scenario, robust: int | None, k: float, check: int | None) -> None:
+    """InputError (exit 2) for --robust < 1, --robust-k < 0, --robust-check < 1, or no robustness block."""
+    if robust is None:
+        return
+    problems = []
+    if robust < 1:
+        problems.append(f"--robust {robust}: must be >= 1 (samples per design)")
+    if k < 0:
+        problems.append(f"--robust-k {k}: must be >= 0")
+    if check is not None and check < 1:
+        problems.append(f"--robust-check {check}: must be >= 1")
+    if problems:
+        raise InputError("command line", problems)
+    if scenario.robustness is None:
+        raise InputError(scenario.source.name, [f"robustness: missing: --robust {robust} draws its cases "
+                                                "from the scenario's robustness: dispersions"])
+
+
+def design_plan(scenario: Scenario, evaluator, engine, space: DesignSpace, starts: list,
+                guess: SimilarityGuess, *, on_iteration=None, robust: int = 0, robust_k: float = 0.0,
+                robust_check: int | None = None) -> Plan:
+    times = evaluator.target.times
+    duration = float(times[-1] - times[0])
+    nominal = run_weighted(scenario, evaluator.target_states, duration, engine, space, starts,
+                           on_iteration=on_iteration)
+    best = nominal.result.best
+    stage = identification_stage(evaluator, space, engine, guess, best.design, nominal.factors,
+                                 fallback=scenario.optimization.flat_fallback, cost=best.cost)
+    design = stage.fallback.design
+    flown = {"optimum": stage.centre, "nominal": stage.centre} if design == best.design else {}
+    if not robust:
+        return Plan(nominal.result, nominal, stage, design, design, None, None, flown, {})
+    robustness = scenario.robustness
+    assert robustness is not None       # check_robust
+    objective = RobustObjective(engine, scenario, robustness, robust, robustness.seed, robust_k)
+    robust_space = stage.fallback.space or space
+    robust_run = run_weighted(scenario, evaluator.target_states, duration, objective, robust_space,
+                              [("robust", design)], on_iteration=on_iteration)
+    check = robust_check or robustness.samples
+    comparison = compare_designs(engine, scenario, robustness,
+                                 {"nominal": design, "robust": robust_run.result.best.design},
+                                 check, robustness.seed + 1, nominal.factors)
+    settings = {"samples": robust, "k": robust_k, "seed": robustness.seed,
+                "trajectories": objective.trajectories, "check_samples": check,
+                "check_seed": robustness.seed + 1}
+    return Plan(robust_run.result, nominal, stage, design, robust_run.result.best.design, robust_run,
+                comparison, {"nominal": stage.centre} if design == best.design else {}, settings)
+
+
+def _passes(run: WeightedRun) -> dict:
+    return {"passes": len(run.passes), "converged": run.converged,
+            "R": [list(p.R) for p in run.passes], "R_change": [p.change for p in run.passes],
+            "J": [p.result.best.J for p in run.passes], "cost": [p.result.best.cost for p in run.passes]}
+
+
+def plan_summary(plan: Plan, scenario: Scenario, guess: SimilarityGuess) -> dict:
+    """result.json's additions (and replacements): weighting, identifiability, fallback, robust design."""
+    scenario_weighting = plan.nominal
+    weighting = scenario.objective.weighting
+    fallback = plan.stage.fallback
+    if plan.robust is not None:
+        active = plan.result.best.active
+    elif fallback.result is not None:
+        active = fallback.result.best.active
+    else:
+        active = plan.nominal.result.best.active
+    active = list(active) + [f"{p} = similarity value (flat)" for p in fallback.parameters]
+    summary: dict = {
+        "parameters": {k: plan.design[k] for k in ("m", "x_cm", "Ixx", "I")},
+        "active_bounds": active,
+        "optimizer_optimum": plan.nominal.result.best.design,
+        "weighting": {"normalise": weighting.normalise, "cost": weighting.cost,
+                      "description": describe(weighting)},
+        "flat_fallback": scenario.optimization.flat_fallback,
+        "cost": plan.result.best.cost,
+        "channel_factors": None if plan.nominal.factors is None else list(plan.nominal.factors),
+        "identifiability": report_summary(plan.stage.report, fallback, guess),
+        "evaluations_total": (plan.nominal.evaluations + plan.stage.report.sensitivity.flown
+                              + (plan.stage.fallback.result.evaluations if plan.stage.fallback.result else 0)
+                              + (plan.robust.evaluations if plan.robust else 0)),
+    }
+    if scenario_weighting.passes:
+        summary["output_error"] = _passes(scenario_weighting)
+    if plan.robust is not None:
+        summary["robust"] = {**plan.robust_settings, "status": plan.result.status,
+                             "iterations": plan.result.best.iterations,
+                             "evaluations": plan.robust.evaluations,
+                             "nominal_optimum": plan.nominal_design, "robust_optimum": plan.design,
+                             "comparison": plan.comparison,
+                             "wall_time_s": plan.result.wall_time_s}
+    return summary
+
