@@ -142,8 +142,10 @@ def similarity_guess(scenario: Scenario, space: DesignSpace, target: Trajectory,
         else:
             rules.append(Rule(name, design[name], "fixed (not a free parameter)"))
 
-    settle("m", space.upper(["m"], design), "maximise the mass (upper bound)")
-    settle("I", space.upper(["I"], design), "maximise the transverse inertia (upper bound at this mass)")
+    settle("m", space.upper(["m"], design) if "m" in space.free else design["m"],
+           "maximise the mass (upper bound)")
+    settle("I", space.upper(["I"], design) if "I" in space.free else design["I"],
+           "maximise the transverse inertia (upper bound at this mass)")
     settle("x_cm", x_cp_low + scenario.min_static_margin * vehicle_length,
            f"aft-most centre of mass with static margin >= {scenario.min_static_margin:g} at "
            f"{low_altitude / 0.3048:,.0f} ft (x_cp there {x_cp_low:+.4f} m from o)")
