@@ -33,9 +33,10 @@ class ProcessPoolEngine(Engine):
     def describe(self) -> str:
         return f"process pool ({self.workers} workers)"
 
-    def stream(self, items):
+    def stream(self, items, batch: int | None = None):
+        """In order; `batch` consecutive cases go to one worker together (default 1)."""
         results: list[tuple[object, CaseResult]] = self._pool.map(
-            _evaluate_case, [(key, case) for key, case in items], chunksize=1)
+            _evaluate_case, [(key, case) for key, case in items], chunksize=batch or 1)
         yield from results
 
     def close(self) -> None:

@@ -15,6 +15,7 @@ of a gradient become (n + 1) x N cases sent to the engine (pool or Dask)
 together. A design is scored failed (penalty) when any of its samples fails.
 """
 
+import inspect
 import math
 
 import numpy as np
@@ -45,11 +46,17 @@ class RobustObjective:
         return [sample(self.robustness, self.scenario, design, i, self.seed).case for i in range(self.samples)]
 
     def evaluate_samples(self, designs: list[dict]) -> list[list[Evaluation]]:
-        """Every design's N sample evaluations, all sent to the engine together."""
-        items = [((d, i), case) for d, design in enumerate(designs) for i, case in enumerate(self.cases(design))]
+        """Every design's N sample evaluations, all sent to the engine together, sample by
+        sample: the designs of one sample share its target flight, so a worker that gets
+        them in one batch flies that target once."""
+        cases = [self.cases(design) for design in designs]
+        items = [((d, i), cases[d][i]) for i in range(self.samples) for d in range(len(designs))]
         self.indices_used.append(tuple(i for (_d, i), _c in items))
         self.trajectories += len(items)
-        results = dict(self.engine.stream(items))
+        if "batch" in inspect.signature(self.engine.stream).parameters:
+            results = dict(self.engine.stream(items, batch=len(designs)))
+        else:
+            results = dict(self.engine.stream(items))
         return [[results[(d, i)].evaluation for i in range(self.samples)] for d in range(len(designs))]
 
     def map(self, designs: list[dict]) -> list[Evaluation]:
