@@ -98,7 +98,7 @@ class Optimization:
     penalty: float
     workers: int
     static_margin_min: float | None = None   # at the bottom of the window; None: no constraint
-    flat_fallback: bool = True      # a flat parameter takes its similarity rule's value (identifiability.md)
+    flat_fallback: bool = True      # a flat parameter takes its similarity rule's value (docs/method.md)
 
 
 @dataclass(frozen=True)
