@@ -22,10 +22,11 @@ from .io.trajectories import flight_columns, write_trajectories_csv
 from .matching.cases import CaseEvaluator
 from .matching.design_space import DesignSpace
 from .matching.evaluation import Evaluation, Evaluator
-from .matching.optimize import OptimizationResult, optimise
+from .matching.optimize import OptimizationResult
 from .matching.similarity import SimilarityGuess, guess_for
 from .paths import fmu_kind
 from .report.plots import history_figure, trajectory_figures
+from .studies.design_plan import design_plan, plan_summary
 
 
 def scenario_fmu(scenario: Scenario) -> Path:
@@ -69,10 +70,14 @@ class Flights:
                            labels)
 
 
-def _fly(evaluator: Evaluator, designs: dict[str, dict]) -> Flights:
+def _fly(evaluator: Evaluator, designs: dict[str, dict], flown: dict | None = None) -> Flights:
+    """Fly each design once (or take flown[name] = (Evaluation, Trajectory))."""
     runs, scores = {"target": evaluator.target_states}, {}
     for name, design in designs.items():
-        scores[name], trajectory = evaluator.evaluate_flown(design)
+        if flown and name in flown and flown[name][0].design == design:
+            scores[name], trajectory = flown[name]
+        else:
+            scores[name], trajectory = evaluator.evaluate_flown(design)
         runs[name] = trajectory.values if trajectory is not None else np.empty((0, 11))
     return Flights(evaluator.target.times, runs, scores)
 
@@ -128,8 +133,11 @@ def export_ssp_job(scenario: Scenario, design: dict, path: Path) -> dict:
 def optimize_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, seed: int = 0,
                  workers: int | None = None, start: str | dict | None = None,
                  engine: str = "pool", scheduler: str | None = None,
-                 on_iteration=None, on_guess=None, on_result=None, should_stop=None) -> dict:
-    """Similarity guess, then SLSQP (optionally from more spread starts); write every output.
+                 on_iteration=None, on_guess=None, on_result=None, should_stop=None, robust: int = 0,
+                 robust_k: float = 0.0, robust_check: int | None = None) -> dict:
+    """Similarity guess, then SLSQP (optionally from more spread starts) under the scenario's
+    weighting; the identifiability report and flat fallback; with robust = N, the robust design
+    from the nominal optimum. Write every output.
 
     should_stop(): polled between evaluations; true ends the optimisation with the
     best point so far (status "interrupted"). on_result(summary) gets the summary
@@ -146,18 +154,28 @@ def optimize_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, 
         if on_guess:
             on_guess(guess)
         starts = _starts(start or config.start, guess, space, multistart, seed)
-        with make_engine(optimize_engine_kind(engine, workers, scheduler), scenario, fmu,
-                         workers=workers, scheduler=scheduler, evaluator=evaluator) as runner:
-            result = optimise(space, runner, starts, penalty=config.penalty, ftol=config.ftol,
-                              max_iterations=config.max_iterations,
-                              fd_step=config.finite_difference_step, on_iteration=on_iteration,
-                              should_stop=should_stop or (lambda: False))
-        flights = _fly(evaluator, {"guess": guess.design, "optimum": result.best.design})
+        runner = stack.enter_context(make_engine(optimize_engine_kind(engine, workers, scheduler),
+                                                 scenario, fmu, workers=workers, scheduler=scheduler,
+                                                 evaluator=evaluator))
+        plan = design_plan(scenario, evaluator, runner, space, starts, guess, on_iteration=on_iteration,
+                           robust=robust, robust_k=robust_k, robust_check=robust_check,
+                           should_stop=should_stop)
+        result = plan.result
+        designs = {"guess": guess.design, **({"nominal": plan.nominal_design} if robust else {}),
+                   "optimum": plan.design}
+        flights = _fly(evaluator, designs, plan.flown)
     summary = _optimize_summary(scenario, fmu, result, guess, flights.scores, workers)
+    summary.update(plan_summary(plan, scenario, guess))
     if on_result:
         on_result(summary)
     flights.write(out, {"target": "full weight (target)", "guess": "similarity guess",
-                        "optimum": "optimum"})
+                        "nominal": "nominal optimum", "optimum": "robust optimum" if robust else "optimum"})
+    if plan.stage is not None:
+        sensitivity = plan.stage.report.sensitivity
+        write_trajectories_csv(out.file("sensitivity_trajectories.csv"), evaluator.target.times,
+                               sensitivity.trajectories,
+                               comments=(f"central differences, step {sensitivity.step:g} "
+                                         "of each bound range: <parameter>+ / <parameter>-",))
     history_figure(out.file("J_history.png"), result.history)
     write_result(out.staging, summary)
     return summary
@@ -216,3 +234,27 @@ def _optimize_summary(scenario, fmu, result: OptimizationResult, guess, scores, 
         **fmu_record(fmu), "config_sha256": scenario.sha256,
         "config": str(scenario.source), "versions": versions(),
     }
+
+
+def identify_job(scenario: Scenario, design: dict, out: OutputFolder | None = None) -> dict:
+    """The identifiability report at a design: 2 n + 1 flights (the centre and its neighbours)."""
+    from .studies.identification import design_factors, identify, report_summary
+
+    fmu = scenario_fmu(scenario)
+    with Evaluator(scenario, fmu) as evaluator:
+        space = DesignSpace.for_scenario(scenario)
+        guess = guess_for(scenario, evaluator, space)
+        factors = design_factors(scenario, evaluator, design)
+        report = identify(evaluator, space, {**space.fixed, **design}, factors)
+        if out is not None:
+            write_trajectories_csv(out.file("sensitivity_trajectories.csv"), evaluator.target.times,
+                                   report.sensitivity.trajectories,
+                                   comments=(f"central differences, step {report.sensitivity.step:g} "
+                                             "of each bound range: <parameter>+ / <parameter>-",))
+    summary = {"identifiability": report_summary(report, None, guess), "design": design,
+               "weighting": {"normalise": scenario.objective.weighting.normalise,
+                             "cost": scenario.objective.weighting.cost},
+               "fmu_sha256": fmu_sha256(fmu), "config_sha256": scenario.sha256, "versions": versions()}
+    if out is not None:
+        out.write_json("identifiability.json", summary)
+    return summary

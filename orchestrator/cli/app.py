@@ -13,6 +13,7 @@ from ..config.parameters import DESIGN_PARAMETERS, mass_property_problems
 from ..errors import InputError, RunError, os_error_text
 from ..fmi.build import DEFAULT_FMU, BuildError, ensure_fmu
 from ..interrupt import ignore_stop_signals, stop_on_signals
+from ..studies.design_plan import check_robust
 from .common import (
     EXIT_BAD_INPUT,
     EXIT_FAILED,
@@ -23,6 +24,8 @@ from .common import (
     load_scenario_of,
     say,
 )
+from .identify import add_parser as add_identify
+from .identify import add_robust_arguments, optimize_reports
 
 
 def _design_from(args, scenario) -> dict:
@@ -102,6 +105,7 @@ def optimize_report(summary: dict) -> list[str]:
     optima = summary["local_optima"]
     if len(optima) > 1:
         lines += ["", "Local optima:", local_optima_table([SimpleNamespace(**o) for o in optima])]
+    lines += ["", *optimize_reports(summary)]
     lines += ["", f"status: {summary['status']} ({summary['message']})",
               f"active: {', '.join(summary['active_bounds']) or 'none'}",
               f"{summary['iterations']} iterations, {summary['evaluations']} trajectory evaluations, "
@@ -121,6 +125,7 @@ def cmd_optimize(args) -> int:
     check_count(args.multistart, "--multistart", 0)
     with stop_on_signals() as stop:
         scenario = load_scenario_of(args)
+        check_robust(scenario, args.robust, args.robust_k, args.robust_check)
         out = OutputFolder(args.out, args.force)
         total = scenario.optimization.max_iterations * (1 + args.multistart)
         bar = tqdm(total=total, desc="SLSQP", unit="it", file=sys.stderr, dynamic_ncols=True,
@@ -145,12 +150,16 @@ def cmd_optimize(args) -> int:
                 summary = optimize_job(scenario, out, multistart=args.multistart, seed=args.seed,
                                        workers=args.workers, start=args.start, engine=args.engine,
                                        scheduler=args.scheduler, on_iteration=on_iteration,
-                                       on_guess=on_guess, on_result=on_result, should_stop=stop)
+                                       on_guess=on_guess, on_result=on_result, should_stop=stop,
+                                       robust=args.robust or 0, robust_k=args.robust_k,
+                                       robust_check=args.robust_check)
         finally:
             bar.close()
     say(f"wrote {out.path}")
     if stop.requested:
         return stop.exit_code
+    if summary["status"] == "interrupted":
+        return EXIT_INTERRUPTED
     return EXIT_OK if summary["status"] in ("converged", "max_iterations") else EXIT_FAILED
 
 
@@ -218,6 +227,7 @@ def build_parser() -> argparse.ArgumentParser:
     optimize.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
                           help="with --engine dask: an existing Dask scheduler (default: a local cluster)")
     optimize.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_robust_arguments(optimize)
 
     export = commands.add_parser("export-ssp", help="the matching experiment as an SSP 1.0 archive",
                                  description="Write an SSP 1.0 archive: the FMU, the reference and "
@@ -233,6 +243,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_aero(commands)
     from .studies import add_parsers as add_scale
     add_scale(commands)
+    add_identify(commands)
     return parser
 
 

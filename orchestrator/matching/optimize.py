@@ -1,6 +1,8 @@
 """The method's step 2: SLSQP on scaled parameters and a scaled J.
 
 f(z) = J(design(z)) / J_start, z in [0, 1]^n (orchestrator.matching.design_space).
+With channel factors (orchestrator.matching.weighting), J is replaced by the
+weighted cost sum_i factor_i J_i; without them it is the method's J exactly.
 Gradients by forward differences (backward at an upper bound) with a step
 well above the integration's round-off noise; the perturbed evaluations of one
 gradient go to the engine together, so a pool runs them in parallel. A design
@@ -18,6 +20,7 @@ from scipy.optimize import minimize
 
 from .design_space import DesignSpace
 from .evaluation import Evaluation
+from .weighting import weighted_cost
 
 
 @dataclass(frozen=True)
@@ -42,6 +45,8 @@ class LocalOptimum:
     iterations: int
     evaluations: int
     active: list = field(default_factory=list)
+    cost: float = float("nan")      # the minimised cost at `design` (J itself without channel factors)
+    J_channels: tuple = ()          # J per channel at `design` (raw W)
 
 
 @dataclass
@@ -59,17 +64,19 @@ class StopRequested(Exception):
     """Raised inside the objective when a stop was requested; ends one SLSQP run."""
 
 
-def _never() -> bool:
+def never_stop() -> bool:
     return False
 
 
 class _Objective:
-    """Scaled J with a cache, an evaluation count, the best feasible point seen
+    """Scaled cost with a cache, an evaluation count, the best feasible point seen
     and the first failure's reason."""
 
-    def __init__(self, space: DesignSpace, engine, penalty: float, fd_step: float, should_stop=_never):
+    def __init__(self, space: DesignSpace, engine, penalty: float, fd_step: float, should_stop=never_stop,
+                 factors=None):
         self.space, self.engine, self.penalty, self.fd_step = space, engine, penalty, fd_step
         self.should_stop = should_stop
+        self.factors = factors
         self.cache: dict[bytes, Evaluation] = {}
         self.scale = 1.0
         self.count = 0
@@ -88,12 +95,15 @@ class _Objective:
                 if not evaluation.ok and not self.first_failure:
                     self.first_failure = evaluation.message
                 if evaluation.ok and self.space.feasible(z, 1e-7) and (
-                        self.best is None or evaluation.J < self.best[0]):
-                    self.best = (evaluation.J, z.copy(), evaluation)
+                        self.best is None or self.cost(evaluation) < self.best[0]):
+                    self.best = (self.cost(evaluation), z.copy(), evaluation)
         return [self.cache[z.tobytes()] for z in points]
 
+    def cost(self, evaluation: Evaluation) -> float:
+        return weighted_cost(evaluation, self.factors)
+
     def scaled(self, evaluation: Evaluation) -> float:
-        return evaluation.J / self.scale if evaluation.ok else self.penalty
+        return self.cost(evaluation) / self.scale if evaluation.ok else self.penalty
 
     def value(self, z) -> float:
         return self.scaled(self._evaluate([np.asarray(z, dtype=float)])[0])
@@ -108,16 +118,17 @@ class _Objective:
 
 def minimise_from(label: str, z0: np.ndarray, space: DesignSpace, engine, *, penalty: float,
                   ftol: float, max_iterations: int, fd_step: float, history: list,
-                  on_iteration=None, started: float | None = None, should_stop=_never) -> LocalOptimum:
+                  on_iteration=None, started: float | None = None, should_stop=never_stop,
+                  factors=None) -> LocalOptimum:
     """One SLSQP run from scaled start z0; appends IterationRecords to `history`.
 
     The start is always evaluated, so even a run stopped at once has a best point.
     """
     started = time.perf_counter() if started is None else started
-    objective = _Objective(space, engine, penalty, fd_step, should_stop)
+    objective = _Objective(space, engine, penalty, fd_step, should_stop, factors)
     start_eval = objective._evaluate([np.asarray(z0, dtype=float)], stoppable=False)[0]
-    if start_eval.ok and start_eval.J > 0:
-        objective.scale = start_eval.J
+    if start_eval.ok and objective.cost(start_eval) > 0:
+        objective.scale = objective.cost(start_eval)
     iterations = [0]
 
     def record(z):
@@ -150,12 +161,12 @@ def minimise_from(label: str, z0: np.ndarray, space: DesignSpace, engine, *, pen
         _, best_z, best_eval = objective.best
     return LocalOptimum(label, space.to_design(z0), space.to_design(best_z), best_eval.J,
                         start_eval.J, status, message, max(iterations[0] - 1, 0), objective.count,
-                        space.active(best_z))
+                        space.active(best_z), objective.cost(best_eval), tuple(best_eval.J_channels))
 
 
 def optimise(space: DesignSpace, engine, starts: list[tuple[str, dict]], *, penalty: float,
              ftol: float, max_iterations: int, fd_step: float, on_iteration=None,
-             should_stop=_never) -> OptimizationResult:
+             should_stop=never_stop, factors=None) -> OptimizationResult:
     """SLSQP from each start in turn; the best local optimum wins. Stops early when
     `should_stop()` turns true."""
     started = time.perf_counter()
@@ -165,12 +176,12 @@ def optimise(space: DesignSpace, engine, starts: list[tuple[str, dict]], *, pena
         optimum = minimise_from(label, space.to_scaled(design), space, engine, penalty=penalty,
                                 ftol=ftol, max_iterations=max_iterations, fd_step=fd_step,
                                 history=history, on_iteration=on_iteration, started=started,
-                                should_stop=should_stop)
+                                should_stop=should_stop, factors=factors)
         optima.append(optimum)
         if optimum.status == "interrupted":
             break
-    finite = [o for o in optima if np.isfinite(o.J)]
-    best = min(finite, key=lambda o: o.J) if finite else optima[0]
+    finite = [o for o in optima if np.isfinite(o.cost)]
+    best = min(finite, key=lambda o: o.cost) if finite else optima[0]
     status, message = best.status, best.message
     if optima[-1].status == "interrupted":
         status, message = "interrupted", optima[-1].message
