@@ -10,6 +10,7 @@
    compared on fresh samples (orchestrator.studies.robust_design).
 """
 
+import math
 from dataclasses import dataclass
 
 from ..config.scenario import Scenario
@@ -57,14 +58,15 @@ def check_robust(scenario: Scenario, robust: int | None, k: float, check: int | 
 def design_plan(scenario: Scenario, evaluator, engine, space: DesignSpace, starts: list,
                 guess: SimilarityGuess, *, on_iteration=None, robust: int = 0, robust_k: float = 0.0,
                 robust_check: int | None = None, should_stop=None) -> Plan:
-    """Steps 1-3 above; a stop request (should_stop() true) ends the plan after the
-    current optimisation, keeping its best point."""
+    """Steps 1-3 above. A stop request (should_stop() true) ends the plan after the
+    current optimisation, keeping its best point; so does an optimisation in which
+    no candidate could be scored (there is nothing to analyse)."""
     times = evaluator.target.times
     duration = float(times[-1] - times[0])
     nominal = run_weighted(scenario, evaluator.target_states, duration, engine, space, starts,
                            on_iteration=on_iteration, should_stop=should_stop)
     best = nominal.result.best
-    if nominal.result.status == "interrupted":
+    if nominal.result.status == "interrupted" or not math.isfinite(best.J):
         return Plan(nominal.result, nominal, None, best.design, best.design, None, None, {}, {})
     stage = identification_stage(evaluator, space, engine, guess, best.design, nominal.factors,
                                  fallback=scenario.optimization.flat_fallback, cost=best.cost)
@@ -102,7 +104,9 @@ def plan_summary(plan: Plan, scenario: Scenario, guess: SimilarityGuess) -> dict
     if plan.stage is None:
         return {"weighting": {"normalise": weighting.normalise, "cost": weighting.cost,
                               "description": describe(weighting)},
-                "identifiability": {"skipped": "the run was stopped before the report"}}
+                "identifiability": {"skipped": "no report: " + ("the run was stopped first"
+                                                               if plan.result.status == "interrupted"
+                                                               else "no candidate could be scored")}}
     fallback = plan.stage.fallback
     if plan.robust is not None:
         active = plan.result.best.active
