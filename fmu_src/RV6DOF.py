@@ -16,7 +16,7 @@ from pythonfmu import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Initial, Fm
 from pythonfmu.enums import Fmi2Status
 
 from rv6dof.assembly import ModelInputError, assemble
-from rv6dof.integrator import advance
+from rv6dof.integrator import advance, advance_burning
 from rv6dof.interface import (
     INPUTS,
     OBSERVATION_OUTPUTS,
@@ -27,6 +27,7 @@ from rv6dof.interface import (
     limit_problem,
 )
 from rv6dof.observations import observe
+from rv6dof.propulsion import thrust_problem
 
 _CAUSALITY = {"parameter": Fmi2Causality.parameter, "input": Fmi2Causality.input,
               "output": Fmi2Causality.output}
@@ -55,6 +56,7 @@ class RV6DOF(Fmi2Slave):
         self._state_outputs = slice(first_state, first_state + len(STATE_OUTPUTS))
         self._model = None
         self._state: tuple[float, ...] = ()
+        self._propellant = 0.0  # kg left in the motor at the published state
         self._max_step = 0.01
         self._stopped: str | None = "not initialised"
         self._time = 0.0  # of the published state (s)
@@ -120,6 +122,8 @@ class RV6DOF(Fmi2Slave):
             return
         self._stopped = None
         self._max_step = values["max_step"]
+        propellant = self._model.propellant
+        self._propellant = propellant.mass if propellant is not None else 0.0
         self._publish()
 
     def _publish(self) -> None:
@@ -127,7 +131,8 @@ class RV6DOF(Fmi2Slave):
         self._observations_stale = True
 
     def _publish_observations(self) -> None:
-        observations = observe(self._state, self._model, self._real[self._thrust_vr], self._time)
+        observations = observe(self._state, self._model, self._real[self._thrust_vr], self._time,
+                               self._propellant)
         start = self._first_observation
         self._real[start:start + len(observations)] = observations
         self._observations_stale = False
@@ -138,8 +143,10 @@ class RV6DOF(Fmi2Slave):
             return False
         thrust = self._real[self._thrust_vr]
         problem = limit_problem(THRUST, thrust)
-        if problem is None:
+        if problem is None and self._model.propellant is None:
             self._state, problem = advance(self._state, step_size, self._max_step, self._model, thrust)
+        elif problem is None:
+            problem = self._burn(current_time, step_size, thrust)
         if problem:
             self._stopped = f"stopped at t = {current_time!r} s: {problem}"  # input or domain
             self._error(self._stopped)
@@ -148,3 +155,14 @@ class RV6DOF(Fmi2Slave):
         self._publish()
         return True
 
+    def _burn(self, current_time: float, step_size: float, thrust: float) -> str | None:
+        """One step of a vehicle with a motor; logs the burn-out once. The problem, or None."""
+        problem = thrust_problem(thrust)
+        if problem:
+            return problem
+        result = advance_burning(self._state, self._propellant, step_size, self._max_step, self._model, thrust)
+        if result.burnout is not None:
+            self.log(f"{self.instance_name}: propellant burnt out at t = {current_time + result.burnout!r} s: "
+                     "thrust cut (0 N from then on)", Fmi2Status.ok)
+        self._state, self._propellant = result.state, result.propellant
+        return result.problem

@@ -16,6 +16,7 @@ from .domain import domain_problem
 from .earth import RoundEarth, air_velocity, from_centre, round_earth
 from .interface import DEFAULTS, INITIAL_STATE_PARAMETERS, REAL_PARAMETERS, choice_problem, limit_problem
 from .model import Environment, FlightModel
+from .propulsion import Propellant
 from .vehicle import MassProperties
 
 ATMOSPHERE_FILE = "us1976.csv"
@@ -93,7 +94,16 @@ def flight_model(values: Mapping, atmosphere, aero: AeroTable | None) -> FlightM
                               inverse_square_gravity=bool(values["inverse_square_gravity"]),
                               earth=earth_of(values), site=(values["latitude0"], values["longitude0"]))
     scales = (values["C_A_scale"], values["C_N_scale"], values["C_m_scale"])
-    return FlightModel(MassProperties.from_design(values), aero, environment, values["reference_station"], scales)
+    propellant = Propellant.from_parameters(values) if values["propellant_mass"] > 0.0 else None
+    return FlightModel(MassProperties.from_design(values), aero, environment, values["reference_station"], scales,
+                       propellant)
+
+
+def propellant_problems(values: Mapping, aero: AeroTable | None) -> list[str]:
+    """Every invalid propulsion parameter (the body's length from the aero database)."""
+    length = aero.vehicle_length if aero is not None else 0.0
+    found = Propellant.from_parameters(values).problems(values["reference_station"], length)
+    return [f"parameter {problem}" for problem in found]
 
 
 def aero_database_path(name: str, resources: Path) -> Path:
@@ -129,6 +139,9 @@ def assemble(values: Mapping, resources: Path) -> tuple[FlightModel, tuple[float
     if found:
         raise ModelInputError(found)
     atmosphere, aero = load_tables(resources, values["aero_database"])
+    found = propellant_problems(values, aero)
+    if found:
+        raise ModelInputError(found)
     model = flight_model(values, atmosphere, aero)
     state = initial_state(values, model.earth)
     outside = domain_problem(state, model.earth)

@@ -25,10 +25,13 @@ from .loads import air_data_and_loads
 from .model import FlightModel
 
 
-def state_derivative(state, model: FlightModel, thrust: float = 0.0) -> tuple[float, ...]:
+def state_derivative(state, model: FlightModel, thrust: float = 0.0,
+                     mass: tuple[float, float, float, float] | None = None) -> tuple[float, ...]:
     """dx/dt for x = (X, Y, Z, psi, theta, u, v, w, p_bar, q, r), SI units.
 
-    thrust (N) acts along n1. Pure: no side effects, no I/O.
+    thrust (N) acts along n1. mass: the current (m, x_cm, Ixx, I_cm) of a vehicle
+    burning propellant (rv6dof.propulsion.LoadedMass); None = the model's own
+    (dry) mass properties. Pure: no side effects, no I/O.
     """
     x, y, z, psi, theta, u, v, w, p_bar, q, r = state
     cos_psi, sin_psi = cos(psi), sin(psi)
@@ -52,7 +55,10 @@ def state_derivative(state, model: FlightModel, thrust: float = 0.0) -> tuple[fl
     else:
         f_x, f_y, f_z, m_x, m_y, m_z = thrust, 0.0, 0.0, 0.0, 0.0, 0.0
 
-    m, x_cm, i_xx, i_cm = model.m, model.x_cm, model.Ixx, model.I_cm
+    if mass is None:
+        m, x_cm, i_xx, i_cm = model.m, model.x_cm, model.Ixx, model.I_cm
+    else:
+        m, x_cm, i_xx, i_cm = mass
     spin_momentum = i_xx * p_bar
     pitch_bracket = (m_y + x_cm * f_z - spin_momentum * r) / i_cm  # q' - p r
     yaw_bracket = (m_z - x_cm * f_y + spin_momentum * q) / i_cm  # r' + p q

@@ -2,8 +2,15 @@
 
 A communication step of length dt is split into n = ceil(dt / max_step) equal
 substeps, so the same inputs always give the same numbers.
+
+With a motor (model.propellant), `advance_burning` carries the remaining
+propellant: the thrust is held over the step, so the propellant falls linearly
+and its mass at every RK4 stage is known in closed form (no extra state); a
+substep in which the propellant runs out is split at the burn-out time, and
+the thrust is zero after it.
 """
 
+from dataclasses import dataclass
 from math import ceil
 
 from .domain import domain_problem
@@ -19,14 +26,26 @@ def _axpy(x, h: float, k) -> tuple[float, ...]:
             x6 + h * k6, x7 + h * k7, x8 + h * k8, x9 + h * k9, x10 + h * k10)
 
 
-def rk4_step(state, h: float, model: FlightModel, thrust: float = 0.0) -> tuple[float, ...]:
+def rk4_step(state, h: float, model: FlightModel, thrust: float = 0.0,
+             masses=None) -> tuple[float, ...]:
     """One classical RK4 step of length h (s) from `state`:
-    x + h/6 (k1 + 2 (k2 + k3) + k4), written out per element."""
+    x + h/6 (k1 + 2 (k2 + k3) + k4), written out per element.
+
+    masses: the vehicle's (m, x_cm, Ixx, I_cm) at the step's start, middle and
+    end (rv6dof.propulsion), for the stages there; None = the model's, constant.
+    """
     half = 0.5 * h
-    k1 = state_derivative(state, model, thrust)
-    k2 = state_derivative(_axpy(state, half, k1), model, thrust)
-    k3 = state_derivative(_axpy(state, half, k2), model, thrust)
-    k4 = state_derivative(_axpy(state, h, k3), model, thrust)
+    if masses is None:
+        k1 = state_derivative(state, model, thrust)
+        k2 = state_derivative(_axpy(state, half, k1), model, thrust)
+        k3 = state_derivative(_axpy(state, half, k2), model, thrust)
+        k4 = state_derivative(_axpy(state, h, k3), model, thrust)
+    else:
+        start, middle, end = masses
+        k1 = state_derivative(state, model, thrust, start)
+        k2 = state_derivative(_axpy(state, half, k1), model, thrust, middle)
+        k3 = state_derivative(_axpy(state, half, k2), model, thrust, middle)
+        k4 = state_derivative(_axpy(state, h, k3), model, thrust, end)
     sixth = h / 6.0
     x0, x1, x2, x3, x4, x5, x6, x7, x8, x9, x10 = state
     a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10 = k1
@@ -71,3 +90,79 @@ def advance(state, dt: float, max_step: float, model: FlightModel,
             return state, problem
         state = trial
     return state, None
+
+
+@dataclass(frozen=True, slots=True)
+class BurnStep:
+    """What `advance_burning` returns: the new state, the propellant left (kg), the
+    burn-out time within the step (s from its start; None: no burn-out in it) and
+    why it stopped (None: it reached the end)."""
+
+    state: tuple[float, ...]
+    propellant: float
+    burnout: float | None
+    problem: str | None
+
+
+def advance_burning(state, propellant: float, dt: float, max_step: float, model: FlightModel,
+                    thrust: float = 0.0) -> BurnStep:
+    """`advance` for a vehicle with a motor (model.propellant): `propellant` (kg) left
+    at the step's start, `thrust` (N, >= 0, checked by the caller) held over the
+    step while propellant lasts.
+
+    Mass flow T / (Isp g_std); the mass properties at each RK4 stage are the dry
+    vehicle's plus the propellant left at that stage's time, linear in time.
+    Where the propellant runs out inside a substep, the substep is split there:
+    RK4 to the burn-out time with thrust, then RK4 over the rest with none, so
+    each piece integrates a smooth right-hand side. After burn-out the vehicle
+    is the dry one and the thrust is zero whatever the input.
+    """
+    mass_flow = thrust / model.propellant.exhaust_velocity  # type: ignore[union-attr]
+    n = substep_count(dt, max_step)
+    h = dt / n
+    burnout = None
+    for index in range(n):
+        for start, length, piece_thrust, stages, left in _burn_pieces(propellant, mass_flow, h, thrust):
+            trial, problem = _checked_step(state, length, model, piece_thrust, stages)
+            if problem:
+                return BurnStep(state, propellant, burnout, problem)
+            if left == 0.0 and propellant > 0.0:
+                burnout = index * h + start + length
+            state, propellant = trial, left
+    return BurnStep(state, propellant, burnout, None)
+
+
+_Piece = tuple[float, float, float, "tuple[float, float, float] | None", float]
+
+
+def _burn_pieces(propellant: float, mass_flow: float, h: float, thrust: float) -> list[_Piece]:
+    """The pieces of one substep of h: [(start, length, thrust, propellant at the start,
+    middle and end (None: dry), propellant after)]."""
+    if propellant == 0.0:  # burnt out (or never loaded): dry vehicle, thrust cut
+        return [(0.0, h, 0.0, None, 0.0)]
+    if mass_flow == 0.0:  # not burning: constant mass
+        return [(0.0, h, thrust, (propellant, propellant, propellant), propellant)]
+    time_left = propellant / mass_flow
+    end = propellant - mass_flow * h
+    if time_left > h and end > 0.0:
+        return [(0.0, h, thrust, (propellant, propellant - mass_flow * (0.5 * h), end), end)]
+    time_left = min(time_left, h)  # burn-out in this substep: split it there
+    burning = (propellant, propellant - mass_flow * (0.5 * time_left), 0.0)
+    pieces: list[_Piece] = [(0.0, time_left, thrust, burning, 0.0)]
+    if time_left < h:
+        pieces.append((time_left, h - time_left, 0.0, None, 0.0))
+    return pieces
+
+
+def _checked_step(state, h: float, model: FlightModel, thrust: float, stages):
+    """(RK4 step from state, None) or (None, why it failed); stages: propellant (kg) at the
+    step's start, middle and end, or None for the model's own mass properties."""
+    masses = None
+    if stages is not None:
+        loaded = model.loaded_mass.loaded  # type: ignore[union-attr]
+        masses = (loaded(stages[0]), loaded(stages[1]), loaded(stages[2]))
+    try:
+        trial = rk4_step(state, h, model, thrust, masses)
+    except (ArithmeticError, ValueError) as error:
+        return None, f"state is not finite within an RK4 stage ({error})"
+    return trial, domain_problem(trial, model.earth)

@@ -54,11 +54,11 @@ def _output(name, unit, description):
 
 
 REAL_PARAMETERS = (
-    _real("m", 149.96, "kg", "vehicle mass", 1.0e-6, 1.0e9),
-    _real("x_cm", 0.0, "m", "centre of mass from point o along the axis, positive toward the nose",
+    _real("m", 149.96, "kg", "dry (inert) vehicle mass, without propellant", 1.0e-6, 1.0e9),
+    _real("x_cm", 0.0, "m", "dry vehicle's centre of mass from point o along the axis, positive toward the nose",
           -1.0e3, 1.0e3),
-    _real("Ixx", 2.56, "kg.m2", "axial moment of inertia", 1.0e-12, 1.0e12),
-    _real("I", 22.477, "kg.m2", "transverse moment of inertia about point o", 1.0e-12, 1.0e12),
+    _real("Ixx", 2.56, "kg.m2", "dry vehicle's axial moment of inertia", 1.0e-12, 1.0e12),
+    _real("I", 22.477, "kg.m2", "dry vehicle's transverse moment of inertia about point o", 1.0e-12, 1.0e12),
     _real("reference_station", 0.91, "m", "distance of point o behind the nose", 0.0, 1.0e3),
     _real("X0", 0.0, "m", "initial X of point o, inertial frame (i1 horizontal)", -1.0e8, 1.0e8),
     _real("Y0", 0.0, "m", "initial Y of point o, inertial frame (i2 horizontal)", -1.0e8, 1.0e8),
@@ -89,9 +89,24 @@ REAL_PARAMETERS = (
           -math.pi / 2, math.pi / 2),
     _real("longitude0", 0.0, "rad", "longitude of the start point (round Earth: origin of I0)",
           -2 * math.pi, 2 * math.pi),
+    _real("propellant_mass", 0.0, "kg",
+          "propellant of the thrust motor at t = 0, on top of the dry m (0 = no motor: thrust "
+          "is an axial force without mass flow)", 0.0, 1.0e9),
+    _real("specific_impulse", 0.0, "s",
+          "specific impulse of the motor: mass flow = thrust / (specific_impulse 9.80665 m/s2); "
+          "must be > 0 with propellant", 0.0, 1.0e5),
+    _real("propellant_station", 0.0, "m",
+          "propellant's centre of mass from o along the axis, positive toward the nose "
+          "(inside the body)", -1.0e3, 1.0e3),
+    _real("propellant_kxx", 0.0, "m", "propellant's axial radius of gyration (0 = point mass)",
+          0.0, 1.0e3),
+    _real("propellant_k", 0.0, "m",
+          "propellant's transverse radius of gyration about its own centre of mass (0 = point mass)",
+          0.0, 1.0e3),
 )
 INPUTS = (
-    Variable("thrust", "Real", "input", 0.0, "N", "thrust along n1", -1.0e9, 1.0e9),
+    Variable("thrust", "Real", "input", 0.0, "N",
+             "thrust along n1 through o, held over a communication step (>= 0 with a motor)", -1.0e9, 1.0e9),
 )
 _STATE_TEXT = (
     "X of point o, inertial frame", "Y of point o, inertial frame",
@@ -103,12 +118,18 @@ _STATE_TEXT = (
 _OBSERVATION_TEXT = (
     "altitude of point o", "speed of point o", "total angle of attack", "Mach number",
     "dynamic pressure", "Knudsen number lambda / (density_scale L_kn) on the database's Kn length",
-    "aerodynamic plus thrust force, n1 component", "aerodynamic force, n2 component",
+    "aerodynamic plus applied thrust force, n1 component", "aerodynamic force, n2 component",
     "aerodynamic force, n3 component", "centre of pressure from o, positive toward the nose",
     "(x_cm - x_cp) / vehicle length; > 0 statically stable",
     "geodetic latitude of o (flat Earth: latitude0)", "longitude of o (flat Earth: longitude0)",
     "flight-path angle of the velocity relative to the Earth, positive climbing",
     "heading of the velocity relative to the Earth, from north toward east",
+    "aerodynamic force alone, n1 component (F_Ax - thrust_applied)",
+    "thrust applied: the input while propellant is left (or always without a motor), else 0",
+    "(F_Ax_aero + thrust_applied) / mass: the n1 reading of an accelerometer at the centre of mass",
+    "current mass: dry m plus the propellant left",
+    "propellant left", "current centre of mass from o, positive toward the nose",
+    "current axial moment of inertia", "current transverse moment of inertia about point o",
 )
 STATE_OUTPUTS = tuple(_output(*row) for row in zip(STATE_NAMES, STATE_UNITS, _STATE_TEXT, strict=True))
 OBSERVATION_OUTPUTS = tuple(_output(*row) for row in zip(OBSERVATION_NAMES, OBSERVATION_UNITS,

@@ -14,6 +14,7 @@ from .aero_database import AeroTable
 from .atmosphere import eom_air_lookup
 from .earth import RoundEarth
 from .gravity import STANDARD_GRAVITY
+from .propulsion import LoadedMass, Propellant
 from .vehicle import MassProperties
 
 
@@ -44,6 +45,8 @@ class Environment:
 class FlightModel:
     """Vehicle mass properties, its aerodynamics and its environment.
 
+    mass: the dry (inert) vehicle; with a motor (`propellant`) the equations of
+    motion add the remaining propellant at every RK4 stage (rv6dof.propulsion).
     reference_station: distance of point o behind the nose (m). aero None
     means no aerodynamic loads (vacuum flight).
     """
@@ -55,6 +58,9 @@ class FlightModel:
     aero_scales: tuple[float, float, float] = (1.0, 1.0, 1.0)
     """Factors on the table's C_A, C_N and C_m (C_m about the database's moment
     point), for dispersion studies; 1 = the database as it is."""
+    propellant: Propellant | None = None
+    """The thrust motor's propellant (rv6dof.propulsion); None = no motor: the thrust
+    input is an axial force with no mass flow, and `mass` holds all the time."""
     # Derived constants (filled in __post_init__).
     m: float = field(init=False)
     x_cm: float = field(init=False)
@@ -73,6 +79,8 @@ class FlightModel:
     c_n_scale: float = field(init=False)
     c_m_scale: float = field(init=False)
     earth: RoundEarth | None = field(init=False)
+    loaded_mass: LoadedMass | None = field(init=False, repr=False, compare=False)
+    """The mass properties with propellant (None without a motor)."""
     # altitude_m -> (rho kg/m^3 unscaled, log10 mean free path m); see atmosphere.eom_air_lookup
     air_lookup: Callable[[float], tuple[float, float]] = field(init=False, repr=False, compare=False)
 
@@ -104,6 +112,7 @@ class FlightModel:
         put(self, "c_a_scale", float(self.aero_scales[0]))
         put(self, "c_n_scale", float(self.aero_scales[1]))
         put(self, "c_m_scale", float(self.aero_scales[2]))
+        put(self, "loaded_mass", LoadedMass(self.mass, self.propellant) if self.propellant is not None else None)
 
     def coefficients(self, alpha_rad: float, log10_kn: float) -> tuple[float, ...]:
         """The table's (C_A, C_N, C_m, C_mq, C_lp, C_l0) with the aero scale factors applied.

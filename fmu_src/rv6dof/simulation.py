@@ -4,19 +4,25 @@ The same core the FMU steps, for tests, benchmarks and analysis. Time points
 are start + n * step, never accumulated.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
-from .integrator import advance
+from .integrator import advance, advance_burning
 from .model import FlightModel
+from .propulsion import thrust_problem
 
 
 @dataclass(frozen=True)
 class Flight:
-    """A flown trajectory: times (s), states, and why it stopped (None: reached the end)."""
+    """A flown trajectory: times (s), states, and why it stopped (None: reached the end).
+
+    With a motor: the propellant left (kg) at each time and the burn-out time
+    (s; None: it did not burn out)."""
 
     times: list[float]
     states: list[tuple[float, ...]]
     stop_reason: str | None
+    propellant: list[float] = field(default_factory=list)
+    burnout_time: float | None = None
 
 
 def fly(state0, model: FlightModel, *, step: float, max_step: float | None = None,
@@ -31,6 +37,8 @@ def fly(state0, model: FlightModel, *, step: float, max_step: float | None = Non
         raise ValueError("fly() needs n_steps or stop_altitude")
     max_step = step if max_step is None else max_step
     limit = n_steps if n_steps is not None else int(max_time / step)
+    if model.propellant is not None:
+        return _fly_burning(state0, model, step, max_step, limit, stop_altitude, thrust)
     times, states = [0.0], [tuple(state0)]
     state = tuple(state0)
     for n in range(1, limit + 1):
@@ -42,3 +50,27 @@ def fly(state0, model: FlightModel, *, step: float, max_step: float | None = Non
         if stop_altitude is not None and -state[2] <= stop_altitude:
             break
     return Flight(times, states, None)
+
+
+def _fly_burning(state0, model: FlightModel, step: float, max_step: float, limit: int,
+                 stop_altitude: float | None, thrust: float) -> Flight:
+    """`fly` for a vehicle with a motor: constant thrust input, propellant carried between steps."""
+    problem = thrust_problem(thrust)
+    if problem:
+        raise ValueError(problem)
+    propellant = model.propellant.mass  # type: ignore[union-attr]
+    times, states, left = [0.0], [tuple(state0)], [propellant]
+    state, burnout = tuple(state0), None
+    for n in range(1, limit + 1):
+        result = advance_burning(state, propellant, step, max_step, model, thrust)
+        if result.burnout is not None:
+            burnout = (n - 1) * step + result.burnout
+        if result.problem:
+            return Flight(times, states, result.problem, left, burnout)
+        state, propellant = result.state, result.propellant
+        times.append(n * step)
+        states.append(state)
+        left.append(propellant)
+        if stop_altitude is not None and -state[2] <= stop_altitude:
+            break
+    return Flight(times, states, None, left, burnout)
