@@ -26,10 +26,12 @@ def _design_from(args, scenario) -> dict:
 
 
 def cmd_build(args) -> int:
+    from ..fmi.build import ensure_thrust_law_fmu
     from ..fmi.native_build import ensure_native_fmu
 
     for result in (ensure_fmu(Path(args.output), force=args.force),
-                   ensure_native_fmu(Path(args.native_output), force=args.force)):
+                   ensure_native_fmu(Path(args.native_output), force=args.force),
+                   ensure_thrust_law_fmu(Path(args.thrust_law_output), force=args.force)):
         say(f"{'built' if result.rebuilt else 'up to date'}: {result.path}")
     return EXIT_OK
 
@@ -151,11 +153,13 @@ def build_parser() -> argparse.ArgumentParser:
                     "properties so its six-DOF motion matches a target vehicle's.")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    build = commands.add_parser("build", help="build the RV6DOF FMUs, Python and native "
-                                "(only when their sources changed)")
+    build = commands.add_parser("build", help="build the RV6DOF FMUs, Python and native, and the "
+                                "ThrustLaw FMU (only when their sources changed)")
     build.add_argument("-o", "--output", default=str(DEFAULT_FMU), help="FMU path (default build/RV6DOF.fmu)")
     build.add_argument("--native-output", default=str(DEFAULT_FMU.with_name("RV6DOF_native.fmu")),
                        help="native FMU path (default build/RV6DOF_native.fmu)")
+    build.add_argument("--thrust-law-output", default=str(DEFAULT_FMU.with_name("ThrustLaw.fmu")),
+                       help="thrust-law FMU path (default build/ThrustLaw.fmu)")
     build.add_argument("--force", action="store_true", help="rebuild even if up to date")
     build.set_defaults(func=cmd_build)
 

@@ -1,9 +1,10 @@
-"""Build build/RV6DOF.fmu from fmu_src/ with pythonfmu, add units, validate.
+"""Build build/RV6DOF.fmu and build/ThrustLaw.fmu from fmu_src/ with pythonfmu, add units, validate.
 
-The FMU packs the slave script, the `rv6dof` physics package, the US 1976
-atmosphere table and the default aero database under resources/. A content
-hash of those inputs is stored in resources/build_info.json; the FMU is rebuilt
-only when it changes.
+The vehicle FMU packs the slave script, the `rv6dof` physics package, the US
+1976 atmosphere table and the default aero database under resources/; the
+thrust-law FMU packs fmu_src/ThrustLaw.py and the same package (its law is
+rv6dof.thrust_law). A content hash of an FMU's inputs is stored in its
+resources/build_info.json; it is rebuilt only when that changes.
 """
 
 import hashlib
@@ -24,6 +25,8 @@ PHYSICS_PACKAGE = PROJECT_ROOT / "fmu_src" / "rv6dof"
 ATMOSPHERE_TABLE = PROJECT_ROOT / "models" / "atmosphere" / "us1976.csv"
 DEFAULT_AERO_DATABASE = PROJECT_ROOT / "models" / "aero" / "example_sphere_cone.json"
 DEFAULT_FMU = PROJECT_ROOT / "build" / "RV6DOF.fmu"
+THRUST_LAW_SCRIPT = PROJECT_ROOT / "fmu_src" / "ThrustLaw.py"
+DEFAULT_THRUST_LAW_FMU = PROJECT_ROOT / "build" / "ThrustLaw.fmu"
 BUILD_INFO = "resources/build_info.json"
 
 # FMI 2.0 base-unit exponents of every unit the FMU uses.
@@ -124,27 +127,67 @@ def _pythonfmu_build(work: Path, aero_database: Path) -> Path:
     )
 
 
-def _finish(raw: Path, out: Path, wanted: str, aero_database: Path) -> None:
+def _finish(raw: Path, out: Path, wanted: str, aero_database: Path | None, units: dict | None = None) -> None:
     """Copy the raw FMU, adding units to modelDescription.xml and the build info."""
+    info: dict = {"source_hash": wanted}
+    if aero_database is not None:
+        info["aero_database"] = Path(aero_database).name
     with zipfile.ZipFile(raw) as source, zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as target:
         for item in source.infolist():
             data = source.read(item.filename)
             if item.filename == "modelDescription.xml":
-                data = add_units(data)
+                data = add_units(data, units)
             target.writestr(item, data)
-        target.writestr(BUILD_INFO, json.dumps({
-            "source_hash": wanted,
-            "aero_database": Path(aero_database).name,
-        }, indent=2))
+        target.writestr(BUILD_INFO, json.dumps(info, indent=2))
 
 
-def add_units(model_description: bytes) -> bytes:
-    """Declare UnitDefinitions and set the unit of every Real variable."""
-    from rv6dof.interface import UNITS
+def thrust_law_source_hash() -> str:
+    """sha256 over the thrust-law FMU's inputs and the pythonfmu version."""
+    import pythonfmu
+
+    digest = hashlib.sha256(f"pythonfmu {pythonfmu.__version__}\nThrustLaw\n".encode())
+    for path in [THRUST_LAW_SCRIPT, Path(__file__).resolve(), *sorted(PHYSICS_PACKAGE.rglob("*.py"))]:
+        digest.update(str(path.relative_to(PROJECT_ROOT)).encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+def ensure_thrust_law_fmu(dest: Path = DEFAULT_THRUST_LAW_FMU, force: bool = False) -> BuildResult:
+    """Build the thrust-law FMU `dest` (name ThrustLaw.fmu) unless it is up to date."""
+    from pythonfmu.builder import FmuBuilder
+
+    from rv6dof.thrust_law import UNITS
+
+    dest = Path(dest)
+    if not THRUST_LAW_SCRIPT.is_file():
+        raise BuildError(f"missing FMU input {THRUST_LAW_SCRIPT}")
+    wanted = thrust_law_source_hash()
+    if not force and dest.is_file() and stored_hash(dest) == wanted:
+        return BuildResult(dest, wanted, rebuilt=False)
+    with tempfile.TemporaryDirectory(prefix="trajmatch_build_") as work:
+        raw = FmuBuilder.build_FMU(THRUST_LAW_SCRIPT, dest=Path(work) / "raw",
+                                   project_files=[PHYSICS_PACKAGE], needsExecutionTool=False)
+        finished = Path(work) / "ThrustLaw.fmu"
+        _finish(raw, finished, wanted, None, UNITS)
+        problems = validate(finished)
+        if problems:
+            raise BuildError("fmpy validate: " + "; ".join(problems))
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        write_atomic(dest, finished.read_bytes())
+    return BuildResult(dest, wanted, rebuilt=True)
+
+
+def add_units(model_description: bytes, units: dict | None = None) -> bytes:
+    """Declare UnitDefinitions and set the unit of every Real variable (units: name -> unit;
+    default the vehicle's, rv6dof.interface.UNITS)."""
+    if units is None:
+        from rv6dof.interface import UNITS
+
+        units = UNITS
 
     root = ElementTree.parse(io.BytesIO(model_description)).getroot()
     definitions = ElementTree.Element("UnitDefinitions")
-    for name in sorted(set(UNITS.values())):
+    for name in sorted(set(units.values())):
         unit = ElementTree.SubElement(definitions, "Unit", name=name)
         if BASE_UNITS[name]:
             ElementTree.SubElement(unit, "BaseUnit", {k: str(v) for k, v in BASE_UNITS[name].items()})
@@ -153,7 +196,7 @@ def add_units(model_description: bytes) -> bytes:
     for variable in root.iter("ScalarVariable"):
         real = variable.find("Real")
         if real is not None:
-            real.set("unit", UNITS[variable.get("name", "")])
+            real.set("unit", units[variable.get("name", "")])
     ElementTree.indent(root)
     return ElementTree.tostring(root, encoding="UTF-8", xml_declaration=True)
 
