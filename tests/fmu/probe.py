@@ -7,11 +7,14 @@ packed in its resources (see docs/interop.md, "What the host needs").
 Program: {"fmu": PATH, "ops": [...]}, each op one of
   {"op": "instantiate", "name": N}
   {"op": "init", "name": N, "parameters": {...}, "reset": bool}
-  {"op": "step", "name": N, "count": K, "size": H}   # records status and outputs
+  {"op": "step", "name": N, "count": K, "size": H, "start": T0}   # records status and outputs
+                                                      # (times T0 + n H; T0 optional, default 0)
+  {"op": "set", "name": N, "values": {...}}           # set variables (inputs) by name
   {"op": "get", "name": N}                            # records outputs
 """
 
 import json
+import os
 import sys
 from ctypes import byref
 
@@ -90,13 +93,17 @@ def main() -> None:
         elif op["op"] == "step":
             statuses, rows = [], []
             for n in range(op["count"]):
-                status = _status(slave.fmi2DoStep, slave.component, n * op["size"], op["size"], 1)
+                time = op.get("start", 0.0) + n * op["size"]
+                status = _status(slave.fmi2DoStep, slave.component, time, op["size"], 1)
                 statuses.append(status)
                 slave.fmi2GetReal(slave.component, out_vrs, len(outputs), out_values)
                 rows.append(list(out_values))
                 if status != 0:
                     break
             report.append({"op": "step", "statuses": statuses, "outputs": rows})
+        elif op["op"] == "set":
+            _set_parameters(slave, variables, op["values"])
+            report.append({"op": "set"})
         elif op["op"] == "get":
             slave.fmi2GetReal(slave.component, out_vrs, len(outputs), out_values)
             report.append({"op": "get", "outputs": list(out_values)})
@@ -108,3 +115,9 @@ def main() -> None:
 
 if __name__ == "__main__":
     main()
+    # Leave without running library destructors: pythonfmu's export library finalises its
+    # interpreter at exit (dl_fini) after this process's Python is gone, which can abort
+    # with "free(): corrupted unsorted chunks" depending on the heap's layout (a known
+    # pythonfmu exit-time defect, after every result is written).
+    sys.stdout.flush()
+    os._exit(0)
