@@ -45,4 +45,5 @@ def test_convert_refuses_a_bad_database_naming_every_problem(tmp_path, capsys):
 def test_build_builds_both_fmus(native_fmu_path, fmu_path, capsys):
     assert main_cli.main(["build"]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert lines == [f"up to date: {fmu_path}", f"up to date: {native_fmu_path}"]
+    law = fmu_path.with_name("ThrustLaw.fmu")   # the thrust-law FMU is built alongside
+    assert lines == [f"up to date: {fmu_path}", f"up to date: {native_fmu_path}", f"up to date: {law}"]
