@@ -3,18 +3,18 @@
 from pathlib import Path
 
 from rv6dof.aero_database import aero_table_from_dict, analytic_database
-from rv6dof.assembly import assemble
-from rv6dof.model import Environment, FlightModel
-from rv6dof.vehicle import MassProperties
+from rv6dof.assembly import assemble, flight_model, with_defaults
+from rv6dof.model import FlightModel
 
 
 def analytic_model(atmosphere, *, m=150.0, x_cm=0.0, Ixx=2.5, I=15.0, g0=0.0,  # noqa: E741
                    inverse_square=False, density_scale=1.0, **coefficients) -> FlightModel:
-    """A FlightModel on the analytic database (C_N = C_Na sin a, C_m = C_ma sin a)."""
+    """The core's FlightModel (the FMU's defaults otherwise) on a closed-form atmosphere and
+    the analytic database (C_N = C_Na sin a, C_m = C_ma sin a), or none (vacuum)."""
     aero = aero_table_from_dict(analytic_database(**coefficients)) if coefficients else None
-    environment = Environment(atmosphere, density_scale=density_scale, g0=g0,
-                              inverse_square_gravity=inverse_square)
-    return FlightModel(MassProperties(m, x_cm, Ixx, I), aero, environment, reference_station=0.91)
+    values = with_defaults({"m": m, "x_cm": x_cm, "Ixx": Ixx, "I": I, "g0": g0,
+                            "inverse_square_gravity": inverse_square, "density_scale": density_scale})
+    return flight_model(values, atmosphere, aero)
 
 
 ROOT = Path(__file__).resolve().parents[2]
