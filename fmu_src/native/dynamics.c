@@ -43,7 +43,7 @@ int round_earth_terms(const RoundEarth *earth, const double position[3], const d
 }
 
 int state_derivative(const double state[STATE_SIZE], const FlightModel *model, double thrust,
-                     double out[STATE_SIZE])
+                     const double *mass, double out[STATE_SIZE])
 {
     double psi = state[3], theta = state[4], u = state[5], v = state[6], w = state[7];
     double p_bar = state[8], q = state[9], r = state[10];
@@ -80,7 +80,12 @@ int state_derivative(const double state[STATE_SIZE], const FlightModel *model, d
         f_x = thrust; f_y = 0.0; f_z = 0.0; m_x = 0.0; m_y = 0.0; m_z = 0.0;
     }
 
-    double m = model->m, x_cm = model->x_cm, i_xx = model->Ixx, i_cm = model->I_cm;
+    double m, x_cm, i_xx, i_cm;
+    if (mass == NULL) {
+        m = model->m; x_cm = model->x_cm; i_xx = model->Ixx; i_cm = model->I_cm;
+    } else {
+        m = mass[0]; x_cm = mass[1]; i_xx = mass[2]; i_cm = mass[3];
+    }
     double spin_momentum = i_xx * p_bar;
     double pitch_bracket = (m_y + x_cm * f_z - spin_momentum * r) / i_cm;  /* q' - p r */
     double yaw_bracket = (m_z - x_cm * f_y + spin_momentum * q) / i_cm;    /* r' + p q */

@@ -6,10 +6,12 @@
 
 enum { STATE_SIZE = 11 };  /* X, Y, Z, psi, theta, u, v, w, p_bar, q, r (rv6dof.frames) */
 
-/* dx/dt (SI) into out; thrust (N) along n1. RV_OK, or where Python raises
-   (numerics.h; an infinite angle, or a round-Earth term): the stage is not finite. */
+/* dx/dt (SI) into out; thrust (N) along n1. mass: the current (m, x_cm, Ixx, I_cm)
+   of a vehicle burning propellant (propulsion.h, loaded); NULL = the model's own
+   (dry) mass properties. RV_OK, or where Python raises (numerics.h; an infinite
+   angle, or a round-Earth term): the stage is not finite. */
 int state_derivative(const double state[STATE_SIZE], const FlightModel *model, double thrust,
-                     double out[STATE_SIZE]);
+                     const double *mass, double out[STATE_SIZE]);
 
 /* (altitude m, gravity in N m/s^2, velocity relative to the air in N m/s) on a
    round Earth. position: (X, Y, Z) of o in I0 (m); trig: (cos psi, sin psi, cos

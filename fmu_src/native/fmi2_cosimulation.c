@@ -66,13 +66,16 @@ static void log_error(const instance *c, const char *format, ...)
     log_text(c, fmi2Error, "logStatusError", text);
 }
 
-/* The model's errors, prefixed with the instance name (as the Python slave logs). */
-static void model_logger(void *context, const char *message)
+/* The model's messages, prefixed with the instance name (as the Python slave logs):
+   errors always, information (fmi2OK, as pythonfmu's logAll) when logging is on. */
+static void model_logger(void *context, fmu_model_log_kind kind, const char *message)
 {
     const instance *c = context;
+    if (kind == FMU_MODEL_LOG_INFO && !c->logging_on) return;
     char text[8192 + 256];
     snprintf(text, sizeof text, "%s: %s", c->name, message);
-    log_text(c, fmi2Error, "logStatusError", text);
+    if (kind == FMU_MODEL_LOG_INFO) log_text(c, fmi2OK, "logAll", text);
+    else log_text(c, fmi2Error, "logStatusError", text);
 }
 
 static fmi2Status status_of(fmu_model_status status)

@@ -10,8 +10,12 @@
 
 typedef struct fmu_model fmu_model;
 
-/* Receives every error message of the model (the layer logs it with fmi2Error). */
-typedef void (*fmu_model_logger)(void *context, const char *message);
+/* How a model message is logged: an error (fmi2Error, always), or information
+   (fmi2OK, category logAll, when the host turned logging on). */
+typedef enum { FMU_MODEL_LOG_ERROR = 0, FMU_MODEL_LOG_INFO = 1 } fmu_model_log_kind;
+
+/* Receives every message of the model. */
+typedef void (*fmu_model_logger)(void *context, fmu_model_log_kind kind, const char *message);
 
 typedef enum { FMU_MODEL_OK = 0, FMU_MODEL_DISCARD = 1, FMU_MODEL_ERROR = 2 } fmu_model_status;
 

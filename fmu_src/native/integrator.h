@@ -7,9 +7,11 @@
 #include "dynamics.h"
 
 /* One classical RK4 step of length h (s): out = x + h/6 (k1 + 2 (k2 + k3) + k4).
+   masses: the vehicle's (m, x_cm, Ixx, I_cm) at the step's start, middle and end
+   (propulsion.h), for the stages there; NULL = the model's, constant.
    RV_OK, or where Python raises in a stage (numerics.h). */
 int rk4_step(const double state[STATE_SIZE], double h, const FlightModel *model, double thrust,
-             double out[STATE_SIZE]);
+             const double (*masses)[4], double out[STATE_SIZE]);
 
 /* Number of equal substeps no longer than max_step that make up dt. */
 long long substep_count(double dt, double max_step);
@@ -18,5 +20,18 @@ long long substep_count(double dt, double max_step);
    good state kept and the reason in problem (domain exit or a non-finite stage). */
 int advance(double state[STATE_SIZE], double dt, double max_step, const FlightModel *model,
             double thrust, char *problem, size_t size);
+
+/* advance for a vehicle with a motor (model->has_propellant; BurnStep): *propellant
+   (kg) left at the step's start, thrust (N, >= 0, checked by the caller) held over
+   the step while propellant lasts. The mass properties at each RK4 stage are the
+   dry vehicle's plus the propellant left at that stage's time, linear in time; a
+   substep in which the propellant runs out is split at the burn-out time, with no
+   thrust after it. state and *propellant are updated in place (to the last good
+   piece when it stops); *burnt_out is set to 1 and *burnout to the burn-out time
+   (s from the step's start) when it burns out in this step. 0, or 1 with the
+   reason in problem. */
+int advance_burning(double state[STATE_SIZE], double *propellant, double dt, double max_step,
+                    const FlightModel *model, double thrust, int *burnt_out, double *burnout,
+                    char *problem, size_t size);
 
 #endif

@@ -13,12 +13,13 @@ double transverse_inertia_about_cm(double m, double x_cm, double I)
 void flight_model(FlightModel *model, double m, double x_cm, double Ixx, double I, double g0,
                   int inverse_square_gravity, double density_scale, const RoundEarth *earth,
                   const double site[2], double reference_station, const double aero_scales[3],
-                  const AtmosphereTable *atmosphere, const AeroTable *aero)
+                  const AtmosphereTable *atmosphere, const AeroTable *aero, const Propellant *propellant)
 {
     model->m = m;
     model->x_cm = x_cm;
     model->Ixx = Ixx;
     model->I_cm = transverse_inertia_about_cm(m, x_cm, I);
+    model->I = I;
     model->g0 = g0;
     model->inverse_square_gravity = inverse_square_gravity;
     model->density_scale = density_scale;
@@ -40,6 +41,13 @@ void flight_model(FlightModel *model, double m, double x_cm, double Ixx, double 
     model->c_a_scale = aero_scales[0];
     model->c_n_scale = aero_scales[1];
     model->c_m_scale = aero_scales[2];
+    model->has_propellant = propellant != NULL;
+    memset(&model->propellant, 0, sizeof model->propellant);
+    memset(&model->loaded_mass, 0, sizeof model->loaded_mass);
+    if (propellant != NULL) {
+        model->propellant = *propellant;
+        loaded_mass(&model->loaded_mass, m, x_cm, Ixx, I, model->I_cm, propellant);
+    }
 }
 
 void model_coefficients(const FlightModel *model, double alpha_rad, double log10_kn, double out[6])

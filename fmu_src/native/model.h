@@ -6,9 +6,14 @@
 #include "aero_database.h"
 #include "atmosphere.h"
 #include "earth.h"
+#include "propulsion.h"
 
 typedef struct {
-    double m, x_cm, Ixx, I_cm;            /* kg, m, kg m^2, kg m^2 (about the centre of mass) */
+    double m, x_cm, Ixx, I_cm;            /* kg, m, kg m^2, kg m^2 (about the centre of mass): the dry vehicle */
+    double I;                             /* the dry vehicle's transverse inertia about o (kg m^2) */
+    int has_propellant;                   /* 0: no motor (Python's propellant None) */
+    Propellant propellant;                /* the motor's propellant when has_propellant */
+    LoadedMass loaded_mass;               /* the mass properties with propellant, when has_propellant */
     double g0;                            /* m/s^2 */
     int inverse_square_gravity;
     double density_scale;
@@ -24,13 +29,14 @@ typedef struct {
     const AeroTable *aero;
 } FlightModel;
 
-/* The FlightModel of checked values (rv6dof.assembly.flight_model): mass
+/* The FlightModel of checked values (rv6dof.assembly.flight_model): the dry mass
    properties, environment (earth NULL: flat; site: latitude0, longitude0),
-   reference station (m behind the nose), aero scales. */
+   reference station (m behind the nose), aero scales, the motor's propellant
+   (NULL: no motor). */
 void flight_model(FlightModel *model, double m, double x_cm, double Ixx, double I, double g0,
                   int inverse_square_gravity, double density_scale, const RoundEarth *earth,
                   const double site[2], double reference_station, const double aero_scales[3],
-                  const AtmosphereTable *atmosphere, const AeroTable *aero);
+                  const AtmosphereTable *atmosphere, const AeroTable *aero, const Propellant *propellant);
 
 /* I - m x_cm^2 (kg m^2), as MassProperties.I_cm. */
 double transverse_inertia_about_cm(double m, double x_cm, double I);

@@ -9,11 +9,6 @@
 #pragma STDC FP_CONTRACT OFF
 #elif defined(_MSC_VER)
 #pragma fp_contract(off)
-/* Where Python raises instead of producing a number: math.sqrt(-1), math.cos(inf)
-   (ValueError "math domain error") and x / 0.0 (ZeroDivisionError "float division
-   by zero"). Functions that can meet them return one of these. */
-enum { RV_OK = 0, RV_MATH_DOMAIN_ERROR = -1, RV_FLOAT_DIVISION_BY_ZERO = -2 };
-
 #endif
 
 /* Where Python raises instead of producing a number: math.sqrt(-1), math.cos(inf)

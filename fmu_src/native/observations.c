@@ -1,6 +1,7 @@
 /* Observations (SI): altitude geodetic on a round Earth; speed, alpha, Mach and
    qbar relative to the air (the Earth, no wind). x_cp from o, positive toward the
-   nose; static margin (x_cm - x_cp) / L. At alpha = 0 (C_m / C_N = 0/0) x_cp is
+   nose; static margin (x_cm - x_cp) / L, x_cm the current one. F_Ax is F_Ax_aero
+   plus the thrust applied. At alpha = 0 (C_m / C_N = 0/0) x_cp is
    taken at the first alpha node. The model always has a database here (the FMU
    loads one). The state is inside the domain, so no round-Earth term raises. */
 #include "numerics.h"
@@ -69,14 +70,39 @@ void ground_track(const double state[STATE_SIZE], const FlightModel *model, cons
     out[3] = atan2(v_e, v_n);
 }
 
+void propulsion_outputs(const FlightModel *model, double thrust, double propellant, double f_aero,
+                        double out[PROPULSION_OUTPUTS])
+{
+    double mass[4], applied;
+    if (!model->has_propellant) {
+        mass[0] = model->m; mass[1] = model->x_cm; mass[2] = model->Ixx; mass[3] = model->I;
+        applied = thrust;
+        propellant = 0.0;
+    } else {
+        loaded_properties(&model->loaded_mass, propellant, mass);
+        applied = propellant > 0.0 ? thrust : 0.0;
+    }
+    out[0] = f_aero;
+    out[1] = applied;
+    out[2] = (f_aero + applied) / mass[0];
+    out[3] = mass[0];
+    out[4] = propellant;
+    out[5] = mass[1];
+    out[6] = mass[2];
+    out[7] = mass[3];
+}
+
 void observe(const double state[STATE_SIZE], const FlightModel *model, double thrust, double time_s,
-             double out[OBSERVATION_SIZE])
+             double propellant, double out[OBSERVATION_SIZE])
 {
     double altitude, air_n[3];
     air_state(state, model, &altitude, air_n);
     AirDataAndLoads loads;
-    air_data_and_loads(altitude, air_n[0], air_n[1], air_n[2], state[8], state[9], state[10], thrust,
+    air_data_and_loads(altitude, air_n[0], air_n[1], air_n[2], state[8], state[9], state[10], 0.0,
                        model, &loads);
+    double *propulsion = out + 15;
+    propulsion_outputs(model, thrust, propellant, loads.f_x, propulsion);
+    double x_cm = propulsion[5];
     double air[4];
     atmosphere_at(model->atmosphere, altitude, air);
     double a = air[2], mean_free_path = air[3];
@@ -98,10 +124,10 @@ void observe(const double state[STATE_SIZE], const FlightModel *model, double th
     out[3] = loads.speed / a;
     out[4] = loads.qbar;
     out[5] = knudsen(mean_free_path, aero, model);
-    out[6] = loads.f_x;
+    out[6] = loads.f_x + propulsion[1];
     out[7] = loads.f_y;
     out[8] = loads.f_z;
     out[9] = x_cp;
-    out[10] = (model->x_cm - x_cp) / aero->vehicle_length;
+    out[10] = (x_cm - x_cp) / aero->vehicle_length;
     ground_track(state, model, air_n, time_s, out + 11);
 }

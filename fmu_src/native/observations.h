@@ -5,12 +5,21 @@
 #include "dynamics.h"
 
 /* altitude speed alpha_total mach qbar knudsen F_Ax F_Ay F_Az x_cp static_margin
-   latitude longitude flight_path_angle heading */
-enum { OBSERVATION_SIZE = 15 };
+   latitude longitude flight_path_angle heading
+   F_Ax_aero thrust_applied axial_specific_force mass propellant_remaining x_cm_now Ixx_now I_now */
+enum { OBSERVATION_SIZE = 23, PROPULSION_OUTPUTS = 8 };
 
-/* The observations at `state` and time (s); thrust (N) along n1. */
+/* The observations at `state` and time (s); thrust: the input (N) along n1;
+   propellant: the motor's propellant left (kg; ignored without a motor). */
 void observe(const double state[STATE_SIZE], const FlightModel *model, double thrust, double time_s,
-             double out[OBSERVATION_SIZE]);
+             double propellant, double out[OBSERVATION_SIZE]);
+
+/* (F_Ax_aero, thrust_applied, axial_specific_force, mass, propellant_remaining,
+   x_cm_now, Ixx_now, I_now): the thrust applied now (the input without a motor,
+   else the input while propellant is left and 0 after burn-out), (F_Ax_aero +
+   thrust_applied) / mass, and the current mass properties (I about o). */
+void propulsion_outputs(const FlightModel *model, double thrust, double propellant, double f_aero,
+                        double out[PROPULSION_OUTPUTS]);
 
 /* (geodetic latitude, longitude, flight-path angle, heading), rad, of the velocity
    relative to the Earth air_n (N components) at time_s; flat Earth: the start point's. */

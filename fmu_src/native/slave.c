@@ -17,6 +17,7 @@
 #include "interface_table.h"
 #include "model.h"
 #include "observations.h"
+#include "propulsion.h"
 #include "table_file.h"
 #include "text.h"
 
@@ -39,6 +40,9 @@ typedef struct {
     int has_model;
     FlightModel model;            /* its table pointers are re-pointed on restore */
     double state[STATE_SIZE];
+    double propellant;            /* kg left in the motor at the published state (0: none, or burnt out) */
+    int burnt_out;                /* the propellant ran out (then burnout_time: when, s) */
+    double burnout_time;
     double max_step;
     double time;                  /* of the published state (s): the observations' ground track */
     int stopped;
@@ -61,7 +65,10 @@ struct fmu_model {
 
 const char *fmu_model_guid(void) { return RV_GUID; }
 
-static void report(fmu_model *model, const char *message) { model->logger(model->context, message); }
+static void report(fmu_model *model, const char *message)
+{
+    model->logger(model->context, FMU_MODEL_LOG_ERROR, message);
+}
 
 static void set_defaults(fmu_model *model)
 {
@@ -131,7 +138,8 @@ fmu_model_status fmu_model_get_real(fmu_model *model, const unsigned *vr, size_t
     }
     dynamic_part *d = &model->d;
     if (observes && d->observations_stale) {   /* derived outputs only when asked for */
-        observe(d->state, &d->model, d->reals[RV_VR_thrust], d->time, d->reals + RV_FIRST_OBSERVATION);
+        observe(d->state, &d->model, d->reals[RV_VR_thrust], d->time, d->propellant,
+                d->reals + RV_FIRST_OBSERVATION);
         d->observations_stale = 0;
     }
     for (size_t i = 0; i < n; i++) values[i] = d->reals[vr[i]];
@@ -400,6 +408,31 @@ static void initial_state(const double *values, const FlightModel *model, double
     }
 }
 
+/* The motor's propellant of the parameters (Propellant.from_parameters). */
+static Propellant motor_propellant(const double *values)
+{
+    Propellant propellant = {values[RV_VR_propellant_mass], values[RV_VR_specific_impulse],
+                             values[RV_VR_propellant_station], values[RV_VR_propellant_kxx],
+                             values[RV_VR_propellant_k]};
+    return propellant;
+}
+
+/* Every invalid propulsion parameter, the body's length from the aero database
+   (rv6dof.assembly.propellant_problems), logged; the count. */
+static int propulsion_problems(fmu_model *model)
+{
+    enum { MOST = 4, ITEM = 512 };
+    char found[MOST][ITEM], line[MOST * ITEM + 16];
+    const Propellant propellant = motor_propellant(model->d.reals);
+    int n = propellant_problems(&propellant, model->d.reals[RV_VR_reference_station], model->aero.vehicle_length,
+                                &found[0][0], ITEM, MOST);
+    for (int i = 0; i < n; i++) {
+        snprintf(line, sizeof line, "parameter %s", found[i]);
+        add_problem(model, line);
+    }
+    return n;
+}
+
 fmu_model_status fmu_model_exit_initialization(fmu_model *model)
 {
     dynamic_part *d = &model->d;
@@ -407,8 +440,9 @@ fmu_model_status fmu_model_exit_initialization(fmu_model *model)
     d->stopped_reason[0] = '\0';
     d->has_model = 0;
     d->time = 0.0;
-    if (parameter_problems(model) || load_tables(model)) return FMU_MODEL_OK;
+    if (parameter_problems(model) || load_tables(model) || propulsion_problems(model)) return FMU_MODEL_OK;
     const double *v = d->reals;
+    const Propellant propellant = motor_propellant(v);
     /* the model first (its Earth), then the state (rv6dof.assembly.assemble) */
     const char *earth_name = earth_value(d);
     RoundEarth earth;
@@ -420,7 +454,8 @@ fmu_model_status fmu_model_exit_initialization(fmu_model *model)
     const double site[2] = {v[RV_VR_latitude0], v[RV_VR_longitude0]};
     flight_model(&d->model, v[RV_VR_m], v[RV_VR_x_cm], v[RV_VR_Ixx], v[RV_VR_I], v[RV_VR_g0],
                  d->inverse_square_gravity, v[RV_VR_density_scale], round ? &earth : NULL, site,
-                 v[RV_VR_reference_station], scales, &model->atmosphere, &model->aero);
+                 v[RV_VR_reference_station], scales, &model->atmosphere, &model->aero,
+                 propellant.mass > 0.0 ? &propellant : NULL);
     initial_state(v, &d->model, d->state);
     char problem[1024], line[1100];
     if (domain_problem(d->state, &d->model, problem, sizeof problem)) {
@@ -431,9 +466,34 @@ fmu_model_status fmu_model_exit_initialization(fmu_model *model)
     d->has_model = 1;
     d->aero_origin = model->aero_origin;
     d->max_step = v[RV_VR_max_step];
+    d->propellant = d->model.has_propellant ? d->model.propellant.mass : 0.0;
+    d->burnt_out = 0;
+    d->burnout_time = 0.0;
     memcpy(d->reals + RV_FIRST_STATE, d->state, sizeof d->state);
     d->observations_stale = 1;
     return FMU_MODEL_OK;
+}
+
+/* One step of a vehicle with a motor; logs the burn-out once (RV6DOF._burn). 0, or 1
+   with the problem. */
+static int burn(fmu_model *model, double current_time, double step_size, double thrust, char *problem,
+                size_t size)
+{
+    dynamic_part *d = &model->d;
+    if (thrust_problem(thrust, problem, size)) return 1;
+    int burnt_out = 0;
+    double burnout = 0.0;
+    int failed = advance_burning(d->state, &d->propellant, step_size, d->max_step, &d->model, thrust,
+                                 &burnt_out, &burnout, problem, size);
+    if (burnt_out) {
+        char t[RV_REPR_SIZE];
+        d->burnt_out = 1;
+        d->burnout_time = current_time + burnout;
+        snprintf(model->message, sizeof model->message,
+                 "propellant burnt out at t = %s s: thrust cut (0 N from then on)", repr_double(d->burnout_time, t));
+        model->logger(model->context, FMU_MODEL_LOG_INFO, model->message);
+    }
+    return failed;
 }
 
 fmu_model_status fmu_model_do_step(fmu_model *model, double current_time, double step_size)
@@ -449,8 +509,10 @@ fmu_model_status fmu_model_do_step(fmu_model *model, double current_time, double
     double thrust = d->reals[RV_VR_thrust];
     char problem[1024];
     int failed = limit_problem(&RV_REAL_VARIABLES[RV_VR_thrust], thrust, problem, sizeof problem);
-    if (!failed)
+    if (!failed && !d->model.has_propellant)
         failed = advance(d->state, step_size, d->max_step, &d->model, thrust, problem, sizeof problem);
+    else if (!failed)
+        failed = burn(model, current_time, step_size, thrust, problem, sizeof problem);
     if (failed) {   /* input or domain: the last good state stays published */
         d->stopped = 1;
         snprintf(d->stopped_reason, sizeof d->stopped_reason, "stopped at t = %s s: %s",
