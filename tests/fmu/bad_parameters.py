@@ -1,4 +1,5 @@
-"""Bad parameter values and the message each must log: one list for both FMUs' tests.
+"""Bad parameter values and the message each must log: one list for both FMUs' tests
+(BAD_PROPULSION_PARAMETERS: the motor's, each with the part of its message it must log).
 
 "BROKEN" and "HUGE" stand for aero databases the test writes (a missing field,
 a coefficient of 1e300).
@@ -21,4 +22,17 @@ BAD_PARAMETERS = [
     ({"aero_database": "/nonexistent/db.json"}, "aero_database = '/nonexistent/db.json': file"),
     ({"aero_database": "BROKEN"}, "reference.area_m2: missing"),
     ({"aero_database": "HUGE"}, "coefficients.C_A[0][0]: 1e+300 must be a number within +-10000.0"),
+]
+
+BAD_PROPULSION_PARAMETERS = [
+    ({"propellant_mass": -1.0}, "parameter propellant_mass = -1.0 must be >= 0.0 kg"),
+    ({"propellant_mass": 1.0}, "parameter specific_impulse = 0.0 must be > 0 s when propellant_mass = 1.0 > 0"),
+    ({"propellant_mass": 1.0, "specific_impulse": -5.0}, "parameter specific_impulse = -5.0 must be >= 0.0 s"),
+    ({"propellant_mass": 1.0, "specific_impulse": 200.0, "propellant_station": 1.0},
+     "parameter propellant_station = 1.0 m is outside the body: it must lie between the base (-0.61"),
+    ({"propellant_mass": 1.0, "specific_impulse": 200.0, "propellant_station": -2.0},
+     "parameter propellant_station = -2.0 m is outside the body"),
+    ({"propellant_kxx": -0.01}, "parameter propellant_kxx = -0.01 must be >= 0.0 m"),
+    ({"propellant_k": -1.0}, "parameter propellant_k = -1.0 must be >= 0.0 m"),
+    ({"propellant_mass": float("inf")}, "parameter propellant_mass = inf is not finite"),
 ]

@@ -1,8 +1,6 @@
 """build/RV6DOF.fmu with a motor: bit for bit against the direct core, the mass property
 outputs against the closed form, burn-out logged once, bad propulsion input refused."""
 
-import math
-
 import numpy as np
 import pytest
 
@@ -10,6 +8,7 @@ from rv6dof.gravity import STANDARD_GRAVITY
 from rv6dof.observations import observe
 from rv6dof.simulation import fly
 
+from .bad_parameters import BAD_PROPULSION_PARAMETERS
 from .test_fmu import FMI_DISCARD, FMI_OK, LIGHT, START, _direct, _steps
 
 MOTOR = {"propellant_mass": 1.5, "specific_impulse": 220.0, "propellant_station": -0.2,
@@ -83,18 +82,7 @@ def test_defaults_report_the_dry_vehicle_and_apply_the_thrust_input_as_before(ru
     assert not any("burnt out" in log["message"] for log in result["logs"])
 
 
-@pytest.mark.parametrize("parameters, expected", [
-    ({"propellant_mass": -1.0}, "parameter propellant_mass = -1.0 must be >= 0.0 kg"),
-    ({"propellant_mass": 1.0}, "parameter specific_impulse = 0.0 must be > 0 s when propellant_mass = 1.0 > 0"),
-    ({"propellant_mass": 1.0, "specific_impulse": -5.0}, "parameter specific_impulse = -5.0 must be >= 0.0 s"),
-    ({"propellant_mass": 1.0, "specific_impulse": 200.0, "propellant_station": 1.0},
-     "parameter propellant_station = 1.0 m is outside the body: it must lie between the base (-0.61"),
-    ({"propellant_mass": 1.0, "specific_impulse": 200.0, "propellant_station": -2.0},
-     "parameter propellant_station = -2.0 m is outside the body"),
-    ({"propellant_kxx": -0.01}, "parameter propellant_kxx = -0.01 must be >= 0.0 m"),
-    ({"propellant_k": -1.0}, "parameter propellant_k = -1.0 must be >= 0.0 m"),
-    ({"propellant_mass": math.inf}, "parameter propellant_mass = inf is not finite"),
-])
+@pytest.mark.parametrize("parameters, expected", BAD_PROPULSION_PARAMETERS)
 def test_bad_propulsion_parameters_log_an_error_and_refuse_to_step(run_probe, parameters, expected):
     result = run_probe([{"op": "instantiate", "name": "bad"},
                         {"op": "init", "name": "bad", "parameters": parameters},

@@ -3,7 +3,8 @@
    Usage: master LIBRARY RESOURCE_URI GUID. Loads the FMU's binary with dlopen
    (RTLD_NOW), flies the example 1500 steps of 0.01 s, checks FMU state
    get/set/serialise, a bad parameter, a domain exit, the example over the
-   rotating WGS-84 Earth, a bad Earth model and an unsupported call, and prints
+   rotating WGS-84 Earth, a bad Earth model, a burn through burn-out with the FMU
+   state taken mid-burn, negative thrust with a motor and an unsupported call, and prints
    one JSON object. Value references come from the FMU's generated
    interface_table.h. Built with the sanitizers by test_native_sanitizers.py. */
 #include <dlfcn.h>
@@ -22,7 +23,7 @@
 #define FIRST_OUTPUT RV_FIRST_STATE
 #define ALTITUDE (RV_VR_altitude - RV_FIRST_STATE)
 
-static int errors_logged = 0;
+static int errors_logged = 0, burnouts_logged = 0;
 static char last_error[4096];
 
 static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
@@ -38,6 +39,7 @@ static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status sta
         errors_logged++;
         snprintf(last_error, sizeof last_error, "%s", text);
     }
+    if (status == fmi2OK && strstr(text, "propellant burnt out at t = ") != NULL) burnouts_logged++;
     fprintf(stderr, "[%s] %d %s\n", name, (int)status, text);
 }
 
@@ -56,6 +58,7 @@ int main(int argc, char **argv)
     LOAD(fmi2Terminate) LOAD(fmi2GetFMUstate) LOAD(fmi2SetFMUstate) LOAD(fmi2FreeFMUstate)
     LOAD(fmi2SerializedFMUstateSize) LOAD(fmi2SerializeFMUstate) LOAD(fmi2DeSerializeFMUstate)
     LOAD(fmi2GetDerivatives) LOAD(fmi2GetVersion) LOAD(fmi2SetString) LOAD(fmi2GetString)
+    LOAD(fmi2SetDebugLogging)
 
     fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
     fmi2Component c = fmi2Instantiate("master", fmi2CoSimulation, argv[3], argv[2], &callbacks, fmi2False, fmi2False);
@@ -177,6 +180,54 @@ int main(int argc, char **argv)
     CHECK(fmi2DoStep(c, 0.0, H, fmi2True) == fmi2Discard, "a bad earth must discard");
     int bad_earth_named = strstr(last_error, "parameter earth = 'round' must be one of flat, spherical, wgs84") != NULL;
 
+    /* a motor: 1.5 kg at 400 N burns out at 8.09 s; the FMU state taken mid-burn replays
+       through the burn-out (logged once per pass) to the same outputs; then the dry vehicle */
+    CHECK(fmi2Reset(c) == fmi2OK, "reset");
+    CHECK(fmi2SetDebugLogging(c, fmi2True, 0, NULL) == fmi2OK, "logging on");
+    fmi2ValueReference motor_vr[6] = {RV_VR_propellant_mass, RV_VR_specific_impulse, RV_VR_propellant_station,
+                                      RV_VR_propellant_kxx, RV_VR_propellant_k, RV_VR_thrust};
+    double motor[6] = {1.5, 220.0, -0.2, 0.05, 0.1, 400.0};
+    CHECK(fmi2SetReal(c, motor_vr, 6, motor) == fmi2OK, "set the motor");
+    CHECK(fmi2EnterInitializationMode(c) == fmi2OK && fmi2ExitInitializationMode(c) == fmi2OK, "init motor");
+    const int burn_steps = 1000, mid = 500;
+    int burn_ok = 0;
+    for (int n = 0; n < burn_steps; n++) {
+        if (fmi2DoStep(c, n * H, H, fmi2True) != fmi2OK) break;
+        CHECK(fmi2GetReal(c, out_vr, N_OUT, outputs) == fmi2OK, "getReal burn");
+        for (int i = 0; i < N_OUT; i++) CHECK(isfinite(outputs[i]), "a burn output is not finite");
+        if (n + 1 == mid) {
+            memcpy(at_700, outputs, sizeof outputs);
+            CHECK(fmi2GetFMUstate(c, &state) == fmi2OK, "getFMUstate burn");
+        }
+        burn_ok++;
+    }
+    memcpy(final, outputs, sizeof outputs);
+    int burnouts_first = burnouts_logged;
+    double dry_mass = final[RV_VR_mass - RV_FIRST_STATE], left = final[RV_VR_propellant_remaining - RV_FIRST_STATE],
+           applied = final[RV_VR_thrust_applied - RV_FIRST_STATE],
+           mid_left = at_700[RV_VR_propellant_remaining - RV_FIRST_STATE];
+    size = 0;
+    CHECK(fmi2SerializedFMUstateSize(c, state, &size) == fmi2OK && size > 0, "serialized size burn");
+    bytes = malloc(size);
+    CHECK(bytes != NULL && fmi2SerializeFMUstate(c, state, bytes, size) == fmi2OK, "serialize burn");
+    CHECK(fmi2FreeFMUstate(c, &state) == fmi2OK, "free burn state");
+    CHECK(fmi2DeSerializeFMUstate(c, bytes, size, &state) == fmi2OK, "deserialize burn");
+    free(bytes);
+    CHECK(fmi2SetFMUstate(c, state) == fmi2OK && fmi2GetReal(c, out_vr, N_OUT, outputs) == fmi2OK, "restore burn");
+    int burn_replay_equal = memcmp(outputs, at_700, sizeof outputs) == 0;
+    for (int n = mid; n < burn_steps; n++) CHECK(fmi2DoStep(c, n * H, H, fmi2True) == fmi2OK, "doStep burn restored");
+    CHECK(fmi2GetReal(c, out_vr, N_OUT, outputs) == fmi2OK, "getReal");
+    burn_replay_equal = burn_replay_equal && memcmp(outputs, final, sizeof outputs) == 0;
+    CHECK(fmi2FreeFMUstate(c, &state) == fmi2OK, "free burn state copy");
+    int burnouts_replayed = burnouts_logged - burnouts_first;
+    /* negative thrust with propellant left: Discard, its value named */
+    CHECK(fmi2Reset(c) == fmi2OK, "reset");
+    motor[5] = -20.0;
+    CHECK(fmi2SetReal(c, motor_vr, 6, motor) == fmi2OK, "set the motor, pulling");
+    CHECK(fmi2EnterInitializationMode(c) == fmi2OK && fmi2ExitInitializationMode(c) == fmi2OK, "init pulling");
+    CHECK(fmi2DoStep(c, 0.0, H, fmi2True) == fmi2Discard, "negative thrust with a motor must discard");
+    int pulling_named = strstr(last_error, "input thrust = -20.0 N must be >= 0 N for a motor") != NULL;
+
     /* model exchange is not supported: fmi2Error, never a crash */
     double derivatives[11];
     fmi2Status unsupported = fmi2GetDerivatives(c, derivatives, 11);
@@ -186,10 +237,13 @@ int main(int argc, char **argv)
     printf("{\"version\": \"%s\", \"ok_steps\": %d, \"altitude_first\": %.17g, \"altitude_final\": %.17g, "
            "\"replay_equal\": %d, \"serialized_equal\": %d, \"bad_exit\": %d, \"bad_step\": %d, "
            "\"bad_errors\": %d, \"exit_step\": %d, \"wgs84_steps\": %d, \"wgs84_moved\": %d, "
-           "\"wgs84_replay_equal\": %d, \"bad_earth_named\": %d, \"unsupported\": %d}\n",
+           "\"wgs84_replay_equal\": %d, \"bad_earth_named\": %d, \"burn_ok\": %d, \"burnouts_first\": %d, "
+           "\"burnouts_replayed\": %d, \"burn_replay_equal\": %d, \"mid_left\": %.17g, \"left\": %.17g, "
+           "\"dry_mass\": %.17g, \"applied\": %.17g, \"pulling_named\": %d, \"unsupported\": %d}\n",
            fmi2GetVersion(), ok_steps, first[ALTITUDE], final[ALTITUDE], replay_equal, serialized_equal,
            (int)bad_exit, (int)bad_step, bad_errors, exit_step, wgs84_steps, wgs84_moved, wgs84_replay_equal, bad_earth_named,
-           (int)unsupported);
+           burn_ok, burnouts_first, burnouts_replayed, burn_replay_equal, mid_left, left, dry_mass, applied,
+           pulling_named, (int)unsupported);
     dlclose(library);
     return 0;
 }

@@ -57,4 +57,11 @@ def test_c_master_flies_the_fmu_clean_under_asan_and_ubsan(sanitized):
     assert 0 <= result["exit_step"] < 100
     assert (result["wgs84_steps"], result["wgs84_moved"], result["wgs84_replay_equal"],
             result["bad_earth_named"]) == (1500, 1, 1, 1)
+    # a motor burning out at 8.09 s: 10 s flown, the state taken at 5 s replays through the
+    # burn-out (logged again) to the same outputs; then the dry vehicle, no thrust
+    assert (result["burn_ok"], result["burnouts_first"], result["burnouts_replayed"],
+            result["burn_replay_equal"]) == (1000, 1, 1, 1)
+    assert 0.0 < result["mid_left"] < 1.5 and result["left"] == 0.0
+    assert (result["dry_mass"], result["applied"]) == (149.96, 0.0)
+    assert result["pulling_named"] == 1
     assert result["unsupported"] == 3                                   # fmi2Error

@@ -18,7 +18,7 @@ from orchestrator.fmi.build import DEFAULT_AERO_DATABASE
 from orchestrator.io.native_tables import convert_aero_database
 from rv6dof.aero_database import analytic_database
 from rv6dof.interface import OBSERVATION_OUTPUTS, STATE_OUTPUTS
-from tests.fmu.bad_parameters import BAD_PARAMETERS
+from tests.fmu.bad_parameters import BAD_PARAMETERS, BAD_PROPULSION_PARAMETERS
 from tests.rv6dof.nesc import CASES as NESC_CASES
 from tests.rv6dof.nesc import SPHERE, sphere_database
 
@@ -41,6 +41,18 @@ CASES = {
     "empty_earth_reads_flat": {"earth": "", "latitude0": 0.25, "longitude0": -0.5},
 }
 OUTPUT_NAMES = [v.name for v in STATE_OUTPUTS + OBSERVATION_OUTPUTS]
+# A motor: 1.5 kg at 400 N burns out at 1.5 * 220 * 9.80665 / 400 = 8.0905 s, inside a step.
+MOTOR = {"propellant_mass": 1.5, "specific_impulse": 220.0, "propellant_station": -0.2,
+         "propellant_kxx": 0.05, "propellant_k": 0.1}
+CASES.update({
+    "burn_through_burnout": {**LIGHT, **MOTOR, "thrust": 400.0, "q0": 0.01, "r0": 0.01},
+    "burn_spinning_thin_steps": {**MOTOR, "thrust": 3000.0, "p_bar0": 2.0, "q0": 0.02, "max_step": 0.003},
+    "merged_mass_zero_thrust": {**LIGHT, **MOTOR, "q0": 0.02},
+    "burn_round_earth": {**LIGHT, **MOTOR, "thrust": 400.0, "earth": "wgs84", "latitude0": 0.5, "r0": 0.01},
+    "burn_vacuum": {**LIGHT, **MOTOR, "thrust": 400.0, "density_scale": 0.0, "q0": 0.01},
+    "negative_thrust_with_propellant": {**LIGHT, **MOTOR, "thrust": -20.0},
+    "negative_thrust_without_propellant": {**LIGHT, "thrust": -20.0},
+})
 # Round Earth: the example vehicle, and NASA check-cases 1 and 9 (the sphere, which needs its
 # own database) flown until they land: {case: (parameters, steps, uses the sphere database)}.
 ROUND_CASES = {
@@ -76,6 +88,11 @@ def _errors(report, instance):
     return [log["message"] for log in report["logs"] if log["instance"] == instance and log["status"] == FMI_ERROR]
 
 
+def _infos(report, instance):
+    """The instance's fmi2OK messages (the burn-out)."""
+    return [log["message"] for log in report["logs"] if log["instance"] == instance and log["status"] == FMI_OK]
+
+
 def _assert_twins(python, native, names):
     """Same shape, NaN where the other has NaN, and equal bit for bit (within 1e-12 of the range)."""
     assert python.shape == native.shape
@@ -105,8 +122,9 @@ def test_native_flies_every_case_like_the_python_fmu(matrix, case):
     assert (init_n, statuses_n) == (init_p, statuses_p)
     assert len(outputs_n) >= (STEPS if statuses_p == [FMI_OK] * STEPS else 1)
     _assert_twins(outputs_p, outputs_n, python["output_names"])
-    assert python["output_names"] == native["output_names"] == OUTPUT_NAMES and len(OUTPUT_NAMES) == 26
+    assert python["output_names"] == native["output_names"] == OUTPUT_NAMES and len(OUTPUT_NAMES) == 34
     assert _errors(native, case) == _errors(python, case)
+    assert _infos(native, case) == _infos(python, case)
 
 
 def test_the_flat_earth_reports_the_start_point(matrix):
@@ -298,3 +316,116 @@ def test_round_earth_observations_at_t0_and_after_reset_match(run_probe, native_
     # the start point, to the geodetic conversion's round-off (one ulp of 0.5 here)
     assert (start["latitude"], start["longitude"]) == (pytest.approx(0.5, abs=1e-15), -1.0)
     assert start["altitude"] == pytest.approx(121920.0, abs=1e-6) and native[5] == native[2]
+
+
+def test_the_propulsion_cases_burn_out_once_and_fly_dry_after(matrix):
+    python, native = matrix
+    column = {name: OUTPUT_NAMES.index(name) for name in
+              ("thrust_applied", "propellant_remaining", "mass", "F_Ax", "F_Ax_aero", "x_cm_now")}
+    for case in ("burn_through_burnout", "burn_spinning_thin_steps", "burn_round_earth", "burn_vacuum"):
+        outputs = _runs(native, CASES)[case][2]
+        burnouts = _infos(native, case)
+        assert len(burnouts) == 1 and "propellant burnt out at t = " in burnouts[0], case
+        thrust = CASES[case]["thrust"]
+        burnout = MOTOR["propellant_mass"] * MOTOR["specific_impulse"] * 9.80665 / thrust
+        assert float(burnouts[0].split("at t = ")[1].split(" s")[0]) == pytest.approx(burnout, rel=1e-12)
+        times = STEP * np.arange(1, len(outputs) + 1)
+        np.testing.assert_array_equal(outputs[:, column["thrust_applied"]], np.where(times < burnout, thrust, 0.0))
+        after = times > burnout
+        assert after.any() and set(outputs[after, column["propellant_remaining"]]) == {0.0}
+        assert set(outputs[after, column["mass"]]) == {CASES[case].get("m", 149.96)}
+        np.testing.assert_array_equal(outputs[:, column["F_Ax"]],
+                                      outputs[:, column["F_Ax_aero"]] + outputs[:, column["thrust_applied"]])
+    merged = _runs(native, CASES)["merged_mass_zero_thrust"][2]   # no thrust: the loaded vehicle, constant
+    assert set(merged[:, column["propellant_remaining"]]) == {1.5}
+    assert set(merged[:, column["mass"]]) == {LIGHT["m"] + 1.5}
+    assert set(merged[:, column["x_cm_now"]]) == {(LIGHT["m"] * LIGHT["x_cm"] - 1.5 * 0.2) / (LIGHT["m"] + 1.5)}
+    assert not _infos(native, "merged_mass_zero_thrust")
+    assert _runs(native, CASES)["negative_thrust_with_propellant"][1] == [FMI_DISCARD]
+    assert any("input thrust = -20.0 N must be >= 0 N for a motor (propellant_mass > 0): it cannot pull" in e
+               for e in _errors(native, "negative_thrust_with_propellant"))
+    assert _runs(native, CASES)["negative_thrust_without_propellant"][1] == [FMI_OK] * STEPS   # an axial force
+
+
+def _input_program(name, parameters, thrusts, size):
+    """Instantiate, initialise, then per step: set the input thrust, one step (times n size)."""
+    ops = [{"op": "instantiate", "name": name}, {"op": "init", "name": name, "parameters": parameters}]
+    for n, thrust in enumerate(thrusts):
+        ops += [{"op": "set", "name": name, "values": {"thrust": thrust}},
+                {"op": "step", "name": name, "count": 1, "size": size, "start": n * size}]
+    return ops
+
+
+INPUT_CASES = {   # {case: (parameters, thrust per step, step size)}
+    "held_input": ({**LIGHT, **MOTOR, "q0": 0.01, "r0": 0.01}, [400.0] * 1000, STEP),
+    "varying_input": ({**LIGHT, **MOTOR, "r0": 0.01}, [300.0 + 200.0 * math.sin(0.01 * n) for n in range(1000)], STEP),
+    # steps of 0.25 s in substeps of 0.01 s: the burn-out inside a substep inside a step, then off
+    "coarse_steps_burnout_in_a_substep": ({**LIGHT, **MOTOR, "q0": 0.01}, [400.0] * 36 + [0.0] * 4, 0.25),
+    "coarse_steps_one_substep": ({**LIGHT, **MOTOR, "max_step": 1.0}, [400.0] * 40, 0.25),
+}
+
+
+@pytest.fixture(scope="module")
+def input_matrix(run_probe, native_fmu_path):
+    ops = [op for name, (parameters, thrusts, size) in INPUT_CASES.items()
+           for op in _input_program(name, parameters, thrusts, size)]
+    return run_probe(ops), run_probe(ops, fmu=native_fmu_path)
+
+
+def _input_runs(report, name):
+    """(step statuses, outputs array) of one case of the input program."""
+    steps = [op for op in report["report"] if op["op"] == "step"]
+    start = 0
+    for other, (_parameters, thrusts, _size) in INPUT_CASES.items():
+        if other == name:
+            rows = steps[start:start + len(thrusts)]
+            return [s for r in rows for s in r["statuses"]], np.array([r["outputs"][0] for r in rows])
+        start += len(thrusts)
+    raise KeyError(name)
+
+
+@pytest.mark.parametrize("case", list(INPUT_CASES))
+def test_the_thrust_input_set_every_step_flies_like_the_python_fmu(input_matrix, case):
+    python, native = input_matrix
+    statuses_p, outputs_p = _input_runs(python, case)
+    statuses_n, outputs_n = _input_runs(native, case)
+    assert statuses_n == statuses_p == [FMI_OK] * len(INPUT_CASES[case][1])
+    _assert_twins(outputs_p, outputs_n, OUTPUT_NAMES)
+    assert _errors(native, case) == _errors(python, case) == []
+    assert _infos(native, case) == _infos(python, case)
+    assert len(_infos(native, case)) == 1   # 300 + 200 sin(t) N burns 1.5 kg by 9.7 s
+
+
+def test_the_held_input_equals_the_thrust_start_value(input_matrix, matrix):
+    """Setting thrust = 400 N before every step flies as the start value 400 N does."""
+    held = _input_runs(input_matrix[1], "held_input")[1]
+    assert INPUT_CASES["held_input"][0] == {k: v for k, v in CASES["burn_through_burnout"].items() if k != "thrust"}
+    np.testing.assert_array_equal(held, _runs(matrix[1], CASES)["burn_through_burnout"][2][:len(held)])
+
+
+def test_every_bad_propulsion_parameter_gives_the_same_statuses_and_messages(run_probe, native_fmu_path):
+    bad = BAD_PROPULSION_PARAMETERS + [
+        ({"propellant_mass": 1.0, "propellant_station": 5.0, "reference_station": 0.8},   # two at once, "; "
+         "parameter specific_impulse = 0.0 must be > 0 s when propellant_mass = 1.0 > 0"),
+        ({"propellant_mass": 1.0, "specific_impulse": 200.0, "propellant_station": -0.61},   # the base: inside
+         None),
+        ({"propellant_mass": 1e-300, "specific_impulse": 200.0, "propellant_station": 0.91}, None),   # the nose
+        ({**MOTOR, "m": -1.0}, "parameter m = -1.0 must be >= 1e-06 kg"),   # limits first, then the motor's
+    ]
+    cases = {f"bad{k}": parameters for k, (parameters, _) in enumerate(bad)}
+    python = run_probe(_program(cases, steps=3))
+    native = run_probe(_program(cases, steps=3), fmu=native_fmu_path)
+    for k, (name, parameters) in enumerate(cases.items()):
+        init_p, statuses_p, outputs_p = _runs(python, cases)[name]
+        init_n, statuses_n, outputs_n = _runs(native, cases)[name]
+        expected = bad[k][1]
+        assert (init_n, statuses_n) == (init_p, statuses_p) == (
+            FMI_OK, [FMI_DISCARD] if expected else [FMI_OK] * 3), parameters
+        np.testing.assert_array_equal(outputs_n, outputs_p)
+        errors = _errors(native, name)
+        assert errors == _errors(python, name), parameters
+        if expected:
+            assert any(expected in message for message in errors), errors
+            assert any("refusing to step at t = 0.0 s" in message for message in errors)
+    assert any("propellant_station = 5.0 m is outside the body: it must lie between the base (-0.72" in e
+               for e in _errors(native, f"bad{len(BAD_PROPULSION_PARAMETERS)}"))
