@@ -109,13 +109,20 @@ def test_recompiled_sources_give_the_same_numbers(run_probe, native_fmu_path, na
             target.writestr(item, data)
     light = {"m": 14.9843, "x_cm": -0.125, "Ixx": 0.5996, "I": 6.2341, "q0": 0.02}
     ops = []
+    motor = {"propellant_mass": 0.5, "specific_impulse": 220.0, "propellant_station": -0.2, "propellant_k": 0.1,
+             "thrust": 400.0}   # burns out at 2.7 s
     for name, parameters in (("flat", light), ("wgs84", {**light, "earth": "wgs84", "latitude0": 0.5,
-                                                          "longitude0": -1.0})):
+                                                          "longitude0": -1.0}), ("burn", {**light, **motor})):
         ops += [{"op": "instantiate", "name": name}, {"op": "init", "name": name, "parameters": parameters},
                 {"op": "step", "name": name, "count": 300, "size": 0.01}]
-    again, packed = run_probe(ops, fmu=recompiled)["report"], run_probe(ops, fmu=native_fmu_path)["report"]
-    assert again[2] == packed[2] and again[5] == packed[5]
-    assert again[2]["statuses"] == again[5]["statuses"] == [0] * 300 and again[2] != again[5]
+    again, packed = run_probe(ops, fmu=recompiled), run_probe(ops, fmu=native_fmu_path)
+    burnouts = [[log["message"] for log in report["logs"] if "burnt out" in log["message"]]
+                for report in (again, packed)]
+    again, packed = again["report"], packed["report"]
+    assert again[2] == packed[2] and again[5] == packed[5] and again[8] == packed[8]
+    assert again[2]["statuses"] == again[5]["statuses"] == again[8]["statuses"] == [0] * 300
+    assert again[2] != again[5] and again[2] != again[8]
+    assert burnouts[0] == burnouts[1] and len(burnouts[0]) == 1
 
 
 # ---- the C core through ctypes -----------------------------------------------------------
