@@ -81,11 +81,7 @@ def advance(state, dt: float, max_step: float, model: FlightModel,
     n = substep_count(dt, max_step)
     h = dt / n
     for _ in range(n):
-        try:
-            trial = rk4_step(state, h, model, thrust)
-            problem = domain_problem(trial, model.earth)
-        except (ArithmeticError, ValueError) as error:
-            return state, f"state is not finite within an RK4 stage ({error})"
+        trial, problem = _checked_step(state, h, model, thrust, None)
         if problem:
             return state, problem
         state = trial
@@ -163,6 +159,6 @@ def _checked_step(state, h: float, model: FlightModel, thrust: float, stages):
         masses = (loaded(stages[0]), loaded(stages[1]), loaded(stages[2]))
     try:
         trial = rk4_step(state, h, model, thrust, masses)
+        return trial, domain_problem(trial, model.earth)
     except (ArithmeticError, ValueError) as error:
         return None, f"state is not finite within an RK4 stage ({error})"
-    return trial, domain_problem(trial, model.earth)
