@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .config.parameters import DESIGN_PARAMETERS
+from .config.parameters import FREE_PARAMETERS
 from .config.scenario import LinearConstraint, Scenario
 from .engines import make_engine
 from .fmi.build import fmu_sha256
@@ -216,8 +216,8 @@ def _optimize_summary(scenario, fmu, result: OptimizationResult, guess, scores, 
         "J": optimum.J, "J_initial": scores["guess"].J, "epsilon_initial": scores["guess"].epsilon,
         "epsilon": optimum.epsilon, "epsilon_channels": list(optimum.epsilon_channels),
         "J_channels": list(optimum.J_channels),
-        "parameters": {k: best.design[k] for k in DESIGN_PARAMETERS},
-        "initial_guess": {k: guess.design[k] for k in DESIGN_PARAMETERS},
+        "parameters": {k: best.design[k] for k in FREE_PARAMETERS if k in best.design},
+        "initial_guess": {k: guess.design[k] for k in FREE_PARAMETERS if k in guess.design},
         "reference": scenario.design(scenario.objective.reference),
         "active_bounds": best.active,
         "iterations": best.iterations, "evaluations": result.evaluations,

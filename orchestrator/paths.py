@@ -14,7 +14,10 @@ ATMOSPHERE_TABLE = PROJECT_ROOT / "models" / "atmosphere" / "us1976.csv"
 DEFAULT_AERO_DATABASE = PROJECT_ROOT / "models" / "aero" / "example_sphere_cone.json"
 PYTHON_FMU = BUILD / "RV6DOF.fmu"
 NATIVE_FMU = BUILD / "RV6DOF_native.fmu"
+THRUST_LAW_FMU = BUILD / "ThrustLaw.fmu"
 FMU_KINDS = {"native": NATIVE_FMU, "python": PYTHON_FMU}
+COMPONENT_FMUS = {"thrust_law": THRUST_LAW_FMU}
+"""FMUs a scenario component may name with `fmu:` besides a path (the project's builds)."""
 DEFAULT_FMU_KIND = "native"
 
 

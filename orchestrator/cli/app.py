@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 from ..config.design import parse_design_assignments, read_result_design
-from ..config.parameters import DESIGN_PARAMETERS, mass_property_problems
+from ..config.parameters import FREE_PARAMETERS, mass_property_problems
 from ..errors import InputError, RunError, os_error_text
 from ..fmi.build import DEFAULT_FMU, BuildError, ensure_fmu
 from ..interrupt import ignore_stop_signals, stop_on_signals
@@ -137,7 +137,7 @@ def cmd_optimize(args) -> int:
             bar.write(similarity_report(guess) + "\n")
 
         def on_iteration(entry):
-            design = ", ".join(f"{k}={entry.design[k]:.4g}" for k in DESIGN_PARAMETERS)
+            design = ", ".join(f"{k}={entry.design[k]:.4g}" for k in FREE_PARAMETERS if k in entry.design)
             bar.set_description(f"SLSQP [{entry.start}]")
             bar.set_postfix_str(f"J={entry.J:.5g} {design} evals={entry.evaluations}")
             if entry.iteration > 0:

@@ -5,7 +5,7 @@ import math
 from pathlib import Path
 
 from ..errors import InputError, shown
-from .parameters import DESIGN_PARAMETERS
+from .parameters import DESIGN_PARAMETERS, FREE_PARAMETERS
 from .reader import read_input_text
 
 
@@ -18,8 +18,8 @@ def parse_design_assignments(items, option: str) -> dict:
     for item in items or []:
         for part in filter(None, (p.strip() for p in item.split(","))):
             name, _, text = part.partition("=")
-            if name not in DESIGN_PARAMETERS:
-                problems.append(f"{option} {part}: {shown(name)} is not one of {', '.join(DESIGN_PARAMETERS)}")
+            if name not in FREE_PARAMETERS:
+                problems.append(f"{option} {part}: {shown(name)} is not one of {', '.join(FREE_PARAMETERS)}")
                 continue
             try:
                 value = float(text)
@@ -42,6 +42,8 @@ def read_result_design(path) -> dict:
     try:
         data = json.loads(text)
         parameters = data.get("parameters") or data.get("design")
-        return {k: float(parameters[k]) for k in DESIGN_PARAMETERS}
+        design = {k: float(parameters[k]) for k in DESIGN_PARAMETERS}
+        design.update({k: float(parameters[k]) for k in FREE_PARAMETERS if k in parameters})
+        return design
     except (ValueError, KeyError, TypeError, AttributeError) as error:
         raise InputError(path, [f"parameters: not a trajmatch result.json ({error})"]) from None

@@ -8,7 +8,14 @@ FT = 0.3048
 DESIGN_PARAMETERS = ("m", "x_cm", "Ixx", "I")
 """The candidate's design: mass (kg), centre of mass from o (m), roll and transverse inertia (kg m^2)."""
 
-VEHICLE_PARAMETERS = DESIGN_PARAMETERS + ("reference_station", "aero_database")
+MOTOR_PARAMETERS = ("propellant_mass", "specific_impulse", "propellant_station", "propellant_kxx",
+                    "propellant_k")
+"""The vehicle's optional motor (docs/equations.md, "Variable mass and thrust"; SI, Isp in s)."""
+
+FREE_PARAMETERS = DESIGN_PARAMETERS + ("propellant_mass", "propellant_station")
+"""What optimization.free may name: the dry design and the motor's propellant mass and station."""
+
+VEHICLE_PARAMETERS = DESIGN_PARAMETERS + ("reference_station", "aero_database") + MOTOR_PARAMETERS
 
 
 def mass_property_problems(values: dict) -> list[tuple[str, str]]:

@@ -18,8 +18,9 @@ from rv6dof.frames import STATE_NAMES
 from rv6dof.initial_state import initial_state
 
 from ..errors import InputError, shown
-from ..paths import DEFAULT_FMU_KIND, fmu_path
-from .parameters import DESIGN_PARAMETERS, FT, VEHICLE_PARAMETERS, mass_property_problems
+from ..paths import COMPONENT_FMUS, DEFAULT_FMU_KIND, fmu_path
+from .connections import connection_problems, fmu_variables, parse_connections
+from .parameters import DESIGN_PARAMETERS, FREE_PARAMETERS, FT, VEHICLE_PARAMETERS, mass_property_problems
 from .reader import Reader, load_yaml
 from .robustness import Robustness, parse_robustness
 from .weighting import OBJECTIVE_KEYS, Weighting, parse_weighting
@@ -27,12 +28,18 @@ from .weighting import OBJECTIVE_KEYS, Weighting, parse_weighting
 
 @dataclass(frozen=True)
 class Component:
-    """One FMU instance: a vehicle file and its parameter values."""
+    """One FMU instance: a vehicle file (flown by the scenario's vehicle FMU) or, with `fmu`
+    set, another FMU (e.g. the thrust law), and its parameter values."""
 
     name: str
-    vehicle_file: Path
+    vehicle_file: Path | None
     vehicle_name: str
     parameters: dict = field(hash=False)
+    fmu: Path | None = None
+
+    @property
+    def is_vehicle(self) -> bool:
+        return self.fmu is None
 
 
 @dataclass(frozen=True)
@@ -125,11 +132,16 @@ class Scenario:
     optimization: Optimization = None       # type: ignore[assignment]
     min_static_margin: float = 0.0
     robustness: Robustness | None = None      # the robustness: section (dispersions, samples)
+    connections: tuple = ()                   # Connection objects (orchestrator.config.connections)
 
     def fmu_parameters(self, component: str, design: dict | None = None) -> dict:
-        """Every FMU parameter of a component, with design values overriding its own."""
+        """Every FMU parameter of a component, with design values overriding its own.
+
+        A component given by `fmu:` gets its own parameters only (no initial state)."""
         values = dict(self.components[component].parameters)
         values.update(design or {})
+        if not self.components[component].is_vehicle:
+            return values
         values.update(self.initial_state.fmu_parameters())
         values.update(self.environment)
         values["max_step"] = self.experiment.max_step
@@ -161,8 +173,8 @@ def load_scenario(path) -> Scenario:
     data = load_yaml(path)
     read = Reader(path)
     base = path.parent
-    read.unknown(data, {"scenario", "components", "initial_state", "environment", "experiment",
-                        "objective", "similarity", "optimization", "robustness"}, "")
+    read.unknown(data, {"scenario", "components", "connections", "initial_state", "environment",
+                        "experiment", "objective", "similarity", "optimization", "robustness"}, "")
     head = read.section(data, "scenario", "scenario")
     read.unknown(head, {"name", "fmu", "description"}, "scenario")
     fmu = fmu_path(read.string(head, "fmu", "scenario.fmu", DEFAULT_FMU_KIND), base)
@@ -176,6 +188,8 @@ def load_scenario(path) -> Scenario:
     margin = read.number(similarity, "min_static_margin", "similarity.min_static_margin", 0.0)
     optimization = _optimization(read, read.section(data, "optimization", "optimization"))
     robustness = parse_robustness(read, data)
+    connections = parse_connections(read, data.get("connections"))
+    _check_connections(read, connections, components, fmu, objective.reference)
     name = read.string(head, "name", "scenario.name", path.stem)
     if experiment.stop_altitude_m >= state.altitude_m:
         read.problem("experiment.stop.altitude_below_ft",
@@ -186,7 +200,21 @@ def load_scenario(path) -> Scenario:
                     name=name, fmu=fmu,
                     components=components, initial_state=state, environment=environment,
                     experiment=experiment, objective=objective, optimization=optimization,
-                    min_static_margin=margin, robustness=robustness)
+                    min_static_margin=margin, robustness=robustness, connections=connections)
+
+
+def _check_connections(read: Reader, connections, components: dict, vehicle_fmu: Path,
+                       reference: str) -> None:
+    """Every connection against the components' FMUs (orchestrator.config.connections)."""
+    if not connections:
+        return
+    variables = {name: fmu_variables(vehicle_fmu if c.is_vehicle else c.fmu)
+                 for name, c in components.items()}
+    if variables and any(v is None for n, v in variables.items() if components[n].is_vehicle):
+        read.problem("scenario.fmu", f"{vehicle_fmu}: not a readable FMU (needed by connections:)")
+    algebraic = {name for name, c in components.items() if not c.is_vehicle}
+    for i, reason in connection_problems(connections, variables, reference, algebraic):
+        read.problem(f"connections[{i}]", f"{connections[i]}: {reason}")
 
 
 def _vehicle(read: Reader, path: Path, where: str) -> tuple[str, dict]:
@@ -232,6 +260,9 @@ def _components(read: Reader, section: dict, base: Path) -> dict:
         if not isinstance(spec, dict):
             read.problem(where, f"{shown(spec)} must be a mapping with a 'vehicle' file")
             continue
+        if "fmu" in spec:
+            components[name] = _fmu_component(read, name, spec, base)
+            continue
         read.unknown(spec, {"vehicle", "parameters"}, where)
         vehicle_file = read.path(spec, "vehicle", f"{where}.vehicle", base)
         vehicle_name: str = ""
@@ -245,6 +276,30 @@ def _components(read: Reader, section: dict, base: Path) -> dict:
     if not section:
         read.problem("components", "needs at least a reference and a candidate component")
     return components
+
+
+def _fmu_component(read: Reader, name: str, spec: dict, base: Path) -> Component:
+    """A component given by `fmu:` (thrust_law or a path) and its parameters (numbers, strings,
+    booleans; checked against the FMU's parameters)."""
+    where = f"components.{name}"
+    read.unknown(spec, {"fmu", "parameters"}, where)
+    text = read.string(spec, "fmu", f"{where}.fmu")
+    path = COMPONENT_FMUS.get(text) or (base / text).resolve()
+    variables = fmu_variables(path)
+    if variables is None:
+        read.problem(f"{where}.fmu", f"{shown(text)}: not a readable FMU ({path}; "
+                     f"thrust_law names {COMPONENT_FMUS['thrust_law']}, build it with `trajmatch build`)")
+    parameters = read.section(spec, "parameters", f"{where}.parameters", required=False)
+    values = {}
+    for key, value in parameters.items():
+        known = variables.get(key) if variables else None
+        if variables is not None and (known is None or known.causality != "parameter"):
+            read.problem(f"{where}.parameters.{key}", f"the FMU {path.name} has no parameter {key!r}")
+        elif isinstance(value, (bool, str)):
+            values[key] = value
+        else:
+            values[key] = read.number(parameters, key, f"{where}.parameters.{key}")
+    return Component(name, None, text, values, path)
 
 
 ROUND_EARTH_KEYS = ("latitude_deg", "longitude_deg", "heading_deg")
@@ -334,13 +389,13 @@ def _optimization(read: Reader, s: dict) -> Optimization:
                      "finite_difference_step", "penalty", "workers", "static_margin_min", "flat_fallback"},
                 "optimization")
     free = s.get("free", list(DESIGN_PARAMETERS))
-    if not isinstance(free, list) or not free or any(p not in DESIGN_PARAMETERS for p in free):
+    if not isinstance(free, list) or not free or any(p not in FREE_PARAMETERS for p in free):
         read.problem("optimization.free", f"{shown(free)} must be a non-empty list of "
-                     f"{', '.join(DESIGN_PARAMETERS)}")
+                     f"{', '.join(FREE_PARAMETERS)}")
         free = []
     bounds = {}
     section = read.section(s, "bounds", "optimization.bounds")
-    read.unknown(section, DESIGN_PARAMETERS, "optimization.bounds")
+    read.unknown(section, FREE_PARAMETERS, "optimization.bounds")
     for name in free:
         pair = section.get(name)
         where = f"optimization.bounds.{name}"

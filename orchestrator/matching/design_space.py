@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..config.parameters import DESIGN_PARAMETERS
+from ..config.parameters import FREE_PARAMETERS
 from ..config.scenario import LinearConstraint, Optimization, Scenario
 
 
@@ -27,7 +27,8 @@ class DesignSpace:
                    np.array([optimization.bounds[p][0] for p in free]),
                    np.array([optimization.bounds[p][1] for p in free]),
                    optimization.constraints,
-                   {k: candidate_parameters[k] for k in DESIGN_PARAMETERS if k not in free})
+                   {k: candidate_parameters[k] for k in FREE_PARAMETERS
+                    if k not in free and k in candidate_parameters})
 
     @classmethod
     def for_scenario(cls, scenario: Scenario) -> "DesignSpace":

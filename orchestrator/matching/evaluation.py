@@ -13,12 +13,16 @@ from rv6dof.frames import STATE_NAMES
 
 from ..config.scenario import Scenario
 from ..errors import RunError
+from ..config.connections import algebraic_order
 from ..fmi.master import FmuSession, Trajectory
+from ..fmi.system import SystemFlight, SystemMaster
 from .metrics import smm_epsilon, tracking_error
 
 TARGET_CHANNELS = STATE_NAMES + ("altitude", "speed", "alpha_total", "x_cp", "static_margin",
                                  "knudsen", "F_Ax", "F_Ay", "F_Az", "qbar", "mach")
 CANDIDATE_CHANNELS = STATE_NAMES
+SYSTEM_CHANNELS = ("speed", "altitude", "thrust_applied", "propellant_remaining", "axial_specific_force", "mass", "F_Ax_aero")
+"""The candidate's propulsion outputs recorded in a system run (those its FMU has)."""
 
 
 @dataclass(frozen=True)
@@ -46,10 +50,46 @@ class Evaluator:
 
     def __init__(self, scenario: Scenario, fmu_path=None):
         self.scenario = scenario
-        self.session = FmuSession(fmu_path or scenario.fmu, ("target", "candidate"))
+        self.system: SystemMaster | None = None
+        self._sessions: list[FmuSession] = []
+        extra = self._system_vehicles(scenario)
+        self.session = FmuSession(fmu_path or scenario.fmu, ("target", "candidate", *extra))
+        if scenario.connections:
+            self.system = self._make_system(scenario, extra)
         self.target = self._fly_target()
         self.n_steps = len(self.target.times) - 1
         self.target_states = self.target.states
+
+    @staticmethod
+    def _system_vehicles(scenario: Scenario) -> tuple[str, ...]:
+        """Vehicle components besides the reference and the candidate that a connection names."""
+        named = {n for c in scenario.connections for n in (c.source, c.destination)}
+        roles = (scenario.objective.reference, scenario.objective.candidate)
+        return tuple(n for n, c in scenario.components.items()
+                     if c.is_vehicle and n in named and n not in roles)
+
+    def _make_system(self, scenario: Scenario, extra: tuple[str, ...]) -> SystemMaster:
+        """The connected components: vehicles from self.session, each fmu: FMU its own session."""
+        s = scenario
+        dynamic = {s.objective.candidate: self.session.instances["candidate"],
+                   **{name: self.session.instances[name] for name in extra}}
+        algebraic_names = [n for n, c in s.components.items() if not c.is_vehicle]
+        by_fmu: dict = {}
+        for name in algebraic_names:
+            by_fmu.setdefault(s.components[name].fmu, []).append(name)
+        algebraic = {}
+        for path, names in by_fmu.items():
+            session = FmuSession(path, tuple(names))
+            self._sessions.append(session)
+            algebraic.update(session.instances)
+        order = algebraic_order(s.connections, algebraic_names)
+        return SystemMaster(dynamic, {n: algebraic[n] for n in order}, order, s.connections,
+                            recorded=s.objective.reference)
+
+    def target_channels(self) -> tuple[str, ...]:
+        """TARGET_CHANNELS and every output of the reference a connection reads."""
+        extra = [c.output for c in self.scenario.connections if c.source == self.scenario.objective.reference]
+        return TARGET_CHANNELS + tuple(dict.fromkeys(n for n in extra if n not in TARGET_CHANNELS))
 
     def _fly_target(self) -> Trajectory:
         s = self.scenario
@@ -58,7 +98,7 @@ class Evaluator:
             raise RunError(f"{s.source.name}: experiment.stop.component must be the "
                            f"objective's reference ({reference!r})")
         outcome = self.session.instances["target"].run(
-            s.fmu_parameters(reference), TARGET_CHANNELS, s.experiment.step,
+            s.fmu_parameters(reference), self.target_channels(), s.experiment.step,
             stop_below=s.experiment.stop_altitude_m,
             max_steps=int(round(s.experiment.max_time / s.experiment.step)))
         if not outcome.ok:
@@ -76,10 +116,30 @@ class Evaluator:
         overrides: further FMU parameters of the candidate (e.g. density_scale).
         """
         s = self.scenario
+        if self.system is not None:
+            flight = self.fly_system(design, overrides)
+            flown = flight.trajectories[s.objective.candidate]
+            return Trajectory(STATE_NAMES, flown.times, flown.states), flight.ok, flight.message
         parameters = {**s.fmu_parameters(s.objective.candidate, design), **(overrides or {})}
         outcome = self.session.instances["candidate"].run(
             parameters, CANDIDATE_CHANNELS, s.experiment.step, n_steps=self.n_steps)
         return outcome.trajectory, outcome.ok, outcome.message
+
+    def fly_system(self, design: dict, overrides: dict | None = None) -> SystemFlight:
+        """The connected system with the candidate at `design`: every live component's outputs
+        (the candidate's states and propulsion outputs, each fmu: component's outputs)."""
+        s, system = self.scenario, self.system
+        if system is None:
+            raise RunError(f"{s.source.name}: no connections: (not a system of FMUs)")
+        candidate = s.objective.candidate
+        parameters = {name: s.fmu_parameters(name) for name in {**system.dynamic, **system.algebraic}}
+        parameters[candidate] = {**s.fmu_parameters(candidate, design), **(overrides or {})}
+        variables = self.session.variables
+        outputs = {name: STATE_NAMES + tuple(n for n in SYSTEM_CHANNELS if n in variables)
+                   for name in system.dynamic}
+        for name, instance in system.algebraic.items():
+            outputs[name] = instance.session.outputs
+        return system.run(parameters, outputs, s.experiment.step, self.n_steps, self.target)
 
     def evaluate(self, design: dict, overrides: dict | None = None) -> Evaluation:
         """Score a design (m, x_cm, Ixx, I) against the recorded target."""
@@ -101,6 +161,8 @@ class Evaluator:
 
     def close(self) -> None:
         self.session.close()
+        for session in self._sessions:
+            session.close()
 
     def __enter__(self):
         return self

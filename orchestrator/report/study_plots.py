@@ -11,7 +11,8 @@ from matplotlib.colors import LogNorm
 
 from .figure import plt, save_figure
 
-UNITS = {"m": "kg", "x_cm": "m", "Ixx": "kg m^2", "I": "kg m^2"}
+UNITS = {"m": "kg", "x_cm": "m", "Ixx": "kg m^2", "I": "kg m^2", "propellant_mass": "kg",
+         "propellant_station": "m"}
 
 
 def _label(name: str) -> str:
