@@ -100,7 +100,7 @@ optimization:
       upper: 6.0
   method: SLSQP
   start: similarity
-  max_iterations: 30
+  max_iterations: 12        # J is dominated by the transverse channels, unmatched below 245,000 ft
   ftol: 1.0e-6
   finite_difference_step: 1.0e-4
   penalty: 1.0e3

@@ -64,37 +64,51 @@ class SSPError(ValueError):
 
 def write_ssp(path, fmu_path, components: Mapping[str, Mapping[str, float | bool | str]], *,
               start_time: float, stop_time: float, step_size: float,
-              system_name: str = "trajmatch") -> str:
+              system_name: str = "trajmatch", component_fmus: Mapping[str, Path] | None = None,
+              connections=()) -> str:
     """Write an SSP archive at `path` (atomically) and return its ParameterSet name.
 
     components: ordered {component name: {FMU parameter name: value}}; a value is
     a float for a Real parameter, a bool for a Boolean, a str for a String.
     Times in seconds; step_size goes into the Open Simulation Platform and the
     OMSimulator annotations (SSP 1.0 has no step attribute; see the module's
-    docstring). Raises SSPError naming every bad input before anything is written.
+    docstring). component_fmus: the FMU of a component other than fmu_path (each
+    distinct FMU is packed once); connections: (source, output, destination, input)
+    tuples, written as ssd:Connections in the given order (hosts that transfer
+    connections one by one follow it). Raises SSPError naming every bad input
+    before anything is written.
     """
     path, fmu_path = Path(path), Path(fmu_path)
-    variables, problems = _fmu_parameters(fmu_path)
-    fmu_ok = not problems
-    problems += _experiment_problems(start_time, stop_time, step_size, system_name)
     if not isinstance(components, Mapping) or not components:
-        problems.append(f"components must be a non-empty mapping, got {components!r}")
-        components = {}
+        raise SSPError(f"cannot export {path}: components must be a non-empty mapping, got {components!r}")
+    fmus = {name: Path((component_fmus or {}).get(name, fmu_path)) for name in components}
+    tables, readable, problems = {}, {}, []
+    for fmu in dict.fromkeys(fmus.values()):
+        tables[fmu], found = _fmu_parameters(fmu)
+        readable[fmu] = not found
+        problems += found
+    problems += _experiment_problems(start_time, stop_time, step_size, system_name)
     for name, parameters in components.items():
-        problems += _component_problems(name, parameters, variables if fmu_ok else None)
+        problems += _component_problems(name, parameters, tables[fmus[name]] if readable[fmus[name]] else None)
+    problems += [f"connection {c!r}: {c[0] if c[0] not in components else c[2]!r} is not a component"
+                 for c in connections if c[0] not in components or c[2] not in components]
     if problems:
         raise SSPError(f"cannot export {path}: " + "; ".join(problems))
 
-    fmu_source = f"resources/{fmu_path.name}"
-    files = {"SystemStructure.ssd": _ssd(components, fmu_source, start_time, stop_time,
-                                         step_size, system_name)}
+    sources = {fmu: f"resources/{fmu.name}" for fmu in dict.fromkeys(fmus.values())}
+    if len(set(sources.values())) < len(sources):
+        raise SSPError(f"cannot export {path}: two FMUs share a file name: {', '.join(map(str, sources))}")
+    files = {"SystemStructure.ssd": _ssd(components, {n: sources[f] for n, f in fmus.items()},
+                                         start_time, stop_time, step_size, system_name,
+                                         tuple(connections))}
     for name, parameters in components.items():
-        files[f"parameters/{name}.ssv"] = _ssv(parameters, variables)
+        files[f"parameters/{name}.ssv"] = _ssv(parameters, tables[fmus[name]])
     path.parent.mkdir(parents=True, exist_ok=True)
     with atomic_file(path) as partial, zipfile.ZipFile(partial, "w") as archive:
         for member, data in files.items():
             archive.writestr(member, data, compress_type=zipfile.ZIP_DEFLATED)
-        archive.write(fmu_path, fmu_source, compress_type=zipfile.ZIP_STORED)
+        for fmu, source in sources.items():
+            archive.write(fmu, source, compress_type=zipfile.ZIP_STORED)
     return PARAMETER_SET_NAME
 
 
@@ -164,7 +178,7 @@ def _xml(root: ElementTree.Element) -> bytes:
     return ElementTree.tostring(root, encoding="UTF-8", xml_declaration=True)
 
 
-def _ssd(components, fmu_source, start_time, stop_time, step_size, system_name) -> bytes:
+def _ssd(components, fmu_sources, start_time, stop_time, step_size, system_name, connections) -> bytes:
     # Literal prefixed tag names with explicit xmlns attributes: ecos matches "ssd:..." as text.
     root = ElementTree.Element("ssd:SystemStructureDescription", {
         **{f"xmlns:{prefix}": uri for prefix, uri in NAMESPACES.items()},
@@ -173,10 +187,21 @@ def _ssd(components, fmu_source, start_time, stop_time, step_size, system_name) 
     elements = _element(system, "ssd:Elements")
     for name in components:
         component = _element(elements, "ssd:Component", name=name,
-                             type="application/x-fmu-sharedlibrary", source=fmu_source)
+                             type="application/x-fmu-sharedlibrary", source=fmu_sources[name])
+        ports = [(c[1], "output") for c in connections if c[0] == name] + \
+            [(c[3], "input") for c in connections if c[2] == name]
+        if ports:
+            connectors = _element(component, "ssd:Connectors")
+            for port, kind in dict.fromkeys(ports):
+                _element(_element(connectors, "ssd:Connector", name=port, kind=kind), "ssc:Real")
         bindings = _element(component, "ssd:ParameterBindings")
         _element(bindings, "ssd:ParameterBinding", type="application/x-ssp-parameter-set",
                  source=f"parameters/{name}.ssv")
+    if connections:
+        links = _element(system, "ssd:Connections")
+        for source, output, destination, input_ in connections:
+            _element(links, "ssd:Connection", startElement=source, startConnector=output,
+                     endElement=destination, endConnector=input_)
     _oms_solver(system, step_size)
     experiment = _element(root, "ssd:DefaultExperiment", startTime=repr(float(start_time)),
                           stopTime=repr(float(stop_time)))
