@@ -124,10 +124,27 @@ def export_ssp_job(scenario: Scenario, design: dict, path: Path) -> dict:
     components = {scenario.objective.reference: scenario.fmu_parameters(scenario.objective.reference),
                   scenario.objective.candidate: scenario.fmu_parameters(scenario.objective.candidate,
                                                                         design)}
+    others = {name: c for name, c in scenario.components.items() if name not in components
+              and any(name in (k.source, k.destination) for k in scenario.connections)}
+    components.update({name: scenario.fmu_parameters(name) for name in others})
     parameter_set = write_ssp(path, fmu, components, start_time=0.0, stop_time=stop_time,
-                              step_size=scenario.experiment.step)
+                              step_size=scenario.experiment.step,
+                              component_fmus={n: c.fmu for n, c in others.items() if c.fmu is not None},
+                              connections=_ssp_connections(scenario))
     return {"path": Path(path), "parameter_set": parameter_set, "stop_time": stop_time,
             "step_size": scenario.experiment.step, "components": list(components)}
+
+
+def _ssp_connections(scenario: Scenario) -> list[tuple[str, str, str, str]]:
+    """The connections in the master's order: those into the algebraic (fmu:) components in
+    their topological order first, then the rest (a host transferring one by one follows it)."""
+    from .config.connections import algebraic_order
+
+    order = algebraic_order(scenario.connections,
+                            [n for n, c in scenario.components.items() if not c.is_vehicle])
+    rank = {name: i for i, name in enumerate(order)}
+    ordered = sorted(scenario.connections, key=lambda c: rank.get(c.destination, len(rank)))
+    return [(c.source, c.output, c.destination, c.input) for c in ordered]
 
 
 def optimize_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, seed: int = 0,

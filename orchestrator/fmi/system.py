@@ -6,18 +6,19 @@ Components are of two kinds:
 - algebraic: the components given by `fmu:` (the thrust law), whose outputs
   follow their inputs at once (direct feed-through).
 
-One communication step from t_k to t_k+1 = (k + 1) h:
- 1. the algebraic components, in topological order of their connections, get
-    their inputs (from the dynamic outputs at t_k, the recorded component's
-    row k, or an earlier algebraic component) and are read (Gauss-Seidel within
-    the algebraic part);
- 2. every dynamic component gets its inputs from the values at t_k (Jacobi
-    between dynamic components: outputs at t_k feed inputs held over
-    [t_k, t_k+1]);
+One communication step from t_k to t_k+1 = (k + 1) h (Jacobi, as ecos and
+libcosim step by default):
+ 1. every output is read at t_k (the algebraic components' outputs follow the
+    inputs written at t_k-1) before any input is written;
+ 2. every input is written from those values (the recorded component's row k);
  3. every live component does doStep(t_k, h); the dynamic ones are read at t_k+1.
-So the thrust over [t_k, t_k+1] is clamp(m(t_k) a_ref(t_k) - F_Ax_aero(t_k), 0,
-T_max), without the one-step delay a plain Jacobi pass through the algebraic
-law would add. One component may be `recorded`: flown before, alone, its
+Jacobi: no algebraic loop can arise, the result does not depend on the order
+of components or connections, and it is what the SSP hosts do, so an exported
+system flies the same numbers. The price: a signal that passes through an
+algebraic component arrives one step late. The thrust over [t_k, t_k+1] is
+T(t_k-1) = clamp(m(t_k-1) a_ref(t_k-1) - F_Ax_aero(t_k-1), 0, T_max), 0 over the
+first step. The algebraic components are still initialised and stepped in
+topological order. One component may be `recorded`: flown before, alone, its
 outputs replayed row by row (the reference).
 
 The loop calls the FMUs' own fmi2SetReal/fmi2GetReal/fmi2DoStep (ctypes) on
@@ -93,6 +94,7 @@ class SystemMaster:
             if problem:
                 return self._failed(live, outputs, f"{name}: {problem}")
         out_ports, in_ports, moves = self._ports(live, outputs, recorded)
+        self._fresh: dict = {}
         rows = {name: np.empty((min(n_steps, _CHUNK_ROWS) + 1, len(outputs[name]))) for name in live}
         dynamic_ports = [out_ports[n] for n in self.dynamic]
         for port in dynamic_ports:
@@ -149,16 +151,22 @@ class SystemMaster:
         return out_ports, in_ports, moves
 
     def _transfer(self, k, out_ports, in_ports, moves, rows) -> None:
-        """Values at t_k: algebraic components in order (set inputs, read outputs), then the
-        dynamic components' inputs; record row k of every live component."""
+        """Jacobi at t_k: every output is read before any input is written (the algebraic
+        components' outputs still follow the inputs written at t_k-1), then every input is
+        written; row k records each algebraic component as read after its new inputs."""
         for name in self.order:
-            self._set_inputs(name, k, in_ports, moves)
             out_ports[name].read()
-        for name in self.dynamic:
+        for name in (*self.order, *self.dynamic):
             self._set_inputs(name, k, in_ports, moves)
         for name, r in rows.items():
             port = out_ports[name]
-            r[k] = port.array[:r.shape[1]]
+            if name in self.algebraic:
+                fresh = _Port(port.instance, port.names[:r.shape[1]]) if k == 0 else self._fresh[name]
+                self._fresh[name] = fresh
+                fresh.read()
+                r[k] = fresh.array
+            else:
+                r[k] = port.array[:r.shape[1]]
 
     @staticmethod
     def _set_inputs(name, k, in_ports, moves) -> None:

@@ -11,6 +11,7 @@ Program:
    "components": {NAME: {PARAMETER: VALUE}},   # instances, in order; for *-ssp the
                                                # parameters come from the archive instead
    "step_size": H, "steps": N, "outputs": [VARIABLE, ...],
+   "outputs_by_component": {NAME: [VARIABLE, ...]},   # ecos only: per component, else outputs
    "time_grid": "uniform" | "nanoseconds",   # fmpy only, see _communication_points
    "record": true}                           # false: read the outputs after the last step only
 Report:
@@ -108,7 +109,9 @@ def _ecos(program):
         simulation = EcosSimulation(step_size=h, structure=structure)
     if not simulation.init(0.0, parameter_set):
         raise HostError(f"ecos init: {EcosLib.get_last_error()}")
-    ids = {name: [f"{name}::{v}" for v in program["outputs"]] for name in program["components"]}
+    by_component = program.get("outputs_by_component", {})
+    ids = {name: [f"{name}::{v}" for v in by_component.get(name, program["outputs"])]
+           for name in program["components"]}
 
     def read():
         for name, identifiers in ids.items():

@@ -25,7 +25,7 @@ DESIGN = {"m": 9.0, "x_cm": -0.04, "Ixx": 0.7, "I": 6.1, "propellant_mass": 1.5,
 
 def _direct_closed_loop(scenario, design, a_ref, n_steps):
     """The candidate flown by the rv6dof core with T_k = clamp(m_k a_ref(t_k) - F_Ax_aero(t_k), 0,
-    T_max) held over [t_k, t_k+1]: the master's step order, no FMI."""
+    T_max) held over [t_k+1, t_k+2] (0 over the first step): the master's Jacobi order, no FMI."""
     parameters = {"aero_database": str(EXAMPLE_AERO),
                   **scenario.fmu_parameters(scenario.objective.candidate, design)}
     law = scenario.fmu_parameters("motor")
@@ -36,7 +36,8 @@ def _direct_closed_loop(scenario, design, a_ref, n_steps):
     for k in range(n_steps):
         observed = observe(state, model, 0.0, k * h, propellant)
         thrust = thrust_command(law["mode"], law["thrust_max"], a_ref[k], observed[f_aero], observed[mass])
-        result = advance_burning(state, propellant, h, parameters["max_step"], model, thrust)
+        held = thrusts[-1] if thrusts else 0.0
+        result = advance_burning(state, propellant, h, parameters["max_step"], model, held)
         assert result.problem is None
         state, propellant = result.state, result.propellant
         states.append(state)
@@ -56,11 +57,11 @@ def test_three_fmu_system_equals_the_direct_closed_loop_to_round_off():
     scale = np.max(np.abs(states), axis=0)
     assert np.max(np.abs(candidate.states - states) / scale) < 1e-12
     np.testing.assert_allclose(motor.channel("thrust")[:n], thrusts, rtol=1e-10, atol=1e-9)
-    # thrust_applied after step k is the command at t_k while propellant is left, then 0
-    applied = candidate.channel("thrust_applied")[1:]
-    burnt = candidate.channel("propellant_remaining")[1:] == 0.0
+    # thrust_applied after step k + 1 is the command at t_k while propellant is left, then 0
+    applied = candidate.channel("thrust_applied")[2:]
+    burnt = candidate.channel("propellant_remaining")[2:] == 0.0
     assert 0 < burnt.sum() < n and thrusts.max() > 1e3 and np.all(thrusts <= 1e4)
-    np.testing.assert_allclose(applied[~burnt], thrusts[~burnt], rtol=1e-12)
+    np.testing.assert_allclose(applied[~burnt], thrusts[:-1][~burnt], rtol=1e-12)
 
 
 def _variant(tmp_path, *replacements):
