@@ -105,3 +105,4 @@ optimization:
   finite_difference_step: 1.0e-4
   penalty: 1.0e3
   workers: 1
+  flat_fallback: false      # the flat direction is m (the launch-mass row binds): keep the similarity value

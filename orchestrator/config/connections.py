@@ -134,7 +134,7 @@ def _endpoint_problems(c: Connection, variables: dict) -> list[str]:
 
 def _algebraic_loop(connections, algebraic: set[str]) -> tuple[int, list[str]] | None:
     """A cycle among algebraic components: (index of a connection on it, the components)."""
-    edges = {}
+    edges: dict[str, list[tuple[str, int]]] = {}
     for i, c in enumerate(connections):
         if c.source in algebraic and c.destination in algebraic:
             edges.setdefault(c.source, []).append((c.destination, i))

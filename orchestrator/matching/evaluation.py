@@ -11,9 +11,9 @@ from dataclasses import dataclass, field
 
 from rv6dof.frames import STATE_NAMES
 
+from ..config.connections import algebraic_order
 from ..config.scenario import Scenario
 from ..errors import RunError
-from ..config.connections import algebraic_order
 from ..fmi.master import FmuSession, Trajectory
 from ..fmi.system import SystemFlight, SystemMaster
 from .metrics import smm_epsilon, tracking_error
@@ -21,7 +21,8 @@ from .metrics import smm_epsilon, tracking_error
 TARGET_CHANNELS = STATE_NAMES + ("altitude", "speed", "alpha_total", "x_cp", "static_margin",
                                  "knudsen", "F_Ax", "F_Ay", "F_Az", "qbar", "mach")
 CANDIDATE_CHANNELS = STATE_NAMES
-SYSTEM_CHANNELS = ("speed", "altitude", "thrust_applied", "propellant_remaining", "axial_specific_force", "mass", "F_Ax_aero")
+SYSTEM_CHANNELS = ("speed", "altitude", "thrust_applied", "propellant_remaining", "axial_specific_force",
+                   "mass", "F_Ax_aero")
 """The candidate's propulsion outputs recorded in a system run (those its FMU has)."""
 
 

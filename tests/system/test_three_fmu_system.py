@@ -11,7 +11,6 @@ from orchestrator.cli import main
 from orchestrator.config.scenario import load_scenario
 from orchestrator.matching.evaluation import Evaluator
 from rv6dof.assembly import assemble
-from rv6dof.frames import STATE_NAMES
 from rv6dof.integrator import advance_burning
 from rv6dof.observations import OBSERVATION_NAMES, observe
 from rv6dof.thrust_law import thrust_command
