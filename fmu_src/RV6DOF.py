@@ -16,7 +16,7 @@ from pythonfmu import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Initial, Fm
 from pythonfmu.enums import Fmi2Status
 
 from rv6dof.assembly import ModelInputError, assemble
-from rv6dof.integrator import advance, advance_burning
+from rv6dof.integrator import fly_step
 from rv6dof.interface import (
     INPUTS,
     OBSERVATION_OUTPUTS,
@@ -27,7 +27,6 @@ from rv6dof.interface import (
     limit_problem,
 )
 from rv6dof.observations import observe
-from rv6dof.propulsion import thrust_problem
 
 _CAUSALITY = {"parameter": Fmi2Causality.parameter, "input": Fmi2Causality.input,
               "output": Fmi2Causality.output}
@@ -143,10 +142,12 @@ class RV6DOF(Fmi2Slave):
             return False
         thrust = self._real[self._thrust_vr]
         problem = limit_problem(THRUST, thrust)
-        if problem is None and self._model.propellant is None:
-            self._state, problem = advance(self._state, step_size, self._max_step, self._model, thrust)
-        elif problem is None:
-            problem = self._burn(current_time, step_size, thrust)
+        if problem is None:
+            step = fly_step(self._state, self._propellant, step_size, self._max_step, self._model, thrust)
+            if step.burnout is not None:
+                self.log(f"{self.instance_name}: propellant burnt out at t = {current_time + step.burnout!r} s: "
+                         "thrust cut (0 N from then on)", Fmi2Status.ok)
+            self._state, self._propellant, problem = step.state, step.propellant, step.problem
         if problem:
             self._stopped = f"stopped at t = {current_time!r} s: {problem}"  # input or domain
             self._error(self._stopped)
@@ -154,15 +155,3 @@ class RV6DOF(Fmi2Slave):
         self._time = current_time + step_size
         self._publish()
         return True
-
-    def _burn(self, current_time: float, step_size: float, thrust: float) -> str | None:
-        """One step of a vehicle with a motor; logs the burn-out once. The problem, or None."""
-        problem = thrust_problem(thrust)
-        if problem:
-            return problem
-        result = advance_burning(self._state, self._propellant, step_size, self._max_step, self._model, thrust)
-        if result.burnout is not None:
-            self.log(f"{self.instance_name}: propellant burnt out at t = {current_time + result.burnout!r} s: "
-                     "thrust cut (0 N from then on)", Fmi2Status.ok)
-        self._state, self._propellant = result.state, result.propellant
-        return result.problem

@@ -16,6 +16,7 @@ from math import ceil
 from .domain import domain_problem
 from .dynamics import state_derivative
 from .model import FlightModel
+from .propulsion import thrust_problem
 
 
 def _axpy(x, h: float, k) -> tuple[float, ...]:
@@ -162,3 +163,16 @@ def _checked_step(state, h: float, model: FlightModel, thrust: float, stages):
         return trial, domain_problem(trial, model.earth)
     except (ArithmeticError, ValueError) as error:
         return None, f"state is not finite within an RK4 stage ({error})"
+
+
+def fly_step(state, propellant: float, dt: float, max_step: float, model: FlightModel,
+             thrust: float = 0.0) -> BurnStep:
+    """One communication step of any vehicle: `advance` without a motor, `advance_burning`
+    with one (whose thrust must not be negative). What the FMU calls once per doStep."""
+    if model.propellant is None:
+        new_state, problem = advance(state, dt, max_step, model, thrust)
+        return BurnStep(new_state, propellant, None, problem)
+    problem = thrust_problem(thrust)
+    if problem:
+        return BurnStep(state, propellant, None, problem)
+    return advance_burning(state, propellant, dt, max_step, model, thrust)
