@@ -91,11 +91,7 @@ def ensure_fmu(dest: Path = DEFAULT_FMU, aero_database: Path = DEFAULT_AERO_DATA
         raw = _pythonfmu_build(Path(work), aero_database)
         finished = Path(work) / "RV6DOF.fmu"
         _finish(raw, finished, wanted, aero_database)
-        problems = validate(finished)
-        if problems:
-            raise BuildError("fmpy validate: " + "; ".join(problems))
-        dest.parent.mkdir(parents=True, exist_ok=True)
-        write_atomic(dest, finished.read_bytes())
+        _install(finished, dest)
     return BuildResult(dest, wanted, rebuilt=True)
 
 
@@ -154,12 +150,17 @@ def ensure_thrust_law_fmu(dest: Path = DEFAULT_THRUST_LAW_FMU, force: bool = Fal
                                    project_files=[PHYSICS_PACKAGE], needsExecutionTool=False)
         finished = Path(work) / "ThrustLaw.fmu"
         _finish(raw, finished, wanted, None, UNITS)
-        problems = validate(finished)
-        if problems:
-            raise BuildError("fmpy validate: " + "; ".join(problems))
-        dest.parent.mkdir(parents=True, exist_ok=True)
-        write_atomic(dest, finished.read_bytes())
+        _install(finished, dest)
     return BuildResult(dest, wanted, rebuilt=True)
+
+
+def _install(finished: Path, dest: Path) -> None:
+    """Validate a finished FMU with fmpy and write it to dest atomically; BuildError if invalid."""
+    problems = validate(finished)
+    if problems:
+        raise BuildError("fmpy validate: " + "; ".join(problems))
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    write_atomic(dest, finished.read_bytes())
 
 
 def add_units(model_description: bytes, units: dict | None = None) -> bytes:
