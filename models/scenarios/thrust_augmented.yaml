@@ -22,7 +22,7 @@
 #  - Ixx_L = Ixx (point-mass propellant on the axis) in [0.5, 0.8].
 scenario:
   name: thrust-augmented lightweight vehicle matching the full-weight vehicle, 400,000 to 100,000 ft
-  fmu: python              # python (build/RV6DOF.fmu), native or a path: any FMU with the propulsion variables
+  fmu: native              # native (build/RV6DOF_native.fmu, the C twin), python or a path: any FMU with the propulsion variables
 
 components:
   target:

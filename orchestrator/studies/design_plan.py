@@ -13,6 +13,7 @@
 import math
 from dataclasses import dataclass
 
+from ..config.parameters import FREE_PARAMETERS
 from ..config.scenario import Scenario
 from ..errors import InputError
 from ..matching.design_space import DesignSpace
@@ -116,7 +117,7 @@ def plan_summary(plan: Plan, scenario: Scenario, guess: SimilarityGuess) -> dict
         active = plan.nominal.result.best.active
     active = list(active) + [f"{p} = similarity value (flat)" for p in fallback.parameters]
     summary: dict = {
-        "parameters": {k: plan.design[k] for k in ("m", "x_cm", "Ixx", "I")},
+        "parameters": {k: plan.design[k] for k in FREE_PARAMETERS if k in plan.design},
         "active_bounds": active,
         "optimizer_optimum": plan.nominal.result.best.design,
         "weighting": {"normalise": weighting.normalise, "cost": weighting.cost,
