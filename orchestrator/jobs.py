@@ -25,8 +25,12 @@ from .matching.evaluation import Evaluation, Evaluator
 from .matching.optimize import OptimizationResult
 from .matching.similarity import SimilarityGuess, guess_for
 from .paths import fmu_kind
-from .report.plots import history_figure, trajectory_figures
+from .report.plots import history_figure, motor_figures, trajectory_figures
 from .studies.design_plan import design_plan, plan_summary
+from .studies.thrust import ThrustStudy, motor_component, thrust_study
+
+MOTOR_LABELS = {"target": "target a_ref", "thrust": "with thrust", "no thrust": "motor off",
+                "thrust applied": "thrust applied", "command": "thrust law command"}
 
 
 def scenario_fmu(scenario: Scenario) -> Path:
@@ -82,12 +86,28 @@ def _fly(evaluator: Evaluator, designs: dict[str, dict], flown: dict | None = No
     return Flights(evaluator.target.times, runs, scores)
 
 
-def _fly_and_write(out: OutputFolder, evaluator: Evaluator, designs: dict[str, dict],
-                   labels: dict[str, str]) -> dict[str, Evaluation]:
-    """Fly each design once: its score, and the CSV and plots beside the target."""
-    flights = _fly(evaluator, designs)
-    flights.write(out, labels)
-    return flights.scores
+def _thrust_flights(evaluator: Evaluator, name: str, design: dict, flown: dict) -> ThrustStudy | None:
+    """With a motor: fly `design` with it and with its mode off (flown[name] gets the first)."""
+    if motor_component(evaluator.scenario) is None:
+        return None
+    study = thrust_study(evaluator, design)
+    flown[name] = (study.evaluation, study.trajectory(study.flight))
+    return study
+
+
+def _with_motor_off(flights: Flights, study: ThrustStudy | None) -> Flights:
+    """The motor-off flight beside the others (CSV and plots: run no_thrust)."""
+    if study is None:
+        return flights
+    return replace(flights, runs={**flights.runs, "no_thrust": study.trajectory(study.off_flight).values})
+
+
+def _write_motor(out: OutputFolder, study: ThrustStudy | None, times) -> dict:
+    """The motor's plots; result.json's motor and thrust_comparison sections."""
+    if study is None:
+        return {}
+    motor_figures(out.staging, times, study.series, MOTOR_LABELS)
+    return {"motor": study.summary, "thrust_comparison": study.comparison}
 
 
 def similarity_job(scenario: Scenario) -> dict:
@@ -103,10 +123,15 @@ def simulate_job(scenario: Scenario, design: dict, out: OutputFolder) -> dict:
     """Fly one candidate design beside the reference; write J, epsilon, CSV, plots."""
     fmu = scenario_fmu(scenario)
     with Evaluator(scenario, fmu) as evaluator:
-        evaluation = _fly_and_write(out, evaluator, {"candidate": design},
-                                    {"target": "target (reference)", "candidate": "candidate"})["candidate"]
+        flown: dict = {}
+        study = _thrust_flights(evaluator, "candidate", design, flown)
+        flights = _with_motor_off(_fly(evaluator, {"candidate": design}, flown), study)
+    flights.write(out, {"target": "target (reference)", "candidate": "candidate",
+                        "no_thrust": "candidate, motor off"})
+    evaluation = flights.scores["candidate"]
     summary = {"status": "ok" if evaluation.ok else "failed", "design": design, **_score(evaluation),
-               "reference": scenario.design(scenario.objective.reference), **fmu_record(fmu),
+               "reference": scenario.design(scenario.objective.reference),
+               **_write_motor(out, study, flights.times), **fmu_record(fmu),
                "config_sha256": scenario.sha256, "versions": versions()}
     write_result(out.staging, summary)
     return summary
@@ -180,13 +205,19 @@ def optimize_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, 
         result = plan.result
         designs = {"guess": guess.design, **({"nominal": plan.nominal_design} if robust else {}),
                    "optimum": plan.design}
-        flights = _fly(evaluator, designs, plan.flown)
+        flown = dict(plan.flown)
+        study = _thrust_flights(evaluator, "optimum", plan.design, flown)
+        flights = _with_motor_off(_fly(evaluator, designs, flown), study)
     summary = _optimize_summary(scenario, fmu, result, guess, flights.scores, workers)
     summary.update(plan_summary(plan, scenario, guess))
+    if study is not None:
+        summary.update({"motor": study.summary, "thrust_comparison": study.comparison})
     if on_result:
         on_result(summary)
     flights.write(out, {"target": "full weight (target)", "guess": "similarity guess",
-                        "nominal": "nominal optimum", "optimum": "robust optimum" if robust else "optimum"})
+                        "nominal": "nominal optimum", "optimum": "robust optimum" if robust else "optimum",
+                        "no_thrust": "optimum, motor off"})
+    _write_motor(out, study, flights.times)
     if plan.stage is not None:
         sensitivity = plan.stage.report.sensitivity
         write_trajectories_csv(out.file("sensitivity_trajectories.csv"), evaluator.target.times,

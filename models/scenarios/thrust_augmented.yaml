@@ -62,8 +62,13 @@ environment:
   inverse_square_gravity: true
   g0: 9.80665
 
-experiment:
-  step_s: 0.01
+experiment:                 # step_s: the communication step. The loop through the thrust law is
+  # Jacobi (docs/method.md): the thrust over [t_k, t_k+1] is the law's answer to t_k-1, so it lags
+  # the drag, which grows about 1 % per 0.01 s near 100,000 ft. At step_s = 0.01 that lag alone
+  # leaves the optimum's speed 1.3e-3 (SMM) off the target's at the bottom (matched, |dV|/V <=
+  # 1e-3, down to about 101,800 ft); at 0.005 the lag halves and the speed is matched over the
+  # whole window (README, "Thrust-augmented example").
+  step_s: 0.005
   max_step_s: 0.02
   stop:
     component: target
@@ -105,4 +110,4 @@ optimization:
   finite_difference_step: 1.0e-4
   penalty: 1.0e3
   workers: 1
-  flat_fallback: false      # the flat direction is m (the launch-mass row binds): keep the similarity value
+  flat_fallback: false      # the flat direction (m with propellant_mass): the optimiser's values stand

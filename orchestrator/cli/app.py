@@ -84,16 +84,28 @@ def cmd_simulate(args) -> int:
         summary = simulate_job(scenario, design, out)
     path = out.path
     say(design_table({"full weight": summary["reference"], "candidate": design},
-                      {"full weight": (0.0, 0.0), "candidate": (summary["J"], summary["epsilon"])}))
+                      {"full weight": (0.0, 0.0), "candidate": (summary["J"], summary["epsilon"])},
+                      {"candidate": summary["motor"]} if "motor" in summary else None))
     if not summary["ok"]:
         say(f"candidate failed: {summary['message']}", f"wrote {path}")
         return EXIT_FAILED
     say("", channel_table(summary["J_channels"], summary["epsilon_channels"],
-                           scenario.objective.weights), f"wrote {path}")
+                           scenario.objective.weights), *thrust_report(summary, scenario.objective.weights),
+        f"wrote {path}")
     return EXIT_OK
 
 
-def optimize_report(summary: dict) -> list[str]:
+def thrust_report(summary: dict, weights) -> list[str]:
+    """With a motor: the no-thrust vs thrust comparison (else nothing)."""
+    from ..report.text import thrust_comparison_table
+
+    if "thrust_comparison" not in summary:
+        return []
+    return ["", "No thrust (the motor's mode off) vs thrust, the same design:",
+            thrust_comparison_table(summary["thrust_comparison"], weights)]
+
+
+def optimize_report(summary: dict, weights) -> list[str]:
     """The optimisation's numbers as text: the design table, local optima, status."""
     from types import SimpleNamespace
 
@@ -103,10 +115,12 @@ def optimize_report(summary: dict) -> list[str]:
         {"full weight": summary["reference"], "similarity guess": summary["initial_guess"],
          "optimum": summary["parameters"]},
         {"full weight": (0.0, 0.0), "similarity guess": (summary["J_initial"], summary["epsilon_initial"]),
-         "optimum": (summary["J"], summary["epsilon"])})]
+         "optimum": (summary["J"], summary["epsilon"])},
+        {"optimum": summary["motor"]} if "motor" in summary else None)]
     optima = summary["local_optima"]
     if len(optima) > 1:
         lines += ["", "Local optima:", local_optima_table([SimpleNamespace(**o) for o in optima])]
+    lines += thrust_report(summary, weights)
     lines += ["", *optimize_reports(summary)]
     lines += ["", f"status: {summary['status']} ({summary['message']})",
               f"active: {', '.join(summary['active_bounds']) or 'none'}",
@@ -145,7 +159,7 @@ def cmd_optimize(args) -> int:
 
         def on_result(summary):
             bar.close()
-            say(*optimize_report(summary))
+            say(*optimize_report(summary, scenario.objective.weights))
 
         try:
             with out:

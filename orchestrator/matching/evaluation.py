@@ -126,14 +126,19 @@ class Evaluator:
             parameters, CANDIDATE_CHANNELS, s.experiment.step, n_steps=self.n_steps)
         return outcome.trajectory, outcome.ok, outcome.message
 
-    def fly_system(self, design: dict, overrides: dict | None = None) -> SystemFlight:
+    def fly_system(self, design: dict, overrides: dict | None = None,
+                   components: dict[str, dict] | None = None) -> SystemFlight:
         """The connected system with the candidate at `design`: every live component's outputs
-        (the candidate's states and propulsion outputs, each fmu: component's outputs)."""
+        (the candidate's states and propulsion outputs, each fmu: component's outputs).
+
+        components: further parameters of other components, e.g. {"motor": {"mode": "off"}}.
+        """
         s, system = self.scenario, self.system
         if system is None:
             raise RunError(f"{s.source.name}: no connections: (not a system of FMUs)")
         candidate = s.objective.candidate
-        parameters = {name: s.fmu_parameters(name) for name in {**system.dynamic, **system.algebraic}}
+        parameters = {name: {**s.fmu_parameters(name), **(components or {}).get(name, {})}
+                      for name in {**system.dynamic, **system.algebraic}}
         parameters[candidate] = {**s.fmu_parameters(candidate, design), **(overrides or {})}
         variables = self.session.variables
         outputs = {name: STATE_NAMES + tuple(n for n in SYSTEM_CHANNELS if n in variables)
@@ -153,12 +158,24 @@ class Evaluator:
         if not all(math.isfinite(v) for v in design.values()):
             return Evaluation.failed(design, f"non-finite design {design}"), None
         trajectory, ok, message = self.fly(design, overrides)
+        return self._scored(design, trajectory.values, ok, message), trajectory
+
+    def evaluate_system(self, design: dict, components: dict[str, dict] | None = None
+                        ) -> tuple[Evaluation, SystemFlight]:
+        """The score of a design flown in the system, and the whole flight (every component's
+        outputs); components: further parameters of other components (fly_system)."""
+        design = {k: float(v) for k, v in design.items()}
+        flight = self.fly_system(design, components=components)
+        states = flight.trajectories[self.scenario.objective.candidate].states
+        return self._scored(design, states, flight.ok, flight.message), flight
+
+    def _scored(self, design: dict, states, ok: bool, message: str) -> Evaluation:
         if not ok:
-            return Evaluation.failed(design, message), trajectory
+            return Evaluation.failed(design, message)
         weights = self.scenario.objective.weights
-        j, j_channels = tracking_error(self.target.times, self.target_states, trajectory.values, weights)
-        eps, eps_channels = smm_epsilon(self.target_states, trajectory.values, weights)
-        return Evaluation(design, True, j, tuple(j_channels), eps, tuple(eps_channels)), trajectory
+        j, j_channels = tracking_error(self.target.times, self.target_states, states, weights)
+        eps, eps_channels = smm_epsilon(self.target_states, states, weights)
+        return Evaluation(design, True, j, tuple(j_channels), eps, tuple(eps_channels))
 
     def close(self) -> None:
         self.session.close()

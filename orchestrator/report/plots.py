@@ -1,4 +1,5 @@
-"""PNG plots of a run: the method's Figs. 7-11 (target vs guess vs optimum) and J history.
+"""PNG plots of a run: the method's Figs. 7-11 (target vs guess vs optimum), J history and,
+with a motor, its thrust, propellant and axial specific force.
 
 Drawing only: every array comes in computed (orchestrator.io.trajectories.flight_columns).
 """
@@ -15,7 +16,15 @@ FIGURES = (
     ("r", "yaw rate r (rad/s)", 1.0, "yaw_rate.png"),
 )
 STYLES: dict[str, dict] = {"target": dict(color="black", lw=2.0), "guess": dict(color="tab:orange", ls="--"),
-          "optimum": dict(color="tab:blue", ls="-"), "candidate": dict(color="tab:blue")}
+          "optimum": dict(color="tab:blue", ls="-"), "candidate": dict(color="tab:blue"),
+          "nominal": dict(color="tab:green", ls="-."), "no_thrust": dict(color="tab:gray", ls=":"),
+          "thrust": dict(color="tab:blue"), "thrust applied": dict(color="tab:blue"),
+          "command": dict(color="tab:orange", ls="--", lw=0.8), "no thrust": dict(color="tab:gray", ls=":")}
+MOTOR_FIGURES = (
+    ("thrust", "thrust (N)", "thrust.png"),
+    ("propellant", "propellant remaining (kg)", "propellant.png"),
+    ("axial_specific_force", "axial specific force (m/s^2)", "axial_specific_force.png"),
+)
 
 
 def trajectory_figures(folder: Path, times, columns: dict[str, dict], labels: dict[str, str]) -> list[Path]:
@@ -27,6 +36,21 @@ def trajectory_figures(folder: Path, times, columns: dict[str, dict], labels: di
             values = cols[channel]
             axis.plot(times[:len(values)], values * scale, label=labels.get(run, run),
                       **STYLES.get(run, {}))
+        axis.set_xlabel("time (s)")
+        axis.set_ylabel(ylabel)
+        axis.grid(alpha=0.3)
+        axis.legend()
+        written.append(save_figure(figure, folder / name))
+    return written
+
+
+def motor_figures(folder: Path, times, series: dict[str, dict], labels: dict[str, str]) -> list[Path]:
+    """One PNG per MOTOR_FIGURES entry; series[figure][line] arrays on `times`."""
+    written = []
+    for key, ylabel, name in MOTOR_FIGURES:
+        figure, axis = plt.subplots(figsize=(7, 4.2), dpi=110)
+        for line, values in series[key].items():
+            axis.plot(times[:len(values)], values, label=labels.get(line, line), **STYLES.get(line, {}))
         axis.set_xlabel("time (s)")
         axis.set_ylabel(ylabel)
         axis.grid(alpha=0.3)

@@ -17,20 +17,71 @@ def inertia_ratio(design: dict) -> float:
     return MassProperties.from_design(design).inertia_ratio
 
 
-def design_table(columns: dict[str, dict], scores: dict[str, tuple[float, float]] | None = None) -> str:
-    """Designs side by side (Table 3 layout), with Ixx/(I - m x_cm^2) and optional (J, epsilon)."""
+PROPELLANT_ROWS = (("propellant_mass", "m_p (kg)", "{:.4f}"), ("propellant_station", "x_p (m)", "{:+.4f}"))
+MOTOR_ROWS = (("total_impulse_N_s", "total impulse (N s)", "{:.1f}"), ("peak_thrust_N", "peak thrust (N)", "{:.1f}"),
+              ("burn_time_s", "burn time (s)", "{:.2f}"), ("propellant_left_kg", "propellant left (kg)", "{:.4f}"))
+
+
+def design_table(columns: dict[str, dict], scores: dict[str, tuple[float, float]] | None = None,
+                 motor: dict[str, dict] | None = None) -> str:
+    """Designs side by side (Table 3 layout), with Ixx/(I - m x_cm^2) and optional (J, epsilon).
+
+    With propellant in any column: its mass and station and the launch mass m + m_p; motor
+    (column -> result.json's motor section): the flight's total impulse, peak thrust, burn
+    time and propellant left. A column without the value shows it blank.
+    """
     names = list(columns)
     width = max(14, *(len(n) + 2 for n in names))
-    lines = [f"{'':22s}" + "".join(f"{n:>{width}s}" for n in names)]
-    for key, label, fmt in ROWS:
-        lines.append(f"{label:22s}" + "".join(f"{fmt.format(columns[n][key]):>{width}s}" for n in names))
-    lines.append(f"{'Ixx/(I - m x_cm^2)':22s}"
-                 + "".join(f"{inertia_ratio(columns[n]):>{width}.4f}" for n in names))
+
+    def row(label: str, cells) -> str:
+        return f"{label:22s}" + "".join(f"{c:>{width}s}" for c in cells)
+
+    def cells(source: dict, key: str, fmt: str):
+        return [fmt.format(source[n][key]) if key in source.get(n, {}) else "" for n in names]
+
+    lines = [row("", names)]
+    lines += [row(label, cells(columns, key, fmt)) for key, label, fmt in ROWS]
+    lines.append(row("Ixx/(I - m x_cm^2)", [f"{inertia_ratio(columns[n]):.4f}" for n in names]))
+    if any("propellant_mass" in c for c in columns.values()):
+        lines += [row(label, cells(columns, key, fmt)) for key, label, fmt in PROPELLANT_ROWS]
+        lines.append(row("m + m_p (kg)", [f"{c['m'] + c.get('propellant_mass', 0.0):.4f}"
+                                          for c in columns.values()]))
+    if motor:
+        lines += [row(label, cells(motor, key, fmt)) for key, label, fmt in MOTOR_ROWS]
     if scores:
-        lines.append(f"{'J':22s}" + "".join(
-            f"{_number(scores[n][0]) if n in scores else '':>{width}s}" for n in names))
-        lines.append(f"{'epsilon (SMM)':22s}" + "".join(
-            f"{_number(scores[n][1]) if n in scores else '':>{width}s}" for n in names))
+        lines.append(row("J", [_number(scores[n][0]) if n in scores else "" for n in names]))
+        lines.append(row("epsilon (SMM)", [_number(scores[n][1]) if n in scores else "" for n in names]))
+    return "\n".join(lines)
+
+
+def thrust_comparison_table(comparison: dict, weights) -> str:
+    """No thrust vs thrust (result.json's thrust_comparison): per window J, epsilon, the speed
+    channel's epsilon and epsilon per weighted channel; then the lowest altitude with the
+    speed matched."""
+    flights = {k: v for k, v in comparison["flights"].items() if v["ok"]}
+    windows = comparison["windows"]
+    columns = [(f, w) for w in windows for f in flights]
+    lines = [f"{'':22s}" + "".join(f"{f:>14s}" for f, _ in columns),
+             f"{'window':22s}" + "".join(f"{w:>14s}" for _, w in columns)]
+
+    def row(label: str, value) -> str:
+        return f"{label:22s}" + "".join(f"{value(flights[f][w]):>14s}" for f, w in columns)
+
+    lines.append(row("J", lambda s: _number(s["J"])))
+    lines.append(row("epsilon (SMM)", lambda s: _number(s["epsilon"])))
+    lines.append(row("speed epsilon", lambda s: f"{s['speed_epsilon']:.3g}"))
+    for i, (name, w) in enumerate(zip(STATE_NAMES, weights, strict=False)):
+        if w:
+            lines.append(row(f"epsilon {name}", lambda s, i=i: f"{s['epsilon_channels'][i]:.3g}"))
+    lines.append("windows: " + "; ".join(f"{w} {v['label']}" for w, v in windows.items()))
+    tolerance = comparison["speed_matched_tolerance"]
+    for f, entry in flights.items():
+        matched = entry["speed_matched_to"]
+        where = ("the whole window" if matched["whole_window"]
+                 else f"{matched['altitude_ft']:,.0f} ft (t = {matched['time_s']:.2f} s)")
+        lines.append(f"{f}: speed matched (|dV|/V <= {tolerance:g}) down to {where}; "
+                     f"max |dV|/V {matched['max_relative_error']:.3g}")
+    lines += [f"{f}: failed: {v['message']}" for f, v in comparison["flights"].items() if not v["ok"]]
     return "\n".join(lines)
 
 
