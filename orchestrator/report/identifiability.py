@@ -11,9 +11,12 @@ UNITS = {"m": "kg", "x_cm": "m", "Ixx": "kg m^2", "I": "kg m^2", "propellant_mas
 
 
 def _matrix(names, rows, fmt="{:>10.3g}") -> list[str]:
-    lines = [f"    {'':8s}" + "".join(f"{n:>10s}" for n in names)]
+    """Rows and columns named; the columns widen for long names (propellant_station)."""
+    widths, label = [max(10, len(n) + 2) for n in names], max(8, *(len(n) + 1 for n in names))
+    lines = [f"    {'':{label}s}" + "".join(f"{n:>{w}s}" for n, w in zip(names, widths, strict=True))]
     for name, row in zip(names, rows, strict=True):
-        lines.append(f"    {name:8s}" + "".join(fmt.format(v) for v in row))
+        lines.append(f"    {name:{label}s}"
+                     + "".join(f"{fmt.format(v):>{w}s}" for v, w in zip(row, widths, strict=True)))
     return lines
 
 
