@@ -29,34 +29,26 @@ MOTOR_FIGURES = (
 
 def trajectory_figures(folder: Path, times, columns: dict[str, dict], labels: dict[str, str]) -> list[Path]:
     """One PNG per channel of FIGURES; columns[run][channel] arrays on `times`."""
-    written = []
-    for channel, ylabel, scale, name in FIGURES:
-        figure, axis = plt.subplots(figsize=(7, 4.2), dpi=110)
-        for run, cols in columns.items():
-            values = cols[channel]
-            axis.plot(times[:len(values)], values * scale, label=labels.get(run, run),
-                      **STYLES.get(run, {}))
-        axis.set_xlabel("time (s)")
-        axis.set_ylabel(ylabel)
-        axis.grid(alpha=0.3)
-        axis.legend()
-        written.append(save_figure(figure, folder / name))
-    return written
+    return [_time_figure(folder / name, times, {run: cols[channel] * scale for run, cols in columns.items()},
+                         ylabel, labels)
+            for channel, ylabel, scale, name in FIGURES]
 
 
 def motor_figures(folder: Path, times, series: dict[str, dict], labels: dict[str, str]) -> list[Path]:
     """One PNG per MOTOR_FIGURES entry; series[figure][line] arrays on `times`."""
-    written = []
-    for key, ylabel, name in MOTOR_FIGURES:
-        figure, axis = plt.subplots(figsize=(7, 4.2), dpi=110)
-        for line, values in series[key].items():
-            axis.plot(times[:len(values)], values, label=labels.get(line, line), **STYLES.get(line, {}))
-        axis.set_xlabel("time (s)")
-        axis.set_ylabel(ylabel)
-        axis.grid(alpha=0.3)
-        axis.legend()
-        written.append(save_figure(figure, folder / name))
-    return written
+    return [_time_figure(folder / name, times, series[key], ylabel, labels) for key, ylabel, name in MOTOR_FIGURES]
+
+
+def _time_figure(path: Path, times, lines: dict, ylabel: str, labels: dict[str, str]) -> Path:
+    """One PNG of lines[name] against time (each as long as its run got)."""
+    figure, axis = plt.subplots(figsize=(7, 4.2), dpi=110)
+    for line, values in lines.items():
+        axis.plot(times[:len(values)], values, label=labels.get(line, line), **STYLES.get(line, {}))
+    axis.set_xlabel("time (s)")
+    axis.set_ylabel(ylabel)
+    axis.grid(alpha=0.3)
+    axis.legend()
+    return save_figure(figure, path)
 
 
 def history_figure(path: Path, history) -> Path:
