@@ -13,7 +13,7 @@ from rv6dof.frames import STATE_NAMES
 from rv6dof.interface import DEFAULTS
 from rv6dof.observations import OBSERVATION_NAMES, observe
 from rv6dof.simulation import fly
-from tests.fmu.bad_parameters import BAD_PARAMETERS
+from tests.fmu.bad_parameters import BAD_PARAMETERS, BAD_PROPULSION_PARAMETERS
 
 FMI_OK, FMI_DISCARD = 0, 2
 LIGHT = {"m": 14.996, "x_cm": -0.05, "Ixx": 0.6, "I": 5.2, "q0": 0.02, "r0": 0.01}
@@ -126,7 +126,7 @@ def _bad_database(tmp_path, kind="BROKEN"):
     return path
 
 
-@pytest.mark.parametrize("parameters, expected", BAD_PARAMETERS)
+@pytest.mark.parametrize("parameters, expected", BAD_PARAMETERS + BAD_PROPULSION_PARAMETERS)
 def test_bad_parameters_log_an_error_and_refuse_to_step(run_probe, tmp_path, parameters, expected):
     if parameters.get("aero_database") in ("BROKEN", "HUGE"):
         parameters = {"aero_database": str(_bad_database(tmp_path, parameters["aero_database"]))}

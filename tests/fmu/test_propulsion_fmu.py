@@ -8,7 +8,6 @@ from rv6dof.gravity import STANDARD_GRAVITY
 from rv6dof.observations import observe
 from rv6dof.simulation import fly
 
-from .bad_parameters import BAD_PROPULSION_PARAMETERS
 from .test_fmu import FMI_DISCARD, FMI_OK, LIGHT, START, _direct, _steps
 
 MOTOR = {"propellant_mass": 1.5, "specific_impulse": 220.0, "propellant_station": -0.2,
@@ -80,19 +79,6 @@ def test_defaults_report_the_dry_vehicle_and_apply_the_thrust_input_as_before(ru
         LIGHT["m"], LIGHT["x_cm"], LIGHT["Ixx"], LIGHT["I"])
     assert row["propellant_remaining"] == 0.0 and row["thrust_applied"] == 50.0
     assert not any("burnt out" in log["message"] for log in result["logs"])
-
-
-@pytest.mark.parametrize("parameters, expected", BAD_PROPULSION_PARAMETERS)
-def test_bad_propulsion_parameters_log_an_error_and_refuse_to_step(run_probe, parameters, expected):
-    result = run_probe([{"op": "instantiate", "name": "bad"},
-                        {"op": "init", "name": "bad", "parameters": parameters},
-                        {"op": "step", "name": "bad", "count": 3, "size": 0.01}])
-    assert result["report"][1]["status"] == FMI_OK
-    _outputs, statuses = _steps(result)
-    assert statuses == [FMI_DISCARD]
-    errors = [log["message"] for log in result["logs"] if log["status"] == 3]
-    assert any(expected in message for message in errors), errors
-    assert any("refusing to step" in message for message in errors)
 
 
 def test_negative_thrust_with_a_motor_is_refused_with_its_value(run_probe):
