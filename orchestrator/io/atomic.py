@@ -41,12 +41,18 @@ def write_atomic(path, content: str | bytes) -> Path:
     return Path(path)
 
 
-def replace_folder(staging: Path, path: Path) -> Path:
-    """Move a complete staging folder onto `path`, replacing a previous folder there.
+def replace_folder(staging: Path, path: Path, replace: bool = True) -> Path:
+    """Move a complete staging folder onto `path`, replacing a previous folder there
+    (only when `replace`; else FileExistsError if one appeared meanwhile).
 
     OSError if another process put a folder there meanwhile; `path` then holds that
     folder, whole, and `staging` is untouched.
     """
+    if not replace:
+        if path.exists():
+            raise FileExistsError(17, "File exists", str(path))
+        os.rename(staging, path)  # fails (ENOTEMPTY) if a full folder appeared since
+        return path
     old = None
     if path.exists():
         old = partial_path(path, "old")

@@ -23,6 +23,7 @@ class OutputFolder:
 
     def __init__(self, path, force: bool = False):
         self.path = Path(path).resolve()
+        self.force = force
         if self.path.exists() and not force:
             raise InputError(self.path, ["output folder exists; pass --force to replace it"])
         if self.path.exists() and not self.path.is_dir():
@@ -41,7 +42,7 @@ class OutputFolder:
 
     def commit(self) -> Path:
         try:
-            return replace_folder(self.staging, self.path)
+            return replace_folder(self.staging, self.path, replace=self.force)
         except OSError as error:
             raise OutputError(f"cannot put the outputs in place at {self.path} ({error.strerror}: "
                               f"another run may have written it meanwhile); {self._keep()}") from None

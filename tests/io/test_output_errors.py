@@ -113,3 +113,39 @@ def test_racing_commits_lose_nothing_and_replace_nothing_by_half(tmp_path):
         for extra in tmp_path.glob("out.kept-*"):
             subprocess.run(["rm", "-rf", str(extra)], check=True)
     assert conflicts > 0, "no race happened: the test did not test anything"
+
+
+def _commit_new(path: str, writer: int, barrier, results) -> None:
+    """A run without --force into a folder that does not exist yet."""
+    try:
+        folder = OutputFolder(path)
+        folder.file("a.txt").write_text(f"{writer}\n")
+        barrier.wait()
+        folder.commit()
+        results.put((writer, "ok"))
+    except OutputError as error:
+        results.put((writer, str(error)))
+    except Exception as error:
+        results.put((writer, f"UNHANDLED {type(error).__name__}: {error}"))
+
+
+def test_without_force_a_racing_run_never_replaces_another_runs_folder(tmp_path):
+    """Two runs without --force into one new OUTDIR: the first to commit keeps it, the
+    other's outputs are kept aside (before, the second replaced the first's folder)."""
+    context = multiprocessing.get_context("fork")
+    target = tmp_path / "out"
+    for _round in range(20):
+        barrier, results = context.Barrier(2), context.Queue()
+        workers = [context.Process(target=_commit_new, args=(str(target), w, barrier, results)) for w in (1, 2)]
+        for worker in workers:
+            worker.start()
+        outcomes = dict(results.get(timeout=30) for _ in workers)
+        for worker in workers:
+            worker.join()
+        assert sorted(o == "ok" for o in outcomes.values()) == [False, True], outcomes
+        winner = next(w for w, o in outcomes.items() if o == "ok")
+        assert (target / "a.txt").read_text() == f"{winner}\n"
+        loser, message = next((w, o) for w, o in outcomes.items() if o != "ok")
+        kept = Path(message.rsplit("what was written is in ", 1)[1])
+        assert (kept / "a.txt").read_text() == f"{loser}\n"
+        subprocess.run(["rm", "-rf", str(target), str(kept)], check=True)
