@@ -1,7 +1,7 @@
 """RV6DOF: FMI 2.0 co-simulation slave of the trajmatch six-DOF vehicle model.
 
 Thin on purpose: it registers the variables of `rv6dof.interface`, hands the
-parameter values to `rv6dof.assembly` and calls one `rv6dof.integrator.advance`
+parameter values to `rv6dof.assembly` and calls one `rv6dof.integrator.fly_step`
 per doStep. The physics lives in the `rv6dof` package packed beside this
 script under resources/.
 
@@ -37,8 +37,8 @@ _VARIABILITY = {"parameter": Fmi2Variability.fixed, "input": Fmi2Variability.con
 
 class RV6DOF(Fmi2Slave):
     author = "trajmatch developers"
-    description = ("Six-DOF axisymmetric vehicle in the nonrolling frame: flat Earth, "
-                   "US 1976 atmosphere, tabulated aerodynamics, fixed-step RK4")
+    description = ("Six-DOF axisymmetric vehicle in the nonrolling frame: flat or round Earth, "
+                   "US 1976 atmosphere, tabulated aerodynamics, optional motor, fixed-step RK4")
     version = "0.2.0"
     license = "MIT"
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=15.5, step_size=0.01)
@@ -79,9 +79,14 @@ class RV6DOF(Fmi2Slave):
         self._vr[variable.name] = index
         values = self._real
         initial = Fmi2Initial.exact if variable.causality == "output" else None
-        self.register_variable(Real(
-            variable.name, initial=initial, getter=lambda: values[index],
-            setter=lambda value: values.__setitem__(index, value), **options))
+
+        def setter(value):
+            values[index] = value
+            if variable.causality == "input" and self._model is not None:
+                self._observations_stale = True  # the derived outputs depend on the inputs
+
+        self.register_variable(Real(variable.name, initial=initial, getter=lambda: values[index],
+                                    setter=setter, **options))
 
     def get_real(self, vrs):
         """Fast path: derived outputs (altitude ... static_margin) are computed only when
@@ -140,6 +145,9 @@ class RV6DOF(Fmi2Slave):
         if self._stopped is not None:
             self._error(f"refusing to step at t = {current_time!r} s: {self._stopped}")
             return False
+        if not 0.0 < step_size <= 1.0e9:  # NaN fails too
+            self._error(f"fmi2DoStep: communication step size {step_size:g} s must be > 0 and finite")
+            return False
         thrust = self._real[self._thrust_vr]
         problem = limit_problem(THRUST, thrust)
         if problem is None:
@@ -147,7 +155,9 @@ class RV6DOF(Fmi2Slave):
             if step.burnout is not None:
                 self.log(f"{self.instance_name}: propellant burnt out at t = {current_time + step.burnout!r} s: "
                          "thrust cut (0 N from then on)", Fmi2Status.ok)
-            self._state, self._propellant, problem = step.state, step.propellant, step.problem
+            problem = step.problem
+            if problem is None:  # a failed step keeps the published state, whole
+                self._state, self._propellant = step.state, step.propellant
         if problem:
             self._stopped = f"stopped at t = {current_time!r} s: {problem}"  # input or domain
             self._error(self._stopped)

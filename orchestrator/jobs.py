@@ -102,12 +102,22 @@ def _with_motor_off(flights: Flights, study: ThrustStudy | None) -> Flights:
     return replace(flights, runs={**flights.runs, "no_thrust": study.trajectory(study.off_flight).values})
 
 
-def _write_motor(out: OutputFolder, study: ThrustStudy | None, times) -> dict:
-    """The motor's plots; result.json's motor and thrust_comparison sections."""
-    if study is None:
-        return {}
-    motor_figures(out.staging, times, study.series, MOTOR_LABELS)
-    return {"motor": study.summary, "thrust_comparison": study.comparison}
+def _motor_summary(study: ThrustStudy | None) -> dict:
+    """result.json's motor and thrust_comparison sections (none without a motor)."""
+    return {} if study is None else {"motor": study.summary, "thrust_comparison": study.comparison}
+
+
+def _write_motor(out: OutputFolder, study: ThrustStudy | None, times) -> None:
+    """The motor's plots (none without a motor)."""
+    if study is not None:
+        motor_figures(out.staging, times, study.series, MOTOR_LABELS)
+
+
+def _write_sensitivity(out: OutputFolder, times, sensitivity) -> None:
+    """sensitivity_trajectories.csv: every flight of the central differences."""
+    write_trajectories_csv(out.file("sensitivity_trajectories.csv"), times, sensitivity.trajectories,
+                           comments=(f"central differences, step {sensitivity.step:g} "
+                                     "of each bound range: <parameter>+ / <parameter>-",))
 
 
 def similarity_job(scenario: Scenario) -> dict:
@@ -128,10 +138,11 @@ def simulate_job(scenario: Scenario, design: dict, out: OutputFolder) -> dict:
         flights = _with_motor_off(_fly(evaluator, {"candidate": design}, flown), study)
     flights.write(out, {"target": "target (reference)", "candidate": "candidate",
                         "no_thrust": "candidate, motor off"})
+    _write_motor(out, study, flights.times)
     evaluation = flights.scores["candidate"]
     summary = {"status": "ok" if evaluation.ok else "failed", "design": design, **_score(evaluation),
                "reference": scenario.design(scenario.objective.reference),
-               **_write_motor(out, study, flights.times), **fmu_record(fmu),
+               **_motor_summary(study), **fmu_record(fmu),
                "config_sha256": scenario.sha256, "versions": versions()}
     write_result(out.staging, summary)
     return summary
@@ -210,8 +221,7 @@ def optimize_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, 
         flights = _with_motor_off(_fly(evaluator, designs, flown), study)
     summary = _optimize_summary(scenario, fmu, result, guess, flights.scores, workers)
     summary.update(plan_summary(plan, scenario, guess))
-    if study is not None:
-        summary.update({"motor": study.summary, "thrust_comparison": study.comparison})
+    summary.update(_motor_summary(study))
     if on_result:
         on_result(summary)
     flights.write(out, {"target": "full weight (target)", "guess": "similarity guess",
@@ -219,11 +229,7 @@ def optimize_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, 
                         "no_thrust": "optimum, motor off"})
     _write_motor(out, study, flights.times)
     if plan.stage is not None:
-        sensitivity = plan.stage.report.sensitivity
-        write_trajectories_csv(out.file("sensitivity_trajectories.csv"), evaluator.target.times,
-                               sensitivity.trajectories,
-                               comments=(f"central differences, step {sensitivity.step:g} "
-                                         "of each bound range: <parameter>+ / <parameter>-",))
+        _write_sensitivity(out, evaluator.target.times, plan.stage.report.sensitivity)
     history_figure(out.file("J_history.png"), result.history)
     write_result(out.staging, summary)
     return summary
@@ -295,14 +301,12 @@ def identify_job(scenario: Scenario, design: dict, out: OutputFolder | None = No
         factors = design_factors(scenario, evaluator, design)
         report = identify(evaluator, space, {**space.fixed, **design}, factors)
         if out is not None:
-            write_trajectories_csv(out.file("sensitivity_trajectories.csv"), evaluator.target.times,
-                                   report.sensitivity.trajectories,
-                                   comments=(f"central differences, step {report.sensitivity.step:g} "
-                                             "of each bound range: <parameter>+ / <parameter>-",))
+            _write_sensitivity(out, evaluator.target.times, report.sensitivity)
     summary = {"identifiability": report_summary(report, None, guess), "design": design,
                "weighting": {"normalise": scenario.objective.weighting.normalise,
                              "cost": scenario.objective.weighting.cost},
-               "fmu_sha256": fmu_sha256(fmu), "config_sha256": scenario.sha256, "versions": versions()}
+               **fmu_record(fmu), "config_sha256": scenario.sha256, "config": str(scenario.source),
+               "versions": versions()}
     if out is not None:
         out.write_json("identifiability.json", summary)
     return summary

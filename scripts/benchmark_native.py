@@ -3,7 +3,7 @@
 The example (the FMU defaults: full-weight vehicle at 400,000 ft, 7,000 m/s,
 flight-path angle -25 deg) flown to 245,000 ft on a 0.01 s grid (1559 steps),
 through fmpy's raw fmi2DoStep / fmi2GetReal with preallocated ctypes arrays as
-orchestrator.master does. Per FMU, medians over --repeats flights:
+orchestrator.fmi.master does. Per FMU, medians over --repeats flights:
   full loop      doStep + getReal of every output (26) per step (the master's loop)
   doStep alone   the same 1559 doSteps, no getReal
   getReal alone  1559 getReals of every output at one state (no new observations)

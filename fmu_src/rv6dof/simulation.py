@@ -6,6 +6,7 @@ are start + n * step, never accumulated.
 
 from dataclasses import dataclass, field
 
+from .domain import altitude_of
 from .integrator import advance, advance_burning
 from .model import FlightModel
 from .propulsion import thrust_problem
@@ -47,7 +48,7 @@ def fly(state0, model: FlightModel, *, step: float, max_step: float | None = Non
             return Flight(times, states, problem)
         times.append(n * step)
         states.append(state)
-        if stop_altitude is not None and -state[2] <= stop_altitude:
+        if stop_altitude is not None and altitude_of(state, model.earth) <= stop_altitude:
             break
     return Flight(times, states, None)
 
@@ -71,6 +72,6 @@ def _fly_burning(state0, model: FlightModel, step: float, max_step: float, limit
         times.append(n * step)
         states.append(state)
         left.append(propellant)
-        if stop_altitude is not None and -state[2] <= stop_altitude:
+        if stop_altitude is not None and altitude_of(state, model.earth) <= stop_altitude:
             break
     return Flight(times, states, None, left, burnout)

@@ -1,4 +1,5 @@
-"""Mass properties of an axisymmetric vehicle (constant in time)."""
+"""Mass properties of an axisymmetric vehicle: the dry vehicle's (a motor's propellant
+adds to them, rv6dof.propulsion)."""
 
 from collections.abc import Mapping
 from dataclasses import dataclass

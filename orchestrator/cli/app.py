@@ -8,8 +8,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from ..config.design import parse_design_assignments, read_result_design
-from ..config.parameters import FREE_PARAMETERS, mass_property_problems
+from ..config.parameters import FREE_PARAMETERS
 from ..errors import InputError, RunError, os_error_text
 from ..fmi.build import DEFAULT_FMU, BuildError, ensure_fmu
 from ..interrupt import ignore_stop_signals, stop_on_signals
@@ -21,23 +20,12 @@ from .common import (
     EXIT_OK,
     add_scenario_argument,
     check_count,
+    design_from,
     load_scenario_of,
     say,
 )
 from .identify import add_parser as add_identify
 from .identify import add_robust_arguments, optimize_reports
-
-
-def _design_from(args, scenario) -> dict:
-    """Candidate design: the vehicle's, then --result's parameters, then --set overrides."""
-    design = scenario.design(scenario.objective.candidate)
-    if getattr(args, "result", None):
-        design.update(read_result_design(args.result))
-    design.update(parse_design_assignments(getattr(args, "set", None), "--set"))
-    problems = mass_property_problems(design)
-    if problems:
-        raise InputError("command line", [f"design {name}: {reason}" for name, reason in problems])
-    return design
 
 
 def cmd_build(args) -> int:
@@ -79,7 +67,7 @@ def cmd_simulate(args) -> int:
     from ..report.text import channel_table, design_table
 
     scenario = load_scenario_of(args)
-    design = _design_from(args, scenario)
+    design = design_from(args, scenario)
     with OutputFolder(args.out, args.force) as out:
         summary = simulate_job(scenario, design, out)
     path = out.path
@@ -184,7 +172,7 @@ def cmd_export_ssp(args) -> int:
     from ..jobs import export_ssp_job
 
     scenario = load_scenario_of(args)
-    design = _design_from(args, scenario)
+    design = design_from(args, scenario)
     try:
         summary = export_ssp_job(scenario, design, Path(args.out))
     except SSPError as error:

@@ -38,3 +38,20 @@ def load_scenario_of(args):
     if getattr(args, "fmu", None):
         scenario = replace(scenario, fmu=fmu_path(args.fmu, Path.cwd()))
     return scenario
+
+
+def design_from(args, scenario) -> dict:
+    """Candidate design: the vehicle's, then --result's parameters, then --set overrides;
+    InputError (exit 2) for a design that cannot be a vehicle."""
+    from ..config.design import parse_design_assignments, read_result_design
+    from ..config.parameters import mass_property_problems
+    from ..errors import InputError
+
+    design = scenario.design(scenario.objective.candidate)
+    if getattr(args, "result", None):
+        design.update(read_result_design(args.result))
+    design.update(parse_design_assignments(getattr(args, "set", None), "--set"))
+    problems = mass_property_problems(design)
+    if problems:
+        raise InputError("command line", [f"design {name}: {reason}" for name, reason in problems])
+    return design

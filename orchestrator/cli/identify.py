@@ -4,9 +4,7 @@ Registered by orchestrator.cli.app. Computing lives in orchestrator.jobs and
 orchestrator.studies.
 """
 
-from ..config.design import read_result_design
-from ..config.scenario import load_scenario
-from .common import EXIT_OK, say
+from .common import EXIT_OK, add_scenario_argument, design_from, load_scenario_of, say
 
 
 def add_parser(commands) -> None:
@@ -17,7 +15,7 @@ def add_parser(commands) -> None:
                     "every weighted channel to every free parameter (2n + 1 trajectories), the Fisher "
                     "information matrix, its eigenvalues and condition number, the correlations, "
                     "Cramer-Rao bounds for objective.noise (or the residuals), and the flat directions.")
-    identify.add_argument("scenario", metavar="SCENARIO.yaml")
+    add_scenario_argument(identify)
     identify.add_argument("--result", metavar="result.json", help="the design to analyse (default: the candidate's)")
     identify.add_argument("-o", "--out", metavar="OUTDIR", help="write identifiability.json and the "
                           "sensitivity trajectories here (atomically)")
@@ -39,21 +37,19 @@ def cmd_identify(args) -> int:
     from ..jobs import identify_job
     from ..report.identifiability import identifiability_report
 
-    scenario = load_scenario(args.scenario)
-    design = scenario.design(scenario.objective.candidate)
-    if args.result:
-        design.update(read_result_design(args.result))
+    scenario = load_scenario_of(args)
+    design = design_from(args, scenario)
     if args.out:
         from ..io.output_folder import OutputFolder
 
         with OutputFolder(args.out, args.force) as out:
             summary = identify_job(scenario, design, out)
-            (out.file("identifiability.txt")).write_text(
-                identifiability_report(summary["identifiability"], centre_reused=False) + "\n")
+            report = identifiability_report(summary["identifiability"], centre_reused=False)
+            out.file("identifiability.txt").write_text(report + "\n")
     else:
         summary = identify_job(scenario, design)
-    say("design: " + ", ".join(f"{k} = {v:.6g}" for k, v in design.items()),
-        identifiability_report(summary["identifiability"], centre_reused=False))
+        report = identifiability_report(summary["identifiability"], centre_reused=False)
+    say("design: " + ", ".join(f"{k} = {v:.6g}" for k, v in design.items()), report)
     if args.out:
         say(f"wrote {args.out}")
     return EXIT_OK

@@ -142,6 +142,7 @@ def cmd_robustness(args) -> int:
     engine = engine_choice(args)
     design = read_result_design(args.result) if args.result else scenario.design(scenario.objective.candidate)
     samples = robustness.samples if args.samples is None else args.samples
+    check_count(samples, "--samples", 1)  # before the progress bar
     progress = _Progress(samples + 2, "robustness", args.quiet)
     try:
         summary = robustness_job(scenario, robustness, design, args.out, samples=args.samples,

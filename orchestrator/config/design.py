@@ -44,6 +44,9 @@ def read_result_design(path) -> dict:
         parameters = data.get("parameters") or data.get("design")
         design = {k: float(parameters[k]) for k in DESIGN_PARAMETERS}
         design.update({k: float(parameters[k]) for k in FREE_PARAMETERS if k in parameters})
-        return design
     except (ValueError, KeyError, TypeError, AttributeError) as error:
         raise InputError(path, [f"parameters: not a trajmatch result.json ({error})"]) from None
+    bad = [f"parameters.{k}: {v!r} must be finite" for k, v in design.items() if not math.isfinite(v)]
+    if bad:
+        raise InputError(path, bad)
+    return design

@@ -236,7 +236,11 @@ class DaskEngine(Engine):
                                             dashboard_address=None, silence_logs=logging.ERROR,
                                             scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
                                             preload=[__name__])
-            self.client = Client(self.cluster)
+            try:
+                self.client = Client(self.cluster)
+            except BaseException:
+                self.cluster.close()  # no cluster left running without a client
+                raise
         self.scheduler = scheduler
         self.retries = retries
         try:

@@ -84,6 +84,8 @@ class RunFolder:
             stored = json.loads((self.path / RUN_FILE).read_text())
         except ValueError as error:
             raise InputError(self.path / RUN_FILE, [f"not readable: {error}"]) from None
+        if not isinstance(stored, dict) or not isinstance(stored.get("parameters", {}), dict):
+            raise InputError(self.path / RUN_FILE, ["not a run description (a JSON object with parameters)"])
         old = stored.get("parameters", {})
         if stored.get("format") != FORMAT or old != self.parameters:
             keys = sorted(k for k in set(old) | set(self.parameters) if old.get(k) != self.parameters.get(k))
@@ -131,9 +133,11 @@ class RunFolder:
     def __exit__(self, *_exc):
         for handle in (self._points, self._index):
             if handle is not None:
-                handle.flush()
-                os.fsync(handle.fileno())
-                handle.close()
+                try:
+                    handle.flush()
+                    os.fsync(handle.fileno())
+                finally:
+                    handle.close()  # closed even when a full disk fails the flush
         self._points = self._index = None
 
     def file(self, name: str) -> Path:

@@ -55,9 +55,13 @@ class Evaluator:
         self._sessions: list[FmuSession] = []
         extra = self._system_vehicles(scenario)
         self.session = FmuSession(fmu_path or scenario.fmu, ("target", "candidate", *extra))
-        if scenario.connections:
-            self.system = self._make_system(scenario, extra)
-        self.target = self._fly_target()
+        try:
+            if scenario.connections:
+                self.system = self._make_system(scenario, extra)
+            self.target = self._fly_target()
+        except BaseException:
+            self.close()  # a failed start leaves no instance or extracted FMU behind
+            raise
         self.n_steps = len(self.target.times) - 1
         self.target_states = self.target.states
 

@@ -93,6 +93,9 @@ def passes_report(s: dict) -> str:
 def robust_report(r: dict) -> str:
     """Nominal and robust optima side by side on the check samples."""
     c = r["comparison"]
+    if c is None:
+        return (f"Robust design: stopped after {r['trajectories']} trajectories (status {r['status']}); "
+                "the two optima were not compared")
     names = list(c["designs"])
     spread = f" + {r['k']:g} std" if r["k"] else ""
     lines = [f"Robust design: mean{spread} of the cost over "

@@ -70,10 +70,11 @@ def design_plan(scenario: Scenario, evaluator, engine, space: DesignSpace, start
     if nominal.result.status == "interrupted" or not math.isfinite(best.J):
         return Plan(nominal.result, nominal, None, best.design, best.design, None, None, {}, {})
     stage = identification_stage(evaluator, space, engine, guess, best.design, nominal.factors,
-                                 fallback=scenario.optimization.flat_fallback, cost=best.cost)
+                                 fallback=scenario.optimization.flat_fallback, cost=best.cost,
+                                 should_stop=should_stop)
     design = stage.fallback.design
     flown = {"optimum": stage.centre, "nominal": stage.centre} if design == best.design else {}
-    if not robust:
+    if not robust or (should_stop is not None and should_stop()):
         return Plan(nominal.result, nominal, stage, design, design, None, None, flown, {})
     robustness = scenario.robustness
     assert robustness is not None       # check_robust
@@ -82,9 +83,9 @@ def design_plan(scenario: Scenario, evaluator, engine, space: DesignSpace, start
     robust_run = run_weighted(scenario, evaluator.target_states, duration, objective, robust_space,
                               [("robust", design)], on_iteration=on_iteration, should_stop=should_stop)
     check = robust_check or robustness.samples
-    comparison = compare_designs(engine, scenario, robustness,
-                                 {"nominal": design, "robust": robust_run.result.best.design},
-                                 check, robustness.seed + 1, nominal.factors)
+    comparison = None if robust_run.result.status == "interrupted" else compare_designs(
+        engine, scenario, robustness, {"nominal": design, "robust": robust_run.result.best.design},
+        check, robustness.seed + 1, nominal.factors)
     settings = {"samples": robust, "k": robust_k, "seed": robustness.seed,
                 "trajectories": objective.trajectories, "check_samples": check,
                 "check_seed": robustness.seed + 1}

@@ -18,7 +18,7 @@ from ..errors import RunError
 from ..matching.design_space import DesignSpace
 from ..matching.evaluation import Evaluation, Evaluator
 from ..matching.identifiability import Identifiability, analyse
-from ..matching.optimize import OptimizationResult, optimise
+from ..matching.optimize import OptimizationResult, never_stop, optimise
 from ..matching.sensitivity import CENTRAL_STEP, Sensitivity, sensitivity_at
 from ..matching.similarity import SimilarityGuess
 from ..matching.weighting import weighted_cost
@@ -62,7 +62,7 @@ def rule_values(guess: SimilarityGuess) -> dict:
 
 
 def fall_back(report: Report, space: DesignSpace, engine, guess: SimilarityGuess, scenario: Scenario, *,
-              enabled: bool, factors=None, cost_before: float = float("nan")) -> Fallback:
+              enabled: bool, factors=None, cost_before: float = float("nan"), should_stop=None) -> Fallback:
     """Flat parameters to their similarity values; the others re-optimised (when enabled)."""
     optimum = report.design
     rules = rule_values(guess)
@@ -86,7 +86,7 @@ def fall_back(report: Report, space: DesignSpace, engine, guess: SimilarityGuess
         return Fallback(True, moved, None, design, cost_before, weighted_cost(evaluation, factors), reduced)
     result = optimise(reduced, engine, [("flat fallback", design)], penalty=config.penalty, ftol=config.ftol,
                       max_iterations=config.max_iterations, fd_step=config.finite_difference_step,
-                      factors=factors)
+                      factors=factors, should_stop=should_stop or never_stop)
     return Fallback(True, moved, result, dict(result.best.design), cost_before, result.best.cost, reduced)
 
 
@@ -136,7 +136,7 @@ class Stage:
 
 
 def identification_stage(evaluator: Evaluator, space: DesignSpace, engine, guess: SimilarityGuess,
-                         design: dict, factors, *, fallback: bool, cost: float) -> Stage:
+                         design: dict, factors, *, fallback: bool, cost: float, should_stop=None) -> Stage:
     """Fly the optimum once (its trajectory is the centre and goes to the outputs), its 2 n
     neighbours, analyse, then the fallback when enabled."""
     evaluation, trajectory = evaluator.evaluate_flown(design)
@@ -144,7 +144,7 @@ def identification_stage(evaluator: Evaluator, space: DesignSpace, engine, guess
         raise RunError(f"the optimum failed when flown again: {evaluation.message}")
     report = identify(evaluator, space, design, factors, centre=(evaluation, trajectory.values))
     resolved = fall_back(report, space, engine, guess, evaluator.scenario, enabled=fallback,
-                         factors=factors, cost_before=cost)
+                         factors=factors, cost_before=cost, should_stop=should_stop)
     return Stage(report, resolved, (evaluation, trajectory))
 
 

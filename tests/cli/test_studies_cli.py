@@ -87,20 +87,9 @@ def test_robustness_names_fmu_parameters_it_lacks(scenario_file, tmp_path, monke
         run(["robustness", str(path), "-o", str(tmp_path / "r"), "--serial"])
 
 
-def test_through_the_main_cli_bad_input_exits_2(scenario_file, tmp_path, monkeypatch, capsys):
-    """With add_parsers in orchestrator.cli.app's build_parser, as its maintainers will wire it."""
+def test_through_the_main_cli_bad_input_exits_2(scenario_file, tmp_path, capsys):
     from orchestrator.cli import app as cli
 
-    plain = cli.build_parser
-
-    def with_scale():
-        parser = plain()
-        subparsers = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
-        if "surface" not in subparsers.choices:
-            add_parsers(subparsers)
-        return parser
-
-    monkeypatch.setattr(cli, "build_parser", with_scale)
     code = cli.main(["surface", str(scenario_file), "-o", str(tmp_path / "s"), "--grid", "1x1"])
     assert code == 2
     assert "trajmatch surface: bad input:\ncommand line: --grid 1x1" in capsys.readouterr().err

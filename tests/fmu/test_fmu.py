@@ -198,3 +198,45 @@ def test_round_earth_through_the_fmu_equals_the_direct_core(run_probe, tmp_path)
     np.testing.assert_allclose(outputs[:, 11:], observed, rtol=1e-15, atol=1e-15)
     names = result["output_names"]
     assert outputs[-1, names.index("longitude")] == pytest.approx(math.radians(6.1647e-2), rel=1e-4)
+
+
+def test_outputs_follow_the_thrust_input_set_after_a_read(run_probe, native_fmu_path):
+    """read -> set thrust -> read: F_Ax and thrust_applied show the new input in both FMUs
+    (before, the python FMU served the cached outputs of the old thrust)."""
+    ops = [{"op": "instantiate", "name": "a"},
+           {"op": "init", "name": "a", "parameters": {**LIGHT, **START}},
+           {"op": "step", "name": "a", "count": 2, "size": 0.01},
+           {"op": "get", "name": "a"},
+           {"op": "set", "name": "a", "values": {"thrust": 500.0}},
+           {"op": "get", "name": "a"}]
+    for fmu in (None, native_fmu_path):
+        result = run_probe(ops, fmu=fmu)
+        names = result["output_names"]
+        before, after = (np.array(result["report"][k]["outputs"]) for k in (3, 5))
+        f_x = names.index("F_Ax")
+        assert after[names.index("thrust_applied")] == 500.0
+        assert after[f_x] == pytest.approx(before[f_x] + 500.0, rel=1e-12)
+
+
+def test_a_bad_step_size_is_refused_without_fatal(run_probe):
+    for size in (-0.01, float("nan"), 0.0):
+        result = run_probe([{"op": "instantiate", "name": "a"},
+                            {"op": "init", "name": "a", "parameters": {**LIGHT, **START}},
+                            {"op": "step", "name": "a", "count": 1, "size": size}])
+        _outputs, statuses = _steps(result)
+        assert statuses == [FMI_DISCARD]
+        assert any("communication step size" in log["message"] for log in result["logs"])
+
+
+def test_after_a_failed_step_every_output_describes_the_last_good_state(run_probe):
+    """The run that hits the ground: after the discarded step the derived outputs (altitude)
+    belong to the published state, not to a substep the failed step reached."""
+    result = run_probe([{"op": "instantiate", "name": "x"},
+                        {"op": "init", "name": "x", "parameters": {**START, "h0": 30.0, "max_step": 0.001}},
+                        {"op": "step", "name": "x", "count": 500, "size": 0.01},
+                        {"op": "get", "name": "x"}])
+    names = result["output_names"]
+    _outputs, statuses = _steps(result, 2)
+    assert statuses[-1] == FMI_DISCARD
+    final = np.array(result["report"][3]["outputs"])
+    assert final[names.index("altitude")] == -final[names.index("Z")]
