@@ -5,6 +5,7 @@
    directional derivatives, input derivatives, asynchronous steps) returns
    fmi2Error with a logged message. Errors are always logged through the
    host's logger, whatever loggingOn says. */
+#include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -513,7 +514,10 @@ fmi2Status fmi2DoStep(fmi2Component component, fmi2Real currentCommunicationPoin
     if (refused(component, "fmi2DoStep", PHASE_STEP_COMPLETE)) return fmi2Error;
     instance *c = component;
     if (!(communicationStepSize > 0.0) || communicationStepSize > 1.0e9) {
-        log_error(c, "fmi2DoStep: communication step size %g s must be > 0 and finite", communicationStepSize);
+        /* the Python slave's words: prefixed with the instance name, and NaN as Python's :g
+           writes it ("nan", where glibc's %g writes a negative NaN "-nan") */
+        double shown = isnan(communicationStepSize) ? fabs(communicationStepSize) : communicationStepSize;
+        log_error(c, "%s: fmi2DoStep: communication step size %g s must be > 0 and finite", c->name, shown);
         return fmi2Error;
     }
     return status_of(fmu_model_do_step(c->model, currentCommunicationPoint, communicationStepSize));

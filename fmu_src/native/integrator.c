@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "domain.h"
+#include "propulsion.h"
 
 static void axpy(const double x[STATE_SIZE], double h, const double k[STATE_SIZE], double out[STATE_SIZE])
 {
@@ -129,4 +130,14 @@ int advance_burning(double state[STATE_SIZE], double *propellant, double dt, dou
         }
     }
     return 0;
+}
+
+int fly_step(double state[STATE_SIZE], double *propellant, double dt, double max_step,
+             const FlightModel *model, double thrust, int *burnt_out, double *burnout,
+             char *problem, size_t size)
+{
+    *burnt_out = 0;
+    if (!model->has_propellant) return advance(state, dt, max_step, model, thrust, problem, size);
+    if (thrust_problem(thrust, problem, size)) return 1;
+    return advance_burning(state, propellant, dt, max_step, model, thrust, burnt_out, burnout, problem, size);
 }

@@ -34,4 +34,11 @@ int advance_burning(double state[STATE_SIZE], double *propellant, double dt, dou
                     const FlightModel *model, double thrust, int *burnt_out, double *burnout,
                     char *problem, size_t size);
 
+/* One communication step of any vehicle (integrator.fly_step): advance without a
+   motor (*propellant unchanged, no burn-out), advance_burning with one, whose thrust
+   must not be negative (thrust_problem). What the FMU calls once per doStep; state
+   and *propellant are updated in place as those do. 0, or 1 with the reason in problem. */
+int fly_step(double state[STATE_SIZE], double *propellant, double dt, double max_step,
+             const FlightModel *model, double thrust, int *burnt_out, double *burnout,
+             char *problem, size_t size);
 #endif

@@ -35,10 +35,11 @@ static void air_state(const double state[STATE_SIZE], const FlightModel *model, 
                             gravity_n, air_n);
 }
 
-/* sum(a * b for a, b in zip(x, y)) as Python 3.11 adds: from the int 0, left to right. */
+/* axis[0] * v[0] + axis[1] * v[1] + axis[2] * v[2], left to right, as rv6dof.observations
+   (no leading 0 +: a -0.0 component stays -0.0, which atan2 of the heading sees). */
 static double python_sum_of_products(const double x[3], const double y[3])
 {
-    return 0.0 + x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
+    return x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
 }
 
 void ground_track(const double state[STATE_SIZE], const FlightModel *model, const double air_n[3],

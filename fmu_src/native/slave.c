@@ -126,6 +126,8 @@ fmu_model_status fmu_model_set_real(fmu_model *model, unsigned vr, double value,
         return refuse(model, "value reference %u: %s is a fixed parameter, set only before "
                       "initialization ends", vr, variable->name);
     model->d.reals[vr] = value;
+    if (variable->causality == RV_INPUT && model->d.has_model)
+        model->d.observations_stale = 1;   /* the derived outputs depend on the inputs */
     return FMU_MODEL_OK;
 }
 
@@ -474,28 +476,6 @@ fmu_model_status fmu_model_exit_initialization(fmu_model *model)
     return FMU_MODEL_OK;
 }
 
-/* One step of a vehicle with a motor; logs the burn-out once (RV6DOF._burn). 0, or 1
-   with the problem. */
-static int burn(fmu_model *model, double current_time, double step_size, double thrust, char *problem,
-                size_t size)
-{
-    dynamic_part *d = &model->d;
-    if (thrust_problem(thrust, problem, size)) return 1;
-    int burnt_out = 0;
-    double burnout = 0.0;
-    int failed = advance_burning(d->state, &d->propellant, step_size, d->max_step, &d->model, thrust,
-                                 &burnt_out, &burnout, problem, size);
-    if (burnt_out) {
-        char t[RV_REPR_SIZE];
-        d->burnt_out = 1;
-        d->burnout_time = current_time + burnout;
-        snprintf(model->message, sizeof model->message,
-                 "propellant burnt out at t = %s s: thrust cut (0 N from then on)", repr_double(d->burnout_time, t));
-        model->logger(model->context, FMU_MODEL_LOG_INFO, model->message);
-    }
-    return failed;
-}
-
 fmu_model_status fmu_model_do_step(fmu_model *model, double current_time, double step_size)
 {
     dynamic_part *d = &model->d;
@@ -509,10 +489,27 @@ fmu_model_status fmu_model_do_step(fmu_model *model, double current_time, double
     double thrust = d->reals[RV_VR_thrust];
     char problem[1024];
     int failed = limit_problem(&RV_REAL_VARIABLES[RV_VR_thrust], thrust, problem, sizeof problem);
-    if (!failed && !d->model.has_propellant)
-        failed = advance(d->state, step_size, d->max_step, &d->model, thrust, problem, sizeof problem);
-    else if (!failed)
-        failed = burn(model, current_time, step_size, thrust, problem, sizeof problem);
+    if (!failed) {   /* one fly_step per doStep (RV6DOF.do_step), into copies */
+        double state[STATE_SIZE], propellant = d->propellant, burnout = 0.0;
+        int burnt_out = 0;
+        memcpy(state, d->state, sizeof state);
+        failed = fly_step(state, &propellant, step_size, d->max_step, &d->model, thrust, &burnt_out, &burnout,
+                          problem, sizeof problem);
+        if (burnt_out) {   /* logged even when a later substep fails, as the Python slave */
+            snprintf(model->message, sizeof model->message,
+                     "propellant burnt out at t = %s s: thrust cut (0 N from then on)",
+                     repr_double(current_time + burnout, t));
+            model->logger(model->context, FMU_MODEL_LOG_INFO, model->message);
+        }
+        if (!failed) {   /* a failed step keeps the published state, whole */
+            memcpy(d->state, state, sizeof state);
+            d->propellant = propellant;
+            if (burnt_out) {
+                d->burnt_out = 1;
+                d->burnout_time = current_time + burnout;
+            }
+        }
+    }
     if (failed) {   /* input or domain: the last good state stays published */
         d->stopped = 1;
         snprintf(d->stopped_reason, sizeof d->stopped_reason, "stopped at t = %s s: %s",
@@ -547,8 +544,10 @@ fmu_model_status fmu_model_state_restore(fmu_model *model, const void *buffer)
                "(another aero database, or none loaded yet): not restored");
         return FMU_MODEL_ERROR;
     }
-    saved.aero_database[PATH_SIZE - 1] = '\0';
+    saved.aero_database[PATH_SIZE - 1] = '\0';   /* the bytes may come from fmi2DeSerializeFMUstate */
+    saved.earth[EARTH_SIZE - 1] = '\0';
     saved.stopped_reason[RV_MESSAGE_SIZE - 1] = '\0';
+    saved.aero_origin.path[PATH_SIZE - 1] = '\0';
     saved.model.atmosphere = &model->atmosphere;
     saved.model.aero = &model->aero;
     model->d = saved;
