@@ -10,8 +10,8 @@ substep in which the propellant runs out is split at the burn-out time, and
 the thrust is zero after it.
 """
 
-from dataclasses import dataclass
 from math import ceil
+from typing import NamedTuple
 
 from .domain import domain_problem
 from .dynamics import state_derivative
@@ -89,8 +89,7 @@ def advance(state, dt: float, max_step: float, model: FlightModel,
     return state, None
 
 
-@dataclass(frozen=True, slots=True)
-class BurnStep:
+class BurnStep(NamedTuple):
     """What `advance_burning` returns: the new state, the propellant left (kg), the
     burn-out time within the step (s from its start; None: no burn-out in it) and
     why it stopped (None: it reached the end)."""

@@ -7,7 +7,7 @@ are start + n * step, never accumulated.
 from dataclasses import dataclass, field
 
 from .domain import altitude_of
-from .integrator import advance, advance_burning
+from .integrator import fly_step
 from .model import FlightModel
 from .propulsion import thrust_problem
 
@@ -36,34 +36,16 @@ def fly(state0, model: FlightModel, *, step: float, max_step: float | None = Non
     """
     if n_steps is None and stop_altitude is None:
         raise ValueError("fly() needs n_steps or stop_altitude")
+    motor = model.propellant is not None
+    if motor and thrust_problem(thrust):
+        raise ValueError(thrust_problem(thrust))
     max_step = step if max_step is None else max_step
     limit = n_steps if n_steps is not None else int(max_time / step)
-    if model.propellant is not None:
-        return _fly_burning(state0, model, step, max_step, limit, stop_altitude, thrust)
-    times, states = [0.0], [tuple(state0)]
-    state = tuple(state0)
-    for n in range(1, limit + 1):
-        state, problem = advance(state, step, max_step, model, thrust)
-        if problem:
-            return Flight(times, states, problem)
-        times.append(n * step)
-        states.append(state)
-        if stop_altitude is not None and altitude_of(state, model.earth) <= stop_altitude:
-            break
-    return Flight(times, states, None)
-
-
-def _fly_burning(state0, model: FlightModel, step: float, max_step: float, limit: int,
-                 stop_altitude: float | None, thrust: float) -> Flight:
-    """`fly` for a vehicle with a motor: constant thrust input, propellant carried between steps."""
-    problem = thrust_problem(thrust)
-    if problem:
-        raise ValueError(problem)
-    propellant = model.propellant.mass  # type: ignore[union-attr]
-    times, states, left = [0.0], [tuple(state0)], [propellant]
+    propellant = model.propellant.mass if model.propellant is not None else 0.0
+    times, states, left = [0.0], [tuple(state0)], ([propellant] if motor else [])
     state, burnout = tuple(state0), None
     for n in range(1, limit + 1):
-        result = advance_burning(state, propellant, step, max_step, model, thrust)
+        result = fly_step(state, propellant, step, max_step, model, thrust)
         if result.burnout is not None:
             burnout = (n - 1) * step + result.burnout
         if result.problem:
@@ -71,7 +53,8 @@ def _fly_burning(state0, model: FlightModel, step: float, max_step: float, limit
         state, propellant = result.state, result.propellant
         times.append(n * step)
         states.append(state)
-        left.append(propellant)
+        if motor:
+            left.append(propellant)
         if stop_altitude is not None and altitude_of(state, model.earth) <= stop_altitude:
             break
     return Flight(times, states, None, left, burnout)
