@@ -34,25 +34,29 @@ def add_robust_arguments(optimize) -> None:
 
 
 def cmd_identify(args) -> int:
+    """The report at a design. Its 2 n + 1 flights are few: SIGINT/SIGTERM are recorded
+    (never raised inside an FMU) and honoured when they are done (exit 130/143)."""
+    from ..interrupt import stop_on_signals
     from ..jobs import identify_job
     from ..report.identifiability import identifiability_report
 
-    scenario = load_scenario_of(args)
-    design = design_from(args, scenario)
-    if args.out:
-        from ..io.output_folder import OutputFolder
+    with stop_on_signals() as stop:
+        scenario = load_scenario_of(args)
+        design = design_from(args, scenario)
+        if args.out:
+            from ..io.output_folder import OutputFolder
 
-        with OutputFolder(args.out, args.force) as out:
-            summary = identify_job(scenario, design, out)
+            with OutputFolder(args.out, args.force) as out:
+                summary = identify_job(scenario, design, out)
+                report = identifiability_report(summary["identifiability"], centre_reused=False)
+                out.file("identifiability.txt").write_text(report + "\n")
+        else:
+            summary = identify_job(scenario, design)
             report = identifiability_report(summary["identifiability"], centre_reused=False)
-            out.file("identifiability.txt").write_text(report + "\n")
-    else:
-        summary = identify_job(scenario, design)
-        report = identifiability_report(summary["identifiability"], centre_reused=False)
     say("design: " + ", ".join(f"{k} = {v:.6g}" for k, v in design.items()), report)
     if args.out:
         say(f"wrote {args.out}")
-    return EXIT_OK
+    return stop.exit_code if stop.requested else EXIT_OK
 
 
 def optimize_reports(summary: dict) -> list[str]:
