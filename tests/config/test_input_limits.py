@@ -31,10 +31,13 @@ def test_an_alias_bomb_as_a_value_gives_a_short_message_at_once(scenario_file, t
     text = "\n".join(line for line in text.split("\n") if not line.startswith("  fmu: /"))
     path = tmp_path / "bomb.yaml"
     path.write_text(text)
-    program = ("import sys, resource\n"
+    # Peak RSS of this process image (VmHWM): getrusage's ru_maxrss survives exec and
+    # would report the forking test runner's own size.
+    program = ("import re, sys\n"
                "from orchestrator.cli import main\n"
                "code = main(['similarity', sys.argv[1]])\n"
-               "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, file=sys.stderr)\n"
+               "status = open('/proc/self/status').read()\n"
+               "print(re.search(r'VmHWM:\\s+(\\d+) kB', status).group(1), file=sys.stderr)\n"
                "sys.exit(code)\n")
     started = time.monotonic()
     done = subprocess.run([sys.executable, "-c", program, str(path)], capture_output=True, text=True,
