@@ -29,6 +29,7 @@ from .matching.optimize import OptimizationResult
 from .matching.residuals import by_channel, flight_views, shares_by_name, weighted_channel_views
 from .matching.similarity import SimilarityGuess, guess_for
 from .paths import fmu_kind
+from .report.drawing import Drawing, Figures
 from .report.figure import figure_title
 from .report.html import identifiability_tables, write_run_report, write_study_report
 from .report.plots import (
@@ -36,9 +37,10 @@ from .report.plots import (
     FLIGHT_FILE,
     HISTORY_FILE,
     MOTOR_FILE,
+    channel_figure,
+    flight_figure,
     history_figure,
     motor_figure,
-    run_figures,
 )
 from .studies.design_plan import design_plan, interrupted, plan_summary
 from .studies.thrust import ThrustStudy, motor_component, thrust_study
@@ -85,16 +87,20 @@ class Flights:
     runs: dict          # "target" and each design's name -> states (n, 11)
     scores: dict        # design's name -> Evaluation
 
-    def write(self, out: OutputFolder, labels: dict[str, str], scenario: Scenario, scored: str) -> None:
-        """trajectories.csv and the run's figures (shares of J and epsilon: the `scored` design's;
-        altitudes over the scenario's round body, if any)."""
+    def write(self, out: OutputFolder, labels: dict[str, str], scenario: Scenario, scored: str,
+              figures: Figures) -> None:
+        """The run's figures (shares of J and epsilon: the `scored` design's; altitudes over
+        the scenario's round body, if any), drawn by `figures`, then trajectories.csv."""
         earth = scenario_earth(scenario)
-        write_trajectories_csv(out.file("trajectories.csv"), self.times, self.runs, earth=earth)
         score = self.scores[scored]
         channels = weighted_channel_views(self.times, self.runs, scenario.objective.weights,
                                           score.J_channels, score.epsilon_channels)
         flight = flight_views(self.times, {k: flight_columns(v, earth) for k, v in self.runs.items()})
-        run_figures(out.staging, channels, flight, labels, _title(scenario, out), scored)
+        if any(view.residuals for view in channels):    # a run flown beside the target
+            title = _title(scenario, out)
+            figures.draw(channel_figure, out.file(CHANNEL_FILE), channels, labels, title, scored)
+            figures.draw(flight_figure, out.file(FLIGHT_FILE), flight, labels, title)
+        write_trajectories_csv(out.file("trajectories.csv"), self.times, self.runs, earth=earth)
 
 
 def scenario_earth(scenario: Scenario):
@@ -135,10 +141,10 @@ def _motor_summary(study: ThrustStudy | None) -> dict:
     return {} if study is None else {"motor": study.summary, "thrust_comparison": study.comparison}
 
 
-def _write_motor(out: OutputFolder, study: ThrustStudy | None, times, title: str) -> None:
+def _draw_motor(out: OutputFolder, study: ThrustStudy | None, times, title: str, figures: Figures) -> None:
     """The motor's figure (none without a motor)."""
     if study is not None:
-        motor_figure(out.file(MOTOR_FILE), times, study.series, MOTOR_LABELS, title)
+        figures.draw(motor_figure, out.file(MOTOR_FILE), times, study.series, MOTOR_LABELS, title)
 
 
 def _write_sensitivity(out: OutputFolder, times, sensitivity) -> None:
@@ -157,22 +163,24 @@ def similarity_job(scenario: Scenario) -> dict:
     return {"guess": guess, "evaluation": evaluation, "reference": scenario.design(scenario.objective.reference)}
 
 
-def simulate_job(scenario: Scenario, design: dict, out: OutputFolder) -> dict:
-    """Fly one candidate design beside the reference; write J, epsilon, CSV, plots."""
+def simulate_job(scenario: Scenario, design: dict, out: OutputFolder, drawing: Drawing | None = None) -> dict:
+    """Fly one candidate design beside the reference; write J, epsilon, CSV, plots (drawn by
+    `drawing`'s workers; None: in this process)."""
     fmu = scenario_fmu(scenario)
     with Evaluator(scenario, fmu) as evaluator:
         flown: dict = {}
         study = _thrust_flights(evaluator, "candidate", design, flown)
         flights = _with_motor_off(_fly(evaluator, {"candidate": design}, flown), study)
-    flights.write(out, {"target": "target (reference)", "candidate": "candidate",
-                        "no_thrust": "candidate, motor off"}, scenario, "candidate")
-    _write_motor(out, study, flights.times, _title(scenario, out))
     evaluation = flights.scores["candidate"]
     summary = {"status": "ok" if evaluation.ok else "failed", "design": design, **_score(evaluation),
                "reference": scenario.design(scenario.objective.reference),
                **_motor_summary(study), **fmu_record(fmu),
                "config_sha256": scenario.sha256, "versions": versions()}
-    write_result(out.staging, summary)
+    with Figures(drawing) as figures:
+        flights.write(out, {"target": "target (reference)", "candidate": "candidate",
+                            "no_thrust": "candidate, motor off"}, scenario, "candidate", figures)
+        _draw_motor(out, study, flights.times, _title(scenario, out), figures)
+        write_result(out.staging, summary)
     _write_report(out, scenario, "simulate", summary, {"full weight": summary["reference"], "candidate": design},
                   {"full weight": (0.0, 0.0), "candidate": (summary["J"], summary["epsilon"])}, "candidate")
     return summary
@@ -227,7 +235,8 @@ def optimize_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, 
                  workers: int | None = None, start: str | dict | None = None,
                  engine: str = "auto", scheduler: str | None = None,
                  on_iteration=None, on_guess=None, on_result=None, should_stop=None, robust: int = 0,
-                 robust_k: float = 0.0, robust_check: int | None = None, on_step=None) -> dict:
+                 robust_k: float = 0.0, robust_check: int | None = None, on_step=None,
+                 drawing: Drawing | None = None) -> dict:
     """Similarity guess, then SLSQP (optionally from more spread starts) under the scenario's
     weighting; the identifiability report and flat fallback; with robust = N, the robust design
     from the nominal optimum. Write every output.
@@ -236,7 +245,8 @@ def optimize_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, 
     best point so far (status "interrupted", and stopped_during names the step). A stop
     request seen before result.json is written is recorded there the same way, so its
     status and the exit code agree. on_result(summary) gets the summary before any
-    output is written, so a failed write loses no numbers.
+    output is written, so a failed write loses no numbers. The figures are drawn by `drawing`'s
+    workers while the CSVs are written (None: in this process).
     """
     fmu = scenario_fmu(scenario)
     config = scenario.optimization
@@ -266,14 +276,15 @@ def optimize_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, 
     summary.update(_motor_summary(study))
     if on_result:
         on_result(summary)
-    flights.write(out, {"target": "full weight (target)", "guess": "similarity guess",
-                        "nominal": "nominal optimum", "optimum": "robust optimum" if robust else "optimum",
-                        "no_thrust": "optimum, motor off"}, scenario, "optimum")
-    _write_motor(out, study, flights.times, _title(scenario, out))
-    if plan.stage is not None:
-        _write_sensitivity(out, evaluator.target.times, plan.stage.report.sensitivity)
-    history_figure(out.file(HISTORY_FILE), result.history, scenario.objective.weights,
-                   _title(scenario, out))
+    with Figures(drawing) as figures:
+        flights.write(out, {"target": "full weight (target)", "guess": "similarity guess",
+                            "nominal": "nominal optimum", "optimum": "robust optimum" if robust else "optimum",
+                            "no_thrust": "optimum, motor off"}, scenario, "optimum", figures)
+        figures.draw(history_figure, out.file(HISTORY_FILE), result.history, scenario.objective.weights,
+                     _title(scenario, out))
+        _draw_motor(out, study, flights.times, _title(scenario, out), figures)
+        if plan.stage is not None:
+            _write_sensitivity(out, evaluator.target.times, plan.stage.report.sensitivity)
     if should_stop is not None and should_stop() and summary["status"] != "interrupted":
         summary.update(interrupted("writing the outputs", "every step had finished: "
                                    f"{summary['status']} ({summary['message']})"))

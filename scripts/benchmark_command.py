@@ -2,20 +2,22 @@
 
     .venv/bin/python scripts/benchmark_command.py [--repeats 3]
 
-1. `trajmatch --help` and `trajmatch optimize models/scenarios/example.yaml -o
-   runs/benchmark/optimize --force --quiet`, each as its own process (best of
-   --repeats wall times: the real command, every output written).
-2. The same optimisation in one fresh interpreter, timed by phase: the imports
-   the command needs, the job up to its result (set-up, similarity guess,
-   SLSQP; of which: time inside the trajectories' FmuInstance.run), then each
-   output (trajectories CSV, the channel and flight PNGs, J history PNG, report.html, result
-   JSON). Printed as a table with each phase's share and its CPU time (on a
-   shared machine the wall times carry the other processes' load; the CPU
-   times much less).
+1. As commands, each its own process, best of --repeats wall times: `trajmatch
+   --help`; `trajmatch optimize models/scenarios/example.yaml -o
+   runs/benchmark/optimize --force --quiet` with its figure workers (the
+   default) and with TRAJMATCH_DRAW=inline (everything in one process).
+2. The same optimisation in one fresh interpreter, inline, timed by phase: the
+   imports the command's computing needs (no matplotlib), the job up to its
+   printed result (of which: time inside FmuInstance.run), the CSVs, matplotlib's
+   import and first figure (what a worker does while the command computes), each
+   figure, report.html and result.json. Wall and CPU seconds; on a shared
+   machine the wall times carry the other processes' load, the CPU times much
+   less.
 """
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import time
@@ -25,19 +27,22 @@ ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "models" / "scenarios" / "example.yaml"
 OUT = ROOT / "runs" / "benchmark" / "optimize"
 TRAJMATCH = Path(sys.executable).with_name("trajmatch")
+PHASES = ["imports (no matplotlib)", "job up to the printed result", "trajectories (FmuInstance.run)",
+          "CSV writing", "matplotlib import + first figure", "channels.png", "flight.png", "J_history.png",
+          "report.html", "result JSON", "total in process"]
 
 
-def best_wall(command: list[str], repeats: int) -> float:
+def best_wall(command: list[str], repeats: int, env=None) -> float:
     best = float("inf")
     for _ in range(repeats):
         started = time.perf_counter()
-        subprocess.run(command, check=True, capture_output=True, text=True)
+        subprocess.run(command, check=True, capture_output=True, text=True, env=env)
         best = min(best, time.perf_counter() - started)
     return best
 
 
 def inside() -> dict:
-    """The phases, measured in this (fresh) interpreter."""
+    """The phases, measured in this (fresh) interpreter, every output drawn inline."""
     marks: dict[str, float] = {}
     started, cpu = time.perf_counter(), time.process_time()
     from orchestrator import jobs
@@ -45,8 +50,8 @@ def inside() -> dict:
     from orchestrator.fmi import master
     from orchestrator.io.output_folder import OutputFolder
 
-    marks["imports"] = time.perf_counter() - started
-    marks["imports cpu"] = time.process_time() - cpu
+    marks["imports (no matplotlib)"] = time.perf_counter() - started
+    marks["imports (no matplotlib) cpu"] = time.process_time() - cpu
 
     def timed(owner, name: str, key: str) -> None:
         function = getattr(owner, name)
@@ -64,18 +69,26 @@ def inside() -> dict:
 
     timed(master.FmuInstance, "run", "trajectories (FmuInstance.run)")
     timed(jobs, "write_trajectories_csv", "CSV writing")
-    timed(jobs, "run_figures", "figures (channels, flight PNGs)")
+    timed(jobs, "channel_figure", "channels.png")
+    timed(jobs, "flight_figure", "flight.png")
+    timed(jobs, "history_figure", "J_history.png")
     timed(jobs, "write_run_report", "report.html")
-    timed(jobs, "history_figure", "J history PNG")
     timed(jobs, "write_result", "result JSON")
     results = {}
     scenario = load_scenario(EXAMPLE)
+
+    def on_result(summary):
+        results.update(printed=time.perf_counter() - began, printed_cpu=time.process_time() - began_cpu,
+                       evaluations=summary.get("evaluations"))
+        warm, warm_cpu = time.perf_counter(), time.process_time()
+        from orchestrator.report.drawing import warm_up
+        warm_up()
+        marks["matplotlib import + first figure"] = time.perf_counter() - warm
+        marks["matplotlib import + first figure cpu"] = time.process_time() - warm_cpu
+
     with OutputFolder(OUT, True, [str(EXAMPLE)]) as out:
         began, began_cpu = time.perf_counter(), time.process_time()
-        jobs.optimize_job(scenario, out, on_result=lambda summary: results.update(
-            printed=time.perf_counter() - began, printed_cpu=time.process_time() - began_cpu,
-            evaluations=summary.get("evaluations")))
-        marks["job"], marks["job cpu"] = time.perf_counter() - began, time.process_time() - began_cpu
+        jobs.optimize_job(scenario, out, on_result=on_result)
     marks["job up to the printed result"] = results["printed"]
     marks["job up to the printed result cpu"] = results["printed_cpu"]
     marks["evaluations"] = results["evaluations"]
@@ -93,26 +106,27 @@ def main() -> None:
         print(json.dumps(inside()))
         return
     OUT.parent.mkdir(parents=True, exist_ok=True)
+    command = [str(TRAJMATCH), "optimize", str(EXAMPLE), "-o", str(OUT), "--force", "--quiet"]
     help_s = best_wall([str(TRAJMATCH), "--help"], args.repeats)
-    command_s = best_wall([str(TRAJMATCH), "optimize", str(EXAMPLE), "-o", str(OUT), "--force", "--quiet"],
-                          args.repeats)
+    workers_s = best_wall(command, args.repeats)
+    inline_s = best_wall(command, args.repeats, env={**os.environ, "TRAJMATCH_DRAW": "inline"})
     runs = [json.loads(subprocess.run([sys.executable, __file__, "--inside"], check=True, capture_output=True,
                                       text=True).stdout) for _ in range(args.repeats)]
     marks = min(runs, key=lambda m: m["total in process"])
-    print(f"trajmatch --help: {help_s:.3f} s; trajmatch optimize (example, every output): {command_s:.3f} s "
-          f"(best of {args.repeats} processes each)")
+    print(f"best of {args.repeats} processes each: trajmatch --help {help_s:.3f} s; trajmatch optimize "
+          f"(example, every output) {workers_s:.3f} s with its figure workers, {inline_s:.3f} s inline "
+          f"({inline_s / workers_s:.2f}x)")
     total = marks["total in process"]
-    print(f"in one interpreter (the best of {args.repeats}), {marks['evaluations']} trajectory evaluations:")
-    rows = ["imports", "job up to the printed result", "trajectories (FmuInstance.run)", "CSV writing",
-            "figures (channels, flight PNGs)", "J history PNG", "report.html", "result JSON", "job",
-            "total in process"]
-    print(f"  {'phase':32s} {'wall s':>8s} {'share':>7s} {'CPU s':>8s}")
-    for key in rows:
+    print(f"in one interpreter, inline (the best of {args.repeats}), {marks['evaluations']} trajectory "
+          "evaluations in the optimisation:")
+    print(f"  {'phase':34s} {'wall s':>8s} {'share':>7s} {'CPU s':>8s}")
+    for key in PHASES:
         calls = marks.get(f"{key} calls")
         extra = f"  ({calls} calls)" if calls else ""
-        print(f"  {key:32s} {marks.get(key, 0.0):8.3f} {100 * marks.get(key, 0.0) / total:6.1f}% "
+        print(f"  {key:34s} {marks.get(key, 0.0):8.3f} {100 * marks.get(key, 0.0) / total:6.1f}% "
               f"{marks.get(f'{key} cpu', 0.0):8.3f}{extra}")
-    print("(CPU s: this process's CPU time, what the phase costs when the machine is not shared)")
+    print("(the job's phase includes the trajectories; with workers, matplotlib and the figures run in "
+          "the workers)")
 
 
 if __name__ == "__main__":

@@ -136,14 +136,14 @@ def load_tables(resources: Path, aero_database: str = "", atmosphere_file: str =
     resources = Path(resources)
     path = table_path(atmosphere_file, resources, ATMOSPHERE_FILE)
     try:
-        atmosphere = _cached(load_atmosphere_table, path)
+        atmosphere = cached_table(load_atmosphere_table, path)
     except FileNotFoundError:
         raise ModelInputError([_atmosphere_problem(atmosphere_file, path, "not found")]) from None
     except (OSError, UnicodeDecodeError, AtmosphereTableError, TableFileError) as error:
         raise ModelInputError([_atmosphere_problem(atmosphere_file, path, str(error))]) from None
     path = aero_database_path(aero_database, resources)
     try:
-        aero = _cached(load_aero_database, path)
+        aero = cached_table(load_aero_database, path)
     except FileNotFoundError:
         raise ModelInputError([f"parameter aero_database = {aero_database!r}: file {path} not found"]) from None
     except (OSError, AeroDatabaseError) as error:
@@ -172,7 +172,9 @@ def assemble(values: Mapping, resources: Path) -> tuple[FlightModel, tuple[float
     return model, state
 
 
-def _cached(loader, path: Path):
+def cached_table(loader, path: Path):
+    """loader(path), parsed once per process for each file (identity: resolved path, mtime and
+    size); the tables are immutable, so every model and check of the process shares them."""
     stat = path.stat()
     key = (loader.__name__, str(path.resolve()), stat.st_mtime_ns, stat.st_size)
     if key not in _TABLE_CACHE:

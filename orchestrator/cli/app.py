@@ -74,13 +74,16 @@ def cmd_similarity(args) -> int:
 
 def cmd_simulate(args) -> int:
     from ..io.output_folder import OutputFolder
-    from ..jobs import simulate_job
+    from ..report.drawing import Drawing
     from ..report.text import channel_table, design_table
 
     scenario = load_scenario_of(args)
     design = design_from(args, scenario)
-    with OutputFolder(args.out, args.force, input_files(args)) as out:
-        summary = simulate_job(scenario, design, out)
+    out = OutputFolder(args.out, args.force, input_files(args))
+    with Drawing() as drawing, out:     # the figure workers start while the job imports
+        from ..jobs import simulate_job
+
+        summary = simulate_job(scenario, design, out, drawing)
     path = out.path
     say(design_table({"full weight": summary["reference"], "candidate": design},
                       {"full weight": (0.0, 0.0), "candidate": (summary["J"], summary["epsilon"])},
@@ -181,9 +184,9 @@ class _SlsqpProgress:
 
 def cmd_optimize(args) -> int:
     """Optimise; SIGINT/SIGTERM stop it between evaluations, the best point is written (exit 130/143)."""
+    from ..config.robustness import check_robust
     from ..io.output_folder import OutputFolder
-    from ..jobs import optimize_job
-    from ..studies.design_plan import check_robust
+    from ..report.drawing import Drawing
 
     check_count(args.workers, "--workers", 1, max_workers())
     check_count(args.multistart, "--multistart", 0, MAX_MULTISTART)
@@ -206,13 +209,16 @@ def cmd_optimize(args) -> int:
         if scenario.experiments:
             return _fit(args, scenario, out, stop, progress.close)
         try:
-            with out:
+            with Drawing() as drawing, out:     # the figure workers start while the job imports
+                from ..jobs import optimize_job
+
                 summary = optimize_job(scenario, out, multistart=args.multistart, seed=args.seed,
                                        workers=args.workers, start=args.start, engine=args.engine,
                                        scheduler=args.scheduler, on_iteration=progress.on_iteration,
                                        on_guess=progress.on_guess, on_result=on_result, should_stop=stop,
                                        robust=args.robust or 0, robust_k=args.robust_k,
-                                       robust_check=args.robust_check, on_step=progress.on_step)
+                                       robust_check=args.robust_check, on_step=progress.on_step,
+                                       drawing=drawing)
         finally:
             progress.close()
         if "stopped_during" in summary:

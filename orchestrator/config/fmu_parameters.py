@@ -13,6 +13,7 @@ from pathlib import Path
 
 from rv6dof import interface, thrust_law
 from rv6dof.aero_database import AeroDatabaseError, load_aero_database
+from rv6dof.assembly import cached_table
 from rv6dof.propulsion import Propellant
 from rv6dof.vehicle import MassProperties
 
@@ -90,6 +91,6 @@ def _vehicle_length(database: str) -> float:
     """The body's length (m) from its aero database; inf when it cannot be read (the FMU
     reports that database itself, and no station is then refused here)."""
     try:
-        return float(load_aero_database(Path(database or DEFAULT_AERO_DATABASE)).vehicle_length)
+        return float(cached_table(load_aero_database, Path(database or DEFAULT_AERO_DATABASE)).vehicle_length)
     except (OSError, AeroDatabaseError, ValueError):
         return math.inf

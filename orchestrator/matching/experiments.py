@@ -19,7 +19,6 @@ import dataclasses
 import math
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from rv6dof.frames import STATE_NAMES
 
@@ -44,7 +43,10 @@ def sample_residual(reference: FileReference, sample_values: np.ndarray) -> tupl
 
 def interpolate(grid_times: np.ndarray, values: np.ndarray, times: np.ndarray) -> np.ndarray:
     """Each column of values (n_grid, c) at `times`: the not-a-knot cubic spline through the grid
-    values (the method stated above; error O(h^4))."""
+    values (the method stated above; error O(h^4)). scipy.interpolate is imported here, by
+    the file references that need it (0.4 s of a lockstep command's start otherwise)."""
+    from scipy.interpolate import CubicSpline
+
     return CubicSpline(grid_times, values, axis=0)(times)
 
 

@@ -1,20 +1,31 @@
 """Figures: drawn with matplotlib's object API on the headless Agg canvas (no pyplot: no
-global figure registry, nothing to close, safe off the main thread), in constrained layout
-(labels never clipped or overlapping), saved atomically."""
+global figure registry, nothing to close, safe off the main thread), saved atomically.
+
+Layout: constrained (labels never clipped or overlapping, at the cost of a second draw
+pass) unless the figure fixes its own margins (`fixed_grid`: the run figures, drawn
+after every optimisation, where that pass was half their cost).
+
+matplotlib is imported when a figure is made, so the jobs can name the figure
+functions (orchestrator.report.drawing sends them to its workers) without importing it."""
 
 from pathlib import Path
-
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
+from typing import TYPE_CHECKING, Literal
 
 from ..io.atomic import atomic_file
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 DPI = 110
 
 
-def blank_figure(width: float, height: float) -> Figure:
-    """A figure (inches) on an Agg canvas, without axes, in constrained layout."""
-    figure = Figure(figsize=(width, height), dpi=DPI, layout="constrained")
+def blank_figure(width: float, height: float, layout: Literal["constrained"] | None = "constrained") -> "Figure":
+    """A figure (inches) on an Agg canvas, without axes; layout None: the caller places the
+    axes (fixed_grid)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    figure = Figure(figsize=(width, height), dpi=DPI, layout=layout)
     FigureCanvasAgg(figure)
     return figure
 
@@ -23,6 +34,18 @@ def new_figure(width: float, height: float, **subplots):
     """(figure, axes): a blank_figure and figure.subplots(**subplots)."""
     figure = blank_figure(width, height)
     return figure, figure.subplots(**subplots)
+
+
+def fixed_grid(figure: "Figure", rows: int, columns: int, *, left: float, right: float, top: float,
+               bottom: float, row_gap: float, column_gap: float):
+    """A rows x columns GridSpec with fixed margins and gaps, all in inches (the figure's
+    size is fixed, so these hold whatever the data: no layout pass)."""
+    width, height = figure.get_size_inches()
+    cell_height = (height - top - bottom - (rows - 1) * row_gap) / rows
+    cell_width = (width - left - right - (columns - 1) * column_gap) / columns
+    return figure.add_gridspec(rows, columns, left=left / width, right=1 - right / width,
+                               top=1 - top / height, bottom=bottom / height,
+                               hspace=row_gap / cell_height, wspace=column_gap / cell_width)
 
 
 def figure_title(scenario: str, run: Path) -> str:

@@ -4,15 +4,14 @@ with a motor, its thrust, propellant and axial specific force.
 
 Drawing only: the numbers come in computed (orchestrator.matching.residuals: the channel
 views, shares of J and residuals; orchestrator.studies.thrust: the motor's series).
-Four PNGs at most per run; each names the scenario and the run in its title.
+Four PNGs at most per run; each names the scenario and the run in its title. matplotlib is
+imported by the functions (orchestrator.report.figure), not by this module.
 """
 
 import math
 from pathlib import Path
 
-from matplotlib.ticker import MaxNLocator
-
-from .figure import blank_figure, new_figure, pretty_unit, save_figure
+from .figure import blank_figure, fixed_grid, new_figure, pretty_unit, save_figure
 from .units import UNITS, j_unit
 
 STYLES: dict[str, dict] = {"target": dict(color="black", lw=2.0), "guess": dict(color="tab:orange", ls="--"),
@@ -42,29 +41,37 @@ def _pair(figure, grid, view, unit: str, scale: float, labels: dict, title: str)
     for run, values in view.residuals.items():
         bottom.plot(view.times[:len(values)], values * scale, label=labels.get(run, run), **STYLES.get(run, {}))
     bottom.axhline(0.0, color="black", lw=0.8)
-    top.set_title(title, fontsize=9)
+    from matplotlib.ticker import MaxNLocator
+
+    top.set_title(title, fontsize=9, y=1.0)      # a fixed y: no search for the panel's extent
     top.set_ylabel(f"{view.name} ({pretty_unit(unit)})")
     bottom.set_ylabel(f"\N{GREEK CAPITAL LETTER DELTA}{view.name} ({pretty_unit(unit)})")
     bottom.set_xlabel("time (s)")
     top.tick_params(labelbottom=False)
     for axis in (top, bottom):
         axis.grid(alpha=0.3)
+        axis.yaxis.set_major_locator(MaxNLocator(5))
+    bottom.xaxis.set_major_locator(MaxNLocator(8))
     return top
 
 
 def _pairs_figure(path: Path, views, units: dict, labels: dict, title: str, titles) -> Path:
-    """Two columns of (values, residual) panel pairs; one legend for the figure."""
+    """Two columns of (values, residual) panel pairs; one legend for the figure. Fixed
+    margins (inches): the two title lines above, the legend below, room for the y tick
+    labels and label left of each column and for a pair's x labels and the next pair's
+    title between rows."""
     columns = 1 if len(views) == 1 else 2
     rows = math.ceil(len(views) / columns)
-    figure = blank_figure(6.2 * columns, 3.4 * rows + 0.9)
-    outer = figure.add_gridspec(rows, columns)
+    figure = blank_figure(6.2 * columns, 3.4 * rows + 0.9, layout=None)
+    outer = fixed_grid(figure, rows, columns, left=0.85, right=0.15, top=0.85, bottom=0.85,
+                       row_gap=0.85, column_gap=0.95)
     tops = []
     for k, view in enumerate(views):
         unit, scale = units[view.name]
         grid = outer[k // columns, k % columns].subgridspec(2, 1, height_ratios=(2.2, 1), hspace=0.05)
         tops.append(_pair(figure, grid, view, unit, scale, labels, titles[k]))
     handles, names = tops[0].get_legend_handles_labels()
-    figure.legend(handles, names, loc="outside lower center", ncol=len(handles), fontsize=9)
+    figure.legend(handles, names, loc="lower center", ncol=len(handles), fontsize=9, frameon=True)
     figure.suptitle(title, fontsize=10)
     return save_figure(figure, path)
 
@@ -84,15 +91,6 @@ def flight_figure(path: Path, views, labels: dict[str, str], title: str) -> Path
     return _pairs_figure(path, views, FLIGHT_UNITS, labels,
                          f"{title}\naltitude and speed; lower panels: design minus target",
                          [v.name for v in views])
-
-
-def run_figures(folder: Path, channel_views, flight_views, labels: dict[str, str], title: str,
-                scored: str) -> list[Path]:
-    """channels.png (skipped when no run was flown beside the target) and flight.png."""
-    if not any(view.residuals for view in channel_views):
-        return []
-    return [channel_figure(Path(folder) / CHANNEL_FILE, channel_views, labels, title, scored),
-            flight_figure(Path(folder) / FLIGHT_FILE, flight_views, labels, title)]
 
 
 def motor_figure(path: Path, times, series: dict[str, dict], labels: dict[str, str], title: str) -> Path:
@@ -117,6 +115,8 @@ def _start_label(start: str) -> str:
 
 def history_figure(path: Path, history, weights, title: str) -> Path:
     """J (the method's, raw W) per SLSQP iteration of every start, log scale, integer ticks."""
+    from matplotlib.ticker import MaxNLocator
+
     figure, axis = new_figure(7.5, 4.6)
     starts = list(dict.fromkeys(entry.start for entry in history))
     for start in starts:

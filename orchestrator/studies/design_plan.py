@@ -15,8 +15,6 @@ from dataclasses import dataclass
 
 from ..config.parameters import FREE_PARAMETERS
 from ..config.scenario import Scenario
-from ..errors import InputError
-from ..limits import MAX_ROBUST_K, MAX_SAMPLES, count_problem, range_problem
 from ..matching.design_space import DesignSpace
 from ..matching.optimize import OptimizationResult
 from ..matching.similarity import SimilarityGuess
@@ -38,23 +36,6 @@ class Plan:
     flown: dict                         # output name -> (Evaluation, Trajectory) already flown
     robust_settings: dict
     stopped: str | None = None          # the step a stop request ended ("the robust optimisation"), if any
-
-
-def check_robust(scenario: Scenario, robust: int | None, k: float, check: int | None) -> None:
-    """InputError (exit 2) for --robust or --robust-check outside 1 ... MAX_SAMPLES, --robust-k
-    not finite or outside 0 ... MAX_ROBUST_K (orchestrator.limits), or no robustness block."""
-    problems = [range_problem("--robust-k", k, 0.0, MAX_ROBUST_K)]
-    if robust is not None:
-        problems.append(count_problem("--robust", robust, 1, MAX_SAMPLES))
-    if check is not None:
-        problems.append(count_problem("--robust-check", check, 1, MAX_SAMPLES))
-    if any(problems):
-        raise InputError("command line", [p for p in problems if p])
-    if robust is None:
-        return
-    if scenario.robustness is None:
-        raise InputError(scenario.source.name, [f"robustness: missing: --robust {robust} draws its cases "
-                                                "from the scenario's robustness: dispersions"])
 
 
 def design_plan(scenario: Scenario, evaluator, engine, space: DesignSpace, starts: list,
@@ -84,7 +65,7 @@ def design_plan(scenario: Scenario, evaluator, engine, space: DesignSpace, start
     if not robust or stopped:
         return Plan(nominal.result, nominal, stage, design, design, None, None, flown, {}, stopped)
     robustness = scenario.robustness
-    assert robustness is not None       # check_robust
+    assert robustness is not None       # config.robustness.check_robust
     objective = RobustObjective(engine, scenario, robustness, robust, robustness.seed, robust_k)
     robust_space = stage.fallback.space or space
     tell(f"robust optimisation over {robust} dispersed cases per design")

@@ -93,7 +93,9 @@ def test_racing_commits_lose_nothing_and_replace_nothing_by_half(tmp_path):
     context = multiprocessing.get_context("fork")
     target = tmp_path / "out"
     conflicts = 0
-    for _round in range(40):
+    for round_ in range(400):          # 40 rounds at least; on a loaded machine more, until a race
+        if round_ >= 40 and conflicts:
+            break
         barrier, results = context.Barrier(3), context.Queue()
         workers = [context.Process(target=_commit, args=(str(target), w, barrier, results)) for w in (1, 2, 3)]
         for worker in workers:

@@ -11,6 +11,7 @@ from orchestrator.config.scenario import load_scenario
 from orchestrator.fmi.master import Trajectory
 from orchestrator.matching.evaluation import Evaluator
 from orchestrator.report import plots
+from orchestrator.report.drawing import INLINE_VARIABLE
 from orchestrator.studies.thrust import speed_matched_to, thrust_study
 from rv6dof.frames import STATE_NAMES
 from tests.system.test_three_fmu_system import DESIGN, THRUST, _variant
@@ -27,6 +28,7 @@ def test_an_optimum_with_propellant_round_trips_through_simulate_result(tmp_path
         return path
 
     monkeypatch.setattr(plots, "save_figure", no_drawing)
+    monkeypatch.setenv(INLINE_VARIABLE, "inline")      # drawn here, where the patch applies
     path = _variant(tmp_path, ("max_iterations: 12 ", "max_iterations: 1 "),
                     ("free: [m, x_cm, Ixx, I, propellant_mass", "free: [m, I, propellant_mass"),
                     ("altitude_below_ft: 100000", "altitude_below_ft: 200000"), ("step_s: 0.005", "step_s: 0.01"))

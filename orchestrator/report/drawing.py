@@ -1,0 +1,251 @@
+"""Figures drawn beside the computation, in worker processes.
+
+A command that will draw starts its `Drawing` as soon as its input is checked. Each
+worker (`python -m orchestrator.report.drawing`, a fresh interpreter) imports
+matplotlib and draws a warm-up figure while the command imports and computes.
+Then the command submits its figures and output files, which the workers write two
+at a time while the command goes on. `Drawing(workers=0)`, or TRAJMATCH_DRAW=inline,
+runs each task in the calling process when it is submitted. That is the library's
+path: jobs called from Python draw inline unless given a Drawing.
+
+A task is a module-level function with picklable arguments (numpy arrays, dataclasses,
+paths) that writes its file itself (atomically, orchestrator.io.atomic). `Figures`
+(one per job) waits for its tasks before the job writes report.html, which inlines
+the PNGs, or commits the output folder, and raises the first error a task raised.
+A worker that dies (killed, out of memory) costs time, not output: its tasks are run
+again in the command's own process. Workers ignore SIGINT (the command records an
+interruption itself and finishes what it writes) and end when their input closes,
+so they never outlive the command.
+
+Protocol: length-free pickles on the worker's stdin, (task id, function, args, kwargs);
+replies on a private copy of its stdout, (task id, ok, value or exception). The
+worker's fd 1 is pointed at stderr, so nothing a task prints can corrupt a reply.
+"""
+
+import os
+import pickle
+import queue
+import signal
+import subprocess
+import sys
+import threading
+from concurrent.futures import Future
+from pathlib import Path
+
+INLINE_VARIABLE = "TRAJMATCH_DRAW"
+"""TRAJMATCH_DRAW=inline: draw in the command's own process (no workers)."""
+WORKERS = max(1, min(2, os.cpu_count() or 1))
+"""Two tasks at once (one per core of a 2-core machine; the command mostly waits then)."""
+NICENESS = 10
+"""The workers' priority below the command's: their start-up (imports, warm-up) takes the
+cores the command's own computing leaves idle, never the other way round."""
+
+
+class WorkerLost(RuntimeError):
+    """The worker process running a task ended before replying."""
+
+
+class _Task:
+    __slots__ = ("function", "args", "kwargs", "future")
+
+    def __init__(self, function, args, kwargs):
+        self.function, self.args, self.kwargs = function, args, kwargs
+        self.future: Future = Future()
+
+    def run_here(self) -> None:
+        """Run the task in this process, into its future."""
+        try:
+            self.future.set_result(self.function(*self.args, **self.kwargs))
+        except Exception as error:
+            self.future.set_exception(error)
+
+
+def _search_path() -> str:
+    """PYTHONPATH for a worker: where this process finds orchestrator and rv6dof first."""
+    import rv6dof
+
+    roots = [str(Path(__file__).resolve().parents[2]), str(Path(rv6dof.__file__).resolve().parents[1])]
+    return os.pathsep.join(dict.fromkeys(roots + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]))
+
+
+class _Worker:
+    """One worker process and the thread that feeds it tasks from the shared queue."""
+
+    def __init__(self, tasks: "queue.SimpleQueue[_Task | None]", lock: threading.Lock):
+        self.tasks, self.lock, self.alive = tasks, lock, True
+        # its own process group: a Ctrl-C at the terminal (or to the command's group) is the
+        # command's to handle, and cannot kill a worker before it has set SIGINT aside
+        self.process = subprocess.Popen([sys.executable, "-m", "orchestrator.report.drawing"],
+                                        stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                        env={**os.environ, "PYTHONPATH": _search_path()},
+                                        process_group=0 if os.name == "posix" else None)
+        self.thread = threading.Thread(target=self._serve, name="trajmatch-drawing", daemon=True)
+        self.thread.start()
+
+    def _serve(self) -> None:
+        assert self.process.stdin is not None and self.process.stdout is not None
+        while (task := self.tasks.get()) is not None:
+            try:
+                request = pickle.dumps((0, task.function, task.args, task.kwargs),
+                                       protocol=pickle.HIGHEST_PROTOCOL)
+            except Exception as error:      # the task's arguments cannot be sent
+                task.future.set_exception(error)
+                continue
+            try:
+                self.process.stdin.write(request)
+                self.process.stdin.flush()
+                _, ok, value = pickle.load(self.process.stdout)
+            except (OSError, EOFError, pickle.UnpicklingError) as error:
+                task.future.set_exception(WorkerLost(f"figure worker {self.process.pid} ended "
+                                                     f"({type(error).__name__}: {error})"))
+                self._fail_rest()
+                return
+            if ok:
+                task.future.set_result(value)
+            else:
+                task.future.set_exception(value)
+
+    def _fail_rest(self) -> None:
+        """This worker is gone: hand every queued task back as lost (Figures runs them here).
+        Under the lock, so no task is queued for workers that are all gone (Drawing.submit)."""
+        with self.lock:
+            self.alive = False
+            self._drain()
+
+    def _drain(self) -> None:
+        while True:
+            try:
+                task = self.tasks.get_nowait()
+            except queue.Empty:
+                return
+            if task is None:            # another worker's stop: leave it for that worker
+                self.tasks.put(None)
+                return
+            task.future.set_exception(WorkerLost("figure worker ended before this task started"))
+
+    def close(self) -> None:
+        self.process.kill()     # nothing in flight (Figures waited), or the job failed
+        if self.process.stdin is not None:
+            try:
+                self.process.stdin.close()
+            except OSError:
+                pass
+        self.thread.join()
+        self.process.wait()
+        if self.process.stdout is not None:
+            self.process.stdout.close()
+
+
+class Drawing:
+    """Where a command's figures and output files are written: `workers` processes (0: here)."""
+
+    def __init__(self, workers: int = WORKERS):
+        if os.environ.get(INLINE_VARIABLE, "").strip().lower() == "inline":
+            workers = 0
+        self._tasks: queue.SimpleQueue[_Task | None] = queue.SimpleQueue()
+        self._lock = threading.Lock()
+        self._workers = [_Worker(self._tasks, self._lock) for _ in range(workers)]
+
+    def submit(self, function, *args, **kwargs) -> _Task:
+        """function(*args, **kwargs) in a worker (or now, here, when none is left); the task."""
+        task = _Task(function, args, kwargs)
+        with self._lock:
+            queued = any(worker.alive for worker in self._workers)
+            if queued:
+                self._tasks.put(task)
+        if not queued:
+            task.run_here()
+        return task
+
+    def close(self) -> None:
+        """End the workers at once: their tasks were waited for (Figures) or are not wanted (a
+        failed job), and an interpreter holding matplotlib takes 0.3 s to exit by itself."""
+        for _ in self._workers:
+            self._tasks.put(None)
+        for worker in self._workers:
+            worker.close()
+        self._workers = []
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, kind, error, trace) -> None:
+        self.close()
+
+
+class Figures:
+    """One job's tasks on a Drawing, all waited for on leaving the block."""
+
+    def __init__(self, drawing: Drawing | None):
+        self.drawing = drawing or Drawing(workers=0)
+        self._tasks: list[_Task] = []
+
+    def draw(self, function, *args, **kwargs) -> None:
+        self._tasks.append(self.drawing.submit(function, *args, **kwargs))
+
+    def wait(self) -> None:
+        """Wait for every task submitted so far (running a lost worker's here); raise the
+        first task's error."""
+        tasks, self._tasks = self._tasks, []
+        errors: list[BaseException] = []
+        for task in tasks:
+            if isinstance(task.future.exception(), WorkerLost):
+                task.future = Future()
+                task.run_here()
+            error = task.future.exception()
+            if error is not None:
+                errors.append(error)
+        if errors:
+            raise errors[0]
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, kind, error, trace) -> None:
+        if kind is None:
+            self.wait()
+            return
+        try:                    # already failing: wait (no worker may still write), keep that error
+            self.wait()
+        except Exception:
+            pass
+
+
+def warm_up() -> None:
+    """A worker's start: import the figure modules and draw once (fonts, mathtext, Agg)."""
+    from . import plots, study_plots  # noqa: F401  (imported here, off the command's path)
+    from .figure import blank_figure
+
+    figure = blank_figure(1.0, 1.0, layout=None)
+    figure.text(0.5, 0.5, r"J $\sum_i W_i \int (x_i - \tilde{x}_i)^2\,dt$ (m/s) 0123456789", fontsize=9)
+    figure.canvas.draw()
+
+
+def serve() -> None:
+    """The worker's loop (python -m orchestrator.report.drawing): tasks in, replies out."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if hasattr(os, "nice"):
+        os.nice(NICENESS)
+    replies = os.fdopen(os.dup(1), "wb")
+    os.dup2(2, 1)
+    requests = sys.stdin.buffer
+    warm_up()
+    while True:
+        try:
+            key, function, args, kwargs = pickle.load(requests)
+        except EOFError:
+            return
+        try:
+            reply = (key, True, function(*args, **kwargs))
+        except Exception as error:
+            reply = (key, False, error)
+        try:
+            data = pickle.dumps(reply, protocol=pickle.HIGHEST_PROTOCOL)
+        except Exception as error:      # an unpicklable result or exception: say what it was
+            data = pickle.dumps((key, False, RuntimeError(f"{type(error).__name__}: {error}")))
+        replies.write(data)
+        replies.flush()
+
+
+if __name__ == "__main__":
+    serve()

@@ -1,0 +1,49 @@
+"""Tasks for tests/report/test_drawing.py, importable by a drawing worker process."""
+
+import os
+import signal
+import time
+from pathlib import Path
+
+
+def write_text(path: Path, text: str) -> str:
+    """Write `text` to `path`; return the writing process's pid as text."""
+    Path(path).write_text(text)
+    return str(os.getpid())
+
+
+def chatty(path: Path) -> int:
+    """Print to stdout (the worker's replies must not see it), then write the file."""
+    print("a task printing to stdout " * 200)
+    Path(path).write_text("written")
+    return os.getpid()
+
+
+def die_unless(pid: int, path: Path) -> int:
+    """SIGKILL the calling process unless it is `pid`; there, write `path`."""
+    if os.getpid() != pid:
+        os.kill(os.getpid(), signal.SIGKILL)
+    Path(path).write_text(f"written by {os.getpid()}")
+    return os.getpid()
+
+
+def fail(message: str) -> None:
+    raise ValueError(message)
+
+
+def slow_write(path: Path, seconds: float) -> int:
+    """Sleep, then write `path` (time for a signal to arrive meanwhile)."""
+    time.sleep(seconds)
+    Path(path).write_text("done")
+    return os.getpid()
+
+
+def own_pid() -> int:
+    return os.getpid()
+
+
+def interval(seconds: float) -> tuple[int, float, float]:
+    """(pid, start, end) of a sleep of `seconds` (wall clock, comparable across processes)."""
+    started = time.time()
+    time.sleep(seconds)
+    return os.getpid(), started, time.time()

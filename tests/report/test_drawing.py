@@ -1,0 +1,96 @@
+"""The figure workers (orchestrator.report.drawing), with real worker processes."""
+
+import os
+import signal
+import time
+
+import pytest
+
+from orchestrator.report.drawing import INLINE_VARIABLE, Drawing, Figures
+
+from . import drawing_tasks
+
+
+def test_tasks_run_in_worker_processes_and_write_their_files(tmp_path):
+    with Drawing(workers=2) as drawing, Figures(drawing) as figures:
+        for k in range(4):
+            figures.draw(drawing_tasks.write_text, tmp_path / f"{k}.txt", f"file {k}")
+    assert [(tmp_path / f"{k}.txt").read_text() for k in range(4)] == [f"file {k}" for k in range(4)]
+
+
+def test_the_work_is_done_by_other_processes_two_at_once():
+    with Drawing(workers=2) as drawing:
+        tasks = [drawing.submit(drawing_tasks.interval, 0.5) for _ in range(2)]
+        (pid_a, start_a, end_a), (pid_b, start_b, end_b) = (task.future.result() for task in tasks)
+    assert os.getpid() not in (pid_a, pid_b) and pid_a != pid_b
+    assert max(start_a, start_b) < min(end_a, end_b)     # the two sleeps overlapped
+
+
+def test_inline_when_asked(tmp_path, monkeypatch):
+    monkeypatch.setenv(INLINE_VARIABLE, "inline")
+    with Drawing() as drawing:
+        task = drawing.submit(drawing_tasks.write_text, tmp_path / "a", "x")
+        assert task.future.done()             # run when submitted, here
+    assert task.future.result() == str(os.getpid())
+
+
+def test_a_task_printing_to_stdout_does_not_break_the_replies(tmp_path):
+    with Drawing(workers=1) as drawing, Figures(drawing) as figures:
+        figures.draw(drawing_tasks.chatty, tmp_path / "a")
+        figures.draw(drawing_tasks.write_text, tmp_path / "b", "after")
+    assert (tmp_path / "a").read_text() == "written" and (tmp_path / "b").read_text() == "after"
+
+
+def test_a_task_error_reaches_the_job_with_its_type_and_message(tmp_path):
+    with Drawing(workers=1) as drawing:
+        figures = Figures(drawing)
+        figures.draw(drawing_tasks.fail, "the channel views were empty")
+        figures.draw(drawing_tasks.write_text, tmp_path / "b", "still written")
+        with pytest.raises(ValueError, match="the channel views were empty"):
+            figures.wait()
+    assert (tmp_path / "b").read_text() == "still written"
+
+
+def test_a_killed_worker_costs_time_not_output(tmp_path):
+    """The worker dies (SIGKILL) in its task: the task is run again in this process and the
+    tasks queued behind it too; nothing is missing."""
+    with Drawing(workers=1) as drawing, Figures(drawing) as figures:
+        figures.draw(drawing_tasks.die_unless, os.getpid(), tmp_path / "a")
+        figures.draw(drawing_tasks.write_text, tmp_path / "b", "queued behind")
+    assert (tmp_path / "a").read_text() == f"written by {os.getpid()}"
+    assert (tmp_path / "b").read_text() == "queued behind"
+
+
+def test_workers_ignore_sigint_and_finish_their_task(tmp_path):
+    with Drawing(workers=1) as drawing:
+        pid = drawing.submit(drawing_tasks.own_pid).future.result()
+        task = drawing.submit(drawing_tasks.slow_write, tmp_path / "a", 0.5)
+        time.sleep(0.1)
+        os.kill(pid, signal.SIGINT)
+        assert task.future.result() == pid
+    assert (tmp_path / "a").read_text() == "done"
+
+
+def test_no_worker_outlives_the_drawing():
+    with Drawing(workers=2) as drawing:
+        pids = {drawing.submit(drawing_tasks.slow_write, os.devnull, 0.2).future.result() for _ in range(2)}
+        pids |= {drawing.submit(drawing_tasks.own_pid).future.result() for _ in range(4)}
+    for pid in pids:
+        with pytest.raises(ProcessLookupError):
+            os.kill(pid, 0)
+
+
+def test_tasks_submitted_after_every_worker_died_run_here(tmp_path):
+    """Once no worker is left, a new task runs in this process (it once waited for ever)."""
+    with Drawing(workers=1) as drawing:
+        Figures(drawing).draw(drawing_tasks.die_unless, os.getpid(), tmp_path / "a")
+        lost = drawing.submit(drawing_tasks.die_unless, os.getpid(), tmp_path / "b")
+        lost.future.exception(timeout=60)       # the worker has gone (or this ran here)
+        task = drawing.submit(drawing_tasks.write_text, tmp_path / "c", "after")
+        assert task.future.result(timeout=60) == str(os.getpid())
+
+
+def test_a_ctrl_c_to_the_command_s_process_group_does_not_reach_the_workers(tmp_path):
+    with Drawing(workers=1) as drawing:
+        pid = drawing.submit(drawing_tasks.own_pid).future.result()
+        assert os.getpgid(pid) != os.getpgid(0)
