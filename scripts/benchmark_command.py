@@ -4,8 +4,8 @@
 
 1. As commands, each its own process, best of --repeats wall times: `trajmatch
    --help`; `trajmatch optimize models/scenarios/example.yaml -o
-   runs/benchmark/optimize --force --quiet` with its figure workers (the
-   default) and with TRAJMATCH_DRAW=inline (everything in one process).
+   runs/benchmark/optimize --force --quiet` with two figure workers, with one, and
+   with TRAJMATCH_DRAW=inline (everything in one process).
 2. The same optimisation in one fresh interpreter, inline, timed by phase: the
    imports the command's computing needs (no matplotlib), the job up to its
    printed result (of which: time inside FmuInstance.run), the CSVs, matplotlib's
@@ -108,14 +108,14 @@ def main() -> None:
     OUT.parent.mkdir(parents=True, exist_ok=True)
     command = [str(TRAJMATCH), "optimize", str(EXAMPLE), "-o", str(OUT), "--force", "--quiet"]
     help_s = best_wall([str(TRAJMATCH), "--help"], args.repeats)
-    workers_s = best_wall(command, args.repeats)
-    inline_s = best_wall(command, args.repeats, env={**os.environ, "TRAJMATCH_DRAW": "inline"})
+    walls = {draw: best_wall(command, args.repeats, env={**os.environ, "TRAJMATCH_DRAW": draw})
+             for draw in ("2", "1", "inline")}
     runs = [json.loads(subprocess.run([sys.executable, __file__, "--inside"], check=True, capture_output=True,
                                       text=True).stdout) for _ in range(args.repeats)]
     marks = min(runs, key=lambda m: m["total in process"])
     print(f"best of {args.repeats} processes each: trajmatch --help {help_s:.3f} s; trajmatch optimize "
-          f"(example, every output) {workers_s:.3f} s with its figure workers, {inline_s:.3f} s inline "
-          f"({inline_s / workers_s:.2f}x)")
+          f"(example, every output): {walls['2']:.3f} s with 2 figure workers, {walls['1']:.3f} s with 1, "
+          f"{walls['inline']:.3f} s inline (inline / 2 workers: {walls['inline'] / walls['2']:.2f}x)")
     total = marks["total in process"]
     print(f"in one interpreter, inline (the best of {args.repeats}), {marks['evaluations']} trajectory "
           "evaluations in the optimisation:")

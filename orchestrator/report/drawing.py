@@ -32,8 +32,10 @@ import threading
 from concurrent.futures import Future
 from pathlib import Path
 
+from ..errors import InputError
+
 INLINE_VARIABLE = "TRAJMATCH_DRAW"
-"""TRAJMATCH_DRAW=inline: draw in the command's own process (no workers)."""
+"""TRAJMATCH_DRAW=inline: draw in the command's own process (no workers); =N: N workers."""
 WORKERS = max(1, min(2, os.cpu_count() or 1))
 """Two tasks at once (one per core of a 2-core machine; the command mostly waits then)."""
 NICENESS = 10
@@ -136,12 +138,25 @@ class _Worker:
             self.process.stdout.close()
 
 
+def workers_wanted() -> int:
+    """The workers a command's Drawing starts: TRAJMATCH_DRAW (inline = 0, or a count of 0
+    to 4), else WORKERS; InputError for any other value."""
+    wanted = os.environ.get(INLINE_VARIABLE, "").strip().lower()
+    if not wanted:
+        return WORKERS
+    if wanted == "inline":
+        return 0
+    if wanted not in ("0", "1", "2", "3", "4"):
+        raise InputError("environment", [f"{INLINE_VARIABLE} = {wanted!r}: expected inline or a number of "
+                                         "figure workers, 0 to 4"])
+    return int(wanted)
+
+
 class Drawing:
     """Where a command's figures and output files are written: `workers` processes (0: here)."""
 
-    def __init__(self, workers: int = WORKERS):
-        if os.environ.get(INLINE_VARIABLE, "").strip().lower() == "inline":
-            workers = 0
+    def __init__(self, workers: int | None = None):
+        workers = workers_wanted() if workers is None else workers
         self._tasks: queue.SimpleQueue[_Task | None] = queue.SimpleQueue()
         self._lock = threading.Lock()
         self._workers = [_Worker(self._tasks, self._lock) for _ in range(workers)]

@@ -6,7 +6,8 @@ import time
 
 import pytest
 
-from orchestrator.report.drawing import INLINE_VARIABLE, Drawing, Figures
+from orchestrator.errors import InputError
+from orchestrator.report.drawing import INLINE_VARIABLE, Drawing, Figures, workers_wanted
 
 from . import drawing_tasks
 
@@ -94,3 +95,25 @@ def test_a_ctrl_c_to_the_command_s_process_group_does_not_reach_the_workers(tmp_
     with Drawing(workers=1) as drawing:
         pid = drawing.submit(drawing_tasks.own_pid).future.result()
         assert os.getpgid(pid) != os.getpgid(0)
+
+
+def test_trajmatch_draw_sets_the_number_of_workers(monkeypatch):
+    monkeypatch.setenv(INLINE_VARIABLE, "1")
+    assert workers_wanted() == 1
+    monkeypatch.setenv(INLINE_VARIABLE, "inline")
+    assert workers_wanted() == 0
+    monkeypatch.setenv(INLINE_VARIABLE, "many")
+    with pytest.raises(InputError, match="TRAJMATCH_DRAW = 'many': expected inline or a number"):
+        workers_wanted()
+
+
+def test_a_bad_trajmatch_draw_is_bad_input_of_the_command(tmp_path, scenario_file):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    done = subprocess.run([str(Path(sys.executable).with_name("trajmatch")), "optimize", str(scenario_file),
+                           "-o", str(tmp_path / "out")], env={**os.environ, INLINE_VARIABLE: "-1"},
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2 and "TRAJMATCH_DRAW = '-1'" in done.stderr and "Traceback" not in done.stderr
+    assert not (tmp_path / "out").exists()
