@@ -126,3 +126,44 @@ def test_a_failed_design_has_no_shares_and_keeps_the_channel_order():
     assert [v.name for v in views] == ["u", "v", "w", "p_bar", "q", "r"]
     assert all(v.share is None for v in views)
     assert len(views[0].residuals["optimum"]) == 5
+
+
+def _texts_clear_of_other_panels(figure) -> list[str]:
+    """Everything drawn inside the figure, and each panel's labels clear of the other
+    panels (but the one it shares its time axis with) and of the title and legend: the
+    fixed margins must hold without a layout pass."""
+    figure.canvas.draw()
+    renderer = figure.canvas.get_renderer()
+    inside, problems = figure.bbox, []
+    loose = [figure._suptitle.get_window_extent(renderer)] + [legend.get_window_extent(renderer)
+                                                               for legend in figure.legends]
+    for k, axis in enumerate(figure.axes):
+        drawn_box = axis.get_tightbbox(renderer)
+        if (drawn_box.x0 < inside.x0 or drawn_box.x1 > inside.x1 or drawn_box.y0 < inside.y0
+                or drawn_box.y1 > inside.y1):
+            problems.append(f"panel {k} ({axis.get_ylabel()}) reaches outside the figure")
+        for m, other in enumerate(figure.axes):
+            if m != k and not axis.get_shared_x_axes().joined(axis, other) and \
+                    drawn_box.overlaps(other.get_window_extent(renderer)):
+                problems.append(f"panel {k} ({axis.get_ylabel()}) over panel {m} ({other.get_ylabel()})")
+        if any(drawn_box.overlaps(box) for box in loose):
+            problems.append(f"panel {k} ({axis.get_ylabel()}) under the title or the legend")
+    return problems
+
+
+def test_channel_and_flight_figures_keep_their_labels_clear_without_a_layout_pass(drawn, tmp_path):
+    """Wide tick labels (7,060 m/s, 400,000 ft, -0.0025 rad/s) and the longest names."""
+    times = np.linspace(0.0, 16.0, 161)
+    target = np.column_stack([np.sin(times + k) for k in range(11)])
+    target[:, STATE_NAMES.index("u")] = 7000.0 + 60.0 * np.sin(times)
+    target[:, STATE_NAMES.index("p_bar")] = 6.28 - 0.0025 * times / 16.0
+    optimum = target * (1.0 + 1e-3 * times[:, None])
+    runs = {"target": target, "guess": 0.99 * target, "optimum": optimum}
+    J = np.trapezoid((optimum - target) ** 2, times, axis=0) * np.array(WEIGHTS)
+    views = weighted_channel_views(times, runs, WEIGHTS, by_channel(J), by_channel(np.full(11, 0.5)))
+    labels = {"target": "full weight (target)", "guess": "similarity guess", "optimum": "optimum"}
+    plots.channel_figure(tmp_path / "c.png", views, labels, TITLE, "optimum")
+    columns = {name: {"altitude": 121920.0 - 3000.0 * times, "speed": states[:, STATE_NAMES.index("u")]}
+               for name, states in runs.items()}
+    plots.flight_figure(tmp_path / "f.png", flight_views(times, columns), labels, TITLE)
+    assert [_texts_clear_of_other_panels(figure) for figure in drawn] == [[], []]
