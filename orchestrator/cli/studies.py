@@ -115,6 +115,7 @@ class _Progress:
 
 def cmd_surface(args) -> int:
     from ..config.design import parse_design_assignments, read_result_design
+    from ..report.drawing import Drawing
     from ..studies.surface import parse_grid, plan_surface, surface_job
 
     scenario = load_scenario_of(args)
@@ -124,8 +125,9 @@ def cmd_surface(args) -> int:
                         fix=parse_design_assignments(args.fix, "--fix"), optimum=optimum, cut_points=args.cut_points)
     progress = _Progress(len(plan.points), f"surface {args.x} x {args.y}", args.quiet)
     try:
-        summary = surface_job(scenario, plan, args.out, engine=engine, resume=args.resume,
-                              force=args.force, on_start=progress.on_start, on_point=progress.on_point)
+        with Drawing() as drawing:      # its workers start while the points are flown
+            summary = surface_job(scenario, plan, args.out, engine=engine, resume=args.resume, force=args.force,
+                                  on_start=progress.on_start, on_point=progress.on_point, drawing=drawing)
     except KeyboardInterrupt:
         progress.close()
         say(f"interrupted: the points done are in {args.out}; add --resume to continue")
@@ -155,6 +157,7 @@ def _surface_report(args, progress, summary: dict) -> int:
 
 def cmd_robustness(args) -> int:
     from ..config.design import read_result_design
+    from ..report.drawing import Drawing
     from ..studies.robustness import robustness_job
 
     scenario = load_scenario_of(args)
@@ -166,9 +169,10 @@ def cmd_robustness(args) -> int:
     samples = robustness.samples if args.samples is None else args.samples
     progress = _Progress(samples + 2, "robustness", args.quiet)
     try:
-        summary = robustness_job(scenario, robustness, design, args.out, samples=args.samples,
-                                 seed=args.seed, engine=engine, resume=args.resume, force=args.force,
-                                 on_start=progress.on_start, on_point=progress.on_point)
+        with Drawing() as drawing:      # its workers start while the samples are flown
+            summary = robustness_job(scenario, robustness, design, args.out, samples=args.samples,
+                                     seed=args.seed, engine=engine, resume=args.resume, force=args.force,
+                                     on_start=progress.on_start, on_point=progress.on_point, drawing=drawing)
     except KeyboardInterrupt:
         progress.close()
         say(f"interrupted: the samples done are in {args.out}; add --resume to continue")

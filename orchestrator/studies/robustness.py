@@ -74,8 +74,9 @@ def plan_points(robustness: Robustness, scenario: Scenario, design: dict, sample
 def robustness_job(scenario: Scenario, robustness: Robustness, design: dict, outdir, *,
                    samples: int | None = None, seed: int | None = None,
                    engine: EngineChoice = DEFAULT_ENGINE, resume: bool = False, force: bool = False,
-                   on_start=None, on_point=None) -> dict:
-    """Fly what OUTDIR lacks of the Monte Carlo; then write robustness.json, a summary CSV, plots."""
+                   on_start=None, on_point=None, drawing=None) -> dict:
+    """Fly what OUTDIR lacks of the Monte Carlo; then write robustness.json, a summary CSV, plots
+    (drawn by `drawing`'s workers, orchestrator.report.drawing; None: here)."""
     started = time.perf_counter()
     samples = robustness.samples if samples is None else samples
     seed = robustness.seed if seed is None else seed
@@ -97,7 +98,7 @@ def robustness_job(scenario: Scenario, robustness: Robustness, design: dict, out
     summary = summarise(scenario, robustness, design, folder.done, samples, counts)
     summary.update({"seed": seed, "notes": degenerate(robustness, scenario, design),
                     "wall_time_s": time.perf_counter() - started, **run_info(scenario, folder, engine)})
-    write_robustness_outputs(folder, scenario, folder.done, samples, summary)
+    write_robustness_outputs(folder, scenario, folder.done, samples, summary, drawing)
     return summary
 
 
@@ -161,7 +162,8 @@ def summarise(scenario: Scenario, robustness: Robustness, design: dict, rows: di
 
 
 def write_robustness_outputs(folder: RunFolder, scenario: Scenario, rows: dict, samples: int,
-                             summary: dict) -> None:
+                             summary: dict, drawing=None) -> None:
+    from ..report.drawing import Figures
     from ..report.figure import figure_title
     from ..report.html import robustness_tables, write_study_report
     from ..report.study_plots import channel_histograms_figure, histogram_figure
@@ -171,31 +173,32 @@ def write_robustness_outputs(folder: RunFolder, scenario: Scenario, rows: dict, 
     tolerance = summary["epsilon_tolerance"]
     nominal, second = summary["nominal"], summary["second_design"]
     title = figure_title(scenario.name, folder.path)
-    histogram_figure(folder.file("J_histogram.png"), arrays["J"],
-                     f"J of each sample ({j_unit(scenario.objective.weights, short=True)}, log scale)", log=True,
-                     marks={"nominal": nominal.get("J", math.nan),
-                            "second design": second.get("J", math.nan)}, title=title)
-    histogram_figure(folder.file("epsilon_histogram.png"), arrays["epsilon"],
+    with Figures(drawing) as figures:   # the statistics and robustness.json while they are drawn
+        figures.draw(histogram_figure, folder.file("J_histogram.png"), arrays["J"],
+                     f"J of each sample ({j_unit(scenario.objective.weights, short=True)}, log scale)",
+                     log=True, marks={"nominal": nominal.get("J", math.nan),
+                                      "second design": second.get("J", math.nan)}, title=title)
+        figures.draw(histogram_figure, folder.file("epsilon_histogram.png"), arrays["epsilon"],
                      "SMM epsilon of each sample (max over weighted channels, fraction)", tolerance=tolerance,
                      marks={"nominal": nominal.get("epsilon", math.nan),
                             "second design": second.get("epsilon", math.nan)}, title=title)
-    weighted = summary["weighted_channels"]
-    channel_histograms_figure(
-        folder.file("epsilon_channels_histogram.png"),
-        {n: arrays["channels"][:, STATE_NAMES.index(n)] for n in weighted}, tolerance=tolerance,
-        marks={n: {"nominal": nominal.get("epsilon_channels", {}).get(n, math.nan),
-                   "second design": second.get("epsilon_channels", {}).get(n, math.nan)}
-               for n in weighted}, title=title)
-    lines = ["quantity,n,mean,std,min,p05,p50,p95,max,probability_under_tolerance\n"]
-    entries = [("J", summary["J"], None), ("epsilon", summary["epsilon"], summary["epsilon"])]
-    entries += [(f"epsilon_{n}", s, s) for n, s in summary["epsilon_channels"].items()]
-    for name, stats, probability in entries:
-        cells = [name, str(stats.get("n", 0))] + [repr(stats[k]) if k in stats else ""
-                                                  for k in ("mean", "std", "min", "p05", "p50", "p95", "max")]
-        cells.append(repr(probability["probability"]) if probability else "")
-        lines.append(",".join(cells) + "\n")
-    write_atomic(folder.file("statistics.csv"), "".join(lines))
-    write_json(folder.file("robustness.json"), summary)
+        weighted = summary["weighted_channels"]
+        figures.draw(
+            channel_histograms_figure, folder.file("epsilon_channels_histogram.png"),
+            {n: arrays["channels"][:, STATE_NAMES.index(n)] for n in weighted}, tolerance=tolerance,
+            marks={n: {"nominal": nominal.get("epsilon_channels", {}).get(n, math.nan),
+                       "second design": second.get("epsilon_channels", {}).get(n, math.nan)}
+                   for n in weighted}, title=title)
+        lines = ["quantity,n,mean,std,min,p05,p50,p95,max,probability_under_tolerance\n"]
+        entries = [("J", summary["J"], None), ("epsilon", summary["epsilon"], summary["epsilon"])]
+        entries += [(f"epsilon_{n}", s, s) for n, s in summary["epsilon_channels"].items()]
+        for name, stats, probability in entries:
+            cells = [name, str(stats.get("n", 0))] + [repr(stats[k]) if k in stats else ""
+                                                      for k in ("mean", "std", "min", "p05", "p50", "p95", "max")]
+            cells.append(repr(probability["probability"]) if probability else "")
+            lines.append(",".join(cells) + "\n")
+        write_atomic(folder.file("statistics.csv"), "".join(lines))
+        write_json(folder.file("robustness.json"), summary)
     write_study_report(folder.path, command="robustness", scenario=scenario.name, summary=summary,
                        tables=robustness_tables(summary),
                        figure_names=("J_histogram.png", "epsilon_histogram.png", "epsilon_channels_histogram.png"))

@@ -192,8 +192,10 @@ def _cut_ratio(scenario: Scenario, optimum: dict | None) -> tuple[float, str]:
 
 
 def surface_job(scenario: Scenario, plan: SurfacePlan, outdir, *, engine: EngineChoice = DEFAULT_ENGINE,
-                resume: bool = False, force: bool = False, on_start=None, on_point=None) -> dict:
-    """Fly every point of the plan that OUTDIR lacks, then write surface.json and the plots."""
+                resume: bool = False, force: bool = False, on_start=None, on_point=None,
+                drawing=None) -> dict:
+    """Fly every point of the plan that OUTDIR lacks, then write surface.json and the plots
+    (drawn by `drawing`'s workers, orchestrator.report.drawing; None: here)."""
     started = time.perf_counter()
     fmu = prepare_fmu(scenario.fmu, scenario.source.name)
     parameters = {"command": "surface", **identity(scenario, fmu), **plan.parameters()}
@@ -206,7 +208,7 @@ def surface_job(scenario: Scenario, plan: SurfacePlan, outdir, *, engine: Engine
         counts = run_points(folder, engine, scenario, fmu, points, on_start, on_point)
     summary = summarise_surface(plan, folder.done, counts, time.perf_counter() - started)
     summary.update(run_info(scenario, folder, engine))
-    write_surface_outputs(folder, plan, scenario, folder.done, summary)
+    write_surface_outputs(folder, plan, scenario, folder.done, summary, drawing)
     return summary
 
 
@@ -291,7 +293,8 @@ def summarise_surface(plan: SurfacePlan, rows: dict, counts: RunCounts, wall_tim
 
 
 def write_surface_outputs(folder: RunFolder, plan: SurfacePlan, scenario: Scenario, rows: dict,
-                          summary: dict) -> None:
+                          summary: dict, drawing=None) -> None:
+    from ..report.drawing import Figures
     from ..report.figure import figure_title
     from ..report.html import surface_tables, write_study_report
     from ..report.study_plots import cut_figure, surface_figure
@@ -300,12 +303,13 @@ def write_surface_outputs(folder: RunFolder, plan: SurfacePlan, scenario: Scenar
     arrays = surface_arrays(plan, rows)
     labels = {"title": figure_title(scenario.name, folder.path),
               "j_unit": j_unit(scenario.objective.weights, short=True)}
-    surface_figure(folder.file("J_surface.png"), arrays, plan.x, plan.y,
-                   constraint_lines(scenario, plan), plan.optimum, plan.slice, plan.notes, **labels)
-    for kind, along, name in (("ratio", "I", "cut_ratio.png"), ("I_max", "Ixx", "cut_I_max.png")):
-        if kind in arrays.cuts:
-            cut_figure(folder.file(name), arrays.cuts[kind], kind, along, plan.optimum, plan.ratio,
-                       plan.ratio_source, plan.slice, **labels)
-    write_json(folder.file("surface.json"), summary)
+    with Figures(drawing) as figures:
+        figures.draw(surface_figure, folder.file("J_surface.png"), arrays, plan.x, plan.y,
+                     constraint_lines(scenario, plan), plan.optimum, plan.slice, plan.notes, **labels)
+        for kind, along, name in (("ratio", "I", "cut_ratio.png"), ("I_max", "Ixx", "cut_I_max.png")):
+            if kind in arrays.cuts:
+                figures.draw(cut_figure, folder.file(name), arrays.cuts[kind], kind, along, plan.optimum,
+                             plan.ratio, plan.ratio_source, plan.slice, **labels)
+        write_json(folder.file("surface.json"), summary)
     write_study_report(folder.path, command="surface", scenario=scenario.name, summary=summary,
                        tables=surface_tables(summary), figure_names=("J_surface.png", "cut_ratio.png", "cut_I_max.png"))
