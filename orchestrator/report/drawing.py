@@ -1,12 +1,14 @@
 """Figures drawn beside the computation, in worker processes.
 
-A command that will draw starts its `Drawing` as soon as its input is checked. Each
-worker (`python -m orchestrator.report.drawing`, a fresh interpreter) imports
+A command that will draw starts its `Drawing` as soon as its input is checked, with
+one worker per idle core (idle_workers: the cores less the command's own and the
+load average, at most two; none on a busy machine). Each worker (`python -m
+orchestrator.report.drawing`, a fresh interpreter, at a lower priority) imports
 matplotlib and draws a warm-up figure while the command imports and computes.
-Then the command submits its figures and output files, which the workers write two
-at a time while the command goes on. `Drawing(workers=0)`, or TRAJMATCH_DRAW=inline,
-runs each task in the calling process when it is submitted. That is the library's
-path: jobs called from Python draw inline unless given a Drawing.
+Then the command submits its figures, which the workers draw while the command
+writes its CSVs. With no worker, `Drawing(workers=0)` or TRAJMATCH_DRAW=inline,
+each task runs in the calling process when it is submitted. That is also the
+library's path: jobs called from Python draw inline unless given a Drawing.
 
 A task is a module-level function with picklable arguments (numpy arrays, dataclasses,
 paths) that writes its file itself (atomically, orchestrator.io.atomic). `Figures`
@@ -36,8 +38,8 @@ from ..errors import InputError
 
 INLINE_VARIABLE = "TRAJMATCH_DRAW"
 """TRAJMATCH_DRAW=inline: draw in the command's own process (no workers); =N: N workers."""
-WORKERS = max(1, min(2, os.cpu_count() or 1))
-"""Two tasks at once (one per core of a 2-core machine; the command mostly waits then)."""
+MOST_WORKERS = 2
+"""At most two tasks at once: a run draws three or four figures, the largest half the work."""
 NICENESS = 10
 """The workers' priority below the command's: their start-up (imports, warm-up) takes the
 cores the command's own computing leaves idle, never the other way round."""
@@ -138,12 +140,25 @@ class _Worker:
             self.process.stdout.close()
 
 
+def idle_workers(cores: int | None = None, load: float | None = None) -> int:
+    """One worker per core that neither the command (one core) nor the machine's other work
+    (the 1-minute load average) occupies, at most MOST_WORKERS. A worker pays 0.5 s of CPU for
+    its interpreter and matplotlib; on a core that is not idle it only slows the command."""
+    cores = (os.cpu_count() or 1) if cores is None else cores
+    if load is None:
+        try:
+            load = os.getloadavg()[0]
+        except (OSError, AttributeError):
+            load = 0.0
+    return max(0, min(MOST_WORKERS, int(cores - 1 - load + 0.5)))
+
+
 def workers_wanted() -> int:
     """The workers a command's Drawing starts: TRAJMATCH_DRAW (inline = 0, or a count of 0
-    to 4), else WORKERS; InputError for any other value."""
+    to 4), else idle_workers(); InputError for any other value."""
     wanted = os.environ.get(INLINE_VARIABLE, "").strip().lower()
     if not wanted:
-        return WORKERS
+        return idle_workers()
     if wanted == "inline":
         return 0
     if wanted not in ("0", "1", "2", "3", "4"):

@@ -7,7 +7,7 @@ import time
 import pytest
 
 from orchestrator.errors import InputError
-from orchestrator.report.drawing import INLINE_VARIABLE, Drawing, Figures, workers_wanted
+from orchestrator.report.drawing import INLINE_VARIABLE, Drawing, Figures, idle_workers, workers_wanted
 
 from . import drawing_tasks
 
@@ -117,3 +117,11 @@ def test_a_bad_trajmatch_draw_is_bad_input_of_the_command(tmp_path, scenario_fil
                           capture_output=True, text=True, timeout=120)
     assert done.returncode == 2 and "TRAJMATCH_DRAW = '-1'" in done.stderr and "Traceback" not in done.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_one_worker_per_idle_core_at_most_two():
+    assert idle_workers(cores=2, load=0.1) == 1          # the command takes the other core
+    assert idle_workers(cores=2, load=1.2) == 0          # a busy machine: draw inline
+    assert idle_workers(cores=4, load=0.4) == 2
+    assert idle_workers(cores=16, load=3.0) == 2
+    assert idle_workers(cores=1, load=0.0) == 0
