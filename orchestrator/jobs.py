@@ -40,6 +40,7 @@ from .report.plots import (
     channel_figure,
     flight_figure,
     history_figure,
+    history_points,
     motor_figure,
 )
 from .studies.design_plan import design_plan, interrupted, plan_summary
@@ -280,7 +281,7 @@ def optimize_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, 
         flights.write(out, {"target": "full weight (target)", "guess": "similarity guess",
                             "nominal": "nominal optimum", "optimum": "robust optimum" if robust else "optimum",
                             "no_thrust": "optimum, motor off"}, scenario, "optimum", figures)
-        figures.draw(history_figure, out.file(HISTORY_FILE), result.history, scenario.objective.weights,
+        figures.draw(history_figure, out.file(HISTORY_FILE), history_points(result.history), scenario.objective.weights,
                      _title(scenario, out))
         _draw_motor(out, study, flights.times, _title(scenario, out), figures)
         if plan.stage is not None:

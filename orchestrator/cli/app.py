@@ -29,6 +29,9 @@ from .common import (
 from .identify import add_parser as add_identify
 from .identify import add_robust_arguments, optimize_reports
 
+FIGURE_DATA = ("orchestrator.matching.residuals",)
+"""The module of the run figures' data (ChannelView), for the figure workers to import early."""
+
 
 def cmd_build(args) -> int:
     from ..fmi.build import ensure_fmu, ensure_thrust_law_fmu
@@ -80,7 +83,7 @@ def cmd_simulate(args) -> int:
     scenario = load_scenario_of(args)
     design = design_from(args, scenario)
     out = OutputFolder(args.out, args.force, input_files(args))
-    with Drawing() as drawing, out:     # the figure workers start while the job imports
+    with Drawing(preload=FIGURE_DATA) as drawing, out:     # the workers start while the job imports
         from ..jobs import simulate_job
 
         summary = simulate_job(scenario, design, out, drawing)
@@ -209,7 +212,7 @@ def cmd_optimize(args) -> int:
         if scenario.experiments:
             return _fit(args, scenario, out, stop, progress.close)
         try:
-            with Drawing() as drawing, out:     # the figure workers start while the job imports
+            with Drawing(preload=FIGURE_DATA) as drawing, out:     # the workers start while the job imports
                 from ..jobs import optimize_job
 
                 summary = optimize_job(scenario, out, multistart=args.multistart, seed=args.seed,

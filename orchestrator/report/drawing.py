@@ -75,11 +75,11 @@ def _search_path() -> str:
 class _Worker:
     """One worker process and the thread that feeds it tasks from the shared queue."""
 
-    def __init__(self, tasks: "queue.SimpleQueue[_Task | None]", lock: threading.Lock):
+    def __init__(self, tasks: "queue.SimpleQueue[_Task | None]", lock: threading.Lock, preload: tuple[str, ...]):
         self.tasks, self.lock, self.alive = tasks, lock, True
         # its own process group: a Ctrl-C at the terminal (or to the command's group) is the
         # command's to handle, and cannot kill a worker before it has set SIGINT aside
-        self.process = subprocess.Popen([sys.executable, "-m", "orchestrator.report.drawing"],
+        self.process = subprocess.Popen([sys.executable, "-m", "orchestrator.report.drawing", *preload],
                                         stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                         env={**os.environ, "PYTHONPATH": _search_path()},
                                         process_group=0 if os.name == "posix" else None)
@@ -170,11 +170,13 @@ def workers_wanted() -> int:
 class Drawing:
     """Where a command's figures and output files are written: `workers` processes (0: here)."""
 
-    def __init__(self, workers: int | None = None):
+    def __init__(self, workers: int | None = None, preload: tuple[str, ...] = ()):
+        """preload: modules the workers import while they wait (those whose classes the
+        tasks' arguments are, so unpickling a task imports nothing)."""
         workers = workers_wanted() if workers is None else workers
         self._tasks: queue.SimpleQueue[_Task | None] = queue.SimpleQueue()
         self._lock = threading.Lock()
-        self._workers = [_Worker(self._tasks, self._lock) for _ in range(workers)]
+        self._workers = [_Worker(self._tasks, self._lock, preload) for _ in range(workers)]
 
     def submit(self, function, *args, **kwargs) -> _Task:
         """function(*args, **kwargs) in a worker (or now, here, when none is left); the task."""
@@ -241,8 +243,13 @@ class Figures:
             pass
 
 
-def warm_up() -> None:
-    """A worker's start: import the figure modules and draw once (fonts, mathtext, Agg)."""
+def warm_up(preload=()) -> None:
+    """A worker's start: import the figure modules and `preload`, and draw once (fonts,
+    mathtext, Agg)."""
+    import importlib
+
+    for name in preload:
+        importlib.import_module(name)
     from . import plots, study_plots  # noqa: F401  (imported here, off the command's path)
     from .figure import blank_figure
 
@@ -259,7 +266,7 @@ def serve() -> None:
     replies = os.fdopen(os.dup(1), "wb")
     os.dup2(2, 1)
     requests = sys.stdin.buffer
-    warm_up()
+    warm_up(sys.argv[1:])
     while True:
         try:
             key, function, args, kwargs = pickle.load(requests)

@@ -10,6 +10,7 @@ imported by the functions (orchestrator.report.figure), not by this module.
 
 import math
 from pathlib import Path
+from typing import NamedTuple
 
 from .figure import blank_figure, fixed_grid, new_figure, pretty_unit, save_figure
 from .units import UNITS, j_unit
@@ -113,8 +114,23 @@ def _start_label(start: str) -> str:
     return f"SLSQP from the {start} start"
 
 
+class HistoryPoint(NamedTuple):
+    """One iteration of the J history, as the figure needs it (plain data, so a figure
+    worker unpickles it without importing the optimiser)."""
+
+    start: str
+    iteration: int
+    J: float
+
+
+def history_points(history) -> list[HistoryPoint]:
+    """HistoryPoints of an optimisation's IterationRecords (or anything with start, iteration, J)."""
+    return [HistoryPoint(str(e.start), int(e.iteration), float(e.J)) for e in history]
+
+
 def history_figure(path: Path, history, weights, title: str) -> Path:
-    """J (the method's, raw W) per SLSQP iteration of every start, log scale, integer ticks."""
+    """J (the method's, raw W) per SLSQP iteration of every start, log scale, integer ticks;
+    history: HistoryPoints or IterationRecords."""
     from matplotlib.ticker import MaxNLocator
 
     figure, axis = new_figure(7.5, 4.6)
