@@ -133,7 +133,9 @@ def history_figure(path: Path, history, weights, title: str) -> Path:
     history: HistoryPoints or IterationRecords."""
     from matplotlib.ticker import MaxNLocator
 
-    figure, axis = new_figure(7.5, 4.6)
+    figure = blank_figure(7.5, 4.6, layout=None)      # fixed margins: the two title lines, log labels
+    axis = figure.add_subplot(fixed_grid(figure, 1, 1, left=0.95, right=0.2, top=0.7, bottom=0.6,
+                                         row_gap=0.0, column_gap=0.0)[0])
     starts = list(dict.fromkeys(entry.start for entry in history))
     for start in starts:
         entries = [e for e in history if e.start == start]

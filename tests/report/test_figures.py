@@ -135,8 +135,8 @@ def _texts_clear_of_other_panels(figure) -> list[str]:
     figure.canvas.draw()
     renderer = figure.canvas.get_renderer()
     inside, problems = figure.bbox, []
-    loose = [figure._suptitle.get_window_extent(renderer)] + [legend.get_window_extent(renderer)
-                                                               for legend in figure.legends]
+    loose = [text.get_window_extent(renderer) for text in [figure._suptitle] if text is not None]
+    loose += [legend.get_window_extent(renderer) for legend in figure.legends]
     for k, axis in enumerate(figure.axes):
         drawn_box = axis.get_tightbbox(renderer)
         if (drawn_box.x0 < inside.x0 or drawn_box.x1 > inside.x1 or drawn_box.y0 < inside.y0
@@ -167,3 +167,10 @@ def test_channel_and_flight_figures_keep_their_labels_clear_without_a_layout_pas
                for name, states in runs.items()}
     plots.flight_figure(tmp_path / "f.png", flight_views(times, columns), labels, TITLE)
     assert [_texts_clear_of_other_panels(figure) for figure in drawn] == [[], []]
+
+
+def test_the_J_history_keeps_its_labels_inside_without_a_layout_pass(drawn, tmp_path):
+    history = [IterationRecord(start, k, 10.0 ** (6 - k / 3), {}, k, 0.0)
+               for start in ("similarity", "spread 1") for k in range(19)]
+    plots.history_figure(tmp_path / "h.png", plots.history_points(history), WEIGHTS, TITLE)
+    assert _texts_clear_of_other_panels(drawn[0]) == []
