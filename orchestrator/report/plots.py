@@ -51,8 +51,8 @@ def _pair(figure, grid, view, unit: str, scale: float, labels: dict, title: str)
     top.tick_params(labelbottom=False)
     for axis in (top, bottom):
         axis.grid(alpha=0.3)
-        axis.yaxis.set_major_locator(MaxNLocator(5))
-    bottom.xaxis.set_major_locator(MaxNLocator(8))
+        axis.yaxis.set_major_locator(MaxNLocator(4))
+    bottom.xaxis.set_major_locator(MaxNLocator(5))
     return top
 
 
