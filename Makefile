@@ -14,6 +14,9 @@ $(STAMP): pyproject.toml
 
 fmu: $(STAMP)
 	$(BIN)/trajmatch build
+	@# the checkout's bytecode, once: an editable install is not compiled by pip, and with
+	@# PYTHONDONTWRITEBYTECODE set every command would compile the package again (0.1-0.2 s)
+	$(BIN)/python -m compileall -q orchestrator fmu_src trajmatch
 
 example: fmu
 	$(BIN)/trajmatch optimize models/scenarios/example.yaml -o runs/example --force
