@@ -116,6 +116,7 @@ class RunFolder:
 
     def __enter__(self):
         self._points = open(self.path / POINTS_FILE, "a", newline="")
+        self._writer = csv.writer(self._points, lineterminator="\n")
         self._index = open(self.path / INDEX_FILE, "a")
         return self
 
@@ -124,11 +125,12 @@ class RunFolder:
         if self._points is None or self._index is None:
             raise RuntimeError("RunFolder.append outside its with-block")
         key = str(row[self.columns[0]])
-        self._points.write(_csv_line([_cell(row.get(c, "")) for c in self.columns]))
+        cells = [_cell(row.get(c, "")) for c in self.columns]
+        self._writer.writerow(cells)
         self._points.flush()
         self._index.write(f"{key}\n")
         self._index.flush()
-        self.done[key] = {c: _cell(row.get(c, "")) for c in self.columns}
+        self.done[key] = dict(zip(self.columns, cells, strict=True))
 
     def __exit__(self, *_exc):
         for handle in (self._points, self._index):
@@ -145,6 +147,8 @@ class RunFolder:
 
 
 def _cell(value) -> str:
+    if type(value) is float:
+        return repr(value)            # round-trips exactly
     if isinstance(value, (bool, np.bool_)):
         return "true" if value else "false"
     if isinstance(value, (float, np.floating)):

@@ -18,8 +18,7 @@ from ..config.scenario import Scenario
 from ..errors import RunError
 from ..fmi.master import FmuSession, Trajectory
 from ..fmi.system import SystemFlight, SystemMaster
-from .metrics import cost_of, smm_epsilon
-from .residual import residual_channels, residual_vector
+from .scoring import TargetScorer
 
 TARGET_CHANNELS = STATE_NAMES + ("altitude", "speed", "alpha_total", "x_cp", "static_margin",
                                  "knudsen", "F_Ax", "F_Ay", "F_Az", "qbar", "mach")
@@ -59,6 +58,7 @@ class Evaluator:
     def __init__(self, scenario: Scenario, fmu_path=None):
         self.scenario = scenario
         self.system: SystemMaster | None = None
+        self._scorer: TargetScorer | None = None
         self._sessions: list[FmuSession] = []
         extra = self._system_vehicles(scenario)
         self.session = FmuSession(fmu_path or scenario.fmu, ("target", "candidate", *extra))
@@ -184,11 +184,12 @@ class Evaluator:
         if not ok:
             return Evaluation.failed(design, message)
         weights = self.scenario.objective.weights
-        residual = residual_vector(self.target.times, self.target_states, states, weights)
-        channels = residual_channels(len(self.target.times), weights).astype(np.int16)
-        j, j_channels = cost_of(residual, channels)
-        eps, eps_channels = smm_epsilon(self.target_states, states, weights)
-        return Evaluation(design, True, j, tuple(j_channels), eps, tuple(eps_channels), "", residual, channels)
+        scorer = self._scorer
+        if scorer is None or not scorer.serves(self.target_states, weights):
+            scorer = self._scorer = TargetScorer(self.target.times, self.target_states, weights, scorer)
+        residual, j, j_channels, eps, eps_channels = scorer.score(states)
+        return Evaluation(design, True, j, tuple(j_channels), eps, tuple(eps_channels), "", residual,
+                          scorer.residual_channels)
 
     def close(self) -> None:
         self.session.close()

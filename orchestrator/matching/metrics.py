@@ -12,12 +12,20 @@ from rv6dof.frames import STATE_NAMES
 from .residual import residual_channels, residual_vector
 
 
-def cost_of(residual: np.ndarray, channels: np.ndarray) -> tuple[float, np.ndarray]:
+def cost_of(residual: np.ndarray, channels: np.ndarray, bins: np.ndarray | None = None
+            ) -> tuple[float, np.ndarray]:
     """(J, J per channel) from the residual r and its channel indices: J = r . r, J_c = sum of
-    r_k^2 over channel c's elements (orchestrator.matching.residual)."""
+    r_k^2 over channel c's elements (orchestrator.matching.residual).
+
+    bins: `channels` as int64, given when every index is >= 0 (precomputed by a caller that
+    scores many residuals with the same channels)."""
     squares = np.asarray(residual, dtype=float) ** 2
-    per_channel = np.bincount(np.asarray(channels, dtype=np.int64)[channels >= 0], squares[channels >= 0],
-                              minlength=len(STATE_NAMES))[:len(STATE_NAMES)]
+    if bins is None:
+        kept = channels >= 0
+        bins, squares_kept = np.asarray(channels, dtype=np.int64)[kept], squares[kept]
+    else:
+        squares_kept = squares
+    per_channel = np.bincount(bins, squares_kept, minlength=len(STATE_NAMES))[:len(STATE_NAMES)]
     return float(squares.sum()), per_channel
 
 
@@ -35,10 +43,21 @@ def smm_epsilon(target: np.ndarray, candidate: np.ndarray, weights) -> tuple[flo
     channel whose target is identically zero gets epsilon 0 if matched exactly,
     else inf.
     """
-    scale = np.max(np.abs(target), axis=0)
     difference = np.max(np.abs(candidate - target), axis=0)
+    return epsilon_from_scales(epsilon_scales(target), difference, np.asarray(weights) > 0)
+
+
+def epsilon_scales(target: np.ndarray) -> np.ndarray:
+    """max_t |x~_i| per channel: 1 / k_i of smm_epsilon."""
+    return np.max(np.abs(target), axis=0)
+
+
+def epsilon_from_scales(scale: np.ndarray, difference: np.ndarray, weighted: np.ndarray
+                        ) -> tuple[float, np.ndarray]:
+    """smm_epsilon from the target's epsilon_scales, max_t |x_i - x~_i| and the weighted
+    channels' mask."""
     with np.errstate(divide="ignore", invalid="ignore"):
         per_channel = np.where(scale > 0, difference / np.where(scale > 0, scale, 1.0),
                                np.where(difference > 0, np.inf, 0.0))
-    weighted = per_channel[np.asarray(weights) > 0]
-    return (float(weighted.max()) if weighted.size else 0.0), per_channel
+    chosen = per_channel[weighted]
+    return (float(chosen.max()) if chosen.size else 0.0), per_channel

@@ -35,12 +35,23 @@ def weighted_channels(weights) -> np.ndarray:
     return np.flatnonzero(np.asarray(weights, dtype=float) > 0)
 
 
+def residual_roots(times, weights) -> np.ndarray:
+    """(n_times, n_weighted) sqrt(W_c q_n): the factors of residual_vector's elements."""
+    channels = weighted_channels(weights)
+    return np.sqrt(np.outer(trapezoid_weights(times), np.asarray(weights, dtype=float)[channels]))
+
+
+def residual_from_roots(roots: np.ndarray, target_weighted: np.ndarray, candidate_weighted: np.ndarray
+                        ) -> np.ndarray:
+    """r from residual_roots and the weighted channels' columns of both state arrays."""
+    return (roots * (candidate_weighted - target_weighted)).ravel()
+
+
 def residual_vector(times, target: np.ndarray, candidate: np.ndarray, weights) -> np.ndarray:
     """r for states (n, 11) on the same sample times: sqrt(W_c q_n) (x_c - x~_c), time-major."""
     channels = weighted_channels(weights)
-    root = np.sqrt(np.outer(trapezoid_weights(times), np.asarray(weights, dtype=float)[channels]))
-    error = np.asarray(candidate, dtype=float)[:, channels] - np.asarray(target, dtype=float)[:, channels]
-    return (root * error).ravel()
+    return residual_from_roots(residual_roots(times, weights), np.asarray(target, dtype=float)[:, channels],
+                               np.asarray(candidate, dtype=float)[:, channels])
 
 
 def residual_channels(n_times: int, weights) -> np.ndarray:
