@@ -33,7 +33,7 @@ from rv6dof.frames import STATE_NAMES
 from ..errors import RunError
 from ..io.native_tables import convert_aero_database, convert_atmosphere_table
 from ..paths import NATIVE3_FMU, NATIVE_FMU
-from .stepping import CHUNK_ROWS, FlightPlan, Record, fly
+from .stepping import CHUNK_ROWS, FlightPlan, Record, Start, fly
 
 NATIVE_MODEL_IDENTIFIER = NATIVE_FMU.stem
 NATIVE_MODEL_IDENTIFIERS = (NATIVE_MODEL_IDENTIFIER, NATIVE3_FMU.stem)
@@ -99,6 +99,7 @@ class FmuInstance:
         self._slave = self._instantiate()
         self._fresh = True
         self._plans: dict[tuple[str, ...], FlightPlan] = {}
+        self._start: Start | None = None
 
     def _instantiate(self):
         slave = FMU2Slave(guid=self.session.guid, unzipDirectory=self.session.unzipped,
@@ -118,6 +119,16 @@ class FmuInstance:
         if not self._fresh:
             self._slave.reset()
         self._fresh = False
+        typed = self.typed_parameters(parameters)
+        if isinstance(typed, str):
+            return typed
+        status = self._enter_initialisation(typed)
+        if status > FMI_WARNING:
+            return self.log_text() or f"exitInitializationMode returned {STATUS_NAMES[status]}"
+        return None
+
+    def typed_parameters(self, parameters: dict) -> dict[str, dict] | str:
+        """{Real|Boolean|String: {value reference: value}} of `parameters`, or what is wrong."""
         variables = self.session.variables
         typed: dict[str, dict] = {"Real": {}, "Boolean": {}, "String": {}}
         for name, value in parameters.items():
@@ -134,10 +145,7 @@ class FmuInstance:
                     typed[kind][variable.valueReference] = self.session.string_value(name, str(value))
                 except (OSError, ValueError) as error:
                     return f"{self.name}: parameter {name} = {str(value)!r}: {error}"
-        status = self._enter_initialisation(typed)
-        if status > FMI_WARNING:
-            return self.log_text() or f"exitInitializationMode returned {STATUS_NAMES[status]}"
-        return None
+        return typed
 
     def _enter_initialisation(self, typed: dict[str, dict]) -> int:
         """Set the parameters ({Real|Boolean|String: {vr: value}}) and initialise: the exit status."""
@@ -167,14 +175,17 @@ class FmuInstance:
         The flight is a stepping plan (orchestrator/fmi/stepping.py): one output
         port, one record, the stop rule "altitude at or below stop_below",
         flown by the compiled loop (the FMU's own fmi2DoStep and fmi2GetReal,
-        no Python per step) or its Python twin; every status is checked.
+        no Python per step) or its Python twin; every status is checked. The
+        instance's start (reset, parameters, initialisation: stepping.Start) is
+        part of the same flight, so a run is one call into C.
         """
-        problem = self.initialise(parameters)
+        self.log.clear()
         names = tuple(names)
         limit = n_steps if n_steps is not None else max_steps
-        if problem is not None:
+        typed = self.typed_parameters(parameters)
+        if isinstance(typed, str):
             empty = Trajectory(names, np.zeros(0), np.zeros((0, len(names))))
-            return RunOutcome(empty, False, problem, list(self.log))
+            return RunOutcome(empty, False, typed, list(self.log))
         plan = self._plans.get(names)
         if plan is None:
             plan = self._plans[names] = FlightPlan()
@@ -182,6 +193,10 @@ class FmuInstance:
             plan.pre, plan.after, plan.records = [0], [0], [Record(0, len(names))]
         altitude = names.index("altitude") if stop_below is not None else -1
         plan.stop = (0, altitude, float(stop_below)) if stop_below is not None else None
+        if self._start is None:
+            self._start = Start(self)
+        plan.starts = [(0, self._start.prepare(typed, fresh=self._fresh))]
+        self._fresh = False
         flown = fly(plan, step, limit)
         values = flown.rows[0]
         trajectory = Trajectory(names, np.arange(len(values)) * step, values.copy())

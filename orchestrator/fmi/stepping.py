@@ -18,7 +18,7 @@ from ctypes import POINTER, Structure, addressof, byref, c_double, c_int32, c_in
 from dataclasses import dataclass, field
 
 import numpy as np
-from fmpy.fmi2 import fmi2Real, fmi2ValueReference
+from fmpy.fmi2 import fmi2Boolean, fmi2Real, fmi2String, fmi2ValueReference
 
 from ..errors import RunError
 from .loop_build import load_loop_library
@@ -26,8 +26,14 @@ from .loop_build import load_loop_library
 FMI_WARNING = 1
 LOOP_KINDS = ("auto", "c", "python")
 DONE, STOPPED, FULL, FAILED, NO_RECORDING, BAD_PLAN = range(6)
-CALL_NAMES = {1: "doStep", 2: "getReal", 3: "setReal"}
+CALL_NAMES = {1: "doStep", 2: "getReal", 3: "setReal", 4: "reset", 5: "setupExperiment", 6: "setBoolean",
+              7: "setString", 8: "enterInitializationMode", 9: "exitInitializationMode", 10: "setReal"}
 DO_STEP, GET_REAL, SET_REAL = 1, 2, 3
+RESET, SETUP_EXPERIMENT, SET_BOOLEAN, SET_STRING, ENTER_INITIALIZATION, EXIT_INITIALIZATION = 4, 5, 6, 7, 8, 9
+START_SET_REAL = 10
+START_CALLS = (RESET, SETUP_EXPERIMENT, SET_BOOLEAN, SET_STRING, START_SET_REAL, ENTER_INITIALIZATION,
+               EXIT_INITIALIZATION)
+"""The calls of a unit's start (Start), each named as fmpy names it."""
 CHUNK_ROWS = 4096
 """Rows preallocated for a flight of unknown length (doubled when reached)."""
 
@@ -72,6 +78,85 @@ class Port:
         return self._set(self.component, self.vrs, self.width, self.buffer)
 
 
+class Start:
+    """How a unit starts a flight, as the master did it through fmpy, call for call:
+    fmi2Reset (unless the instance is fresh), fmi2SetupExperiment(no tolerance, t = 0,
+    no stop time), fmi2SetBoolean and fmi2SetString one variable at a time, one
+    fmi2SetReal of every Real, fmi2EnterInitializationMode, fmi2ExitInitializationMode.
+
+    The value references' arrays are kept while the parameters' names stay the same; each
+    flight sets the values (`prepare`).
+    """
+
+    def __init__(self, instance):
+        self.instance = instance
+        self.fresh = False
+        self._key: tuple = ()
+        self._strings: list[bytes] = []
+        raw = instance.raw
+        self._functions = {name: raw(f"fmi2{name}") for name in (
+            "Reset", "SetupExperiment", "SetBoolean", "SetString", "SetReal", "EnterInitializationMode",
+            "ExitInitializationMode")}
+        self._c = None
+
+    def prepare(self, typed: dict[str, dict], fresh: bool) -> "Start":
+        """Set this flight's values ({Real|Boolean|String: {vr: value}}, strings as str)."""
+        key = (tuple(typed["Real"]), tuple(typed["Boolean"]), tuple(typed["String"]))
+        if key != self._key:
+            self._key = key
+            self.real_vrs = (fmi2ValueReference * max(len(key[0]), 1))(*key[0])
+            self.reals = (fmi2Real * max(len(key[0]), 1))()
+            self.boolean_vrs = (fmi2ValueReference * max(len(key[1]), 1))(*key[1])
+            self.booleans = (fmi2Boolean * max(len(key[1]), 1))()
+            self.string_vrs = (fmi2ValueReference * max(len(key[2]), 1))(*key[2])
+            self.strings = (fmi2String * max(len(key[2]), 1))()
+            self.counts = (len(key[0]), len(key[1]), len(key[2]))
+            self._c = None
+        if key[0]:
+            self.reals[:len(key[0])] = list(typed["Real"].values())
+        for i, value in enumerate(typed["Boolean"].values()):
+            self.booleans[i] = int(value)
+        self._strings = [value.encode("utf-8") for value in typed["String"].values()]
+        for i, value in enumerate(self._strings):
+            self.strings[i] = value
+        self.fresh = fresh
+        return self
+
+    def call_all(self, unit: int) -> None:
+        """The start in Python (the Python loop's, call for call as the compiled one)."""
+        f, component = self._functions, self.instance.component
+        n_reals, n_booleans, n_strings = self.counts
+        one_vr, one_boolean, one_string = fmi2ValueReference * 1, fmi2Boolean * 1, fmi2String * 1
+
+        def check(call: int, status: int) -> None:
+            if status > FMI_WARNING:
+                raise _Ended(FAILED, unit, call, status)
+
+        if not self.fresh:
+            check(RESET, f["Reset"](component))
+        check(SETUP_EXPERIMENT, f["SetupExperiment"](component, 0, 0.0, 0.0, 0, 0.0))
+        for i in range(n_booleans):
+            check(SET_BOOLEAN, f["SetBoolean"](component, one_vr(self.boolean_vrs[i]), 1,
+                                               one_boolean(self.booleans[i])))
+        for i in range(n_strings):
+            check(SET_STRING, f["SetString"](component, one_vr(self.string_vrs[i]), 1, one_string(self.strings[i])))
+        check(START_SET_REAL, f["SetReal"](component, self.real_vrs, n_reals, self.reals))
+        check(ENTER_INITIALIZATION, f["EnterInitializationMode"](component))
+        check(EXIT_INITIALIZATION, f["ExitInitializationMode"](component))
+
+    def c_start(self, unit: int) -> "_Start":
+        """The compiled loop's tm_start (kept while the names stay; reset set per flight)."""
+        if self._c is None:
+            f = self._functions
+            n_reals, n_booleans, n_strings = self.counts
+            self._c = _Start(unit, n_booleans, n_strings, n_reals, None, *[_address(f[name]) for name in (
+                "SetupExperiment", "SetBoolean", "SetString", "EnterInitializationMode", "ExitInitializationMode")],
+                addressof(self.boolean_vrs), addressof(self.booleans), addressof(self.string_vrs),
+                addressof(self.strings), addressof(self.real_vrs), addressof(self.reals))
+        self._c.reset = None if self.fresh else _address(self._functions["Reset"])
+        return self._c
+
+
 @dataclass(frozen=True)
 class Move:
     """A connection: input slot <- an output port's value, or row k of a recorded column."""
@@ -104,6 +189,9 @@ class FlightPlan:
     records: list[Record] = field(default_factory=list)
     after: list[int] = field(default_factory=list)
     stop: tuple[int, int, float] | None = None         # (record, column, stop at or below)
+    starts: list[tuple[int, Start]] = field(default_factory=list)
+    """(unit, its Start) flown before the first read; set again for every flight (empty: the
+    units were initialised already)."""
     compiled: tuple | None = field(default=None, repr=False, compare=False)
     """The C plan, built on the first compiled flight: units, ports, inputs and records are
     fixed from then on (the stop rule, step and rows are set again for every flight)."""
@@ -140,7 +228,14 @@ class Flown:
         if self.end == NO_RECORDING:
             return f"the recorded trajectory ends before t = {self.time:.4g} s"
         said = instance.log_text() or f"{CALL_NAMES[self.call]} returned {status_names[self.status]}"
+        if self.failed_at_start:
+            return said
         return f"{said} (at t = {self.time:.4g} s)"
+
+    @property
+    def failed_at_start(self) -> bool:
+        """A call of a unit's start failed (nothing was recorded)."""
+        return self.end == FAILED and self.call in START_CALLS
 
 
 def fly(plan: FlightPlan, step: float, last: int, kind: str | None = None) -> Flown:
@@ -217,6 +312,8 @@ class _PythonLoop:
 
     def run(self, last: int) -> int:
         plan = self.plan
+        for unit, start in plan.starts:
+            start.call_all(unit)
         self.read_all(plan.pre)
         while True:
             self.read_all(plan.before)
@@ -266,6 +363,14 @@ class _Record(Structure):
                 ("rows", c_void_p)]
 
 
+class _Start(Structure):
+    _fields_ = [("unit", c_int32), ("n_booleans", c_int32), ("n_strings", c_int32), ("n_reals", c_int32),
+                ("reset", c_void_p), ("setup_experiment", c_void_p), ("set_boolean", c_void_p),
+                ("set_string", c_void_p), ("enter_initialization", c_void_p), ("exit_initialization", c_void_p),
+                ("boolean_vrs", c_void_p), ("booleans", c_void_p), ("string_vrs", c_void_p), ("strings", c_void_p),
+                ("real_vrs", c_void_p), ("reals", c_void_p)]
+
+
 class _Plan(Structure):
     _fields_ = [("units", POINTER(_Unit)), ("ports", POINTER(_Port)), ("pre", POINTER(c_int32)),
                 ("before", POINTER(c_int32)), ("inputs", POINTER(_Input)), ("moves", POINTER(_Move)),
@@ -276,7 +381,7 @@ class _Plan(Structure):
                 ("stop_record", c_int32), ("stop_column", c_int32), ("stop_at_or_below", c_double),
                 ("k", c_int64), ("recorded", c_int64), ("started", c_int32),
                 ("failed_unit", c_int32), ("failed_call", c_int32), ("failed_status", c_int32),
-                ("failed_time", c_double)]
+                ("failed_time", c_double), ("starts", POINTER(_Start)), ("n_starts", c_int32), ("pad", c_int32)]
 
 
 def _address(function) -> int:
@@ -328,6 +433,14 @@ def _start(c: _Plan, plan: FlightPlan, step: float, last: int, rows: list[np.nda
     c.failed_unit, c.failed_call, c.failed_status, c.failed_time = -1, 0, 0, 0.0
     for r, array in enumerate(rows):
         c.records[r].rows = array.ctypes.data
+    c.n_starts = len(plan.starts)
+    if len(plan.starts) == 1:
+        unit, start = plan.starts[0]
+        c.starts = ctypes.pointer(start.c_start(unit))
+    elif plan.starts:
+        c.starts = (_Start * len(plan.starts))(*[start.c_start(unit) for unit, start in plan.starts])
+    else:
+        c.starts = None
 
 
 def _fly_c(plan: FlightPlan, step: float, last: int, rows: list[np.ndarray]) -> Flown:

@@ -218,3 +218,55 @@ def test_a_plan_is_checked_before_the_compiled_loop_flies_it(native_fmu_path):
             stepping.fly(plan, 0.01, 10, kind="c")
         bad = dataclasses.replace(plan, stop=None)
         assert stepping.fly(bad, 0.01, 10, kind="c").ok
+
+
+def test_the_start_inside_the_flight_sets_every_kind_of_parameter_as_fmpy_did(native_fmu_path, monkeypatch):
+    """The instance's start (reset, Boolean, String and Real parameters, initialisation) runs
+    inside the flight call: runs whose Boolean and String parameters change from one run to
+    the next fly what the fmpy start (FmuInstance.initialise) flies, in both loops."""
+    scenario = load_scenario(EXAMPLE)
+    s = scenario.experiment
+    plain = scenario.fmu_parameters(scenario.objective.candidate, GUESS)
+    assert isinstance(plain["earth"], str) and isinstance(plain["inverse_square_gravity"], bool)
+    other = {**plain, "earth": "spherical", "inverse_square_gravity": not plain["inverse_square_gravity"],
+             "h0": plain["h0"] * 0.9}
+    with FmuSession(native_fmu_path) as session:
+        instance = session.instances["candidate"]
+        references = [reference_flight(instance, p, CANDIDATE_CHANNELS, s.step, 400) for p in (plain, other)]
+        assert not np.array_equal(references[0], references[1])
+        for loop in LOOPS:
+            monkeypatch.setenv("TRAJMATCH_LOOP", loop)
+            for k in (0, 1, 0, 1):
+                flown = instance.run((plain, other)[k], CANDIDATE_CHANNELS, s.step, n_steps=400)
+                assert flown.ok, flown.message
+                np.testing.assert_array_equal(flown.trajectory.values, references[k], err_msg=f"{loop} {k}")
+
+
+def test_a_refused_start_is_a_failed_flight_naming_the_call_and_the_next_run_recovers(native_fmu_path,
+                                                                                       monkeypatch):
+    """A parameter the FMU refuses at its start (here a value reference it does not have) ends
+    the flight before its first row with the FMU's reason and no time; the instance's next
+    run (reset again) flies the reference's numbers, in both loops alike."""
+    scenario = load_scenario(EXAMPLE)
+    parameters = scenario.fmu_parameters(scenario.objective.candidate, GUESS)
+    with FmuSession(native_fmu_path) as session:
+        instance = session.instances["candidate"]
+        reference = reference_flight(instance, parameters, CANDIDATE_CHANNELS, 0.01, 50)
+        messages = {}
+        for loop in LOOPS:
+            monkeypatch.setenv("TRAJMATCH_LOOP", loop)
+            plan = stepping.FlightPlan()
+            port = plan.port(instance, CANDIDATE_CHANNELS)
+            plan.pre, plan.after, plan.records = [port], [port], [stepping.Record(port, len(CANDIDATE_CHANNELS))]
+            typed = {"Real": {10**6: 1.0}, "Boolean": {}, "String": {}}
+            plan.starts = [(0, stepping.Start(instance).prepare(typed, fresh=False))]
+            instance.log.clear()
+            flown = stepping.fly(plan, 0.01, 10, kind=loop)
+            assert (flown.end, flown.call, flown.time, len(flown.rows[0])) == (
+                stepping.FAILED, stepping.START_SET_REAL, 0.0, 0)
+            messages[loop] = flown.problem(plan, ("ok", "warning", "discard", "error", "fatal"))
+            again = instance.run(parameters, CANDIDATE_CHANNELS, 0.01, n_steps=50)
+            assert again.ok
+            np.testing.assert_array_equal(again.trajectory.values, reference, err_msg=loop)
+    assert messages["c"] == messages["python"]
+    assert "value reference 1000000" in messages["c"] and "(at t =" not in messages["c"]

@@ -18,7 +18,12 @@
      6. read the ports `after` (the dynamic components' outputs at t_k+1);
      7. if row k does not fit, return TM_FULL: the caller grows the arrays and
         calls again, and the flight goes on at step 1 of the same k.
-   The ports `pre` are read once, before step 1 of k = 0.
+   Before k = 0 (once per flight) each unit with a `start` is started as the
+   master's Python did it through fmpy, call for call: fmi2Reset (unless the
+   instance is fresh), fmi2SetupExperiment(no tolerance, t = 0, no stop time),
+   fmi2SetBoolean and fmi2SetString one variable at a time, one fmi2SetReal of
+   every Real parameter, fmi2EnterInitializationMode, fmi2ExitInitializationMode.
+   Then the ports `pre` are read once, before step 1 of k = 0.
    Every status is checked: above fmi2Warning the flight ends with TM_FAILED
    and the plan names the unit, the call, the status and t. No allocation, no
    global state: everything is in the caller's plan. */
@@ -38,7 +43,10 @@
 #endif
 
 enum { TM_DONE = 0, TM_STOPPED = 1, TM_FULL = 2, TM_FAILED = 3, TM_NO_RECORDING = 4, TM_BAD_PLAN = 5 };
-enum { TM_CALL_DO_STEP = 1, TM_CALL_GET_REAL = 2, TM_CALL_SET_REAL = 3 };
+enum { TM_CALL_DO_STEP = 1, TM_CALL_GET_REAL = 2, TM_CALL_SET_REAL = 3, TM_CALL_RESET = 4,
+       TM_CALL_SETUP_EXPERIMENT = 5, TM_CALL_SET_BOOLEAN = 6, TM_CALL_SET_STRING = 7,
+       TM_CALL_ENTER_INITIALIZATION = 8, TM_CALL_EXIT_INITIALIZATION = 9,
+       TM_CALL_START_SET_REAL = 10 };
 
 /* One live FMU instance. */
 typedef struct {
@@ -83,6 +91,25 @@ typedef struct {
     double *rows;       /* capacity x width, row major */
 } tm_record;
 
+/* How a unit starts a flight (reset NULL: the instance is fresh); its parameters' value
+   references and values. */
+typedef struct {
+    int32_t unit;
+    int32_t n_booleans, n_strings, n_reals;
+    fmi2ResetTYPE *reset;
+    fmi2SetupExperimentTYPE *setup_experiment;
+    fmi2SetBooleanTYPE *set_boolean;
+    fmi2SetStringTYPE *set_string;
+    fmi2EnterInitializationModeTYPE *enter_initialization;
+    fmi2ExitInitializationModeTYPE *exit_initialization;
+    const fmi2ValueReference *boolean_vrs;
+    const fmi2Boolean *booleans;
+    const fmi2ValueReference *string_vrs;
+    const fmi2String *strings;
+    const fmi2ValueReference *real_vrs;
+    const fmi2Real *reals;
+} tm_start;
+
 typedef struct {
     const tm_unit *units;
     const tm_port *ports;
@@ -108,6 +135,10 @@ typedef struct {
     int32_t failed_call;
     int32_t failed_status;
     double failed_time;
+    /* the units' starts, flown before the `pre` ports are read (n_starts 0: started already) */
+    const tm_start *starts;
+    int32_t n_starts;
+    int32_t pad;
 } tm_plan;
 
 TM_EXPORT const char *tm_source_hash(void) { return TM_SOURCE_HASH; }
@@ -121,6 +152,38 @@ static int tm_fail(tm_plan *plan, int32_t unit, int32_t call, fmi2Status status)
     plan->failed_status = (int32_t)status;
     plan->failed_time = (double)plan->k * plan->step;
     return TM_FAILED;
+}
+
+/* fmi2Status of one FMI call: above fmi2Warning the flight fails naming the call. */
+#define TM_CHECK(call, code)                                                           \
+    do {                                                                               \
+        fmi2Status status_ = (call);                                                   \
+        if (status_ > fmi2Warning) return tm_fail(plan, start->unit, (code), status_); \
+    } while (0)
+
+static int tm_start_unit(tm_plan *plan, const tm_start *start)
+{
+    fmi2Component component = plan->units[start->unit].component;
+    if (start->reset != NULL) TM_CHECK(start->reset(component), TM_CALL_RESET);
+    TM_CHECK(start->setup_experiment(component, fmi2False, 0.0, 0.0, fmi2False, 0.0), TM_CALL_SETUP_EXPERIMENT);
+    for (int32_t i = 0; i < start->n_booleans; i++)
+        TM_CHECK(start->set_boolean(component, &start->boolean_vrs[i], 1, &start->booleans[i]), TM_CALL_SET_BOOLEAN);
+    for (int32_t i = 0; i < start->n_strings; i++)
+        TM_CHECK(start->set_string(component, &start->string_vrs[i], 1, &start->strings[i]), TM_CALL_SET_STRING);
+    TM_CHECK(plan->units[start->unit].set_real(component, start->real_vrs, (size_t)start->n_reals, start->reals),
+             TM_CALL_START_SET_REAL);
+    TM_CHECK(start->enter_initialization(component), TM_CALL_ENTER_INITIALIZATION);
+    TM_CHECK(start->exit_initialization(component), TM_CALL_EXIT_INITIALIZATION);
+    return TM_DONE;
+}
+
+static int tm_start_all(tm_plan *plan)
+{
+    for (int32_t i = 0; i < plan->n_starts; i++) {
+        int result = tm_start_unit(plan, &plan->starts[i]);
+        if (result != TM_DONE) return result;
+    }
+    return TM_DONE;
 }
 
 static int tm_read(tm_plan *plan, int32_t index)
@@ -197,6 +260,15 @@ static int tm_plan_is_sound(const tm_plan *plan)
         if (plan->records[r].width > plan->ports[plan->records[r].port].n) return 0;
     if (plan->stop_record >= plan->n_records) return 0;
     if (plan->stop_record >= 0 && plan->stop_column >= plan->records[plan->stop_record].width) return 0;
+    if (plan->n_starts > 0 && plan->starts == NULL) return 0;
+    for (int32_t i = 0; i < plan->n_starts; i++) {
+        const tm_start *start = &plan->starts[i];
+        if (start->unit < 0 || start->unit >= plan->n_units || start->setup_experiment == NULL ||
+            start->enter_initialization == NULL || start->exit_initialization == NULL ||
+            (start->n_booleans > 0 && start->set_boolean == NULL) ||
+            (start->n_strings > 0 && start->set_string == NULL))
+            return 0;
+    }
     return 1;
 }
 
@@ -208,6 +280,7 @@ TM_EXPORT int tm_run(tm_plan *plan)
     int result = TM_DONE;
     if (!plan->started) {
         plan->started = 1;
+        if ((result = tm_start_all(plan)) != TM_DONE) return result;
         result = tm_read_all(plan, plan->pre, plan->n_pre);
         if (result != TM_DONE) return result;
     }
