@@ -16,9 +16,11 @@ fmpy and pythonfmu degrade over many fresh instances, see docs/interop.md,
 import dataclasses
 from dataclasses import dataclass, field
 
+from rv6dof.frames import STATE_NAMES
+
 from ..config.scenario import Scenario
 from ..errors import RunError
-from .evaluation import Evaluation, Evaluator
+from .evaluation import TARGET_CHANNELS, Evaluation, Evaluator
 
 STATUSES = ("ok", "failed", "error")
 """ok: scored; failed: the simulation failed (the reason is kept, the point is a
@@ -93,13 +95,20 @@ class CaseEvaluator(Evaluator):
         if conditions:
             self.scenario = case.scenario_for(self.nominal)
             try:
-                self.target = self._fly_target()
+                self.target = self._fly_target(self._case_target_channels())
             except RunError:
                 self._use_nominal()
                 raise
             self.n_steps = len(self.target.times) - 1
             self.target_states = self.target.states
             self._conditions = conditions
+
+    def _case_target_channels(self) -> tuple[str, ...]:
+        """What a case's target is flown for: the states scored, the altitude of the stop rule
+        and the reference's outputs that connections read (the nominal target records every
+        channel the reports draw; the states do not depend on which outputs are read)."""
+        connected = self.target_channels()[len(TARGET_CHANNELS):]
+        return tuple(dict.fromkeys(STATE_NAMES + ("altitude",) + connected))
 
     def _use_nominal(self) -> None:
         self.scenario = self.nominal

@@ -103,14 +103,16 @@ class Evaluator:
         extra = [c.output for c in self.scenario.connections if c.source == self.scenario.objective.reference]
         return TARGET_CHANNELS + tuple(dict.fromkeys(n for n in extra if n not in TARGET_CHANNELS))
 
-    def _fly_target(self) -> Trajectory:
+    def _fly_target(self, channels: tuple[str, ...] | None = None) -> Trajectory:
+        """The reference's flight to the stop altitude; channels: those recorded (default
+        target_channels())."""
         s = self.scenario
         reference = s.objective.reference
         if s.experiment.stop_component != reference:
             raise RunError(f"{s.source.name}: experiment.stop.component must be the "
                            f"objective's reference ({reference!r})")
         outcome = self.session.instances["target"].run(
-            s.fmu_parameters(reference), self.target_channels(), s.experiment.step,
+            s.fmu_parameters(reference), channels or self.target_channels(), s.experiment.step,
             stop_below=s.experiment.stop_altitude_m,
             max_steps=int(round(s.experiment.max_time / s.experiment.step)))
         if not outcome.ok:

@@ -2,6 +2,10 @@
 4-6) and the Monte Carlo histograms. Drawing only: every array comes in computed
 (orchestrator.studies.surface, orchestrator.studies.robustness). Each PNG replaces its file
 atomically, so a run folder never holds half an image.
+
+The histograms are laid out with fixed margins (`_fixed_margins`, in inches, sized for
+their titles, labels and legend) instead of the constrained layout, which costs a draw
+pass of its own per figure.
 """
 
 from pathlib import Path
@@ -15,6 +19,20 @@ from .units import UNITS
 
 def _label(name: str) -> str:
     return f"{name} ({pretty_unit(UNITS[name])})" if name in UNITS else name
+
+
+def _fixed_margins(figure, *, left: float, right: float, top: float, bottom: float, rows: int = 1,
+                   columns: int = 1, wgap: float = 0.0, hgap: float = 0.0) -> None:
+    """Place the axes grid with fixed margins and gaps (inches) instead of a layout pass."""
+    width, height = figure.get_size_inches()
+    axis_width = (width - left - right - (columns - 1) * wgap) / columns
+    axis_height = (height - top - bottom - (rows - 1) * hgap) / rows
+    figure.set_layout_engine("none")
+    grid = figure.axes[0].get_subplotspec().get_gridspec()
+    grid.update(left=left / width, right=1 - right / width, top=1 - top / height, bottom=bottom / height,
+                wspace=wgap / axis_width, hspace=hgap / axis_height)
+    for axis in figure.axes:
+        axis.set_position(axis.get_subplotspec().get_position(figure))
 
 
 def _slice_text(slice_: dict) -> str:
@@ -101,6 +119,7 @@ def histogram_figure(path: Path, values: np.ndarray, xlabel: str, *, marks: dict
     axis.grid(alpha=0.3)
     if axis.get_legend_handles_labels()[0]:
         axis.legend(fontsize=8)
+    _fixed_margins(figure, left=0.75, right=0.35, top=0.6, bottom=0.55)
     return save_figure(figure, path)
 
 
@@ -131,9 +150,12 @@ def channel_histograms_figure(path: Path, channels: dict, *, tolerance: float,
         axis.set_visible(False)
     handles, labels = axes.flat[0].get_legend_handles_labels()
     if handles:
-        figure.legend(handles, labels, loc="outside lower center", ncol=len(handles), fontsize=8)
+        figure.legend(handles, labels, loc="lower center", ncol=len(handles), fontsize=8,
+                      bbox_to_anchor=(0.5, 0.0))
     first: np.ndarray = next(iter(channels.values()), np.empty(0))
     figure.suptitle(f"{title}\nSMM epsilon per weighted channel; {_sample_text(first)}".strip(), fontsize=10)
+    _fixed_margins(figure, left=0.6, right=0.35, top=0.75, bottom=0.85, rows=rows, columns=columns,
+                   wgap=0.65, hgap=0.8)
     return save_figure(figure, path)
 
 
@@ -145,10 +167,10 @@ def _histogram(axis, values, log: bool, bins: int, include=()) -> None:
         axis.text(0.5, 0.5, "no successful samples", ha="center", transform=axis.transAxes)
         return
     low, high = values.min(), values.max()
-    if log and low > 0 and high > low:
-        axis.hist(values, bins=np.geomspace(low, high, bins + 1), color="tab:blue", alpha=0.8)
+    logarithmic = log and low > 0 and high > low
+    counts, edges = np.histogram(values, bins=np.geomspace(low, high, bins + 1) if logarithmic else bins)
+    axis.stairs(counts, edges, fill=True, color="tab:blue", alpha=0.8)   # one artist, not a bar per bin
+    if logarithmic:
         axis.set_xscale("log")
         extra = [v for v in include if v is not None and np.isfinite(v) and v > 0]
         axis.set_xlim(min([low, *extra]) / 1.3, max([high, *extra]) * 1.3)
-    else:
-        axis.hist(values, bins=bins, color="tab:blue", alpha=0.8)
