@@ -14,6 +14,7 @@ fmpy and pythonfmu degrade over many fresh instances, see docs/interop.md,
 """
 
 import dataclasses
+from collections import OrderedDict
 from dataclasses import dataclass, field
 
 from rv6dof.frames import STATE_NAMES
@@ -70,14 +71,27 @@ class CaseResult:
         return cls(Evaluation.failed(design, message), status)
 
 
+TARGETS_KEPT = 64
+"""Targets flown under other conditions that an evaluator keeps (the last used): a robust
+design's N samples have the same conditions for every design and iteration (common random
+numbers), so each is flown once per evaluator, not once per case."""
+
+
 class CaseEvaluator(Evaluator):
-    """An Evaluator whose target follows each case's shared conditions."""
+    """An Evaluator whose target follows each case's shared conditions.
+
+    The targets of the last TARGETS_KEPT conditions are kept: a target is a deterministic
+    function of its conditions (the same instance reset and flown again gives the same
+    numbers), so a case whose conditions come back is scored against the kept flight.
+    """
 
     def __init__(self, scenario: Scenario, fmu_path=None):
         super().__init__(scenario, fmu_path)
         self.nominal = scenario
         self._nominal_target = (self.target, self.n_steps, self.target_states)
         self._conditions: tuple = ()
+        self._kept: OrderedDict[tuple, tuple] = OrderedDict()
+        self.targets_flown = 0
 
     def evaluate_case(self, case: Case) -> CaseResult:
         """Fly the target under the case's conditions (when they changed), then the candidate."""
@@ -93,14 +107,22 @@ class CaseEvaluator(Evaluator):
             return
         self._use_nominal()
         if conditions:
-            self.scenario = case.scenario_for(self.nominal)
-            try:
-                self.target = self._fly_target(self._case_target_channels())
-            except RunError:
-                self._use_nominal()
-                raise
+            kept = self._kept.get(conditions)
+            if kept is None:
+                self.scenario = case.scenario_for(self.nominal)
+                try:
+                    target = self._fly_target(self._case_target_channels())
+                except RunError:
+                    self._use_nominal()
+                    raise
+                self.targets_flown += 1
+                kept = self._kept[conditions] = (self.scenario, target, target.states)
+                if len(self._kept) > TARGETS_KEPT:
+                    self._kept.popitem(last=False)
+            else:
+                self._kept.move_to_end(conditions)
+            self.scenario, self.target, self.target_states = kept
             self.n_steps = len(self.target.times) - 1
-            self.target_states = self.target.states
             self._conditions = conditions
 
     def _case_target_channels(self) -> tuple[str, ...]:

@@ -24,7 +24,7 @@ from ..config.robustness import Robustness
 from ..config.scenario import Scenario
 from ..matching.evaluation import Evaluation
 from ..matching.weighting import weighted_cost
-from .sampling import sample
+from .sampling import sample, variates
 from .statistics import probability_under, statistics
 
 
@@ -37,6 +37,7 @@ class RobustObjective:
         self.samples, self.seed, self.k, self.factors = samples, seed, k, factors
         self.indices_used: list[tuple[int, ...]] = []     # sample indices of each map() call
         self.trajectories = 0
+        self._variates: dict[int, np.ndarray] = {}         # sample index -> its variates (common to all designs)
 
     def describe(self) -> str:
         inner = self.engine.describe() if hasattr(self.engine, "describe") else "engine"
@@ -45,7 +46,11 @@ class RobustObjective:
     def cases(self, design: dict, indices=None) -> list:
         """The dispersed Cases of `design`, one per sample index (default all N, in order)."""
         indices = range(self.samples) if indices is None else indices
-        return [sample(self.robustness, self.scenario, design, i, self.seed).case for i in indices]
+        for i in indices:
+            if i not in self._variates:
+                self._variates[i] = variates(self.robustness, i, self.seed)
+        return [sample(self.robustness, self.scenario, design, i, self.seed, self._variates[i]).case
+                for i in indices]
 
     def evaluate_samples(self, designs: list[dict], indices=None) -> list[list[Evaluation]]:
         """Every design's sample evaluations (indices: default all N), all sent to the engine

@@ -45,11 +45,16 @@ def variates(robustness: Robustness, index: int, seed: int) -> np.ndarray:
     return np.array(values)
 
 
-def sample(robustness: Robustness, scenario: Scenario, design: dict, index: int, seed: int) -> Sample:
-    """Sample `index` of the Monte Carlo: the dispersed case and the values drawn."""
+def sample(robustness: Robustness, scenario: Scenario, design: dict, index: int, seed: int,
+           drawn: np.ndarray | None = None) -> Sample:
+    """Sample `index` of the Monte Carlo: the dispersed case and the values drawn.
+
+    drawn: variates(robustness, index, seed), when the caller keeps them (they depend on
+    (seed, index) only, not on the design)."""
     design = dict(design)
     start, shared, candidate, values = {}, {}, {}, {}
-    for d, u in zip(robustness.dispersions, variates(robustness, index, seed), strict=False):
+    drawn = variates(robustness, index, seed) if drawn is None else drawn
+    for d, u in zip(robustness.dispersions, drawn, strict=False):
         nominal = nominal_si(d, scenario, design)
         spread = d.spread * (abs(nominal) if d.relative else d.to_si)
         value = nominal + spread * float(u)
