@@ -11,7 +11,9 @@ surface_job / robustness_job, the real study code writing every row and plot:
   compute   first case to last result;
   total     the whole job, plots included.
 Then `trajmatch optimize example --robust N` as a command per engine kind
-(--workers; serial = one worker). Prints the speed-ups of each engine over
+(--workers; serial = one worker): its wall and CPU time, and the job's own wall
+time (result.json: without the interpreter's start, imports and outputs).
+CPU times are this process's (the studies) or the command's. Prints the speed-ups of each engine over
 serial (compute phase), checks that every engine's rows equal serial's, and
 the share of the serial compute phase spent outside the compiled loop (holding
 the GIL): the bound on what threads can gain, which a loaded machine (other
@@ -19,6 +21,8 @@ processes taking the cores) cannot show in wall times.
 """
 
 import argparse
+import json
+import resource
 import subprocess
 import sys
 import tempfile
@@ -68,25 +72,32 @@ def timed_job(job, out: Path) -> dict:
     marks: dict = {}
 
     def on_start(_engine, _counts):
-        marks["start"] = time.perf_counter()
+        marks["start"], marks["start_cpu"] = time.perf_counter(), time.process_time()
 
     def on_point(_key, _result, _counts):
-        marks["last"] = time.perf_counter()
+        marks["last"], marks["last_cpu"] = time.perf_counter(), time.process_time()
 
-    began = time.perf_counter()
+    began, began_cpu = time.perf_counter(), time.process_time()
     with LoopClock() as clock:
         job(out, on_start, on_point)
-    total = time.perf_counter() - began
+    total, total_cpu = time.perf_counter() - began, time.process_time() - began_cpu
     return {"startup": marks["start"] - began, "compute": marks["last"] - marks["start"], "total": total,
+            "compute_cpu": marks["last_cpu"] - marks["start_cpu"], "total_cpu": total_cpu,
             "in_loop": clock.inside, "rows": read_points(out)}
 
 
-def robust_command(kind: str, workers: int, samples: int, out: Path) -> float:
+def robust_command(kind: str, workers: int, samples: int, out: Path) -> tuple[float, float, float]:
+    """(wall, CPU, the job's own wall time from result.json) of `trajmatch optimize --robust`."""
     extra = ["--workers", "1"] if kind == "serial" else ["--workers", str(workers), "--engine", kind]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     began = time.perf_counter()
     subprocess.run([str(TRAJMATCH), "optimize", str(EXAMPLE), "-o", str(out), "--force", "--quiet",
                     "--robust", str(samples), *extra], check=True, capture_output=True, text=True)
-    return time.perf_counter() - began
+    wall = time.perf_counter() - began
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    job = json.loads((out / "result.json").read_text()).get("wall_time_s", float("nan"))
+    return wall, cpu, job
 
 
 def main() -> None:
@@ -112,13 +123,17 @@ def main() -> None:
             carlo = timed_job(lambda out, s, p, c=choice: robustness_job(
                 scenario, robustness, design, out, samples=args.samples, seed=1, engine=c, force=True,
                 on_start=s, on_point=p), Path(work) / f"r-{kind}")
+            nan = float("nan")
             robust = robust_command(kind, args.workers, args.robust, Path(work) / f"o-{kind}") \
-                if args.robust else float("nan")
+                if args.robust else (nan, nan, nan)
             results[kind] = {"surface": surface, "monte carlo": carlo, "robust": robust}
-            print(f"{kind:8s} surface {len(plan.points)} pts: start-up {surface['startup']:6.2f} s, compute "
-                  f"{surface['compute']:6.2f} s, total {surface['total']:6.2f} s | Monte Carlo {args.samples}: "
-                  f"start-up {carlo['startup']:6.2f} s, compute {carlo['compute']:6.2f} s, total "
-                  f"{carlo['total']:6.2f} s | optimize --robust {args.robust}: {robust:6.2f} s", flush=True)
+            print(f"{kind:8s} surface {len(plan.points)} pts: start-up {surface['startup']:5.2f} s, compute "
+                  f"{surface['compute']:5.2f} s (CPU {surface['compute_cpu']:5.2f}), total {surface['total']:5.2f} s "
+                  f"(CPU {surface['total_cpu']:5.2f})\n{'':8s} Monte Carlo {args.samples}: start-up "
+                  f"{carlo['startup']:5.2f} s, compute {carlo['compute']:5.2f} s (CPU {carlo['compute_cpu']:5.2f}), "
+                  f"total {carlo['total']:5.2f} s (CPU {carlo['total_cpu']:5.2f})\n{'':8s} optimize --robust "
+                  f"{args.robust}: {robust[0]:5.2f} s (CPU {robust[1]:5.2f}; the job itself {robust[2]:5.2f} s)",
+                  flush=True)
     serial = results.get("serial")
     if serial is None:
         return

@@ -11,6 +11,7 @@ ms), no new interpreter. With the python FMU the slave runs Python under the
 GIL, so threads do not overlap: use processes for it.
 """
 
+import itertools
 import os
 import queue
 from collections import deque
@@ -21,17 +22,20 @@ from ..matching.cases import CaseEvaluator, CaseResult
 from ..matching.experiments import case_evaluator
 from .base import Engine
 
+MAX_BATCH = 8
+"""Cases per task at most (a task's results come back together)."""
+
 
 class ThreadEngine(Engine):
     """Cases on `workers` threads (default one per core), results in order.
 
-    At most `window` cases are queued ahead of the one being returned, so a long
+    At most `window` tasks are queued ahead of the one being returned, so a long
     run holds little; stopping the stream early drops the queued ones.
     """
 
     def __init__(self, scenario: Scenario, fmu_path, workers: int | None = None, window: int | None = None):
         self.workers = workers or os.cpu_count() or 1
-        self.window = window or 8 * self.workers
+        self.window = window or 4 * self.workers
         self._evaluators: list[CaseEvaluator] = []
         self._idle: queue.SimpleQueue[CaseEvaluator] = queue.SimpleQueue()
         try:
@@ -47,32 +51,46 @@ class ThreadEngine(Engine):
     def describe(self) -> str:
         return f"threads ({self.workers} in this process)"
 
-    def _evaluate(self, case) -> CaseResult:
+    def _evaluate(self, cases: list) -> list[CaseResult]:
+        """A task: consecutive cases, in order, on one idle evaluator."""
         evaluator = self._idle.get()
+        try:
+            return [self._one(evaluator, case) for case in cases]
+        finally:
+            self._idle.put(evaluator)
+
+    @staticmethod
+    def _one(evaluator: CaseEvaluator, case) -> CaseResult:
         try:
             return evaluator.evaluate_case(case)
         except Exception as error:      # as the other engines: a lost case, never a lost run
             return CaseResult.failure(case.design, f"thread error: {type(error).__name__}: {error}",
                                       status="error")
-        finally:
-            self._idle.put(evaluator)
 
-    def stream(self, items):
-        pending: deque[tuple[object, Future]] = deque()
+    def stream(self, items, batch: int | None = None):
+        """In order. `batch` consecutive cases make one task of one thread (default: up to
+        MAX_BATCH, fewer when there are few cases per thread): fewer hand-overs between the
+        threads, and cases that share a target (a robust design's designs of one sample)
+        fly it on one evaluator."""
+        if batch is None:
+            count = len(items) if hasattr(items, "__len__") else 0
+            batch = max(1, min(MAX_BATCH, count // (4 * self.workers)))
+        pending: deque[tuple[list, Future]] = deque()
         items = iter(items)
         try:
-            for key, case in items:
-                pending.append((key, self._executor.submit(self._evaluate, case)))
+            while chunk := list(itertools.islice(items, batch)):
+                keys = [key for key, _case in chunk]
+                pending.append((keys, self._executor.submit(self._evaluate, [case for _key, case in chunk])))
                 if len(pending) >= self.window:
-                    key, future = pending.popleft()
-                    yield key, future.result()
+                    keys, future = pending.popleft()
+                    yield from zip(keys, future.result(), strict=True)
             while pending:
-                key, future = pending.popleft()
-                yield key, future.result()
+                keys, future = pending.popleft()
+                yield from zip(keys, future.result(), strict=True)
         finally:
-            for _key, future in pending:
+            for _keys, future in pending:
                 future.cancel()
-            for _key, future in pending:
+            for _keys, future in pending:
                 if not future.cancelled():
                     future.exception()      # wait: no thread may still use an evaluator at close
 

@@ -90,3 +90,21 @@ def test_auto_picks_threads_only_when_every_fmu_is_compiled(scenario, fmu_path, 
     assert not threads_pay(python_law, native_fmu_path)           # a pythonfmu thrust law holds the GIL
     with make_engine("auto", scenario, native_fmu_path, workers=2) as engine:
         assert isinstance(engine, ThreadEngine) and engine.workers == 2
+
+
+def test_cases_in_batches_come_back_in_order_equal_to_serial(scenario):
+    """A task of `batch` consecutive cases runs on one evaluator; the stream still yields every
+    case once, in order, with serial's numbers (a last, shorter batch included)."""
+    cases = [(i, Case(design={**DESIGN, "I": 5.6 + 0.03 * i})) for i in range(11)]
+    seen: list[list[int]] = []
+    with ThreadEngine(scenario, scenario.fmu, workers=2, window=2) as engine:
+        real = engine._evaluate
+        engine._evaluate = lambda batch: seen.append([c.design["I"] for c in batch]) or real(batch)
+        results = list(engine.stream(cases, batch=4))
+        default = list(engine.stream(cases * 8))         # 88 cases: tasks of 88 // (4 x 2) > 8, so 8
+    with make_engine("serial", scenario, scenario.fmu) as serial:
+        expected = list(serial.stream(cases))
+    assert [k for k, _ in results] == list(range(11))
+    assert [repr(r) for _, r in results] == [repr(r) for _, r in expected]
+    assert [len(b) for b in seen[:3]] == [4, 4, 3] and [len(b) for b in seen[3:]] == [8] * 11
+    assert [repr(r) for _, r in default] == [repr(r) for _, r in expected] * 8
