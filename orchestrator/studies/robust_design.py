@@ -24,7 +24,7 @@ from ..config.robustness import Robustness
 from ..config.scenario import Scenario
 from ..matching.evaluation import Evaluation
 from ..matching.weighting import weighted_cost
-from .sampling import sample, variates
+from .sampling import sample, variates_of
 from .statistics import probability_under, statistics
 
 
@@ -46,9 +46,8 @@ class RobustObjective:
     def cases(self, design: dict, indices=None) -> list:
         """The dispersed Cases of `design`, one per sample index (default all N, in order)."""
         indices = range(self.samples) if indices is None else indices
-        for i in indices:
-            if i not in self._variates:
-                self._variates[i] = variates(self.robustness, i, self.seed)
+        new = [i for i in dict.fromkeys(indices) if i not in self._variates]
+        self._variates.update(zip(new, variates_of(self.robustness, new, self.seed), strict=True))
         return [sample(self.robustness, self.scenario, design, i, self.seed, self._variates[i]).case
                 for i in indices]
 

@@ -36,7 +36,7 @@ from ..io.serialise import write_json
 from ..limits import MAX_SAMPLES, MAX_SEED, count_problem
 from ..matching.cases import Case
 from .points import SCORE_COLUMNS, RunCounts, identity, number, run_info, run_points
-from .sampling import degenerate, nominal_si, sample, second_design
+from .sampling import degenerate, nominal_si, sample, second_design, variates_of
 from .statistics import probability_under, statistics
 
 
@@ -63,8 +63,9 @@ def plan_points(robustness: Robustness, scenario: Scenario, design: dict, sample
                {"key": "nominal", "kind": "nominal", "index": -1, **design, **nominal_values}),
               ("second", Case(design=second),
                {"key": "second", "kind": "second_design", "index": -1, **second, **nominal_values})]
+    drawn = variates_of(robustness, range(samples), seed)
     for i in range(samples):
-        s = sample(robustness, scenario, design, i, seed)
+        s = sample(robustness, scenario, design, i, seed, drawn[i])
         values = {k: v for k, v in s.values.items() if KEYS[k][0] != "design"}
         points.append((f"sample/{i}", s.case,
                        {"key": f"sample/{i}", "kind": "sample", "index": i, **s.case.design, **values}))

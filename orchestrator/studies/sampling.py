@@ -16,6 +16,7 @@ import numpy as np
 from ..config.robustness import Dispersion, Robustness
 from ..config.scenario import Scenario
 from ..matching.cases import Case
+from .draws import first_draws
 
 
 @dataclass(frozen=True)
@@ -37,12 +38,17 @@ def nominal_si(dispersion: Dispersion, scenario: Scenario, design: dict) -> floa
 
 
 def variates(robustness: Robustness, index: int, seed: int) -> np.ndarray:
-    """One standard variate per dispersion for sample `index`: U(-1, 1) or N(0, 1)."""
-    values = []
-    for d in robustness.dispersions:
-        rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(index, d.position)))
-        values.append(rng.uniform(-1.0, 1.0) if d.distribution == "uniform" else rng.standard_normal())
-    return np.array(values)
+    """One standard variate per dispersion for sample `index`: U(-1, 1) or N(0, 1), the first
+    draw of default_rng(SeedSequence(seed, spawn_key=(index, position of d)))."""
+    return variates_of(robustness, [index], seed)[0]
+
+
+def variates_of(robustness: Robustness, indices, seed: int) -> np.ndarray:
+    """variates() of every sample in `indices` (one row each), computed together
+    (orchestrator.studies.draws: numpy's numbers, a tenth of the time)."""
+    dispersions = robustness.dispersions
+    return first_draws(seed, list(indices), [d.position for d in dispersions],
+                       [d.distribution != "uniform" for d in dispersions])
 
 
 def sample(robustness: Robustness, scenario: Scenario, design: dict, index: int, seed: int,
