@@ -38,8 +38,9 @@ class _HashConstant:
 
 
 def _mix(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    result = np.uint32(MIX_MULT_L) * x - np.uint32(MIX_MULT_R) * y
-    return result ^ (result >> np.uint32(16))
+    result = np.subtract(np.multiply(np.uint32(MIX_MULT_L), x), np.multiply(np.uint32(MIX_MULT_R), y),
+                         dtype=np.uint32)
+    return np.bitwise_xor(result, np.right_shift(result, np.uint32(16)))
 
 
 def seeded_states(seed: int, indices: np.ndarray, positions: np.ndarray) -> list[tuple[int, int]]:
