@@ -13,7 +13,9 @@ surface_job / robustness_job, the real study code writing every row and plot:
 Then `trajmatch optimize example --robust N` as a command per engine kind
 (--workers; serial = one worker): its wall and CPU time, and the job's own wall
 time (result.json: without the interpreter's start, imports and outputs).
-CPU times are this process's (the studies) or the command's. Prints the speed-ups of each engine over
+CPU times are this process's (the studies) or the command's; "other processes"
+is the CPU the rest of the machine used meanwhile (/proc/stat): a figure
+measured beside other work is not an idle machine's. Prints the speed-ups of each engine over
 serial (compute phase), checks that every engine's rows equal serial's, and
 the share of the serial compute phase spent outside the compiled loop (holding
 the GIL): the bound on what threads can gain, which a loaded machine (other
@@ -22,6 +24,7 @@ processes taking the cores) cannot show in wall times.
 
 import argparse
 import json
+import os
 import resource
 import subprocess
 import sys
@@ -68,6 +71,33 @@ class LoopClock:
             self.library.tm_run = self.run
 
 
+def machine_cpu() -> float:
+    """CPU seconds every process of the machine has used (Linux /proc/stat; nan elsewhere)."""
+    try:
+        fields = Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:]
+    except OSError:
+        return float("nan")
+    user, nice, system, _idle, _iowait, irq, softirq, steal = (int(f) for f in fields[:8])
+    return (user + nice + system + irq + softirq + steal) / os.sysconf("SC_CLK_TCK")
+
+
+def own_cpu() -> float:
+    """CPU seconds of this process and its finished children."""
+    me, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + children.ru_utime + children.ru_stime
+
+
+class OtherLoad:
+    """CPU seconds the machine's other processes used while installed (a busy machine shows)."""
+
+    def __enter__(self):
+        self.machine, self.own = machine_cpu(), own_cpu()
+        return self
+
+    def __exit__(self, *_exc):
+        self.seconds = max(0.0, (machine_cpu() - self.machine) - (own_cpu() - self.own))
+
+
 def timed_job(job, out: Path) -> dict:
     marks: dict = {}
 
@@ -78,26 +108,28 @@ def timed_job(job, out: Path) -> dict:
         marks["last"], marks["last_cpu"] = time.perf_counter(), time.process_time()
 
     began, began_cpu = time.perf_counter(), time.process_time()
-    with LoopClock() as clock:
+    with LoopClock() as clock, OtherLoad() as other:
         job(out, on_start, on_point)
     total, total_cpu = time.perf_counter() - began, time.process_time() - began_cpu
     return {"startup": marks["start"] - began, "compute": marks["last"] - marks["start"], "total": total,
             "compute_cpu": marks["last_cpu"] - marks["start_cpu"], "total_cpu": total_cpu,
-            "in_loop": clock.inside, "rows": read_points(out)}
+            "in_loop": clock.inside, "rows": read_points(out), "other": other.seconds}
 
 
-def robust_command(kind: str, workers: int, samples: int, out: Path) -> tuple[float, float, float]:
-    """(wall, CPU, the job's own wall time from result.json) of `trajmatch optimize --robust`."""
+def robust_command(kind: str, workers: int, samples: int, out: Path) -> tuple[float, float, float, float]:
+    """(wall, CPU, the job's own wall time from result.json, other processes' CPU) of
+    `trajmatch optimize --robust`."""
     extra = ["--workers", "1"] if kind == "serial" else ["--workers", str(workers), "--engine", kind]
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     began = time.perf_counter()
-    subprocess.run([str(TRAJMATCH), "optimize", str(EXAMPLE), "-o", str(out), "--force", "--quiet",
-                    "--robust", str(samples), *extra], check=True, capture_output=True, text=True)
+    with OtherLoad() as other:
+        subprocess.run([str(TRAJMATCH), "optimize", str(EXAMPLE), "-o", str(out), "--force", "--quiet",
+                        "--robust", str(samples), *extra], check=True, capture_output=True, text=True)
     wall = time.perf_counter() - began
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     job = json.loads((out / "result.json").read_text()).get("wall_time_s", float("nan"))
-    return wall, cpu, job
+    return wall, cpu, job, other.seconds
 
 
 def main() -> None:
@@ -125,14 +157,15 @@ def main() -> None:
                 on_start=s, on_point=p), Path(work) / f"r-{kind}")
             nan = float("nan")
             robust = robust_command(kind, args.workers, args.robust, Path(work) / f"o-{kind}") \
-                if args.robust else (nan, nan, nan)
+                if args.robust else (nan, nan, nan, nan)
             results[kind] = {"surface": surface, "monte carlo": carlo, "robust": robust}
             print(f"{kind:8s} surface {len(plan.points)} pts: start-up {surface['startup']:5.2f} s, compute "
                   f"{surface['compute']:5.2f} s (CPU {surface['compute_cpu']:5.2f}), total {surface['total']:5.2f} s "
-                  f"(CPU {surface['total_cpu']:5.2f})\n{'':8s} Monte Carlo {args.samples}: start-up "
-                  f"{carlo['startup']:5.2f} s, compute {carlo['compute']:5.2f} s (CPU {carlo['compute_cpu']:5.2f}), "
-                  f"total {carlo['total']:5.2f} s (CPU {carlo['total_cpu']:5.2f})\n{'':8s} optimize --robust "
-                  f"{args.robust}: {robust[0]:5.2f} s (CPU {robust[1]:5.2f}; the job itself {robust[2]:5.2f} s)",
+                  f"(CPU {surface['total_cpu']:5.2f}; other processes {surface['other']:4.2f})\n{'':8s} Monte Carlo "
+                  f"{args.samples}: start-up {carlo['startup']:5.2f} s, compute {carlo['compute']:5.2f} s (CPU "
+                  f"{carlo['compute_cpu']:5.2f}), total {carlo['total']:5.2f} s (CPU {carlo['total_cpu']:5.2f}; other "
+                  f"processes {carlo['other']:4.2f})\n{'':8s} optimize --robust {args.robust}: {robust[0]:5.2f} s "
+                  f"(CPU {robust[1]:5.2f}; the job itself {robust[2]:5.2f} s; other processes {robust[3]:4.2f})",
                   flush=True)
     serial = results.get("serial")
     if serial is None:
