@@ -100,6 +100,7 @@ class FmuInstance:
         self._fresh = True
         self._plans: dict[tuple[str, ...], FlightPlan] = {}
         self._start: Start | None = None
+        self._kinds: dict[tuple[str, ...], list[tuple[str, str, int]] | str] = {}
 
     def _instantiate(self):
         slave = FMU2Slave(guid=self.session.guid, unzipDirectory=self.session.unzipped,
@@ -129,23 +130,36 @@ class FmuInstance:
 
     def typed_parameters(self, parameters: dict) -> dict[str, dict] | str:
         """{Real|Boolean|String: {value reference: value}} of `parameters`, or what is wrong."""
-        variables = self.session.variables
+        names = tuple(parameters)
+        kinds = self._kinds.get(names)
+        if kinds is None:
+            kinds = self._kinds[names] = self._parameter_kinds(names)
+        if isinstance(kinds, str):
+            return kinds
         typed: dict[str, dict] = {"Real": {}, "Boolean": {}, "String": {}}
-        for name, value in parameters.items():
-            variable = variables.get(name)
-            if variable is None:
-                return f"the FMU has no variable {name!r}"
-            kind = "Real" if variable.type in ("Real", "Float64") else variable.type
+        for (name, kind, vr), value in zip(kinds, parameters.values(), strict=True):
             if kind == "Real":
-                typed[kind][variable.valueReference] = float(value)
+                typed[kind][vr] = float(value)
             elif kind == "Boolean":
-                typed[kind][variable.valueReference] = bool(value)
+                typed[kind][vr] = bool(value)
             elif kind == "String":
                 try:
-                    typed[kind][variable.valueReference] = self.session.string_value(name, str(value))
+                    typed[kind][vr] = self.session.string_value(name, str(value))
                 except (OSError, ValueError) as error:
                     return f"{self.name}: parameter {name} = {str(value)!r}: {error}"
         return typed
+
+    def _parameter_kinds(self, names: tuple[str, ...]) -> list[tuple[str, str, int]] | str:
+        """(name, Real|Boolean|String|other type, value reference) of each name, or what is wrong."""
+        variables = self.session.variables
+        kinds = []
+        for name in names:
+            variable = variables.get(name)
+            if variable is None:
+                return f"the FMU has no variable {name!r}"
+            kinds.append((name, "Real" if variable.type in ("Real", "Float64") else variable.type,
+                          variable.valueReference))
+        return kinds
 
     def _enter_initialisation(self, typed: dict[str, dict]) -> int:
         """Set the parameters ({Real|Boolean|String: {vr: value}}) and initialise: the exit status."""
@@ -199,7 +213,8 @@ class FmuInstance:
         self._fresh = False
         flown = fly(plan, step, limit)
         values = flown.rows[0]
-        trajectory = Trajectory(names, np.arange(len(values)) * step, values.copy())
+        whole = values.base is not None and values.base.shape == values.shape   # every row preallocated used
+        trajectory = Trajectory(names, np.arange(len(values)) * step, values.base if whole else values.copy())
         message = "" if flown.ok else flown.problem(plan, STATUS_NAMES)
         return RunOutcome(trajectory, flown.ok, message, list(self.log))
 
