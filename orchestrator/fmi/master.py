@@ -213,8 +213,10 @@ class FmuInstance:
         self._fresh = False
         flown = fly(plan, step, limit)
         values = flown.rows[0]
-        whole = values.base is not None and values.base.shape == values.shape   # every row preallocated used
-        trajectory = Trajectory(names, np.arange(len(values)) * step, values.base if whole else values.copy())
+        base = values.base
+        if not (isinstance(base, np.ndarray) and base.shape == values.shape):   # not every row preallocated used
+            base = values.copy()
+        trajectory = Trajectory(names, np.arange(len(values)) * step, base)
         message = "" if flown.ok else flown.problem(plan, STATUS_NAMES)
         return RunOutcome(trajectory, flown.ok, message, list(self.log))
 
