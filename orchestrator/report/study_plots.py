@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib.colors import LogNorm
+from matplotlib.ticker import LogLocator
 
 from .figure import new_figure, pretty_unit, save_figure
 from .units import UNITS
@@ -172,5 +173,6 @@ def _histogram(axis, values, log: bool, bins: int, include=()) -> None:
     axis.stairs(counts, edges, fill=True, color="tab:blue", alpha=0.8)   # one artist, not a bar per bin
     if logarithmic:
         axis.set_xscale("log")
+        axis.xaxis.set_minor_locator(LogLocator(subs=(2.0, 5.0)))    # minor ticks at 2 and 5: fewer to draw
         extra = [v for v in include if v is not None and np.isfinite(v) and v > 0]
         axis.set_xlim(min([low, *extra]) / 1.3, max([high, *extra]) * 1.3)
