@@ -1,7 +1,7 @@
 """The engines side by side on the studies, in one run (not a test).
 
     .venv/bin/python scripts/benchmark_engines.py [--grid 41x41] [--samples 1000] [--robust 32]
-        [--engines serial,threads,pool,dask] [--workers 2]
+        [--engines serial,threads,pool,dask] [--workers 2] [--repeats 1]
 
 For each engine (serial; threads, pool and dask with --workers): the example's
 performance surface (--grid, no cuts) and its Monte Carlo (--samples) through
@@ -116,6 +116,11 @@ def timed_job(job, out: Path) -> dict:
             "in_loop": clock.inside, "rows": read_points(out), "other": other.seconds}
 
 
+def best_of(repeats: int, measure) -> dict:
+    """The run with the shortest compute phase of `repeats` runs of measure()."""
+    return min((measure() for _ in range(max(1, repeats))), key=lambda r: r["compute"])
+
+
 def robust_command(kind: str, workers: int, samples: int, out: Path) -> tuple[float, float, float, float]:
     """(wall, CPU, the job's own wall time from result.json, other processes' CPU) of
     `trajmatch optimize --robust`."""
@@ -139,6 +144,7 @@ def main() -> None:
     parser.add_argument("--robust", type=int, default=32, help="N of optimize --robust (0: skip)")
     parser.add_argument("--engines", default="serial,threads,pool,dask")
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--repeats", type=int, default=1, help="runs of each measure; the fastest is kept")
     args = parser.parse_args()
     scenario = load_scenario(EXAMPLE)
     scenario_fmu(scenario)
@@ -150,14 +156,15 @@ def main() -> None:
     with tempfile.TemporaryDirectory(prefix="trajmatch-engines-") as work:
         for kind in kinds:
             choice = EngineChoice(kind, workers=None if kind == "serial" else args.workers)
-            surface = timed_job(lambda out, s, p, c=choice: surface_job(
-                scenario, plan, out, engine=c, force=True, on_start=s, on_point=p), Path(work) / f"s-{kind}")
-            carlo = timed_job(lambda out, s, p, c=choice: robustness_job(
+            surface_out, carlo_out = Path(work) / f"s-{kind}", Path(work) / f"r-{kind}"
+            surface = best_of(args.repeats, lambda c=choice, o=surface_out: timed_job(lambda out, s, p: surface_job(
+                scenario, plan, out, engine=c, force=True, on_start=s, on_point=p), o))
+            carlo = best_of(args.repeats, lambda c=choice, o=carlo_out: timed_job(lambda out, s, p: robustness_job(
                 scenario, robustness, design, out, samples=args.samples, seed=1, engine=c, force=True,
-                on_start=s, on_point=p), Path(work) / f"r-{kind}")
+                on_start=s, on_point=p), o))
             nan = float("nan")
-            robust = robust_command(kind, args.workers, args.robust, Path(work) / f"o-{kind}") \
-                if args.robust else (nan, nan, nan, nan)
+            robust = min((robust_command(kind, args.workers, args.robust, Path(work) / f"o-{kind}")
+                          for _ in range(args.repeats)), key=lambda r: r[0]) if args.robust else (nan, nan, nan, nan)
             results[kind] = {"surface": surface, "monte carlo": carlo, "robust": robust}
             print(f"{kind:8s} surface {len(plan.points)} pts: start-up {surface['startup']:5.2f} s, compute "
                   f"{surface['compute']:5.2f} s (CPU {surface['compute_cpu']:5.2f}), total {surface['total']:5.2f} s "
