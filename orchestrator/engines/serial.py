@@ -19,8 +19,13 @@ class SerialEngine(Engine):
         return "serial (this process)"
 
     def stream(self, items):
-        for key, case in items:
-            yield key, self.evaluator.evaluate_case(case)
+        """In order; the evaluator is left under the scenario's own conditions (its creator may
+        go on calling evaluate(), which scores against the current target)."""
+        try:
+            for key, case in items:
+                yield key, self.evaluator.evaluate_case(case)
+        finally:
+            self.evaluator.use_nominal()
 
     def close(self) -> None:
         if self.owned:

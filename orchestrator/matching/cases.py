@@ -105,7 +105,7 @@ class CaseEvaluator(Evaluator):
         conditions = case.conditions()
         if conditions == self._conditions:
             return
-        self._use_nominal()
+        self.use_nominal()
         if conditions:
             kept = self._kept.get(conditions)
             if kept is None:
@@ -113,7 +113,7 @@ class CaseEvaluator(Evaluator):
                 try:
                     target = self._fly_target(self._case_target_channels())
                 except RunError:
-                    self._use_nominal()
+                    self.use_nominal()
                     raise
                 self.targets_flown += 1
                 kept = self._kept[conditions] = (self.scenario, target, target.states)
@@ -132,7 +132,8 @@ class CaseEvaluator(Evaluator):
         connected = self.target_channels()[len(TARGET_CHANNELS):]
         return tuple(dict.fromkeys(STATE_NAMES + ("altitude",) + connected))
 
-    def _use_nominal(self) -> None:
+    def use_nominal(self) -> None:
+        """Score against the scenario's own target again (as evaluate() expects)."""
         self.scenario = self.nominal
         self.target, self.n_steps, self.target_states = self._nominal_target
         self._conditions = ()

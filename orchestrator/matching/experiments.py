@@ -116,6 +116,12 @@ class ExperimentEvaluator:
             return evaluator.evaluate_case(dataclasses.replace(case, experiment=""))
         return CaseResult.of(evaluator.evaluate(case.design, case.candidate or None))
 
+    def use_nominal(self) -> None:
+        """Every experiment's evaluator back under its own conditions (CaseEvaluator.use_nominal)."""
+        for evaluator in self.evaluators.values():
+            if isinstance(evaluator, CaseEvaluator):
+                evaluator.use_nominal()
+
     def close(self) -> None:
         for evaluator in self.evaluators.values():
             evaluator.close()

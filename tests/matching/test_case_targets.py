@@ -44,3 +44,24 @@ def test_a_sample_from_kept_variates_is_the_sample_drawn_again():
         kept = variates(robustness, i, 3)
         assert np.array_equal(kept, variates(robustness, i, 3))
         assert sample(robustness, scenario, design, i, 3, kept) == sample(robustness, scenario, design, i, 3)
+
+
+def test_a_serial_engine_leaves_its_shared_evaluator_scoring_the_nominal_target(native_fmu_path):
+    """The serial engine shares the job's evaluator: after a stream of dispersed cases (a robust
+    design, its comparison) the job's own evaluate() must score against the scenario's own
+    target again, as with any other engine (before: against the last case's target)."""
+    from orchestrator.engines.serial import SerialEngine
+
+    scenario = load_scenario(EXAMPLE)
+    robustness = scenario.robustness_section()
+    design = scenario.design(scenario.objective.candidate)
+    dispersed = [(i, sample(robustness, scenario, design, i, 2).case) for i in range(2)]
+    with CaseEvaluator(scenario, native_fmu_path) as fresh:
+        expected = fresh.evaluate(design)
+        steps = fresh.n_steps
+    with CaseEvaluator(scenario, native_fmu_path) as shared:
+        results = list(SerialEngine(shared).stream(dispersed))
+        assert all(r.status == "ok" for _k, r in results)
+        after = shared.evaluate(design)
+        assert shared.n_steps == steps
+    assert (after.J, after.J_channels, after.epsilon) == (expected.J, expected.J_channels, expected.epsilon)
