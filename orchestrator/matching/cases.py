@@ -105,7 +105,7 @@ class CaseEvaluator(Evaluator):
         conditions = case.conditions()
         if conditions == self._conditions:
             return
-        self.use_nominal()
+        self._restore()
         if conditions:
             kept = self._kept.get(conditions)
             if kept is None:
@@ -113,7 +113,7 @@ class CaseEvaluator(Evaluator):
                 try:
                     target = self._fly_target(self._case_target_channels())
                 except RunError:
-                    self.use_nominal()
+                    self._restore()
                     raise
                 self.targets_flown += 1
                 kept = self._kept[conditions] = (self.scenario, target, target.states)
@@ -133,7 +133,12 @@ class CaseEvaluator(Evaluator):
         return tuple(dict.fromkeys(STATE_NAMES + ("altitude",) + connected))
 
     def use_nominal(self) -> None:
-        """Score against the scenario's own target again (as evaluate() expects)."""
+        """Score against the scenario's own target again (as evaluate() expects); nothing to do
+        when no case's conditions are in force."""
+        if self._conditions:
+            self._restore()
+
+    def _restore(self) -> None:
         self.scenario = self.nominal
         self.target, self.n_steps, self.target_states = self._nominal_target
         self._conditions = ()
