@@ -137,6 +137,37 @@ def robust_command(kind: str, workers: int, samples: int, out: Path) -> tuple[fl
     return wall, cpu, job, other.seconds
 
 
+def flight_ceiling(scenario, fmu, flights: int = 300) -> float:
+    """Speed-up of 2 threads each flying `flights` candidate flights (the instance's start,
+    the flight and its scoring; no engine, no rows written) over one thread flying them:
+    what the machine allows two threads at most."""
+    import threading
+
+    from orchestrator.matching.cases import CaseEvaluator
+
+    design = scenario.design(scenario.objective.candidate)
+    evaluators = [CaseEvaluator(scenario, fmu) for _ in range(2)]
+    try:
+        def fly_all(evaluator):
+            for _ in range(flights):
+                evaluator.evaluate(design)
+
+        fly_all(evaluators[0])
+        began = time.perf_counter()
+        fly_all(evaluators[0])
+        one = time.perf_counter() - began
+        threads = [threading.Thread(target=fly_all, args=(e,)) for e in evaluators]
+        began = time.perf_counter()
+        for thread in threads:
+            thread.start()
+        for thread in threads:
+            thread.join()
+        return 2 * one / (time.perf_counter() - began)
+    finally:
+        for evaluator in evaluators:
+            evaluator.close()
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--grid", default="41x41")
@@ -174,6 +205,10 @@ def main() -> None:
                   f"processes {carlo['other']:4.2f})\n{'':8s} optimize --robust {args.robust}: {robust[0]:5.2f} s "
                   f"(CPU {robust[1]:5.2f}; the job itself {robust[2]:5.2f} s; other processes {robust[3]:4.2f})",
                   flush=True)
+    with OtherLoad() as other:
+        ceiling = max(flight_ceiling(scenario, scenario_fmu(scenario)) for _ in range(max(1, args.repeats)))
+    print(f"the machine's ceiling: 2 threads flying the example's candidate 300 times each, {ceiling:.2f}x one "
+          f"thread (other processes {other.seconds:.2f} s CPU meanwhile)")
     serial = results.get("serial")
     if serial is None:
         return
