@@ -250,6 +250,8 @@ class DaskEngine(Engine):
                 raise
         self.scheduler = scheduler
         self.retries = retries
+        self._tasks = itertools.count()     # task keys unique over the engine's life: a key used
+        #                                     again would get a finished task's result from before
         try:
             self.package = WorkPackage.build(scenario, fmu_path)
             self.name = f"trajmatch-{self.package.fmu_sha256[:12]}-{uuid.uuid4().hex[:12]}"
@@ -284,7 +286,6 @@ class DaskEngine(Engine):
             batch = max(1, min(MAX_BATCH, count // (4 * self.workers)))
         items = iter(items)
         pending: dict = {}
-        tasks = itertools.count()
         finished = as_completed(loop=self.client.loop, with_results=True, raise_errors=False)
 
         def submit(count: int) -> None:
@@ -293,7 +294,7 @@ class DaskEngine(Engine):
                 if not chunk:
                     return
                 future = self.client.submit(run_cases, self.name, [case for _key, case in chunk],
-                                            key=f"{self.name}-{next(tasks)}", retries=self.retries,
+                                            key=f"{self.name}-{next(self._tasks)}", retries=self.retries,
                                             pure=False)
                 pending[future] = chunk
                 finished.add(future)

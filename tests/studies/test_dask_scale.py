@@ -182,6 +182,21 @@ def test_map_matches_the_optimisers_serial_engine(scenario, cluster):
     assert [repr(e) for e in parallel] == [repr(e) for e in serial]
 
 
+def test_each_stream_gets_its_own_cases_results(scenario, cluster):
+    """Consecutive streams (an optimiser's evaluations, a robust design's samples) on one
+    engine: each yields its own cases' numbers. Before, every stream named its tasks from 0
+    again, and a task whose name the cluster still held came back with that earlier task's
+    result (another batch's cases, or fewer of them)."""
+    rounds = [[{**DESIGN, "I": 5.6 + 0.05 * (r + k)} for k in range(2)] for r in range(6)]
+    with CaseEvaluator(scenario, scenario.fmu) as evaluator:
+        expected = [SerialEngine(evaluator).map(designs) for designs in rounds]
+    with DaskEngine(scenario, scenario.fmu, scheduler=cluster.scheduler_address) as engine:
+        for designs, wanted in zip(rounds, expected, strict=True):
+            got = dict(engine.stream([(k, Case(design=d)) for k, d in enumerate(designs)], batch=1))
+            assert sorted(got) == [0, 1]
+            assert [repr(got[k].evaluation) for k in (0, 1)] == [repr(e) for e in wanted]
+
+
 def test_the_scenario_travels_by_pickle(scenario):
     assert pickle.loads(pickle.dumps(scenario)) == scenario
 
