@@ -33,7 +33,7 @@ from rv6dof.frames import STATE_NAMES
 from ..errors import RunError
 from ..io.native_tables import convert_aero_database, convert_atmosphere_table
 from ..paths import NATIVE3_FMU, NATIVE_FMU
-from .stepping import CHUNK_ROWS, FlightPlan, Record, fly
+from .stepping import CHUNK_ROWS, FlightPlan, Record, Start, fly
 
 NATIVE_MODEL_IDENTIFIER = NATIVE_FMU.stem
 NATIVE_MODEL_IDENTIFIERS = (NATIVE_MODEL_IDENTIFIER, NATIVE3_FMU.stem)
@@ -99,6 +99,8 @@ class FmuInstance:
         self._slave = self._instantiate()
         self._fresh = True
         self._plans: dict[tuple[str, ...], FlightPlan] = {}
+        self._start: Start | None = None
+        self._kinds: dict[tuple[str, ...], list[tuple[str, str, int]] | str] = {}
 
     def _instantiate(self):
         slave = FMU2Slave(guid=self.session.guid, unzipDirectory=self.session.unzipped,
@@ -118,26 +120,46 @@ class FmuInstance:
         if not self._fresh:
             self._slave.reset()
         self._fresh = False
-        variables = self.session.variables
-        typed: dict[str, dict] = {"Real": {}, "Boolean": {}, "String": {}}
-        for name, value in parameters.items():
-            variable = variables.get(name)
-            if variable is None:
-                return f"the FMU has no variable {name!r}"
-            kind = "Real" if variable.type in ("Real", "Float64") else variable.type
-            if kind == "Real":
-                typed[kind][variable.valueReference] = float(value)
-            elif kind == "Boolean":
-                typed[kind][variable.valueReference] = bool(value)
-            elif kind == "String":
-                try:
-                    typed[kind][variable.valueReference] = self.session.string_value(name, str(value))
-                except (OSError, ValueError) as error:
-                    return f"{self.name}: parameter {name} = {str(value)!r}: {error}"
+        typed = self.typed_parameters(parameters)
+        if isinstance(typed, str):
+            return typed
         status = self._enter_initialisation(typed)
         if status > FMI_WARNING:
             return self.log_text() or f"exitInitializationMode returned {STATUS_NAMES[status]}"
         return None
+
+    def typed_parameters(self, parameters: dict) -> dict[str, dict] | str:
+        """{Real|Boolean|String: {value reference: value}} of `parameters`, or what is wrong."""
+        names = tuple(parameters)
+        kinds = self._kinds.get(names)
+        if kinds is None:
+            kinds = self._kinds[names] = self._parameter_kinds(names)
+        if isinstance(kinds, str):
+            return kinds
+        typed: dict[str, dict] = {"Real": {}, "Boolean": {}, "String": {}}
+        for (name, kind, vr), value in zip(kinds, parameters.values(), strict=True):
+            if kind == "Real":
+                typed[kind][vr] = float(value)
+            elif kind == "Boolean":
+                typed[kind][vr] = bool(value)
+            elif kind == "String":
+                try:
+                    typed[kind][vr] = self.session.string_value(name, str(value))
+                except (OSError, ValueError) as error:
+                    return f"{self.name}: parameter {name} = {str(value)!r}: {error}"
+        return typed
+
+    def _parameter_kinds(self, names: tuple[str, ...]) -> list[tuple[str, str, int]] | str:
+        """(name, Real|Boolean|String|other type, value reference) of each name, or what is wrong."""
+        variables = self.session.variables
+        kinds = []
+        for name in names:
+            variable = variables.get(name)
+            if variable is None:
+                return f"the FMU has no variable {name!r}"
+            kinds.append((name, "Real" if variable.type in ("Real", "Float64") else variable.type,
+                          variable.valueReference))
+        return kinds
 
     def _enter_initialisation(self, typed: dict[str, dict]) -> int:
         """Set the parameters ({Real|Boolean|String: {vr: value}}) and initialise: the exit status."""
@@ -167,14 +189,17 @@ class FmuInstance:
         The flight is a stepping plan (orchestrator/fmi/stepping.py): one output
         port, one record, the stop rule "altitude at or below stop_below",
         flown by the compiled loop (the FMU's own fmi2DoStep and fmi2GetReal,
-        no Python per step) or its Python twin; every status is checked.
+        no Python per step) or its Python twin; every status is checked. The
+        instance's start (reset, parameters, initialisation: stepping.Start) is
+        part of the same flight, so a run is one call into C.
         """
-        problem = self.initialise(parameters)
+        self.log.clear()
         names = tuple(names)
         limit = n_steps if n_steps is not None else max_steps
-        if problem is not None:
+        typed = self.typed_parameters(parameters)
+        if isinstance(typed, str):
             empty = Trajectory(names, np.zeros(0), np.zeros((0, len(names))))
-            return RunOutcome(empty, False, problem, list(self.log))
+            return RunOutcome(empty, False, typed, list(self.log))
         plan = self._plans.get(names)
         if plan is None:
             plan = self._plans[names] = FlightPlan()
@@ -182,9 +207,16 @@ class FmuInstance:
             plan.pre, plan.after, plan.records = [0], [0], [Record(0, len(names))]
         altitude = names.index("altitude") if stop_below is not None else -1
         plan.stop = (0, altitude, float(stop_below)) if stop_below is not None else None
+        if self._start is None:
+            self._start = Start(self)
+        plan.starts = [(0, self._start.prepare(typed, fresh=self._fresh))]
+        self._fresh = False
         flown = fly(plan, step, limit)
         values = flown.rows[0]
-        trajectory = Trajectory(names, np.arange(len(values)) * step, values.copy())
+        base = values.base
+        if not (isinstance(base, np.ndarray) and base.shape == values.shape):   # not every row preallocated used
+            base = values.copy()
+        trajectory = Trajectory(names, np.arange(len(values)) * step, base)
         message = "" if flown.ok else flown.problem(plan, STATUS_NAMES)
         return RunOutcome(trajectory, flown.ok, message, list(self.log))
 

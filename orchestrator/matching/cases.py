@@ -14,11 +14,14 @@ fmpy and pythonfmu degrade over many fresh instances, see docs/interop.md,
 """
 
 import dataclasses
+from collections import OrderedDict
 from dataclasses import dataclass, field
+
+from rv6dof.frames import STATE_NAMES
 
 from ..config.scenario import Scenario
 from ..errors import RunError
-from .evaluation import Evaluation, Evaluator
+from .evaluation import TARGET_CHANNELS, Evaluation, Evaluator
 
 STATUSES = ("ok", "failed", "error")
 """ok: scored; failed: the simulation failed (the reason is kept, the point is a
@@ -68,14 +71,27 @@ class CaseResult:
         return cls(Evaluation.failed(design, message), status)
 
 
+TARGETS_KEPT = 64
+"""Targets flown under other conditions that an evaluator keeps (the last used): a robust
+design's N samples have the same conditions for every design and iteration (common random
+numbers), so each is flown once per evaluator, not once per case."""
+
+
 class CaseEvaluator(Evaluator):
-    """An Evaluator whose target follows each case's shared conditions."""
+    """An Evaluator whose target follows each case's shared conditions.
+
+    The targets of the last TARGETS_KEPT conditions are kept: a target is a deterministic
+    function of its conditions (the same instance reset and flown again gives the same
+    numbers), so a case whose conditions come back is scored against the kept flight.
+    """
 
     def __init__(self, scenario: Scenario, fmu_path=None):
         super().__init__(scenario, fmu_path)
         self.nominal = scenario
         self._nominal_target = (self.target, self.n_steps, self.target_states)
         self._conditions: tuple = ()
+        self._kept: OrderedDict[tuple, tuple] = OrderedDict()
+        self.targets_flown = 0
 
     def evaluate_case(self, case: Case) -> CaseResult:
         """Fly the target under the case's conditions (when they changed), then the candidate."""
@@ -89,19 +105,40 @@ class CaseEvaluator(Evaluator):
         conditions = case.conditions()
         if conditions == self._conditions:
             return
-        self._use_nominal()
+        self._restore()
         if conditions:
-            self.scenario = case.scenario_for(self.nominal)
-            try:
-                self.target = self._fly_target()
-            except RunError:
-                self._use_nominal()
-                raise
+            kept = self._kept.get(conditions)
+            if kept is None:
+                self.scenario = case.scenario_for(self.nominal)
+                try:
+                    target = self._fly_target(self._case_target_channels())
+                except RunError:
+                    self._restore()
+                    raise
+                self.targets_flown += 1
+                kept = self._kept[conditions] = (self.scenario, target, target.states)
+                if len(self._kept) > TARGETS_KEPT:
+                    self._kept.popitem(last=False)
+            else:
+                self._kept.move_to_end(conditions)
+            self.scenario, self.target, self.target_states = kept
             self.n_steps = len(self.target.times) - 1
-            self.target_states = self.target.states
             self._conditions = conditions
 
-    def _use_nominal(self) -> None:
+    def _case_target_channels(self) -> tuple[str, ...]:
+        """What a case's target is flown for: the states scored, the altitude of the stop rule
+        and the reference's outputs that connections read (the nominal target records every
+        channel the reports draw; the states do not depend on which outputs are read)."""
+        connected = self.target_channels()[len(TARGET_CHANNELS):]
+        return tuple(dict.fromkeys(STATE_NAMES + ("altitude",) + connected))
+
+    def use_nominal(self) -> None:
+        """Score against the scenario's own target again (as evaluate() expects); nothing to do
+        when no case's conditions are in force."""
+        if self._conditions:
+            self._restore()
+
+    def _restore(self) -> None:
         self.scenario = self.nominal
         self.target, self.n_steps, self.target_states = self._nominal_target
         self._conditions = ()

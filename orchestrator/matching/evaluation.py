@@ -18,8 +18,7 @@ from ..config.scenario import Scenario
 from ..errors import RunError
 from ..fmi.master import FmuSession, Trajectory
 from ..fmi.system import SystemFlight, SystemMaster
-from .metrics import cost_of, smm_epsilon
-from .residual import residual_channels, residual_vector
+from .scoring import TargetScorer
 
 TARGET_CHANNELS = STATE_NAMES + ("altitude", "speed", "alpha_total", "x_cp", "static_margin",
                                  "knudsen", "F_Ax", "F_Ay", "F_Az", "qbar", "mach")
@@ -59,6 +58,7 @@ class Evaluator:
     def __init__(self, scenario: Scenario, fmu_path=None):
         self.scenario = scenario
         self.system: SystemMaster | None = None
+        self._scorer: TargetScorer | None = None
         self._sessions: list[FmuSession] = []
         extra = self._system_vehicles(scenario)
         self.session = FmuSession(fmu_path or scenario.fmu, ("target", "candidate", *extra))
@@ -103,14 +103,16 @@ class Evaluator:
         extra = [c.output for c in self.scenario.connections if c.source == self.scenario.objective.reference]
         return TARGET_CHANNELS + tuple(dict.fromkeys(n for n in extra if n not in TARGET_CHANNELS))
 
-    def _fly_target(self) -> Trajectory:
+    def _fly_target(self, channels: tuple[str, ...] | None = None) -> Trajectory:
+        """The reference's flight to the stop altitude; channels: those recorded (default
+        target_channels())."""
         s = self.scenario
         reference = s.objective.reference
         if s.experiment.stop_component != reference:
             raise RunError(f"{s.source.name}: experiment.stop.component must be the "
                            f"objective's reference ({reference!r})")
         outcome = self.session.instances["target"].run(
-            s.fmu_parameters(reference), self.target_channels(), s.experiment.step,
+            s.fmu_parameters(reference), channels or self.target_channels(), s.experiment.step,
             stop_below=s.experiment.stop_altitude_m,
             max_steps=int(round(s.experiment.max_time / s.experiment.step)))
         if not outcome.ok:
@@ -184,11 +186,12 @@ class Evaluator:
         if not ok:
             return Evaluation.failed(design, message)
         weights = self.scenario.objective.weights
-        residual = residual_vector(self.target.times, self.target_states, states, weights)
-        channels = residual_channels(len(self.target.times), weights).astype(np.int16)
-        j, j_channels = cost_of(residual, channels)
-        eps, eps_channels = smm_epsilon(self.target_states, states, weights)
-        return Evaluation(design, True, j, tuple(j_channels), eps, tuple(eps_channels), "", residual, channels)
+        scorer = self._scorer
+        if scorer is None or not scorer.serves(self.target_states, weights):
+            scorer = self._scorer = TargetScorer(self.target.times, self.target_states, weights, scorer)
+        residual, j, j_channels, eps, eps_channels = scorer.score(states)
+        return Evaluation(design, True, j, tuple(j_channels), eps, tuple(eps_channels), "", residual,
+                          scorer.residual_channels)
 
     def close(self) -> None:
         self.session.close()
