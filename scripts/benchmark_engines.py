@@ -10,7 +10,8 @@ surface_job / robustness_job, the real study code writing every row and plot:
             processes or the cluster started);
   compute   first case to last result;
   total     the whole job, plots included.
-Then `trajmatch optimize example --robust N` as a command per engine kind
+Then `trajmatch optimize example --robust N` as a command per engine kind (one figure
+worker, TRAJMATCH_DRAW=1, the command's choice on an idle 2-core machine)
 (--workers; serial = one worker): its wall and CPU time, and the job's own wall
 time (result.json: without the interpreter's start, imports and outputs).
 CPU times are this process's (the studies) or the command's; "other processes"
@@ -128,8 +129,11 @@ def robust_command(kind: str, workers: int, samples: int, out: Path) -> tuple[fl
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     began = time.perf_counter()
     with OtherLoad() as other:
+        # one figure worker, what the command starts on an idle 2-core machine: the load average
+        # this script's own measures leave behind would make it draw inline
         subprocess.run([str(TRAJMATCH), "optimize", str(EXAMPLE), "-o", str(out), "--force", "--quiet",
-                        "--robust", str(samples), *extra], check=True, capture_output=True, text=True)
+                        "--robust", str(samples), *extra], check=True, capture_output=True, text=True,
+                       env={**os.environ, "TRAJMATCH_DRAW": "1"})
     wall = time.perf_counter() - began
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
