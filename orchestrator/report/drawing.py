@@ -19,9 +19,11 @@ again in the command's own process. Workers ignore SIGINT (the command records a
 interruption itself and finishes what it writes) and end when their input closes,
 so they never outlive the command.
 
-Protocol: length-free pickles on the worker's stdin, (task id, function, args, kwargs);
-replies on a private copy of its stdout, (task id, ok, value or exception). The
-worker's fd 1 is pointed at stderr, so nothing a task prints can corrupt a reply.
+Protocol: frames (an 8-byte length, then a pickle) on the worker's stdin, (function,
+args, kwargs), and on a private copy of its stdout, (ok, value or exception). A frame
+is read whole before it is unpickled, so one that cannot be rebuilt (an exception
+class that cannot be made from its args) fails its task and no other. The worker's
+fd 1 is pointed at stderr, so nothing a task prints can corrupt a reply.
 """
 
 import os
@@ -47,6 +49,23 @@ cores the command's own computing leaves idle, never the other way round."""
 
 class WorkerLost(RuntimeError):
     """The worker process running a task ended before replying."""
+
+
+def _write_frame(stream, data: bytes) -> None:
+    stream.write(len(data).to_bytes(8, "little") + data)
+    stream.flush()
+
+
+def _read_frame(stream) -> bytes:
+    """One whole frame's pickle; EOFError when the stream ends first."""
+    header = stream.read(8)
+    if len(header) < 8:
+        raise EOFError("the stream ended")
+    size = int.from_bytes(header, "little")
+    data = stream.read(size)
+    if len(data) < size:
+        raise EOFError("the stream ended inside a frame")
+    return data
 
 
 class _Task:
@@ -90,20 +109,24 @@ class _Worker:
         assert self.process.stdin is not None and self.process.stdout is not None
         while (task := self.tasks.get()) is not None:
             try:
-                request = pickle.dumps((0, task.function, task.args, task.kwargs),
-                                       protocol=pickle.HIGHEST_PROTOCOL)
+                request = pickle.dumps((task.function, task.args, task.kwargs), protocol=pickle.HIGHEST_PROTOCOL)
             except Exception as error:      # the task's arguments cannot be sent
                 task.future.set_exception(error)
                 continue
             try:
-                self.process.stdin.write(request)
-                self.process.stdin.flush()
-                _, ok, value = pickle.load(self.process.stdout)
-            except (OSError, EOFError, pickle.UnpicklingError) as error:
+                _write_frame(self.process.stdin, request)
+                reply = _read_frame(self.process.stdout)
+            except (OSError, EOFError) as error:
                 task.future.set_exception(WorkerLost(f"figure worker {self.process.pid} ended "
                                                      f"({type(error).__name__}: {error})"))
                 self._fail_rest()
                 return
+            try:
+                ok, value = pickle.loads(reply)
+            except Exception as error:      # a reply read whole that cannot be rebuilt here
+                task.future.set_exception(RuntimeError(f"a figure worker's reply could not be read: "
+                                                       f"{type(error).__name__}: {error}"))
+                continue
             if ok:
                 task.future.set_result(value)
             else:
@@ -269,19 +292,19 @@ def serve() -> None:
     warm_up(sys.argv[1:])
     while True:
         try:
-            key, function, args, kwargs = pickle.load(requests)
+            request = _read_frame(requests)
         except EOFError:
             return
         try:
-            reply = (key, True, function(*args, **kwargs))
+            function, args, kwargs = pickle.loads(request)
+            reply = (True, function(*args, **kwargs))
         except Exception as error:
-            reply = (key, False, error)
+            reply = (False, error)
         try:
             data = pickle.dumps(reply, protocol=pickle.HIGHEST_PROTOCOL)
         except Exception as error:      # an unpicklable result or exception: say what it was
-            data = pickle.dumps((key, False, RuntimeError(f"{type(error).__name__}: {error}")))
-        replies.write(data)
-        replies.flush()
+            data = pickle.dumps((False, RuntimeError(f"{type(error).__name__}: {error}")))
+        _write_frame(replies, data)
 
 
 if __name__ == "__main__":

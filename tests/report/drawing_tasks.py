@@ -47,3 +47,14 @@ def interval(seconds: float) -> tuple[int, float, float]:
     started = time.time()
     time.sleep(seconds)
     return os.getpid(), started, time.time()
+
+
+class TwoPartError(Exception):
+    """An exception that pickles but cannot be rebuilt from its args (its __init__ takes two)."""
+
+    def __init__(self, first, second):
+        super().__init__(f"{first} and {second}")
+
+
+def fail_oddly() -> None:
+    raise TwoPartError("the channel", "its units")

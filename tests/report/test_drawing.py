@@ -125,3 +125,15 @@ def test_one_worker_per_idle_core_at_most_two():
     assert idle_workers(cores=4, load=0.4) == 2
     assert idle_workers(cores=16, load=3.0) == 2
     assert idle_workers(cores=1, load=0.0) == 0
+
+
+def test_an_error_that_cannot_be_rebuilt_here_is_reported_not_waited_for(tmp_path):
+    """The worker's reply holds an exception whose class cannot be rebuilt from its args:
+    the task fails with a message saying so (it once left the task unanswered), and the
+    worker goes on with the next task."""
+    with Drawing(workers=1) as drawing:
+        task = drawing.submit(drawing_tasks.fail_oddly)
+        with pytest.raises(RuntimeError, match="reply could not be read: TypeError"):
+            task.future.result(timeout=60)
+        after = drawing.submit(drawing_tasks.write_text, tmp_path / "b", "next")
+        assert after.future.result(timeout=60) != str(os.getpid())
