@@ -129,8 +129,8 @@ def robust_command(kind: str, workers: int, samples: int, out: Path) -> tuple[fl
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     began = time.perf_counter()
     with OtherLoad() as other:
-        # one figure worker, what the command starts on an idle 2-core machine: the load average
-        # this script's own measures leave behind would make it draw inline
+        # one figure worker, what the command starts on an idle 2-core machine, fixed so that
+        # the runs compare
         subprocess.run([str(TRAJMATCH), "optimize", str(EXAMPLE), "-o", str(out), "--force", "--quiet",
                         "--robust", str(samples), *extra], check=True, capture_output=True, text=True,
                        env={**os.environ, "TRAJMATCH_DRAW": "1"})

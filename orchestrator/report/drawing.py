@@ -163,17 +163,51 @@ class _Worker:
             self.process.stdout.close()
 
 
+def cpu_ticks(path: str = "/proc/stat") -> tuple[int, int] | None:
+    """(idle, total) clock ticks of all cores so far (Linux /proc/stat: idle + iowait, and
+    user to steal); None where there is no such file."""
+    try:
+        with open(path) as handle:
+            fields = handle.readline().split()
+    except OSError:
+        return None
+    if len(fields) < 9 or fields[0] != "cpu":
+        return None
+    ticks = [int(v) for v in fields[1:9]]
+    return ticks[3] + ticks[4], sum(ticks)
+
+
+SINCE_IMPORT = cpu_ticks()
+"""The ticks when a command imported this module (the start of its input checks)."""
+MIN_TICKS = 20
+"""Fewer ticks than this between two readings (0.1 s on two cores) say too little."""
+
+
+def idle_cores_between(first: tuple[int, int] | None, last: tuple[int, int] | None,
+                       cores: int) -> float | None:
+    """Cores left idle between two cpu_ticks readings (the command's own work counts as
+    busy); None when a reading is missing or the interval too short."""
+    if first is None or last is None or last[1] - first[1] < MIN_TICKS:
+        return None
+    return cores * (last[0] - first[0]) / (last[1] - first[1])
+
+
 def idle_workers(cores: int | None = None, load: float | None = None) -> int:
-    """One worker per core that neither the command (one core) nor the machine's other work
-    (the 1-minute load average) occupies, at most MOST_WORKERS. A worker pays 0.5 s of CPU for
-    its interpreter and matplotlib; on a core that is not idle it only slows the command."""
+    """One worker per core left idle, at most MOST_WORKERS. Idle: measured from /proc/stat
+    since the command imported this module (while it read and checked its input), else
+    the cores less the command's own and the 1-minute load average (which lags). A worker
+    pays 0.5 s of CPU for its interpreter and matplotlib; on a core that is not idle it
+    only slows the command."""
     cores = (os.cpu_count() or 1) if cores is None else cores
-    if load is None:
-        try:
-            load = os.getloadavg()[0]
-        except (OSError, AttributeError):
-            load = 0.0
-    return max(0, min(MOST_WORKERS, int(cores - 1 - load + 0.5)))
+    idle = None if load is not None else idle_cores_between(SINCE_IMPORT, cpu_ticks(), cores)
+    if idle is None:
+        if load is None:
+            try:
+                load = os.getloadavg()[0]
+            except (OSError, AttributeError):
+                load = 0.0
+        idle = cores - 1 - load
+    return max(0, min(MOST_WORKERS, int(idle + 0.5)))
 
 
 def workers_wanted() -> int:

@@ -7,7 +7,15 @@ import time
 import pytest
 
 from orchestrator.errors import InputError
-from orchestrator.report.drawing import INLINE_VARIABLE, Drawing, Figures, idle_workers, workers_wanted
+from orchestrator.report.drawing import (
+    INLINE_VARIABLE,
+    Drawing,
+    Figures,
+    cpu_ticks,
+    idle_cores_between,
+    idle_workers,
+    workers_wanted,
+)
 
 from . import drawing_tasks
 
@@ -137,3 +145,16 @@ def test_an_error_that_cannot_be_rebuilt_here_is_reported_not_waited_for(tmp_pat
             task.future.result(timeout=60)
         after = drawing.submit(drawing_tasks.write_text, tmp_path / "b", "next")
         assert after.future.result(timeout=60) != str(os.getpid())
+
+
+def test_idle_cores_are_measured_between_two_readings(tmp_path):
+    stat = tmp_path / "stat"
+    stat.write_text("cpu  100 0 50 800 50 0 0 0 0 0\ncpu0 1 2 3 4 5 6 7 8 9 10\n")
+    first = cpu_ticks(str(stat))
+    assert first == (850, 1000)
+    # 100 ticks later on 2 cores: 50 of them idle, i.e. one core busy (the command), one idle
+    assert idle_cores_between(first, (900, 1100), cores=2) == 1.0
+    assert idle_cores_between(first, (855, 1100), cores=2) == pytest.approx(0.1)
+    assert idle_cores_between(first, (851, 1010), cores=2) is None      # too short to say
+    assert cpu_ticks(str(tmp_path / "missing")) is None
+    assert cpu_ticks() is not None if os.path.exists("/proc/stat") else cpu_ticks() is None
