@@ -1,5 +1,9 @@
 """Shared fixtures: the built FMU, a fresh-interpreter FMU probe, a scenario copy, a local Dask cluster."""
 
+import orchestrator  # noqa: F401  (first: one BLAS thread in the test process, orchestrator.blas)
+
+# isort: split
+
 import json
 import logging
 import os
