@@ -37,7 +37,7 @@ from .native_package import (
     toolchain_signature,
     up_to_date,
 )
-from .toolchains import COMMON_FLAGS, ELF_FLAGS, fmi2_targets
+from .toolchains import COMMON_FLAGS, HOST_TARGET, fmi2_targets
 
 NATIVE_SOURCES = PROJECT_ROOT / "fmu_src" / "native"
 MODEL_IDENTIFIER = NATIVE_FMU.stem
@@ -46,9 +46,9 @@ ATMOSPHERE_RESOURCE = "us1976.txt"
 FMI_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
 FMI2_LAYER = "fmi2_cosimulation.c"
 """The FMI 2.0 layer in fmu_src/native/; the FMI 3 FMU has its own (fmu_src/native/fmi3/)."""
-CFLAGS = COMMON_FLAGS + ELF_FLAGS
+CFLAGS = COMMON_FLAGS + HOST_TARGET.flags
 """The host's flags (orchestrator.fmi.toolchains): no FMA contraction and no fast math, so the C
-arithmetic is the Python core's, operation for operation."""
+arithmetic is the Python core's, operation for operation; link-time optimisation."""
 LOG_CATEGORIES = (
     ("logStatusWarning", "Log messages with fmi2Warning status."),
     ("logStatusDiscard", "Log messages with fmi2Discard status."),

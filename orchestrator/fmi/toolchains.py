@@ -33,9 +33,13 @@ from pathlib import Path
 COMMON_FLAGS = ("-std=c11", "-O2", "-ffp-contract=off", "-fno-fast-math", "-Wall", "-Wextra", "-Werror")
 """No FMA contraction and no fast math: the C arithmetic is the Python core's, operation for operation."""
 ELF_FLAGS = ("-fPIC", "-fvisibility=hidden")
+"""Only the FMI functions (declared with visibility default by the FMI headers) are exported."""
+LTO_FLAGS = ("-flto",)
+"""GCC's link-time optimisation: calls between the source files are inlined (the example's
+trajectory 6 % faster, 1.05 against 1.12 ms), the arithmetic unchanged (no contraction, no
+fast math). Not for the macOS targets: zig links Mach-O without it ("LTO requires using LLD")."""
 MACOS_DEPLOYMENT = ".11.0"
 """The oldest macOS the dylibs load on (11, Big Sur: the first with arm64); zig's default is its newest SDK's."""
-"""Only the FMI functions (declared with visibility default by the FMI headers) are exported."""
 
 
 class ToolchainError(RuntimeError):
@@ -77,10 +81,11 @@ class Target:
 
 
 TARGETS = (
-    Target("x86_64-linux", "linux64", ".so", ELF_FLAGS, "apt-get install gcc (or set CC)"),
-    Target("x86_64-windows", "win64", ".dll", ("-s", "-static-libgcc"), "apt-get install gcc-mingw-w64-x86-64"),
+    Target("x86_64-linux", "linux64", ".so", ELF_FLAGS + LTO_FLAGS, "apt-get install gcc (or set CC)"),
+    Target("x86_64-windows", "win64", ".dll", ("-s", "-static-libgcc", *LTO_FLAGS),
+           "apt-get install gcc-mingw-w64-x86-64"),
     Target("x86_64-darwin", "darwin64", ".dylib", ELF_FLAGS, "pip install ziglang"),
-    Target("aarch64-linux", None, ".so", ELF_FLAGS, "apt-get install gcc-aarch64-linux-gnu"),
+    Target("aarch64-linux", None, ".so", ELF_FLAGS + LTO_FLAGS, "apt-get install gcc-aarch64-linux-gnu"),
     Target("aarch64-darwin", None, ".dylib", ELF_FLAGS, "pip install ziglang"),
 )
 TARGET_BY_NAME = {target.fmi3: target for target in TARGETS}
