@@ -76,7 +76,7 @@ optimization:
   jacobian: forward         # residual Jacobian from n + 1 flights (central: 2 n + 1)
   finite_difference_step: 1.0e-4   # in scaled parameters (each bound range = 1)
   penalty: 1.0e3            # scaled J of a candidate the FMU rejects
-  workers: 1                # parallel gradient evaluations (processes)
+  workers: 1                # parallel gradient flights (threads with the native FMU, processes with the python one)
   # static_margin_min: 0.0  # optional: x_cm >= x_cp at the window's bottom + this margin x L
   #                         # (statically stable there); Table 2 has no such constraint
 
