@@ -160,7 +160,8 @@ int rv_load_aero_database(const char *path, const rv_allocator *memory, AeroTabl
         if (failed) break;
         rv_hermite_nodes(grid, rows, cols, single, grid + count);
         for (size_t j = 0; j < count; j++)
-            memcpy(table->nodes + 4 * (AERO_COEFFICIENTS * j + (size_t)c), single + 4 * j, 4 * sizeof(double));
+            for (size_t f = 0; f < 4; f++)
+                table->nodes[(4 * j + f) * AERO_COEFFICIENTS + (size_t)c] = single[4 * j + f];
     }
     if (!failed && rv_table_file_token(&file) != NULL) {
         snprintf(error, size, "more values than the %zu x %zu grids of the 6 coefficients", rows, cols);
@@ -182,7 +183,7 @@ void rv_free_aero_database(AeroTable *table, const rv_allocator *memory)
     memset(table, 0, sizeof *table);
 }
 
-void rv_aero_coefficients(const AeroTable *table, double alpha_rad, double log10_kn, double out[6])
+void rv_aero_coefficients(const AeroTable *table, double alpha_rad, double log10_kn, double *restrict out)
 {
     size_t ia, ik;
     double ta, tk, wa[4], wk[4];
@@ -193,21 +194,18 @@ void rv_aero_coefficients(const AeroTable *table, double alpha_rad, double log10
     double a0 = wa[0], a1 = wa[1], b0 = wa[2], b1 = wa[3];
     double k0 = wk[0], k1 = wk[1], l0 = wk[2], l1 = wk[3];
     size_t row = table->n_alpha, j = ik * row + ia;
-    const double *n00 = table->nodes + 4 * AERO_COEFFICIENTS * j;
-    const double *n01 = table->nodes + 4 * AERO_COEFFICIENTS * (j + 1);
-    const double *n10 = table->nodes + 4 * AERO_COEFFICIENTS * (j + row);
-    const double *n11 = table->nodes + 4 * AERO_COEFFICIENTS * (j + row + 1);
+    const double *restrict n00 = table->nodes + 4 * AERO_COEFFICIENTS * j;
+    const double *restrict n01 = table->nodes + 4 * AERO_COEFFICIENTS * (j + 1);
+    const double *restrict n10 = table->nodes + 4 * AERO_COEFFICIENTS * (j + row);
+    const double *restrict n11 = table->nodes + 4 * AERO_COEFFICIENTS * (j + row + 1);
+    /* A corner's (f, f_a, f_k, f_ak), the Python's (f.., s.., d.., x..), at F, FA, FK, FAK + c: the
+       six coefficients side by side, so the loop vectorises with each one's operations unchanged. */
+    enum { F = 0, FA = AERO_COEFFICIENTS, FK = 2 * AERO_COEFFICIENTS, FAK = 3 * AERO_COEFFICIENTS };
     for (int c = 0; c < AERO_COEFFICIENTS; c++) {
-        const double *p = n00 + 4 * c, *q = n01 + 4 * c, *r = n10 + 4 * c, *s = n11 + 4 * c;
-        /* (f, f_a, f_k, f_ak) of the four corners, as the Python names them */
-        double f00 = p[0], s00 = p[1], d00 = p[2], x00 = p[3];
-        double f01 = q[0], s01 = q[1], d01 = q[2], x01 = q[3];
-        double f10 = r[0], s10 = r[1], d10 = r[2], x10 = r[3];
-        double f11 = s[0], s11 = s[1], d11 = s[2], x11 = s[3];
-        out[c] = k0 * (a0 * f00 + a1 * f01 + b0 * s00 + b1 * s01)
-               + k1 * (a0 * f10 + a1 * f11 + b0 * s10 + b1 * s11)
-               + l0 * (a0 * d00 + a1 * d01 + b0 * x00 + b1 * x01)
-               + l1 * (a0 * d10 + a1 * d11 + b0 * x10 + b1 * x11);
+        out[c] = k0 * (a0 * n00[F + c] + a1 * n01[F + c] + b0 * n00[FA + c] + b1 * n01[FA + c])
+               + k1 * (a0 * n10[F + c] + a1 * n11[F + c] + b0 * n10[FA + c] + b1 * n11[FA + c])
+               + l0 * (a0 * n00[FK + c] + a1 * n01[FK + c] + b0 * n00[FAK + c] + b1 * n01[FAK + c])
+               + l1 * (a0 * n10[FK + c] + a1 * n11[FK + c] + b0 * n10[FAK + c] + b1 * n11[FAK + c]);
     }
 }
 

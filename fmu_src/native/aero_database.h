@@ -15,7 +15,8 @@ typedef struct {
     double alpha0_deg, dalpha_deg, log_kn0, dlog_kn;
     size_t n_alpha, n_kn;
     double alpha_top, kn_top;
-    double *nodes;  /* nodes[((k n_alpha + a) 6 + c) 4 + 0..3] = (f, f_a, f_k, f_ak) */
+    double *nodes;  /* nodes[((k n_alpha + a) 4 + field) 6 + c], field 0..3 = (f, f_a, f_k, f_ak):
+                       the 6 coefficients side by side, so their lookups vectorise */
 } AeroTable;
 
 /* Read a converted database (`trajmatch aero convert`, docs/native_fmu.md). 0 on
@@ -25,7 +26,7 @@ int rv_load_aero_database(const char *path, const rv_allocator *memory, AeroTabl
 void rv_free_aero_database(AeroTable *table, const rv_allocator *memory);
 
 /* (C_A, C_N, C_m, C_mq, C_lp, C_l0) at total angle of attack (rad) and log10 Kn. */
-void rv_aero_coefficients(const AeroTable *table, double alpha_rad, double log10_kn, double out[6]);
+void rv_aero_coefficients(const AeroTable *table, double alpha_rad, double log10_kn, double *restrict out);
 
 /* The first alpha node above zero (rad): where x_cp is taken at alpha = 0. */
 double rv_first_alpha_rad(const AeroTable *table);
