@@ -17,7 +17,6 @@
 
 #define AERO_FORMAT "trajmatch-aero-native"
 #define AERO_VERSION "1"
-#define RV_PI 3.14159265358979323846
 static const double DEG = 180.0 / RV_PI;
 static const double COEFFICIENT_LIMIT = 1.0e4;  /* rv6dof.aero_database.COEFFICIENT_LIMIT */
 static const size_t MAX_NODES = 10000000;

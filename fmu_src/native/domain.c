@@ -9,7 +9,6 @@
 
 #include "text.h"
 
-#define RV_PI 3.14159265358979323846
 
 int rv_altitude_of(const double state[STATE_SIZE], const FlightModel *model, double *altitude)
 {
@@ -24,10 +23,6 @@ int rv_altitude_of(const double state[STATE_SIZE], const FlightModel *model, dou
 
 int rv_domain_problem(const double state[STATE_SIZE], const FlightModel *model, char *problem, size_t size)
 {
-    /* THETA_LIMIT_RAD = radians(89.5) and its cosine by libm at run time, as Python does */
-    volatile double limit_deg = 89.5;
-    double theta_limit = limit_deg * (RV_PI / 180.0);
-    double cos_theta_limit = cos(theta_limit);
     double theta = state[4];
     double sum = 0.0;  /* sum(state): left to right, so a sum that overflows is not finite either */
     for (int i = 0; i < STATE_SIZE; i++) sum += state[i];
@@ -39,7 +34,8 @@ int rv_domain_problem(const double state[STATE_SIZE], const FlightModel *model, 
                                   i + 1 < STATE_SIZE ? ", " : ")");
         return 1;
     }
-    if (cos(theta) < cos_theta_limit) {
+    if (cos(theta) < model->cos_theta_limit) {
+        double theta_limit = rv_theta_limit_rad();
         double theta_deg = theta * (180.0 / RV_PI);
         snprintf(problem, size, "pitch angle theta = %s deg is within %s deg of the +-90 deg "
                  "singularity of the nonrolling frame", rv_fixed_double(theta_deg, 3, a),

@@ -8,7 +8,6 @@
 
 #include "gravity.h"
 
-#define RV_PI 3.14159265358979323846
 
 static double dot(const double x[3], const double y[3])
 {

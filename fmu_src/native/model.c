@@ -10,6 +10,12 @@ double rv_transverse_inertia_about_cm(double m, double x_cm, double I)
     return I - m * x_cm * x_cm;
 }
 
+double rv_theta_limit_rad(void)
+{
+    volatile double limit_deg = 89.5;   /* not folded at compile time: Python computes it at run time */
+    return limit_deg * (RV_PI / 180.0);
+}
+
 void rv_flight_model(FlightModel *model, double m, double x_cm, double Ixx, double I, double g0,
                      int inverse_square_gravity, double density_scale, const RoundEarth *earth,
                      const double site[2], double reference_station, const double aero_scales[3],
@@ -30,6 +36,7 @@ void rv_flight_model(FlightModel *model, double m, double x_cm, double Ixx, doub
     model->site[1] = site[1];
     model->atmosphere = atmosphere;
     model->aero = aero;
+    model->cos_theta_limit = cos(rv_theta_limit_rad());
     model->has_aero = aero != NULL && density_scale > 0.0;
     model->area = aero ? aero->area : 0.0;
     model->ref_length = aero ? aero->ref_length : 1.0;

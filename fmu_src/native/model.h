@@ -30,7 +30,11 @@ typedef struct {
     double site[2];                       /* geodetic latitude and longitude of the start point (rad) */
     const AtmosphereTable *atmosphere;
     const AeroTable *aero;
+    double cos_theta_limit;               /* cos(rv_theta_limit_rad()), once per model, not per step */
 } FlightModel;
+
+/* rv6dof.domain.THETA_LIMIT_RAD: radians(89.5), by libm at run time as Python does (rad). */
+double rv_theta_limit_rad(void);
 
 /* The FlightModel of checked values (rv6dof.assembly.flight_model): the dry mass
    properties, environment (earth NULL: flat; site: latitude0, longitude0),

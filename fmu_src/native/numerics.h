@@ -16,4 +16,7 @@
    by zero"). Functions that can meet them return one of these. */
 enum { RV_OK = 0, RV_MATH_DOMAIN_ERROR = -1, RV_FLOAT_DIVISION_BY_ZERO = -2 };
 
+/* math.pi, to the digits that round to the same double. */
+#define RV_PI 3.14159265358979323846
+
 #endif
