@@ -9,7 +9,6 @@
 
 #include "text.h"
 
-
 int rv_altitude_of(const double state[STATE_SIZE], const FlightModel *model, double *altitude)
 {
     if (!model->has_earth) {

@@ -8,7 +8,6 @@
 
 #include "gravity.h"
 
-
 static double dot(const double x[3], const double y[3])
 {
     return x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
