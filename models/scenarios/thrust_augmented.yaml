@@ -65,8 +65,8 @@ environment:
 experiment:                 # step_s: the communication step. The loop through the thrust law is
   # Jacobi (docs/method.md): the thrust over [t_k, t_k+1] is the law's answer to t_k-1, so it lags
   # the drag, which grows about 1 % per 0.01 s near 100,000 ft. At step_s = 0.01 that lag alone
-  # leaves the optimum's speed 1.3e-3 (SMM) off the target's at the bottom (matched, |dV|/V <=
-  # 1e-3, down to about 101,800 ft); at 0.005 the lag halves and the speed is matched over the
+  # leaves the design's speed 2.2e-2 (SMM) off the target's at the bottom (matched, |dV|/V <=
+  # 1e-3, down to about 101,700 ft); at 0.005 the lag halves and the speed is matched over the
   # whole window (README, "Thrust-augmented example").
   step_s: 0.005
   max_step_s: 0.02
