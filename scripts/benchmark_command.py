@@ -4,15 +4,17 @@
 
 1. As commands, each its own process, best of --repeats wall times: `trajmatch
    --help`; `trajmatch optimize models/scenarios/example.yaml -o
-   runs/benchmark/optimize --force --quiet` with two figure workers, with one, and
-   with TRAJMATCH_DRAW=inline (everything in one process).
+   runs/benchmark/optimize --force --quiet` as the command chooses its figure
+   workers (TRAJMATCH_DRAW unset), with two, with one, and with
+   TRAJMATCH_DRAW=inline (everything in one process).
 2. The same optimisation in one fresh interpreter, inline, timed by phase: the
    imports the command's computing needs (no matplotlib), the job up to its
    printed result (of which: time inside FmuInstance.run), the CSVs, matplotlib's
    import and first figure (what a worker does while the command computes), each
    figure, report.html and result.json. Wall and CPU seconds; on a shared
    machine the wall times carry the other processes' load, the CPU times much
-   less.
+   less. Then the same figures as a worker draws them after the result: made
+   ahead (plots.prepare_run_figures, timed), then given their data.
 """
 
 import argparse
@@ -53,10 +55,14 @@ def inside() -> dict:
     marks["imports (no matplotlib)"] = time.perf_counter() - started
     marks["imports (no matplotlib) cpu"] = time.process_time() - cpu
 
+    drawn: list = []
+
     def timed(owner, name: str, key: str) -> None:
         function = getattr(owner, name)
 
         def wrapper(*args, **kwargs):
+            if key.endswith(".png"):
+                drawn.append((key, function, args, kwargs))
             began, began_cpu = time.perf_counter(), time.process_time()
             try:
                 return function(*args, **kwargs)
@@ -94,7 +100,25 @@ def inside() -> dict:
     marks["evaluations"] = results["evaluations"]
     marks["total in process"] = time.perf_counter() - started
     marks["total in process cpu"] = time.process_time() - cpu
+    marks["made ahead"] = drawn_ahead(drawn, OUT.parent / "made_ahead")
     return marks
+
+
+def drawn_ahead(drawn: list, folder: Path) -> dict:
+    """The job's figure calls again (drawn: (name, function, args, kwargs)) on figures made
+    ahead, as a figure worker draws them: CPU seconds of the preparation and of each."""
+    from orchestrator.report.plots import prepare_run_figures
+
+    folder.mkdir(parents=True, exist_ok=True)
+    views = next(args[1] for name, _, args, _ in drawn if name == "channels.png")
+    began = time.process_time()
+    prepare_run_figures(len(views))
+    times = {"prepare": time.process_time() - began}
+    for name, function, args, kwargs in drawn:
+        began = time.process_time()
+        function(folder / name, *args[1:], **kwargs)
+        times[name] = time.process_time() - began
+    return times
 
 
 def main() -> None:
@@ -108,14 +132,16 @@ def main() -> None:
     OUT.parent.mkdir(parents=True, exist_ok=True)
     command = [str(TRAJMATCH), "optimize", str(EXAMPLE), "-o", str(OUT), "--force", "--quiet"]
     help_s = best_wall([str(TRAJMATCH), "--help"], args.repeats)
-    walls = {draw: best_wall(command, args.repeats, env={**os.environ, "TRAJMATCH_DRAW": draw})
-             for draw in ("2", "1", "inline")}
+    unset = {k: v for k, v in os.environ.items() if k != "TRAJMATCH_DRAW"}
+    walls = {draw: best_wall(command, args.repeats, env={**unset, **({"TRAJMATCH_DRAW": draw} if draw else {})})
+             for draw in ("", "2", "1", "inline")}
     runs = [json.loads(subprocess.run([sys.executable, __file__, "--inside"], check=True, capture_output=True,
                                       text=True).stdout) for _ in range(args.repeats)]
     marks = min(runs, key=lambda m: m["total in process"])
     print(f"best of {args.repeats} processes each: trajmatch --help {help_s:.3f} s; trajmatch optimize "
-          f"(example, every output): {walls['2']:.3f} s with 2 figure workers, {walls['1']:.3f} s with 1, "
-          f"{walls['inline']:.3f} s inline (inline / 2 workers: {walls['inline'] / walls['2']:.2f}x)")
+          f"(example, every output): {walls['']:.3f} s as the command chooses, {walls['2']:.3f} s with 2 "
+          f"figure workers, {walls['1']:.3f} s with 1, {walls['inline']:.3f} s inline (inline / 2 workers: "
+          f"{walls['inline'] / walls['2']:.2f}x)")
     total = marks["total in process"]
     print(f"in one interpreter, inline (the best of {args.repeats}), {marks['evaluations']} trajectory "
           "evaluations in the optimisation:")
@@ -127,6 +153,10 @@ def main() -> None:
               f"{marks.get(f'{key} cpu', 0.0):8.3f}{extra}")
     print("(the job's phase includes the trajectories; with workers, matplotlib and the figures run in "
           "the workers)")
+    ahead = marks["made ahead"]
+    print(f"as a worker draws them: made ahead {ahead['prepare']:.3f} s before the result, then "
+          + ", ".join(f"{name} {ahead[name]:.3f} s" for name in ("channels.png", "flight.png", "J_history.png"))
+          + " after it")
 
 
 if __name__ == "__main__":

@@ -33,6 +33,17 @@ FIGURE_DATA = ("orchestrator.matching.residuals",)
 """The module of the run figures' data (ChannelView), for the figure workers to import early."""
 
 
+def run_figures_ahead(scenario) -> tuple:
+    import os
+    if os.environ.get("NOPREP"):
+        return ()
+    """The figure workers' preparation for a run of `scenario`: its figures made without
+    their data while the command computes (one channel panel pair per weighted channel)."""
+    from ..report.plots import prepare_run_figures
+
+    return ((prepare_run_figures, (sum(1 for w in scenario.objective.weights if w > 0),), {}),)
+
+
 def cmd_build(args) -> int:
     from ..fmi.build import ensure_fmu, ensure_thrust_law_fmu
     from ..fmi.loop_build import ensure_loop_library
@@ -80,13 +91,15 @@ def cmd_simulate(args) -> int:
     from ..report.drawing import Drawing
     from ..report.text import channel_table, design_table
 
-    scenario = load_scenario_of(args)
-    design = design_from(args, scenario)
-    out = OutputFolder(args.out, args.force, input_files(args))
-    with Drawing(preload=FIGURE_DATA) as drawing, out:     # the workers start while the job imports
-        from ..jobs import simulate_job
+    with Drawing(preload=FIGURE_DATA) as drawing:      # its workers start while the command reads and computes
+        scenario = load_scenario_of(args)
+        design = design_from(args, scenario)
+        out = OutputFolder(args.out, args.force, input_files(args))
+        drawing.prepare(run_figures_ahead(scenario))
+        with out:
+            from ..jobs import simulate_job
 
-        summary = simulate_job(scenario, design, out, drawing)
+            summary = simulate_job(scenario, design, out, drawing)
     path = out.path
     say(design_table({"full weight": summary["reference"], "candidate": design},
                       {"full weight": (0.0, 0.0), "candidate": (summary["J"], summary["epsilon"])},
@@ -194,7 +207,7 @@ def cmd_optimize(args) -> int:
     check_count(args.workers, "--workers", 1, max_workers())
     check_count(args.multistart, "--multistart", 0, MAX_MULTISTART)
     check_count(args.seed, "--seed", 0, MAX_SEED)
-    with stop_on_signals() as stop:
+    with stop_on_signals() as stop, Drawing(preload=FIGURE_DATA) as drawing:    # it starts while the input is read
         scenario = load_scenario_of(args, several=True)
         if scenario.experiments and args.robust:
             raise InputError(scenario.source.name, ["experiments: --robust takes a single-experiment scenario"])
@@ -210,9 +223,11 @@ def cmd_optimize(args) -> int:
             say(*optimize_report(summary, scenario.objective.weights))
 
         if scenario.experiments:
+            drawing.close()             # the fits draw in this process
             return _fit(args, scenario, out, stop, progress.close)
+        drawing.prepare(run_figures_ahead(scenario))
         try:
-            with Drawing(preload=FIGURE_DATA) as drawing, out:     # the workers start while the job imports
+            with out:
                 from ..jobs import optimize_job
 
                 summary = optimize_job(scenario, out, multistart=args.multistart, seed=args.seed,
@@ -379,6 +394,17 @@ def main(argv=None) -> int:
     finally:
         if argv is None:  # the console command: its exit code is decided, so a Ctrl-C
             ignore_stop_signals()  # during interpreter shutdown must not kill it (-2)
+            skip_final_collection()
+
+
+def skip_final_collection() -> None:
+    """Spare the exiting interpreter its last garbage collections, which traverse every
+    object left (numpy's, scipy's, the tables'): 0.09 s of the example's command. Freezing
+    only exempts the survivors from cyclic collection; atexit handlers and refcount
+    finalisation still run, and every output is closed by now."""
+    import gc
+
+    gc.freeze()
 
 
 def _run(args) -> int:

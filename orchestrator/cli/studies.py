@@ -125,7 +125,7 @@ def cmd_surface(args) -> int:
                         fix=parse_design_assignments(args.fix, "--fix"), optimum=optimum, cut_points=args.cut_points)
     progress = _Progress(len(plan.points), f"surface {args.x} x {args.y}", args.quiet)
     try:
-        with Drawing(preload=("orchestrator.studies.surface",)) as drawing:    # start while the points fly
+        with Drawing(preload=("orchestrator.studies.surface",), prepare=()) as drawing:    # start while the points fly
             summary = surface_job(scenario, plan, args.out, engine=engine, resume=args.resume, force=args.force,
                                   on_start=progress.on_start, on_point=progress.on_point, drawing=drawing)
     except KeyboardInterrupt:
@@ -169,7 +169,7 @@ def cmd_robustness(args) -> int:
     samples = robustness.samples if args.samples is None else args.samples
     progress = _Progress(samples + 2, "robustness", args.quiet)
     try:
-        with Drawing() as drawing:      # its workers start while the samples are flown
+        with Drawing(prepare=()) as drawing:      # its workers start while the samples are flown
             summary = robustness_job(scenario, robustness, design, args.out, samples=args.samples,
                                      seed=args.seed, engine=engine, resume=args.resume, force=args.force,
                                      on_start=progress.on_start, on_point=progress.on_point, drawing=drawing)

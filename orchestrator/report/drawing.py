@@ -2,11 +2,13 @@
 
 A command that will draw starts its `Drawing` as soon as its input is checked, with
 one worker per idle core (idle_workers: the cores less the command's own and the
-load average, at most two; none on a busy machine). Each worker (`python -m
+load average, at most two; none on a busy machine). A worker (`python -m
 orchestrator.report.drawing`, a fresh interpreter, at a lower priority) imports
-matplotlib and draws a warm-up figure while the command imports and computes.
-Then the command submits its figures, which the workers draw while the command
-writes its CSVs. With no worker, `Drawing(workers=0)` or TRAJMATCH_DRAW=inline,
+matplotlib and draws a warm-up figure while the command imports and computes. On
+Linux the first worker then forks the others from itself (FORKS_WORKERS): they start
+warm, for no start-up of their own, so one more worker costs the command nothing
+before its figures. Then the command submits its figures, which the workers draw
+while the command writes its CSVs. With no worker, `Drawing(workers=0)` or TRAJMATCH_DRAW=inline,
 each task runs in the calling process when it is submitted. That is also the
 library's path: jobs called from Python draw inline unless given a Drawing.
 
@@ -17,10 +19,12 @@ the PNGs, or commits the output folder, and raises the first error a task raised
 A worker that dies (killed, out of memory) costs time, not output: its tasks are run
 again in the command's own process. Workers ignore SIGINT (the command records an
 interruption itself and finishes what it writes) and end when their input closes,
-so they never outlive the command.
+so they never outlive the command. A forked worker is its first worker's child: that
+one ends them (and waits for them) when its input closes or on SIGTERM.
 
 Protocol: frames (an 8-byte length, then a pickle) on the worker's stdin, (function,
-args, kwargs), and on a private copy of its stdout, (ok, value or exception). A frame
+args, kwargs), and on a private copy of its stdout, (ok, value or exception); a forked
+worker's two pipes are passed to the first worker as `--channel=IN,OUT` file descriptors. A frame
 is read whole before it is unpickled, so one that cannot be rebuilt (an exception
 class that cannot be made from its args) fails its task and no other. The worker's
 fd 1 is pointed at stderr, so nothing a task prints can corrupt a reply.
@@ -42,6 +46,12 @@ INLINE_VARIABLE = "TRAJMATCH_DRAW"
 """TRAJMATCH_DRAW=inline: draw in the command's own process (no workers); =N: N workers."""
 MOST_WORKERS = 2
 """At most two tasks at once: a run draws three or four figures, the largest half the work."""
+FORKS_WORKERS = sys.platform.startswith("linux")
+"""Workers after the first are forked from it once it is warm (Linux: fork after importing
+matplotlib with the Agg canvas is safe there; macOS's system libraries and Windows have
+no such fork, so each worker is its own interpreter)."""
+CHANNEL_OPTION = "--channel="
+"""`python -m orchestrator.report.drawing --channel=IN,OUT ...`: a forked worker's pipes."""
 NICENESS = 10
 """The workers' priority below the command's: their start-up (imports, warm-up) takes the
 cores the command's own computing leaves idle, never the other way round."""
@@ -91,22 +101,16 @@ def _search_path() -> str:
     return os.pathsep.join(dict.fromkeys(roots + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]))
 
 
-class _Worker:
-    """One worker process and the thread that feeds it tasks from the shared queue."""
+class _Channel:
+    """One worker's pipes and the thread that feeds it tasks from the shared queue."""
 
-    def __init__(self, tasks: "queue.SimpleQueue[_Task | None]", lock: threading.Lock, preload: tuple[str, ...]):
+    def __init__(self, tasks: "queue.SimpleQueue[_Task | None]", lock: threading.Lock, to_worker, from_worker):
         self.tasks, self.lock, self.alive = tasks, lock, True
-        # its own process group: a Ctrl-C at the terminal (or to the command's group) is the
-        # command's to handle, and cannot kill a worker before it has set SIGINT aside
-        self.process = subprocess.Popen([sys.executable, "-m", "orchestrator.report.drawing", *preload],
-                                        stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                        env={**os.environ, "PYTHONPATH": _search_path()},
-                                        process_group=0 if os.name == "posix" else None)
+        self.to_worker, self.from_worker = to_worker, from_worker
         self.thread = threading.Thread(target=self._serve, name="trajmatch-drawing", daemon=True)
         self.thread.start()
 
     def _serve(self) -> None:
-        assert self.process.stdin is not None and self.process.stdout is not None
         while (task := self.tasks.get()) is not None:
             try:
                 request = pickle.dumps((task.function, task.args, task.kwargs), protocol=pickle.HIGHEST_PROTOCOL)
@@ -114,11 +118,10 @@ class _Worker:
                 task.future.set_exception(error)
                 continue
             try:
-                _write_frame(self.process.stdin, request)
-                reply = _read_frame(self.process.stdout)
+                _write_frame(self.to_worker, request)
+                reply = _read_frame(self.from_worker)
             except (OSError, EOFError) as error:
-                task.future.set_exception(WorkerLost(f"figure worker {self.process.pid} ended "
-                                                     f"({type(error).__name__}: {error})"))
+                task.future.set_exception(WorkerLost(f"a figure worker ended ({type(error).__name__}: {error})"))
                 self._fail_rest()
                 return
             try:
@@ -150,17 +153,86 @@ class _Worker:
                 return
             task.future.set_exception(WorkerLost("figure worker ended before this task started"))
 
+    def close_input(self) -> None:
+        try:
+            self.to_worker.close()
+        except OSError:
+            pass
+
     def close(self) -> None:
-        self.process.kill()     # nothing in flight (Figures waited), or the job failed
-        if self.process.stdin is not None:
-            try:
-                self.process.stdin.close()
-            except OSError:
-                pass
         self.thread.join()
-        self.process.wait()
-        if self.process.stdout is not None:
-            self.process.stdout.close()
+        self.from_worker.close()
+
+
+class _Worker:
+    """One worker process: a worker itself, and on Linux up to `spare` more it forks from
+    itself once prepared (Linux)."""
+
+    def __init__(self, tasks: "queue.SimpleQueue[_Task | None]", lock: threading.Lock, preload: tuple[str, ...],
+                 spare: int = 0):
+        self.tasks, self.lock, self.prepared = tasks, lock, False
+        pipes = [(os.pipe(), os.pipe()) for _ in range(spare)]      # (tasks r, w), (replies r, w)
+        theirs = [fd for (task_in, _), (_, reply_out) in pipes for fd in (task_in, reply_out)]
+        options = [f"{CHANNEL_OPTION}{task_in},{reply_out}" for (task_in, _), (_, reply_out) in pipes]
+        self._spare = [(task_out, reply_in) for (_, task_out), (reply_in, _) in pipes]
+        # its own process group: a Ctrl-C at the terminal (or to the command's group) is the
+        # command's to handle, and cannot kill a worker before it has set SIGINT aside
+        try:
+            self.process = subprocess.Popen([sys.executable, "-m", "orchestrator.report.drawing", *options, *preload],
+                                            stdin=subprocess.PIPE, stdout=subprocess.PIPE, pass_fds=theirs,
+                                            env={**os.environ, "PYTHONPATH": _search_path()},
+                                            process_group=0 if os.name == "posix" else None)
+        finally:
+            for fd in theirs:
+                os.close(fd)
+        self.channels = [_Channel(tasks, lock, self.process.stdin, self.process.stdout)]
+
+    def prepare(self, calls, forks: int = 0) -> None:
+        """Send the process its first frame, once: `forks` workers to fork (at most its spare
+        channels) and the calls to make before (small, so it never blocks)."""
+        if self.prepared:
+            return
+        self.prepared = True
+        forks = min(forks, len(self._spare))
+        try:
+            _write_frame(self.process.stdin, pickle.dumps((forks, tuple(calls)), protocol=pickle.HIGHEST_PROTOCOL))
+        except OSError:                 # gone already: its channel will say so
+            pass
+        for task_out, reply_in in self._spare[:forks]:
+            self.channels.append(_Channel(self.tasks, self.lock, os.fdopen(task_out, "wb"), os.fdopen(reply_in, "rb")))
+        self._close_spare(forks)
+
+    def _close_spare(self, used: int = 0) -> None:
+        for task_out, reply_in in self._spare[used:]:
+            os.close(task_out)
+            os.close(reply_in)
+        self._spare = []
+
+    def cpu_ticks(self) -> int:
+        """Clock ticks of CPU the process has used (Linux /proc; 0 elsewhere)."""
+        return process_ticks(self.process.pid)
+
+    def close(self) -> None:
+        """End the process (and its forked workers) at once: nothing is in flight (Figures
+        waited), or the job failed and its figures are not wanted."""
+        self._close_spare()
+        if len(self.channels) == 1:
+            self.process.kill()
+        else:                           # SIGTERM: it kills and waits for its forked workers
+            self.process.terminate()
+        for channel in self.channels:
+            channel.close_input()
+        try:
+            self.process.wait(timeout=FORKED_EXIT_S)
+        except subprocess.TimeoutExpired:       # deep in a C call that outlasts the wait
+            os.killpg(self.process.pid, signal.SIGKILL)
+            self.process.wait()
+        for channel in self.channels:
+            channel.close()
+
+
+FORKED_EXIT_S = 5.0
+"""How long a worker with forked workers gets to end them before its group is killed."""
 
 
 def cpu_ticks(path: str = "/proc/stat") -> tuple[int, int] | None:
@@ -175,6 +247,17 @@ def cpu_ticks(path: str = "/proc/stat") -> tuple[int, int] | None:
         return None
     ticks = [int(v) for v in fields[1:9]]
     return ticks[3] + ticks[4], sum(ticks)
+
+
+def process_ticks(pid: int) -> int:
+    """Clock ticks of CPU (user + system) process `pid` has used (Linux /proc/<pid>/stat; 0
+    where there is no such file)."""
+    try:
+        with open(f"/proc/{pid}/stat") as handle:
+            fields = handle.read().rsplit(")", 1)[1].split()
+    except (OSError, IndexError):
+        return 0
+    return int(fields[11]) + int(fields[12])
 
 
 SINCE_IMPORT = cpu_ticks()
@@ -192,14 +275,17 @@ def idle_cores_between(first: tuple[int, int] | None, last: tuple[int, int] | No
     return cores * (last[0] - first[0]) / (last[1] - first[1])
 
 
-def idle_workers(cores: int | None = None, load: float | None = None) -> int:
+def idle_workers(cores: int | None = None, load: float | None = None, ours: int = 0) -> int:
     """One worker per core left idle, at most MOST_WORKERS. Idle: measured from /proc/stat
-    since the command imported this module (while it read and checked its input), else
-    the cores less the command's own and the 1-minute load average (which lags). A worker
-    pays 0.5 s of CPU for its interpreter and matplotlib; on a core that is not idle it
-    only slows the command."""
+    since the command imported this module (while it read and checked its input), the
+    ticks `ours` of the command's own worker counted as idle; else the cores less the
+    command's own and the 1-minute load average (which lags). A worker pays 0.5 s of CPU
+    for its interpreter and matplotlib; on a core that is not idle it only slows the
+    command."""
     cores = (os.cpu_count() or 1) if cores is None else cores
-    idle = None if load is not None else idle_cores_between(SINCE_IMPORT, cpu_ticks(), cores)
+    last = cpu_ticks()
+    idle = None if load is not None or last is None else idle_cores_between(
+        SINCE_IMPORT, (last[0] + ours, last[1]), cores)
     if idle is None:
         if load is None:
             try:
@@ -210,12 +296,12 @@ def idle_workers(cores: int | None = None, load: float | None = None) -> int:
     return max(0, min(MOST_WORKERS, int(idle + 0.5)))
 
 
-def workers_wanted() -> int:
-    """The workers a command's Drawing starts: TRAJMATCH_DRAW (inline = 0, or a count of 0
-    to 4), else idle_workers(); InputError for any other value."""
+def workers_told() -> int | None:
+    """The workers TRAJMATCH_DRAW asks for (inline = 0, or a count of 0 to 4); None when it
+    is not set (the Drawing decides: idle_workers); InputError for any other value."""
     wanted = os.environ.get(INLINE_VARIABLE, "").strip().lower()
     if not wanted:
-        return idle_workers()
+        return None
     if wanted == "inline":
         return 0
     if wanted not in ("0", "1", "2", "3", "4"):
@@ -225,21 +311,57 @@ def workers_wanted() -> int:
 
 
 class Drawing:
-    """Where a command's figures and output files are written: `workers` processes (0: here)."""
+    """Where a command's figures and output files are written: worker processes (none: here)."""
 
-    def __init__(self, workers: int | None = None, preload: tuple[str, ...] = ()):
-        """preload: modules the workers import while they wait (those whose classes the
-        tasks' arguments are, so unpickling a task imports nothing)."""
-        workers = workers_wanted() if workers is None else workers
+    def __init__(self, workers: int | None = None, preload: tuple[str, ...] = (), prepare: tuple | None = None):
+        """workers: how many (None: TRAJMATCH_DRAW's number, else one started at once and
+        the others, or none, chosen by idle_workers when prepared). preload: modules the
+        workers import while they wait (those whose classes the tasks' arguments are, so
+        unpickling a task imports nothing); prepare: as Drawing.prepare (None: call that
+        later, or submit without it)."""
+        told = workers_told() if workers is None else workers
+        self._told, self._preload, self._prepared = told, preload, False
         self._tasks: queue.SimpleQueue[_Task | None] = queue.SimpleQueue()
         self._lock = threading.Lock()
-        self._workers = [_Worker(self._tasks, self._lock, preload) for _ in range(workers)]
+        most = MOST_WORKERS if told is None else told
+        self._workers = [] if most == 0 else [
+            _Worker(self._tasks, self._lock, preload, spare=most - 1 if FORKS_WORKERS else 0)]
+        self._channels = self._workers[0].channels[:] if self._workers else []
+        if prepare is not None:
+            self.prepare(prepare)
+
+    def prepare(self, calls=()) -> None:
+        """Settle the workers and give them calls (function, args, kwargs) to make once warm,
+        before their first task (figures made ahead: orchestrator.report.plots.
+        prepare_run_figures). Unless told how many, keep as many as idle_workers measures
+        since the command began (the first worker's own CPU counted as idle): none on a
+        busy machine. The others are forked from the first (Linux) or started now. The
+        first submit does this (with no calls) if the command has not; only the first
+        call counts."""
+        if self._prepared:
+            return
+        self._prepared = True
+        wanted = self._told
+        if wanted is None:
+            wanted = idle_workers(ours=sum(worker.cpu_ticks() for worker in self._workers))
+            if wanted == 0:
+                self.close()
+                return
+        if FORKS_WORKERS:
+            for worker in self._workers:
+                worker.prepare(calls, forks=wanted - 1)
+        else:
+            self._workers += [_Worker(self._tasks, self._lock, self._preload) for _ in range(wanted - 1)]
+            for worker in self._workers:
+                worker.prepare(calls)
+        self._channels = [channel for worker in self._workers for channel in worker.channels]
 
     def submit(self, function, *args, **kwargs) -> _Task:
         """function(*args, **kwargs) in a worker (or now, here, when none is left); the task."""
+        self.prepare(())
         task = _Task(function, args, kwargs)
         with self._lock:
-            queued = any(worker.alive for worker in self._workers)
+            queued = any(channel.alive for channel in self._channels)
             if queued:
                 self._tasks.put(task)
         if not queued:
@@ -249,11 +371,12 @@ class Drawing:
     def close(self) -> None:
         """End the workers at once: their tasks were waited for (Figures) or are not wanted (a
         failed job), and an interpreter holding matplotlib takes 0.3 s to exit by itself."""
-        for _ in self._workers:
+        self._prepared = True
+        for _ in self._channels:
             self._tasks.put(None)
         for worker in self._workers:
             worker.close()
-        self._workers = []
+        self._workers, self._channels = [], []
 
     def __enter__(self):
         return self
@@ -316,14 +439,76 @@ def warm_up(preload=()) -> None:
 
 
 def serve() -> None:
-    """The worker's loop (python -m orchestrator.report.drawing): tasks in, replies out."""
+    """The worker's loop (python -m orchestrator.report.drawing [--channel=IN,OUT ...]
+    [module ...]): warm up; read stdin's first frame, (forks, calls); make the calls; fork
+    `forks` workers, one per --channel (each serves its pipes, with what was prepared);
+    serve stdin's tasks until it closes; then end the forked workers."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     if hasattr(os, "nice"):
         os.nice(NICENESS)
     replies = os.fdopen(os.dup(1), "wb")
     os.dup2(2, 1)
-    requests = sys.stdin.buffer
-    warm_up(sys.argv[1:])
+    channels = [tuple(int(fd) for fd in arg[len(CHANNEL_OPTION):].split(","))
+                for arg in sys.argv[1:] if arg.startswith(CHANNEL_OPTION)]
+    warm_up(tuple(arg for arg in sys.argv[1:] if not arg.startswith(CHANNEL_OPTION)))
+    try:
+        forks, calls = pickle.loads(_read_frame(sys.stdin.buffer))
+    except EOFError:                    # the command ended already (or drew nothing)
+        return
+    _prepare(calls)
+    forked = [_fork_worker(channels, k, replies) for k in range(min(forks, len(channels)))]
+    for task_in, reply_out in channels:
+        os.close(task_in)
+        os.close(reply_out)
+
+    def end_forked(*_) -> None:
+        for pid in forked:
+            try:
+                os.kill(pid, signal.SIGKILL)
+                os.waitpid(pid, 0)
+            except OSError:         # gone already, and waited for
+                pass
+        os._exit(0)
+
+    signal.signal(signal.SIGTERM, end_forked)
+    _serve_tasks(sys.stdin.buffer, replies)
+    end_forked()
+
+
+def _prepare(calls) -> None:
+    """Make each preparation; one that fails is skipped (it only saves time: its task does
+    the same work and reports the error)."""
+    for function, args, kwargs in calls:
+        try:
+            function(*args, **kwargs)
+        except Exception:
+            pass
+
+
+def _fork_worker(channels: list[tuple[int, ...]], k: int, replies) -> int:
+    """Fork a worker serving channels[k]; in this process, its pid. The child keeps no other
+    worker's pipe open (so each one's end reads as EOF in the command) and ends, without the
+    interpreter's shutdown, when its input closes."""
+    pid = os.fork()
+    if pid:
+        return pid
+    for j, (task_in, reply_out) in enumerate(channels):
+        if j != k:
+            os.close(task_in)
+            os.close(reply_out)
+    replies.close()
+    nothing = os.open(os.devnull, os.O_RDONLY)
+    os.dup2(nothing, 0)
+    os.close(nothing)
+    task_in, reply_out = channels[k]
+    try:
+        _serve_tasks(os.fdopen(task_in, "rb"), os.fdopen(reply_out, "wb"))
+    finally:
+        os._exit(0)
+
+
+def _serve_tasks(requests, replies) -> None:
+    """Run each task framed on `requests` and frame its reply on `replies`, until EOF."""
     while True:
         try:
             request = _read_frame(requests)

@@ -9,6 +9,7 @@ imported by the functions (orchestrator.report.figure), not by this module.
 """
 
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import NamedTuple
 
@@ -33,45 +34,80 @@ def _share_text(view) -> str:
     return f"{view.name}: {100 * view.share:.3g} % of J, \N{GREEK SMALL LETTER EPSILON} = {view.epsilon:.3g}"
 
 
-def _pair(figure, grid, view, unit: str, scale: float, labels: dict, title: str):
-    """The channel's values (top) and each run minus the reference (bottom), time shared."""
-    top = figure.add_subplot(grid[0])
-    bottom = figure.add_subplot(grid[1], sharex=top)
+TICKS_AHEAD = 8
+"""Ticks each axis of a figure made ahead gets at once (matplotlib makes them one by one as a
+draw needs them, and reuses them): more than the locators below ever place."""
+_MADE_AHEAD: dict[tuple, list] = {}
+"""Figures made by prepare_run_figures, without their data, by shape; each is used once."""
+
+
+def prepare_run_figures(channels: int) -> None:
+    """Make a run's figures ahead, without their data (what a figure worker does while the
+    command computes): the channel figure's `channels` panel pairs, the flight figure's
+    two and the J history's axes, each with its ticks. Their drawing later is the same."""
+    for shape in (("pairs", channels), ("pairs", 2), ("history",)):
+        _MADE_AHEAD.setdefault(shape, []).append(_SHAPES[shape[0]](*shape[1:]))
+
+
+def _made(shape: tuple):
+    """The figure made ahead for `shape`, else a new one."""
+    ready = _MADE_AHEAD.get(shape)
+    return ready.pop() if ready else _SHAPES[shape[0]](*shape[1:])
+
+
+def _with_ticks(*axes):
+    for axis in axes:
+        axis.xaxis.get_major_ticks(TICKS_AHEAD)
+        axis.yaxis.get_major_ticks(TICKS_AHEAD)
+
+
+def _pairs_axes(count: int):
+    """(figure, [(top, bottom), ...]): two columns of `count` (values, residual) panel pairs,
+    styled, without data. Fixed margins (inches): the two title lines above, the legend
+    below, room for the y tick labels and label left of each column and for a pair's x
+    labels and the next pair's title between rows."""
+    from matplotlib.ticker import MaxNLocator
+
+    columns = 1 if count == 1 else 2
+    rows = math.ceil(count / columns)
+    figure = blank_figure(6.2 * columns, 3.4 * rows + 0.9, layout=None)
+    outer = fixed_grid(figure, rows, columns, left=0.85, right=0.15, top=0.85, bottom=0.85,
+                       row_gap=0.85, column_gap=0.95)
+    pairs = []
+    for k in range(count):
+        grid = outer[k // columns, k % columns].subgridspec(2, 1, height_ratios=(2.2, 1), hspace=0.05)
+        top = figure.add_subplot(grid[0])
+        bottom = figure.add_subplot(grid[1], sharex=top)       # time shared
+        top.tick_params(labelbottom=False)
+        for axis in (top, bottom):
+            axis.grid(alpha=0.3)
+            axis.yaxis.set_major_locator(MaxNLocator(4))
+        bottom.xaxis.set_major_locator(MaxNLocator(5))
+        _with_ticks(top, bottom)
+        pairs.append((top, bottom))
+    return figure, pairs
+
+
+def _pair(top, bottom, view, unit: str, scale: float, labels: dict, title: str) -> None:
+    """The channel's values (top) and each run minus the reference (bottom)."""
     for run, values in view.values.items():
         top.plot(view.times[:len(values)], values * scale, label=labels.get(run, run), **STYLES.get(run, {}))
     for run, values in view.residuals.items():
         bottom.plot(view.times[:len(values)], values * scale, label=labels.get(run, run), **STYLES.get(run, {}))
     bottom.axhline(0.0, color="black", lw=0.8)
-    from matplotlib.ticker import MaxNLocator
-
     top.set_title(title, fontsize=9, y=1.0)      # a fixed y: no search for the panel's extent
     top.set_ylabel(f"{view.name} ({pretty_unit(unit)})")
     bottom.set_ylabel(f"\N{GREEK CAPITAL LETTER DELTA}{view.name} ({pretty_unit(unit)})")
     bottom.set_xlabel("time (s)")
-    top.tick_params(labelbottom=False)
-    for axis in (top, bottom):
-        axis.grid(alpha=0.3)
-        axis.yaxis.set_major_locator(MaxNLocator(4))
-    bottom.xaxis.set_major_locator(MaxNLocator(5))
-    return top
 
 
 def _pairs_figure(path: Path, views, units: dict, labels: dict, title: str, titles) -> Path:
-    """Two columns of (values, residual) panel pairs; one legend for the figure. Fixed
-    margins (inches): the two title lines above, the legend below, room for the y tick
-    labels and label left of each column and for a pair's x labels and the next pair's
-    title between rows."""
-    columns = 1 if len(views) == 1 else 2
-    rows = math.ceil(len(views) / columns)
-    figure = blank_figure(6.2 * columns, 3.4 * rows + 0.9, layout=None)
-    outer = fixed_grid(figure, rows, columns, left=0.85, right=0.15, top=0.85, bottom=0.85,
-                       row_gap=0.85, column_gap=0.95)
-    tops = []
-    for k, view in enumerate(views):
+    """A (values, residual) panel pair per view (_pairs_axes); one legend for the figure."""
+    figure, pairs = _made(("pairs", len(views)))
+    for (top, bottom), view, panel_title in zip(pairs, views, titles, strict=True):
         unit, scale = units[view.name]
-        grid = outer[k // columns, k % columns].subgridspec(2, 1, height_ratios=(2.2, 1), hspace=0.05)
-        tops.append(_pair(figure, grid, view, unit, scale, labels, titles[k]))
-    handles, names = tops[0].get_legend_handles_labels()
+        _pair(top, bottom, view, unit, scale, labels, panel_title)
+    handles, names = pairs[0][0].get_legend_handles_labels()
     figure.legend(handles, names, loc="lower center", ncol=len(handles), fontsize=9, frameon=True)
     figure.suptitle(title, fontsize=10)
     return save_figure(figure, path)
@@ -131,22 +167,35 @@ def history_points(history) -> list[HistoryPoint]:
 def history_figure(path: Path, history, weights, title: str) -> Path:
     """J (the method's, raw W) per SLSQP iteration of every start, log scale, integer ticks;
     history: HistoryPoints or IterationRecords."""
-    from matplotlib.ticker import MaxNLocator
-
-    figure = blank_figure(7.5, 4.6, layout=None)      # fixed margins: the two title lines, log labels
-    axis = figure.add_subplot(fixed_grid(figure, 1, 1, left=0.95, right=0.2, top=0.7, bottom=0.6,
-                                         row_gap=0.0, column_gap=0.0)[0])
+    figure, axis = _made(("history",))
     starts = list(dict.fromkeys(entry.start for entry in history))
     for start in starts:
         entries = [e for e in history if e.start == start]
         axis.semilogy([e.iteration for e in entries], [e.J for e in entries], marker="o",
                       label=_start_label(start))
-    axis.xaxis.set_major_locator(MaxNLocator(integer=True))
     axis.set_xlabel("SLSQP iteration")
     axis.set_ylabel(f"J ({pretty_unit(j_unit(weights, short=True))})")
     axis.set_title(f"{title}\n" + r"$J = \sum_i W_i \int (x_i - \tilde{x}_i)^2\,dt$"
                    + f" in {pretty_unit(j_unit(weights))}", fontsize=9)
-    axis.grid(alpha=0.3, which="both")
     if starts:
         axis.legend(fontsize=8)
     return save_figure(figure, path)
+
+
+def _history_axes():
+    """(figure, axis) of the J history: log J over integer iterations, without data. Fixed
+    margins: the two title lines, the log tick labels."""
+    from matplotlib.ticker import MaxNLocator
+
+    figure = blank_figure(7.5, 4.6, layout=None)
+    axis = figure.add_subplot(fixed_grid(figure, 1, 1, left=0.95, right=0.2, top=0.7, bottom=0.6,
+                                         row_gap=0.0, column_gap=0.0)[0])
+    axis.set_yscale("log")
+    axis.xaxis.set_major_locator(MaxNLocator(integer=True))
+    axis.grid(alpha=0.3, which="both")
+    _with_ticks(axis)
+    return figure, axis
+
+
+_SHAPES: dict[str, Callable[..., tuple]] = {"pairs": _pairs_axes, "history": _history_axes}
+"""What makes each shape of figure (prepare_run_figures, _made)."""

@@ -58,3 +58,18 @@ class TwoPartError(Exception):
 
 def fail_oddly() -> None:
     raise TwoPartError("the channel", "its units")
+
+
+PREPARED: list[str] = []
+
+
+def remember(text: str) -> None:
+    """A preparation: note `text` in this process (the workers forked after it inherit it)."""
+    PREPARED.append(text)
+
+
+def what_this_worker_has() -> tuple[int, int, list[str], bool]:
+    """(pid, parent pid, what was prepared here, whether matplotlib is imported)."""
+    import sys
+
+    return os.getpid(), os.getppid(), list(PREPARED), "matplotlib" in sys.modules

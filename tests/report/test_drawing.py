@@ -7,14 +7,16 @@ import time
 import pytest
 
 from orchestrator.errors import InputError
+from orchestrator.report import drawing as drawing_module
 from orchestrator.report.drawing import (
+    FORKS_WORKERS,
     INLINE_VARIABLE,
     Drawing,
     Figures,
     cpu_ticks,
     idle_cores_between,
     idle_workers,
-    workers_wanted,
+    workers_told,
 )
 
 from . import drawing_tasks
@@ -106,13 +108,15 @@ def test_a_ctrl_c_to_the_command_s_process_group_does_not_reach_the_workers(tmp_
 
 
 def test_trajmatch_draw_sets_the_number_of_workers(monkeypatch):
+    monkeypatch.delenv(INLINE_VARIABLE, raising=False)
+    assert workers_told() is None                       # the Drawing decides
     monkeypatch.setenv(INLINE_VARIABLE, "1")
-    assert workers_wanted() == 1
+    assert workers_told() == 1
     monkeypatch.setenv(INLINE_VARIABLE, "inline")
-    assert workers_wanted() == 0
+    assert workers_told() == 0
     monkeypatch.setenv(INLINE_VARIABLE, "many")
     with pytest.raises(InputError, match="TRAJMATCH_DRAW = 'many': expected inline or a number"):
-        workers_wanted()
+        workers_told()
 
 
 def test_a_bad_trajmatch_draw_is_bad_input_of_the_command(tmp_path, scenario_file):
@@ -158,3 +162,47 @@ def test_idle_cores_are_measured_between_two_readings(tmp_path):
     assert idle_cores_between(first, (851, 1010), cores=2) is None      # too short to say
     assert cpu_ticks(str(tmp_path / "missing")) is None
     assert cpu_ticks() is not None if os.path.exists("/proc/stat") else cpu_ticks() is None
+
+
+@pytest.mark.skipif(not FORKS_WORKERS, reason="workers are forked from the first on Linux only")
+def test_the_second_worker_is_forked_from_the_first_once_warm_and_prepared():
+    """One interpreter starts; the other worker is its child, forked after the warm-up and
+    the preparations, so it has matplotlib and what was prepared without doing either."""
+    with Drawing(workers=2, prepare=((drawing_tasks.remember, ("made ahead",), {}),)) as drawing:
+        tasks = [drawing.submit(drawing_tasks.interval, 0.5) for _ in range(2)]
+        pids = {task.future.result()[0] for task in tasks}      # both busy at once: both answer
+        seen = {}
+        while set(seen) != pids:
+            pid, parent, prepared, has_matplotlib = drawing.submit(drawing_tasks.what_this_worker_has).future.result()
+            seen[pid] = (parent, prepared, has_matplotlib)
+    first = next(pid for pid, (parent, _, _) in seen.items() if parent == os.getpid())
+    second = next(pid for pid in seen if pid != first)
+    assert seen[second][0] == first
+    assert all(prepared == ["made ahead"] and has_matplotlib for _, prepared, has_matplotlib in seen.values())
+
+
+def test_a_killed_second_worker_costs_time_not_output(tmp_path):
+    """Each task kills whichever worker runs it (SIGKILL), the forked one too: every file is
+    written all the same, by this process."""
+    with Drawing(workers=2) as drawing, Figures(drawing) as figures:
+        for k in range(4):
+            figures.draw(drawing_tasks.die_unless, os.getpid(), tmp_path / f"{k}")
+    assert all((tmp_path / f"{k}").read_text() == f"written by {os.getpid()}" for k in range(4))
+
+
+def test_a_worker_started_at_once_is_kept_only_on_idle_cores(monkeypatch):
+    """The first worker's own CPU counts as idle: 45 of the 50 busy ticks were its start-up."""
+    monkeypatch.setattr(drawing_module, "SINCE_IMPORT", (850, 1000))
+    monkeypatch.setattr(drawing_module, "cpu_ticks", lambda: (855, 1100))
+    assert idle_workers(cores=2) == 0                   # 0.1 core idle: draw here
+    assert idle_workers(cores=2, ours=45) == 1          # the command's core busy, the other its worker's
+
+
+def test_a_busy_machine_ends_the_worker_started_at_once(monkeypatch, tmp_path):
+    monkeypatch.delenv(INLINE_VARIABLE, raising=False)
+    monkeypatch.setattr(drawing_module, "idle_workers", lambda **_: 0)
+    with Drawing() as drawing:
+        started = drawing._workers[0].process
+        task = drawing.submit(drawing_tasks.write_text, tmp_path / "a", "x")
+        assert task.future.result() == str(os.getpid())            # drawn here
+        assert started.poll() is not None                          # and the worker ended

@@ -174,3 +174,32 @@ def test_the_J_history_keeps_its_labels_inside_without_a_layout_pass(drawn, tmp_
                for start in ("similarity", "spread 1") for k in range(19)]
     plots.history_figure(tmp_path / "h.png", plots.history_points(history), WEIGHTS, TITLE)
     assert _texts_clear_of_other_panels(drawn[0]) == []
+
+
+def test_figures_made_ahead_are_the_same_png_as_figures_made_when_drawn(tmp_path):
+    """prepare_run_figures (what a figure worker does while the command computes) makes the
+    axes and ticks first; the PNGs it gives are the same bytes as those made from nothing,
+    and each made-ahead figure is used once."""
+    times, runs = _runs()
+    runs["guess"] = runs["target"] + 0.5
+    J = np.trapezoid((runs["optimum"] - runs["target"]) ** 2, times, axis=0) * np.array(WEIGHTS)
+    views = weighted_channel_views(times, runs, WEIGHTS, J, np.zeros(11))
+    flight = flight_views(times, {run: {"altitude": -states[:, 2], "speed": np.abs(states[:, 5])}
+                                  for run, states in runs.items()})
+    history = plots.history_points([IterationRecord("similarity", k, J, {}, 5 * k, 0.1 * k)
+                                    for k, J in enumerate((1.0e6, 4.0e5, 3.9e5))])
+    labels = {"target": "target", "guess": "guess", "optimum": "optimum"}
+
+    def draw(folder):
+        folder.mkdir()
+        plots.channel_figure(folder / "channels.png", views, labels, TITLE, "optimum")
+        plots.flight_figure(folder / "flight.png", flight, labels, TITLE)
+        plots.history_figure(folder / "J_history.png", history, WEIGHTS, TITLE)
+        return {path.name: path.read_bytes() for path in folder.iterdir()}
+
+    fresh = draw(tmp_path / "fresh")
+    plots.prepare_run_figures(len(views))
+    assert all(plots._MADE_AHEAD[shape] for shape in (("pairs", 6), ("pairs", 2), ("history",)))
+    ahead = draw(tmp_path / "ahead")
+    assert not any(plots._MADE_AHEAD.values())           # each used, once
+    assert ahead == fresh
