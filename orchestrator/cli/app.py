@@ -87,11 +87,12 @@ def cmd_similarity(args) -> int:
 
 
 def cmd_simulate(args) -> int:
-    from ..io.output_folder import OutputFolder
     from ..report.drawing import Drawing
-    from ..report.text import channel_table, design_table
 
-    with Drawing(preload=FIGURE_DATA) as drawing:      # its workers start while the command reads and computes
+    with Drawing(preload=FIGURE_DATA) as drawing:      # it starts before the imports, the input and the job
+        from ..io.output_folder import OutputFolder
+        from ..report.text import channel_table, design_table
+
         scenario = load_scenario_of(args)
         design = design_from(args, scenario)
         out = OutputFolder(args.out, args.force, input_files(args))
@@ -200,14 +201,15 @@ class _SlsqpProgress:
 
 def cmd_optimize(args) -> int:
     """Optimise; SIGINT/SIGTERM stop it between evaluations, the best point is written (exit 130/143)."""
-    from ..config.robustness import check_robust
-    from ..io.output_folder import OutputFolder
     from ..report.drawing import Drawing
 
     check_count(args.workers, "--workers", 1, max_workers())
     check_count(args.multistart, "--multistart", 0, MAX_MULTISTART)
     check_count(args.seed, "--seed", 0, MAX_SEED)
-    with stop_on_signals() as stop, Drawing(preload=FIGURE_DATA) as drawing:    # it starts while the input is read
+    with stop_on_signals() as stop, Drawing(preload=FIGURE_DATA) as drawing:    # it starts before the imports
+        from ..config.robustness import check_robust
+        from ..io.output_folder import OutputFolder
+
         scenario = load_scenario_of(args, several=True)
         if scenario.experiments and args.robust:
             raise InputError(scenario.source.name, ["experiments: --robust takes a single-experiment scenario"])

@@ -36,9 +36,9 @@ def write_trajectories_csv(path: Path, times: np.ndarray, runs: dict[str, np.nda
     with open(path, "w", newline="") as handle:
         for line in comments:
             handle.write(f"# {line}\n")
-        writer = csv.writer(handle)
-        writer.writerow(header)
-        writer.writerows(zip(*columns, strict=True))
+        csv.writer(handle, lineterminator="\r\n").writerow(header)       # names quoted as they need
+        # the cells are numbers' repr or empty: nothing to quote, so the lines are joined directly
+        handle.writelines(",".join(row) + "\r\n" for row in zip(*columns, strict=True))
 
 
 def _cells(values, n: int) -> list[str]:

@@ -52,6 +52,9 @@ matplotlib with the Agg canvas is safe there; macOS's system libraries and Windo
 no such fork, so each worker is its own interpreter)."""
 CHANNEL_OPTION = "--channel="
 """`python -m orchestrator.report.drawing --channel=IN,OUT ...`: a forked worker's pipes."""
+FORKED_NICENESS = 5
+"""A forked worker's priority below the first worker's: when both draw on a core the
+command's own writing leaves, the first one, which has the largest figure, goes first."""
 NICENESS = 10
 """The workers' priority below the command's: their start-up (imports, warm-up) takes the
 cores the command's own computing leaves idle, never the other way round."""
@@ -102,16 +105,35 @@ def _search_path() -> str:
 
 
 class _Channel:
-    """One worker's pipes and the thread that feeds it tasks from the shared queue."""
+    """One worker's pipes and the thread that feeds it tasks from the shared queue. A channel
+    given `after` takes no task before that event (its worker is the forked, lower-priority
+    one, and the first task, the largest figure, is the first worker's)."""
 
-    def __init__(self, tasks: "queue.SimpleQueue[_Task | None]", lock: threading.Lock, to_worker, from_worker):
+    def __init__(self, tasks: "queue.SimpleQueue[_Task | None]", lock: threading.Lock, to_worker, from_worker,
+                 first_taken: threading.Event, after: bool = False):
         self.tasks, self.lock, self.alive = tasks, lock, True
         self.to_worker, self.from_worker = to_worker, from_worker
+        self.first_taken, self.after = first_taken, after
         self.thread = threading.Thread(target=self._serve, name="trajmatch-drawing", daemon=True)
         self.thread.start()
 
+    def _next(self) -> "_Task | None":
+        if self.after:
+            self.first_taken.wait()
+            return self.tasks.get()
+        try:
+            return self.tasks.get()
+        finally:
+            self.first_taken.set()
+
     def _serve(self) -> None:
-        while (task := self.tasks.get()) is not None:
+        try:
+            self._serve_tasks()
+        finally:                        # gone: the other channels need not wait for it
+            self.first_taken.set()
+
+    def _serve_tasks(self) -> None:
+        while (task := self._next()) is not None:
             try:
                 request = pickle.dumps((task.function, task.args, task.kwargs), protocol=pickle.HIGHEST_PROTOCOL)
             except Exception as error:      # the task's arguments cannot be sent
@@ -185,7 +207,8 @@ class _Worker:
         finally:
             for fd in theirs:
                 os.close(fd)
-        self.channels = [_Channel(tasks, lock, self.process.stdin, self.process.stdout)]
+        self.first_taken = threading.Event()
+        self.channels = [_Channel(tasks, lock, self.process.stdin, self.process.stdout, self.first_taken)]
 
     def prepare(self, calls, forks: int = 0) -> None:
         """Send the process its first frame, once: `forks` workers to fork (at most its spare
@@ -199,7 +222,8 @@ class _Worker:
         except OSError:                 # gone already: its channel will say so
             pass
         for task_out, reply_in in self._spare[:forks]:
-            self.channels.append(_Channel(self.tasks, self.lock, os.fdopen(task_out, "wb"), os.fdopen(reply_in, "rb")))
+            self.channels.append(_Channel(self.tasks, self.lock, os.fdopen(task_out, "wb"), os.fdopen(reply_in, "rb"),
+                                          self.first_taken, after=True))
         self._close_spare(forks)
 
     def _close_spare(self, used: int = 0) -> None:
@@ -335,7 +359,8 @@ class Drawing:
         before their first task (figures made ahead: orchestrator.report.plots.
         prepare_run_figures). Unless told how many, keep as many as idle_workers measures
         since the command began (the first worker's own CPU counted as idle): none on a
-        busy machine. The others are forked from the first (Linux) or started now. The
+        busy machine. The others are forked from the first (Linux: then MOST_WORKERS as
+        soon as one is kept, since a forked worker costs no start-up) or started now. The
         first submit does this (with no calls) if the command has not; only the first
         call counts."""
         if self._prepared:
@@ -347,6 +372,8 @@ class Drawing:
             if wanted == 0:
                 self.close()
                 return
+            if FORKS_WORKERS:           # once one is worth keeping, so is a second: forked, it costs no start-up
+                wanted = MOST_WORKERS
         if FORKS_WORKERS:
             for worker in self._workers:
                 worker.prepare(calls, forks=wanted - 1)
@@ -497,6 +524,7 @@ def _fork_worker(channels: list[tuple[int, ...]], k: int, replies) -> int:
             os.close(task_in)
             os.close(reply_out)
     replies.close()
+    os.nice(FORKED_NICENESS)
     nothing = os.open(os.devnull, os.O_RDONLY)
     os.dup2(nothing, 0)
     os.close(nothing)

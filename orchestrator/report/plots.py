@@ -34,9 +34,12 @@ def _share_text(view) -> str:
     return f"{view.name}: {100 * view.share:.3g} % of J, \N{GREEK SMALL LETTER EPSILON} = {view.epsilon:.3g}"
 
 
-TICKS_AHEAD = 8
-"""Ticks each axis of a figure made ahead gets at once (matplotlib makes them one by one as a
-draw needs them, and reuses them): more than the locators below ever place."""
+PAIR_TICKS = (7, 6)
+"""Ticks (x, y) each panel of a pair gets when made (matplotlib makes them one by one as a
+draw needs them, and reuses those it has): what MaxNLocator(5) and (4) place on a run's
+panels; a draw that needs more makes them then."""
+HISTORY_TICKS = (12, 3, 16)
+"""The J history's x, y and minor y ticks (iterations, decades of J, log minor ticks)."""
 _MADE_AHEAD: dict[tuple, list] = {}
 """Figures made by prepare_run_figures, without their data, by shape; each is used once."""
 
@@ -55,10 +58,12 @@ def _made(shape: tuple):
     return ready.pop() if ready else _SHAPES[shape[0]](*shape[1:])
 
 
-def _with_ticks(*axes):
+def _with_ticks(axes, x: int, y: int, y_minor: int = 0) -> None:
     for axis in axes:
-        axis.xaxis.get_major_ticks(TICKS_AHEAD)
-        axis.yaxis.get_major_ticks(TICKS_AHEAD)
+        axis.xaxis.get_major_ticks(x)
+        axis.yaxis.get_major_ticks(y)
+        if y_minor:
+            axis.yaxis.get_minor_ticks(y_minor)
 
 
 def _pairs_axes(count: int):
@@ -83,7 +88,7 @@ def _pairs_axes(count: int):
             axis.grid(alpha=0.3)
             axis.yaxis.set_major_locator(MaxNLocator(4))
         bottom.xaxis.set_major_locator(MaxNLocator(5))
-        _with_ticks(top, bottom)
+        _with_ticks((top, bottom), *PAIR_TICKS)
         pairs.append((top, bottom))
     return figure, pairs
 
@@ -193,7 +198,7 @@ def _history_axes():
     axis.set_yscale("log")
     axis.xaxis.set_major_locator(MaxNLocator(integer=True))
     axis.grid(alpha=0.3, which="both")
-    _with_ticks(axis)
+    _with_ticks((axis,), *HISTORY_TICKS)
     return figure, axis
 
 

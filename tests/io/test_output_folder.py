@@ -126,3 +126,32 @@ def test_trajectories_csv_is_the_repr_of_every_number_padded_with_empty_cells(tm
     read_times, read_runs = read_trajectories_csv(tmp_path / "t.csv")
     np.testing.assert_array_equal(read_runs["guess"][:4], runs["guess"])
     assert np.isnan(read_runs["guess"][4:]).all()
+
+
+def test_trajectory_csv_is_what_the_csv_module_writes(tmp_path):
+    """The numeric lines are joined directly (nothing in a repr needs quoting): the file is
+    byte for byte what csv.writer makes of the same cells, a run name needing quotes and
+    a short (failed) run's empty cells included."""
+    import csv
+    import io
+
+    from rv6dof.frames import STATE_NAMES
+
+    times = np.linspace(0.0, 1.0, 5)
+    runs = {"target": np.arange(55.0).reshape(5, 11) / 7, "m,+": np.full((3, 11), -0.1)}
+    write_trajectories_csv(tmp_path / "t.csv", times, runs, comments=("a note",))
+    expected = io.StringIO(newline="")
+    expected.write("# a note\n")
+    writer = csv.writer(expected)
+    names = list(STATE_NAMES) + ["altitude", "speed"]
+    writer.writerow(["time_s"] + [f"{run}_{name}" for run in runs for name in names])
+    for k in range(5):
+        row = [repr(float(times[k]))]
+        for states in runs.values():
+            if k < len(states):
+                row += [repr(float(v)) for v in states[k]] + [repr(float(-states[k, 2])),
+                                                             repr(float(np.linalg.norm(states[k, 5:8])))]
+            else:
+                row += [""] * len(names)
+        writer.writerow(row)
+    assert (tmp_path / "t.csv").read_bytes() == expected.getvalue().encode()

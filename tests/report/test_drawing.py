@@ -206,3 +206,12 @@ def test_a_busy_machine_ends_the_worker_started_at_once(monkeypatch, tmp_path):
         task = drawing.submit(drawing_tasks.write_text, tmp_path / "a", "x")
         assert task.future.result() == str(os.getpid())            # drawn here
         assert started.poll() is not None                          # and the worker ended
+
+
+@pytest.mark.skipif(not FORKS_WORKERS, reason="workers are forked from the first on Linux only")
+def test_one_idle_core_keeps_two_forked_workers(monkeypatch):
+    monkeypatch.delenv(INLINE_VARIABLE, raising=False)
+    monkeypatch.setattr(drawing_module, "idle_workers", lambda **_: 1)
+    with Drawing() as drawing:
+        tasks = [drawing.submit(drawing_tasks.interval, 0.5) for _ in range(2)]
+        assert len({task.future.result()[0] for task in tasks}) == 2
