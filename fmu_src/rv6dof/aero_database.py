@@ -129,6 +129,17 @@ def _axis_problem(values, key: str) -> str | None:
     return None
 
 
+_NUMBER_TYPES = {int, float}
+
+
+def _good_row(row: list) -> bool:
+    """Every entry a finite int or float (not bool) within COEFFICIENT_LIMIT: the checks of
+    _grid_problem's loop over a row, made at once (a row that fails goes through the loop,
+    which names the entry)."""
+    return set(map(type, row)) <= _NUMBER_TYPES and all(map(isfinite, row)) and \
+        max(map(abs, row)) <= COEFFICIENT_LIMIT
+
+
 def _grid_problem(grid, key: str, shape: tuple[int, int] | None) -> str | None:
     where = f"coefficients.{key}"
     if not isinstance(grid, list):
@@ -141,6 +152,8 @@ def _grid_problem(grid, key: str, shape: tuple[int, int] | None) -> str | None:
         if not isinstance(row, list) or len(row) != shape[1]:
             n = len(row) if isinstance(row, list) else type(row).__name__
             return f"{where}[{i}]: has {n} entries, expected {shape[1]} (one per axes.alpha_total_deg value)"
+        if _good_row(row):
+            continue
         for j, v in enumerate(row):
             if not _number(v):
                 return f"{where}[{i}][{j}]: {_short(v)} must be a finite number"

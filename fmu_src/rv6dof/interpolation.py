@@ -21,18 +21,12 @@ from math import floor
 
 def pchip_slopes(values) -> list[float]:
     """Node slopes (grid units) of the monotone cubic through `values` (at least 2)."""
-    n = len(values)
-    secants = [values[i + 1] - values[i] for i in range(n - 1)]
-    if n == 2:
+    secants = [b - a for a, b in zip(values, values[1:], strict=False)]
+    if len(values) == 2:
         return [secants[0], secants[0]]
-    slopes = [0.0] * n
-    for i in range(1, n - 1):
-        a, b = secants[i - 1], secants[i]
-        if (a > 0.0 and b > 0.0) or (a < 0.0 and b < 0.0):
-            slopes[i] = 2.0 * a * b / (a + b)
-    slopes[0] = _end_slope(secants[0], secants[1])
-    slopes[-1] = _end_slope(secants[-1], secants[-2])
-    return slopes
+    inside = [2.0 * a * b / (a + b) if (a > 0.0 and b > 0.0) or (a < 0.0 and b < 0.0) else 0.0
+              for a, b in zip(secants, secants[1:], strict=False)]
+    return [_end_slope(secants[0], secants[1]), *inside, _end_slope(secants[-1], secants[-2])]
 
 
 def _end_slope(first: float, second: float) -> float:
@@ -82,16 +76,15 @@ def hermite_nodes(values) -> tuple:
     k-difference of f_a (central inside, one-sided at the ends). Any shared
     nodal data make the surface C1; these follow the monotone edges.
     """
-    rows, cols = len(values), len(values[0])
+    rows = len(values)
     slope_a = [pchip_slopes(row) for row in values]
-    slope_k_cols = [pchip_slopes([values[k][a] for k in range(rows)]) for a in range(cols)]
+    slope_k = list(zip(*(pchip_slopes(column) for column in zip(*values, strict=True)), strict=True))  # [k][a]
     nodes = []
     for k in range(rows):
         below, above = (k - 1, k + 1) if 0 < k < rows - 1 else ((0, 1) if k == 0 else (k - 1, k))
         scale = 0.5 if 0 < k < rows - 1 else 1.0
-        for a in range(cols):
-            twist = scale * (slope_a[above][a] - slope_a[below][a])
-            nodes.append((values[k][a], slope_a[k][a], slope_k_cols[a][k], twist))
+        twists = [scale * (up - down) for up, down in zip(slope_a[above], slope_a[below], strict=True)]
+        nodes += zip(values[k], slope_a[k], slope_k[k], twists, strict=True)
     return tuple(nodes)
 
 

@@ -1,14 +1,17 @@
 """Figures drawn beside the computation, in worker processes.
 
-A command that will draw starts its `Drawing` as soon as its input is checked, with
-one worker per idle core (idle_workers: the cores less the command's own and the
-load average, at most two; none on a busy machine). A worker (`python -m
+A command that will draw starts its `Drawing` early: `simulate` and `optimize` as
+they begin, the studies once their input is checked. A worker (`python -m
 orchestrator.report.drawing`, a fresh interpreter, at a lower priority) imports
-matplotlib and draws a warm-up figure while the command imports and computes. On
+matplotlib and draws a warm-up figure while the command reads its input, imports
+and computes. Once the input is read, `Drawing.prepare` settles how many workers
+to keep (idle_workers: one per core left idle since the command began, the first
+worker's own CPU counted idle, at most two; none on a busy machine) and what each
+makes ahead (plots.prepare_run_figures: the run's figures without their data). On
 Linux the first worker then forks the others from itself (FORKS_WORKERS): they start
-warm, for no start-up of their own, so one more worker costs the command nothing
-before its figures. Then the command submits its figures, which the workers draw
-while the command writes its CSVs. With no worker, `Drawing(workers=0)` or TRAJMATCH_DRAW=inline,
+warm and prepared, for no start-up of their own. Then the command submits its
+figures, the largest first (the first worker's), which the workers draw while the
+command writes its CSVs. With no worker, `Drawing(workers=0)` or TRAJMATCH_DRAW=inline,
 each task runs in the calling process when it is submitted. That is also the
 library's path: jobs called from Python draw inline unless given a Drawing.
 
@@ -22,9 +25,10 @@ interruption itself and finishes what it writes) and end when their input closes
 so they never outlive the command. A forked worker is its first worker's child: that
 one ends them (and waits for them) when its input closes or on SIGTERM.
 
-Protocol: frames (an 8-byte length, then a pickle) on the worker's stdin, (function,
-args, kwargs), and on a private copy of its stdout, (ok, value or exception); a forked
-worker's two pipes are passed to the first worker as `--channel=IN,OUT` file descriptors. A frame
+Protocol: frames (an 8-byte length, then a pickle) on the worker's stdin: first
+(forks, preparations), then (function, args, kwargs) per task; on a private copy of
+its stdout, (ok, value or exception) per task. A forked worker's two pipes are passed
+to the first worker as `--channel=IN,OUT` file descriptors. A frame
 is read whole before it is unpickled, so one that cannot be rebuilt (an exception
 class that cannot be made from its args) fails its task and no other. The worker's
 fd 1 is pointed at stderr, so nothing a task prints can corrupt a reply.
