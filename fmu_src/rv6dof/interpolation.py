@@ -79,7 +79,7 @@ def hermite_nodes(values) -> tuple:
     rows = len(values)
     slope_a = [pchip_slopes(row) for row in values]
     slope_k = list(zip(*(pchip_slopes(column) for column in zip(*values, strict=True)), strict=True))  # [k][a]
-    nodes = []
+    nodes: list[tuple[float, float, float, float]] = []
     for k in range(rows):
         below, above = (k - 1, k + 1) if 0 < k < rows - 1 else ((0, 1) if k == 0 else (k - 1, k))
         scale = 0.5 if 0 < k < rows - 1 else 1.0
