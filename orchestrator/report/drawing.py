@@ -253,7 +253,10 @@ class _Worker:
         try:
             self.process.wait(timeout=FORKED_EXIT_S)
         except subprocess.TimeoutExpired:       # deep in a C call that outlasts the wait
-            os.killpg(self.process.pid, signal.SIGKILL)
+            if hasattr(os, "killpg"):           # its forked workers are in its process group
+                os.killpg(self.process.pid, signal.SIGKILL)
+            else:
+                self.process.kill()
             self.process.wait()
         for channel in self.channels:
             channel.close()

@@ -73,3 +73,10 @@ def what_this_worker_has() -> tuple[int, int, list[str], bool]:
     import sys
 
     return os.getpid(), os.getppid(), list(PREPARED), "matplotlib" in sys.modules
+
+
+def deaf_to_sigterm(path: Path, seconds: float) -> None:
+    """Block SIGTERM, say so in `path`, then sleep: a worker stuck where SIGTERM cannot end it."""
+    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGTERM})
+    Path(path).write_text(str(os.getpid()))
+    time.sleep(seconds)

@@ -215,3 +215,36 @@ def test_one_idle_core_keeps_two_forked_workers(monkeypatch):
     with Drawing() as drawing:
         tasks = [drawing.submit(drawing_tasks.interval, 0.5) for _ in range(2)]
         assert len({task.future.result()[0] for task in tasks}) == 2
+
+
+@pytest.mark.skipif(not FORKS_WORKERS, reason="workers are forked from the first on Linux only")
+def test_a_worker_that_will_not_end_is_killed_with_its_group(tmp_path, monkeypatch):
+    """The first worker blocks SIGTERM in a long task: closing waits FORKED_EXIT_S, then kills
+    its process group, the forked worker with it; nothing is left."""
+    monkeypatch.setattr(drawing_module, "FORKED_EXIT_S", 0.5)
+    marker = tmp_path / "started"
+    drawing = Drawing(workers=2)
+    drawing.submit(drawing_tasks.deaf_to_sigterm, marker, 60.0)         # the first task: the first worker's
+    deadline = time.monotonic() + 60
+    while not marker.exists() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    first = int(marker.read_text())
+    forked, parent, _, _ = drawing.submit(drawing_tasks.what_this_worker_has).future.result(timeout=60)
+    assert parent == first
+    started = time.monotonic()
+    drawing.close()
+    assert 0.5 <= time.monotonic() - started < 10        # it waited, then killed
+    assert _ended(first)
+    deadline = time.monotonic() + 10                    # the forked worker's SIGKILL lands meanwhile
+    while not _ended(forked) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert _ended(forked)
+
+
+def _ended(pid: int) -> bool:
+    """No such process, or only its exit status left (a zombie its new parent has not reaped)."""
+    try:
+        with open(f"/proc/{pid}/stat") as handle:
+            return handle.read().rsplit(")", 1)[1].split()[0] == "Z"
+    except FileNotFoundError:
+        return True
