@@ -248,3 +248,21 @@ def _ended(pid: int) -> bool:
             return handle.read().rsplit(")", 1)[1].split()[0] == "Z"
     except FileNotFoundError:
         return True
+
+
+def test_a_drawing_given_no_task_closes_at_once():
+    """Closed before any task (a job that failed early): no channel waits for a first task
+    that never comes, prepared or not."""
+    import threading
+
+    def open_and_close():
+        with Drawing(workers=2):
+            pass
+        with Drawing(workers=2, prepare=()) as drawing:
+            time.sleep(0.5)             # warm and forked by now, or about to be
+            assert len(drawing._channels) == 2
+
+    closing = threading.Thread(target=open_and_close, daemon=True)
+    closing.start()
+    closing.join(timeout=30)
+    assert not closing.is_alive()       # (a wait for ever would hang here, not the suite)
