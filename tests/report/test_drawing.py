@@ -255,14 +255,17 @@ def test_a_drawing_given_no_task_closes_at_once():
     that never comes, prepared or not."""
     import threading
 
+    channels = []
+
     def open_and_close():
         with Drawing(workers=2):
             pass
         with Drawing(workers=2, prepare=()) as drawing:
             time.sleep(0.5)             # warm and forked by now, or about to be
-            assert len(drawing._channels) == 2
+            channels.append(len(drawing._channels))
+        channels.append("closed")
 
     closing = threading.Thread(target=open_and_close, daemon=True)
     closing.start()
     closing.join(timeout=30)
-    assert not closing.is_alive()       # (a wait for ever would hang here, not the suite)
+    assert channels == [2, "closed"]    # (a wait for ever fails here instead of hanging the suite)
