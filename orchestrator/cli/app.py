@@ -34,9 +34,6 @@ FIGURE_DATA = ("orchestrator.matching.residuals",)
 
 
 def run_figures_ahead(scenario) -> tuple:
-    import os
-    if os.environ.get("NOPREP"):
-        return ()
     """The figure workers' preparation for a run of `scenario`: its figures made without
     their data while the command computes (one channel panel pair per weighted channel)."""
     from ..report.plots import prepare_run_figures
