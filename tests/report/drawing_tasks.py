@@ -68,10 +68,12 @@ def remember(text: str) -> None:
     PREPARED.append(text)
 
 
-def what_this_worker_has() -> tuple[int, int, list[str], bool]:
-    """(pid, parent pid, what was prepared here, whether matplotlib is imported)."""
+def what_this_worker_has(seconds: float = 0.0) -> tuple[int, int, list[str], bool]:
+    """(pid, parent pid, what was prepared here, whether matplotlib is imported), after a
+    sleep of `seconds` (time for the other worker to take the next task)."""
     import sys
 
+    time.sleep(seconds)
     return os.getpid(), os.getppid(), list(PREPARED), "matplotlib" in sys.modules
 
 

@@ -169,12 +169,10 @@ def test_the_second_worker_is_forked_from_the_first_once_warm_and_prepared():
     """One interpreter starts; the other worker is its child, forked after the warm-up and
     the preparations, so it has matplotlib and what was prepared without doing either."""
     with Drawing(workers=2, prepare=((drawing_tasks.remember, ("made ahead",), {}),)) as drawing:
-        tasks = [drawing.submit(drawing_tasks.interval, 0.5) for _ in range(2)]
-        pids = {task.future.result()[0] for task in tasks}      # both busy at once: both answer
-        seen = {}
-        while set(seen) != pids:
-            pid, parent, prepared, has_matplotlib = drawing.submit(drawing_tasks.what_this_worker_has).future.result()
-            seen[pid] = (parent, prepared, has_matplotlib)
+        tasks = [drawing.submit(drawing_tasks.what_this_worker_has, 1.0) for _ in range(2)]
+        seen = {pid: (parent, prepared, has_matplotlib)        # both busy at once: both answer
+                for pid, parent, prepared, has_matplotlib in (task.future.result() for task in tasks)}
+    assert len(seen) == 2
     first = next(pid for pid, (parent, _, _) in seen.items() if parent == os.getpid())
     second = next(pid for pid in seen if pid != first)
     assert seen[second][0] == first
