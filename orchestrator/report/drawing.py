@@ -354,10 +354,12 @@ class Drawing:
         self._told, self._preload, self._prepared = told, preload, False
         self._tasks: queue.SimpleQueue[_Task | None] = queue.SimpleQueue()
         self._lock = threading.Lock()
-        most = MOST_WORKERS if told is None else told
-        self._workers = [] if most == 0 else [
-            _Worker(self._tasks, self._lock, preload, spare=most - 1 if FORKS_WORKERS else 0)]
-        self._channels = self._workers[0].channels[:] if self._workers else []
+        if FORKS_WORKERS:               # one process; the others forked from it when prepared
+            most = MOST_WORKERS if told is None else told
+            self._workers = [] if most == 0 else [_Worker(self._tasks, self._lock, preload, spare=most - 1)]
+        else:                           # a told count starts at once; unknown: one now, others when prepared
+            self._workers = [_Worker(self._tasks, self._lock, preload) for _ in range(1 if told is None else told)]
+        self._channels = [channel for worker in self._workers for channel in worker.channels]
         if prepare is not None:
             self.prepare(prepare)
 
@@ -385,7 +387,8 @@ class Drawing:
             for worker in self._workers:
                 worker.prepare(calls, forks=wanted - 1)
         else:
-            self._workers += [_Worker(self._tasks, self._lock, self._preload) for _ in range(wanted - 1)]
+            self._workers += [_Worker(self._tasks, self._lock, self._preload)
+                              for _ in range(wanted - len(self._workers))]
             for worker in self._workers:
                 worker.prepare(calls)
         self._channels = [channel for worker in self._workers for channel in worker.channels]
