@@ -20,10 +20,18 @@ paths) that writes its file itself (atomically, orchestrator.io.atomic). `Figure
 (one per job) waits for its tasks before the job writes report.html, which inlines
 the PNGs, or commits the output folder, and raises the first error a task raised.
 A worker that dies (killed, out of memory) costs time, not output: its tasks are run
-again in the command's own process. Workers ignore SIGINT (the command records an
-interruption itself and finishes what it writes) and end when their input closes,
-so they never outlive the command. A forked worker is its first worker's child: that
-one ends them (and waits for them) when its input closes or on SIGTERM.
+again in the command's own process. So are those of a worker that stalls (stopped,
+deadlocked): one that has not answered a task STALLED_S after it was sent is killed
+with its process group (the first worker and those it forked), so a wait for figures
+always ends, and a stop signal the command recorded meanwhile is honoured after it.
+Workers ignore SIGINT (the command records an interruption itself and finishes what
+it writes) and end when their input closes, so they never outlive the command; one
+whose command was killed finishes its task (its file whole) and ends quietly at the
+reply it cannot send. A forked worker is its first worker's child: that one ends
+them (and waits for them) when its input closes or on SIGTERM. A worker's TMPDIR is
+a folder of its Drawing's, removed at close: a worker ends by SIGKILL or os._exit,
+which skip the removal of what matplotlib puts there (its config folder, when the
+home's cannot be written).
 
 Protocol: frames (an 8-byte length, then a pickle) on the worker's stdin: first
 (forks, preparations), then (function, args, kwargs) per task; on a private copy of
@@ -37,14 +45,16 @@ fd 1 is pointed at stderr, so nothing a task prints can corrupt a reply.
 import os
 import pickle
 import queue
+import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import threading
 from concurrent.futures import Future
 from pathlib import Path
 
-from ..errors import InputError
+from ..errors import InputError, shown
 
 INLINE_VARIABLE = "TRAJMATCH_DRAW"
 """TRAJMATCH_DRAW=inline: draw in the command's own process (no workers); =N: N workers."""
@@ -62,6 +72,10 @@ command's own writing leaves, the first one, which has the largest figure, goes 
 NICENESS = 10
 """The workers' priority below the command's: their start-up (imports, warm-up) takes the
 cores the command's own computing leaves idle, never the other way round."""
+STALLED_S = 30.0
+"""A worker that has not answered a task this long after it was sent (a figure takes under
+1 s, a worker's start-up 1 s) is stalled (stopped, deadlocked): it is killed and its tasks
+run in the command (Drawing's stalled_after)."""
 
 
 class WorkerLost(RuntimeError):
@@ -114,9 +128,10 @@ class _Channel:
     one, and the first task, the largest figure, is the first worker's)."""
 
     def __init__(self, tasks: "queue.SimpleQueue[_Task | None]", lock: threading.Lock, to_worker, from_worker,
-                 first_taken: threading.Event, after: bool = False):
+                 first_taken: threading.Event, kill, stalled_after: float, after: bool = False):
         self.tasks, self.lock, self.alive = tasks, lock, True
         self.to_worker, self.from_worker = to_worker, from_worker
+        self.kill, self.stalled_after = kill, stalled_after
         self.first_taken, self.after = first_taken, after
         self.thread = threading.Thread(target=self._serve, name="trajmatch-drawing", daemon=True)
         self.thread.start()
@@ -143,6 +158,9 @@ class _Channel:
             except Exception as error:      # the task's arguments cannot be sent
                 task.future.set_exception(error)
                 continue
+            stalled = threading.Timer(self.stalled_after, self.kill)    # killed, its pipes end here
+            stalled.daemon = True
+            stalled.start()
             try:
                 _write_frame(self.to_worker, request)
                 reply = _read_frame(self.from_worker)
@@ -150,6 +168,8 @@ class _Channel:
                 task.future.set_exception(WorkerLost(f"a figure worker ended ({type(error).__name__}: {error})"))
                 self._fail_rest()
                 return
+            finally:
+                stalled.cancel()
             try:
                 ok, value = pickle.loads(reply)
             except Exception as error:      # a reply read whole that cannot be rebuilt here
@@ -195,8 +215,8 @@ class _Worker:
     itself once prepared (Linux)."""
 
     def __init__(self, tasks: "queue.SimpleQueue[_Task | None]", lock: threading.Lock, preload: tuple[str, ...],
-                 spare: int = 0):
-        self.tasks, self.lock, self.prepared = tasks, lock, False
+                 env: dict[str, str], stalled_after: float, spare: int = 0):
+        self.tasks, self.lock, self.prepared, self.stalled_after = tasks, lock, False, stalled_after
         pipes = [(os.pipe(), os.pipe()) for _ in range(spare)]      # (tasks r, w), (replies r, w)
         theirs = [fd for (task_in, _), (_, reply_out) in pipes for fd in (task_in, reply_out)]
         options = [f"{CHANNEL_OPTION}{task_in},{reply_out}" for (task_in, _), (_, reply_out) in pipes]
@@ -206,13 +226,13 @@ class _Worker:
         try:
             self.process = subprocess.Popen([sys.executable, "-m", "orchestrator.report.drawing", *options, *preload],
                                             stdin=subprocess.PIPE, stdout=subprocess.PIPE, pass_fds=theirs,
-                                            env={**os.environ, "PYTHONPATH": _search_path()},
-                                            process_group=0 if os.name == "posix" else None)
+                                            env=env, process_group=0 if os.name == "posix" else None)
         finally:
             for fd in theirs:
                 os.close(fd)
         self.first_taken = threading.Event()
-        self.channels = [_Channel(tasks, lock, self.process.stdin, self.process.stdout, self.first_taken)]
+        self.channels = [_Channel(tasks, lock, self.process.stdin, self.process.stdout, self.first_taken, self.kill,
+                                  stalled_after)]
 
     def prepare(self, calls, forks: int = 0) -> None:
         """Send the process its first frame, once: `forks` workers to fork (at most its spare
@@ -227,7 +247,7 @@ class _Worker:
             pass
         for task_out, reply_in in self._spare[:forks]:
             self.channels.append(_Channel(self.tasks, self.lock, os.fdopen(task_out, "wb"), os.fdopen(reply_in, "rb"),
-                                          self.first_taken, after=True))
+                                          self.first_taken, self.kill, self.stalled_after, after=True))
         self._close_spare(forks)
 
     def _close_spare(self, used: int = 0) -> None:
@@ -235,6 +255,17 @@ class _Worker:
             os.close(task_out)
             os.close(reply_in)
         self._spare = []
+
+    def kill(self) -> None:
+        """SIGKILL the process and the workers it forked (its process group: a stalled one
+        among them cannot end the others); every channel's pipe then ends."""
+        try:
+            if hasattr(os, "killpg"):
+                os.killpg(self.process.pid, signal.SIGKILL)
+            else:
+                self.process.kill()
+        except OSError:                 # the group has gone already
+            pass
 
     def cpu_ticks(self) -> int:
         """Clock ticks of CPU the process has used (Linux /proc; 0 elsewhere)."""
@@ -253,10 +284,7 @@ class _Worker:
         try:
             self.process.wait(timeout=FORKED_EXIT_S)
         except subprocess.TimeoutExpired:       # deep in a C call that outlasts the wait
-            if hasattr(os, "killpg"):           # its forked workers are in its process group
-                os.killpg(self.process.pid, signal.SIGKILL)
-            else:
-                self.process.kill()
+            self.kill()
             self.process.wait()
         for channel in self.channels:
             channel.close()
@@ -330,13 +358,14 @@ def idle_workers(cores: int | None = None, load: float | None = None, ours: int 
 def workers_told() -> int | None:
     """The workers TRAJMATCH_DRAW asks for (inline = 0, or a count of 0 to 4); None when it
     is not set (the Drawing decides: idle_workers); InputError for any other value."""
-    wanted = os.environ.get(INLINE_VARIABLE, "").strip().lower()
+    told = os.environ.get(INLINE_VARIABLE, "")
+    wanted = told.strip().lower()
     if not wanted:
         return None
     if wanted == "inline":
         return 0
     if wanted not in ("0", "1", "2", "3", "4"):
-        raise InputError("environment", [f"{INLINE_VARIABLE} = {wanted!r}: expected inline or a number of "
+        raise InputError("environment", [f"{INLINE_VARIABLE} = {shown(told)}: expected inline or a number of "
                                          "figure workers, 0 to 4"])
     return int(wanted)
 
@@ -344,21 +373,24 @@ def workers_told() -> int | None:
 class Drawing:
     """Where a command's figures and output files are written: worker processes (none: here)."""
 
-    def __init__(self, workers: int | None = None, preload: tuple[str, ...] = (), prepare: tuple | None = None):
+    def __init__(self, workers: int | None = None, preload: tuple[str, ...] = (), prepare: tuple | None = None,
+                 stalled_after: float = STALLED_S):
         """workers: how many (None: TRAJMATCH_DRAW's number, else one started at once and
         the others, or none, chosen by idle_workers when prepared). preload: modules the
         workers import while they wait (those whose classes the tasks' arguments are, so
         unpickling a task imports nothing); prepare: as Drawing.prepare (None: call that
-        later, or submit without it)."""
+        later, or submit without it); stalled_after: seconds a worker gets to answer a task
+        (STALLED_S)."""
         told = workers_told() if workers is None else workers
-        self._told, self._preload, self._prepared = told, preload, False
+        self._told, self._preload, self._prepared, self._stalled_after = told, preload, False, stalled_after
         self._tasks: queue.SimpleQueue[_Task | None] = queue.SimpleQueue()
         self._lock = threading.Lock()
+        self._temporary: str | None = None
         if FORKS_WORKERS:               # one process; the others forked from it when prepared
             most = MOST_WORKERS if told is None else told
-            self._workers = [] if most == 0 else [_Worker(self._tasks, self._lock, preload, spare=most - 1)]
+            self._workers = [] if most == 0 else [self._worker(spare=most - 1)]
         else:                           # a told count starts at once; unknown: one now, others when prepared
-            self._workers = [_Worker(self._tasks, self._lock, preload) for _ in range(1 if told is None else told)]
+            self._workers = [self._worker() for _ in range(1 if told is None else told)]
         self._channels = [channel for worker in self._workers for channel in worker.channels]
         if prepare is not None:
             self.prepare(prepare)
@@ -387,11 +419,19 @@ class Drawing:
             for worker in self._workers:
                 worker.prepare(calls, forks=wanted - 1)
         else:
-            self._workers += [_Worker(self._tasks, self._lock, self._preload)
-                              for _ in range(wanted - len(self._workers))]
+            self._workers += [self._worker() for _ in range(wanted - len(self._workers))]
             for worker in self._workers:
                 worker.prepare(calls)
         self._channels = [channel for worker in self._workers for channel in worker.channels]
+
+    def _worker(self, spare: int = 0) -> _Worker:
+        """A worker process, its TMPDIR a folder of this Drawing's, removed at close: a worker
+        ends by SIGKILL or os._exit, so what it leaves there (matplotlib's own temporary
+        config folder, made when the home's cannot be written) it never removes itself."""
+        if self._temporary is None:
+            self._temporary = tempfile.mkdtemp(prefix="trajmatch-drawing-")
+        env = {**os.environ, "PYTHONPATH": _search_path(), "TMPDIR": self._temporary}
+        return _Worker(self._tasks, self._lock, self._preload, env, self._stalled_after, spare)
 
     def submit(self, function, *args, **kwargs) -> _Task:
         """function(*args, **kwargs) in a worker (or now, here, when none is left); the task."""
@@ -414,6 +454,9 @@ class Drawing:
         for worker in self._workers:
             worker.close()
         self._workers, self._channels = [], []
+        if self._temporary is not None:
+            shutil.rmtree(self._temporary, ignore_errors=True)
+            self._temporary = None
 
     def __enter__(self):
         return self
@@ -561,7 +604,10 @@ def _serve_tasks(requests, replies) -> None:
             data = pickle.dumps(reply, protocol=pickle.HIGHEST_PROTOCOL)
         except Exception as error:      # an unpicklable result or exception: say what it was
             data = pickle.dumps((False, RuntimeError(f"{type(error).__name__}: {error}")))
-        _write_frame(replies, data)
+        try:
+            _write_frame(replies, data)
+        except OSError:                 # no reader: the command has gone (killed); end quietly
+            return
 
 
 if __name__ == "__main__":

@@ -82,3 +82,17 @@ def deaf_to_sigterm(path: Path, seconds: float) -> None:
     signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGTERM})
     Path(path).write_text(str(os.getpid()))
     time.sleep(seconds)
+
+
+def write_slowly(marker: Path, path: Path, seconds: float) -> int:
+    """Say this process's pid in `marker` (whole), then write `path` atomically in two halves
+    `seconds` apart: 'written by PID'. Killed meanwhile, it leaves `path` absent, never half."""
+    from orchestrator.io.atomic import atomic_file, write_atomic
+
+    write_atomic(marker, str(os.getpid()))
+    with atomic_file(path) as partial, open(partial, "w") as handle:
+        handle.write("written ")
+        handle.flush()
+        time.sleep(seconds)
+        handle.write(f"by {os.getpid()}")
+    return os.getpid()
