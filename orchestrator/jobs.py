@@ -177,11 +177,11 @@ def simulate_job(scenario: Scenario, design: dict, out: OutputFolder, drawing: D
                "reference": scenario.design(scenario.objective.reference),
                **_motor_summary(study), **fmu_record(fmu),
                "config_sha256": scenario.sha256, "versions": versions()}
+    write_result(out.staging, summary)       # first: small, and the numbers whatever the files after it do
     with Figures(drawing) as figures:
         flights.write(out, {"target": "target (reference)", "candidate": "candidate",
                             "no_thrust": "candidate, motor off"}, scenario, "candidate", figures)
         _draw_motor(out, study, flights.times, _title(scenario, out), figures)
-        write_result(out.staging, summary)
     _write_report(out, scenario, "simulate", summary, {"full weight": summary["reference"], "candidate": design},
                   {"full weight": (0.0, 0.0), "candidate": (summary["J"], summary["epsilon"])}, "candidate")
     return summary
@@ -277,6 +277,7 @@ def optimize_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, 
     summary.update(_motor_summary(study))
     if on_result:
         on_result(summary)
+    write_result(out.staging, summary)       # first: small, and the numbers whatever the files after it do
     with Figures(drawing) as figures:
         flights.write(out, {"target": "full weight (target)", "guess": "similarity guess",
                             "nominal": "nominal optimum", "optimum": "robust optimum" if robust else "optimum",
@@ -289,7 +290,7 @@ def optimize_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, 
     if should_stop is not None and should_stop() and summary["status"] != "interrupted":
         summary.update(interrupted("writing the outputs", "every step had finished: "
                                    f"{summary['status']} ({summary['message']})"))
-    write_result(out.staging, summary)
+        write_result(out.staging, summary)
     _write_report(out, scenario, "optimize", summary,
                   {"full weight": summary["reference"], "similarity guess": summary["initial_guess"],
                    "optimum": summary["parameters"]},
@@ -450,8 +451,9 @@ def _fit_summary(scenario: Scenario, fmu, done, workers) -> dict:
         "optimality": {"measure": best.optimality, "tolerance": best.optimality_tolerance, "method": best.method,
                        "jacobian": scenario.optimization.jacobian, "definition": OPTIMALITY_DEFINITION},
         "active_bounds": best.active, "iterations": best.iterations, "evaluations": result.evaluations,
-        "cramer_rao": None if info is None else {"bounds": info.crlb, "correlation": info.correlation,
-                                                 "noise": info.noise, "trajectories": info.flights},
+        "cramer_rao": ({"unavailable": done.information_problem} if done.information_problem else None)
+        if info is None else {"bounds": info.crlb, "correlation": info.correlation,
+                              "noise": info.noise, "trajectories": info.flights},
         "local_optima": [{"start": o.start, "status": o.status, "J": o.J, "design": o.design,
                           "evaluations": o.evaluations, "optimality": o.optimality} for o in result.local_optima],
         "wall_time_s": done.wall_time_s, "workers": workers, **fmu_record(fmu),

@@ -50,10 +50,18 @@ def fmu_path(text: str, base: Path) -> Path:
     """The FMU that `text` names: a kind in FMU_KINDS, or a path (relative to `base`)."""
     if text in FMU_KINDS:
         return FMU_KINDS[text]
-    return (base / text).resolve() if not Path(text).is_absolute() else Path(text)
+    return _resolved(base / text) if not Path(text).is_absolute() else Path(text)
+
+
+def _resolved(path: Path) -> Path:
+    """`path` with its links resolved; absolute as it is when they loop (its reader says so)."""
+    try:
+        return path.resolve()
+    except (RuntimeError, OSError):
+        return Path(os.path.abspath(path))
 
 
 def fmu_kind(path: Path) -> str:
     """native, python, or file (an FMU that is not one of the project's builds)."""
-    resolved = Path(path).resolve()
+    resolved = _resolved(Path(path))
     return next((kind for kind, built in FMU_KINDS.items() if built.resolve() == resolved), "file")

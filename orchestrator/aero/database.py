@@ -150,10 +150,13 @@ def dumps_database(db: dict[str, Any]) -> str:
 
 
 def write_database(db: dict[str, Any], path: str | Path) -> Path:
-    """Write the database as JSON (UTF-8), creating the parent directory."""
+    """Write the database as JSON (UTF-8), creating the parent directory; the file appears
+    whole or not at all."""
+    from ..io.atomic import write_atomic
+
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(dumps_database(db), encoding="utf-8")
+    write_atomic(path, dumps_database(db).encode("utf-8"))
     return path
 
 

@@ -52,12 +52,13 @@ def cmd_identify(args) -> int:
         scenario = load_scenario_of(args)
         design = design_from(args, scenario)
         if args.out:
+            from ..io.atomic import write_atomic
             from ..io.output_folder import OutputFolder
 
-            with OutputFolder(args.out, args.force, input_files(args)) as out:
+            with OutputFolder(args.out, args.force, input_files(args, scenario)) as out:
                 summary = identify_job(scenario, design, out, should_stop=stop)
                 report = identifiability_report(summary["identifiability"], centre_reused=False)
-                out.file("identifiability.txt").write_text(report + "\n")
+                write_atomic(out.file("identifiability.txt"), report + "\n")
         else:
             summary = identify_job(scenario, design, should_stop=stop)
             report = identifiability_report(summary["identifiability"], centre_reused=False)

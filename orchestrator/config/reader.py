@@ -10,6 +10,7 @@ from typing import Any
 import yaml
 
 from ..errors import SHOWN_CHARACTERS, InputError, shown
+from ..io.input_file import input_file_problem, read_input_bytes, resolve_input
 
 MISSING = object()
 
@@ -19,17 +20,9 @@ MAX_INPUT_BYTES = 1_000_000
 
 
 def read_input_text(path) -> str:
-    """A user's input file as UTF-8 text, at most MAX_INPUT_BYTES (reads no more than that
-    plus one byte, so a device or a huge file is refused at once); InputError otherwise."""
-    try:
-        with open(path, "rb") as handle:
-            data = handle.read(MAX_INPUT_BYTES + 1)
-    except FileNotFoundError:
-        raise InputError(path, ["file not found"]) from None
-    except OSError as error:
-        raise InputError(path, [f"cannot read: {error.strerror or error}"]) from None
-    if len(data) > MAX_INPUT_BYTES:
-        raise InputError(path, [f"larger than the {MAX_INPUT_BYTES:,} byte limit of an input file"])
+    """A user's input file as UTF-8 text, at most MAX_INPUT_BYTES (orchestrator.io.input_file:
+    a regular file only, so a FIFO or a device is refused at once); InputError otherwise."""
+    data = read_input_bytes(path, MAX_INPUT_BYTES)
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as error:
@@ -104,6 +97,7 @@ class Reader:
     def __init__(self, source: Path):
         self.source = Path(source)
         self.problems: list[str] = []
+        self.files: list[Path] = [self.source]   # every file path read here: the run's inputs
 
     def problem(self, path: str, text: str) -> None:
         self.problems.append(f"{path}: {text}")
@@ -190,7 +184,10 @@ class Reader:
         text = self.string(data, key, path, default)
         if not text:
             return Path()
-        resolved = (base / text).resolve() if not Path(text).is_absolute() else Path(text)
-        if must_exist and not resolved.is_file():
-            self.problem(path, f"{shown(text)}: file {resolved} not found")
+        resolved, problem = resolve_input(base / text)
+        if problem is None and must_exist:
+            problem = input_file_problem(resolved)
+        if problem is not None:
+            self.problem(path, f"{shown(text)}: {problem}")
+        self.files.append(resolved)
         return resolved

@@ -20,14 +20,17 @@ def partial_path(path: Path, kind: str = "partial") -> Path:
 
 @contextmanager
 def atomic_file(path) -> Iterator[Path]:
-    """Yield a partial path to write; rename it onto `path` on success, remove it on failure."""
+    """Yield a partial path to write; rename it onto `path` on success, remove it on failure
+(an OSError then names `path`)."""
     path = Path(path)
     partial = partial_path(path)
     try:
         yield partial
         os.replace(partial, path)
-    except BaseException:
+    except BaseException as error:
         partial.unlink(missing_ok=True)
+        if isinstance(error, OSError) and error.filename in (None, str(partial)):
+            error.filename = str(path)   # a failed write() names no file: name the one being written
         raise
 
 
@@ -69,32 +72,3 @@ def replace_folder(staging: Path, path: Path, replace: bool = True) -> Path:
     if old is not None:
         shutil.rmtree(old, ignore_errors=True)
     return path
-
-
-STAGING_KINDS = ("partial", "old")
-
-
-def remove_stale_staging(folder: Path) -> list[Path]:
-    """Remove .NAME.partial-PID / .NAME.old-PID entries in `folder` whose process is gone
-    (a killed run's leftovers); the removed paths."""
-    removed = []
-    for entry in Path(folder).glob(".*.*-*"):
-        kind, _, pid = entry.name.rpartition(".")[2].partition("-")
-        if kind not in STAGING_KINDS or not pid.isdigit() or _alive(int(pid)):
-            continue
-        if entry.is_dir() and not entry.is_symlink():
-            shutil.rmtree(entry, ignore_errors=True)
-        else:
-            entry.unlink(missing_ok=True)
-        removed.append(entry)
-    return removed
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:        # another user's live process
-        return True
-    return True

@@ -14,6 +14,12 @@ and tables derived at the end are each replaced atomically (temp file + rename).
 On resume the folder's run.json must equal the new run's parameters; rows
 without an index line (cut short) and rows of status "error" (the engine
 lost them) are dropped, so exactly the missing points are computed again.
+
+The folder carries trajmatch's marker (orchestrator.io.replace_guard), which lists every
+file handed out by `file()`: `--force` replaces it only while it holds nothing else. While
+a RunFolder is open (from its creation to the end of its with-block) it holds an exclusive
+lock on the folder (flock on POSIX), so a second run into the same folder, `--resume` or
+`--force`, is refused at once instead of computing the same points again.
 """
 
 import csv
@@ -27,11 +33,19 @@ import numpy as np
 
 from ..errors import InputError
 from .atomic import write_atomic
-from .replace_guard import check_replaceable
+from .input_file import resolved_or_refused
+from .replace_guard import check_replaceable, marked_entries, write_marker
 from .serialise import plain, write_json
 
 RUN_FILE, POINTS_FILE, INDEX_FILE = "run.json", "points.csv", "index.txt"
+REPORT_FILE = "report.html"
+"""Written by orchestrator.report.html beside the run's files."""
 FORMAT = 1
+
+try:
+    import fcntl
+except ImportError:                  # Windows: no flock; runs into one folder are not locked out
+    fcntl = None  # type: ignore[assignment]
 
 
 def _clean(text: str) -> str:
@@ -49,35 +63,55 @@ class RunFolder:
 
     def __init__(self, path, parameters: dict, columns: list[str], *, resume: bool = False,
                  force: bool = False, info: dict | None = None, inputs=()):
-        self.path = Path(path).resolve()
+        self.path = resolved_or_refused(path)
         self.columns = list(columns)
         self.parameters = plain(parameters)
         self.done: dict[str, dict] = {}
+        self._points = None
+        self._index = None
+        self._lock: int | None = None
         if resume and force:
             raise InputError("command line", ["--resume and --force exclude each other"])
-        exists = self.path.exists()
-        if exists and not self.path.is_dir():
+        if self.path.exists() and not self.path.is_dir():
             raise InputError(self.path, ["exists and is not a folder"])
-        marked = (self.path / RUN_FILE).is_file()
+        if resume and not (self.path / RUN_FILE).is_file():
+            raise InputError(self.path, [f"nothing to resume: no {RUN_FILE} in this folder"])
+        self.path.mkdir(parents=True, exist_ok=True)
+        self._lock = _lock_folder(self.path)
+        try:
+            self._open(resume, force, info, inputs)
+        except BaseException:
+            self._unlock()
+            raise
+
+    def _open(self, resume: bool, force: bool, info: dict | None, inputs) -> None:
+        """Under the lock: resume the folder's run, or start this one (replacing with force)."""
+        self.entries = {RUN_FILE, POINTS_FILE, INDEX_FILE, REPORT_FILE}
         if resume:
-            if not marked:
-                raise InputError(self.path, [f"nothing to resume: no {RUN_FILE} in this folder"])
             self._check_same_run()
+            self.entries |= marked_entries(self.path) or set()
+            write_marker(self.path, self.entries)
             self._recover()
-        elif exists and any(self.path.iterdir()):
+            return
+        if any(self.path.iterdir()):
             if not force:
                 raise InputError(self.path, ["output folder exists; pass --resume to continue "
                                              "its run or --force to replace it"])
-            check_replaceable(self.path, RUN_FILE, inputs)
-            shutil.rmtree(self.path)
-        if not resume:
-            self.path.mkdir(parents=True, exist_ok=True)
-            write_json(self.path / RUN_FILE, {"format": FORMAT, "parameters": self.parameters,
-                                                     "info": info or {}})
-            write_atomic(self.path / POINTS_FILE, _csv_line(self.columns))
-            write_atomic(self.path / INDEX_FILE, "")
-        self._points = None
-        self._index = None
+            check_replaceable(self.path, inputs)
+            _empty(self.path)                 # the folder itself stays: it is what is locked
+        write_marker(self.path, self.entries)
+        write_json(self.path / RUN_FILE, {"format": FORMAT, "parameters": self.parameters,
+                                          "info": info or {}})
+        write_atomic(self.path / POINTS_FILE, _csv_line(self.columns))
+        write_atomic(self.path / INDEX_FILE, "")
+
+    def _unlock(self) -> None:
+        if self._lock is not None:
+            os.close(self._lock)             # closing the descriptor releases the flock
+            self._lock = None
+
+    def __del__(self):
+        self._unlock()
 
     def _check_same_run(self) -> None:
         try:
@@ -133,17 +167,49 @@ class RunFolder:
         self.done[key] = dict(zip(self.columns, cells, strict=True))
 
     def __exit__(self, *_exc):
-        for handle in (self._points, self._index):
-            if handle is not None:
-                try:
-                    handle.flush()
-                    os.fsync(handle.fileno())
-                finally:
-                    handle.close()  # closed even when a full disk fails the flush
-        self._points = self._index = None
+        try:
+            for handle in (self._points, self._index):
+                if handle is not None:
+                    try:
+                        handle.flush()
+                        os.fsync(handle.fileno())
+                    finally:
+                        handle.close()  # closed even when a full disk fails the flush
+        finally:
+            self._points = self._index = None
+            self._unlock()
 
     def file(self, name: str) -> Path:
+        """The path of an output named `name`, listed in the folder's marker first (so that
+        --force may replace what this run wrote there)."""
+        if name not in self.entries:
+            self.entries.add(name)
+            write_marker(self.path, self.entries)
         return self.path / name
+
+
+def _lock_folder(path: Path) -> int | None:
+    """An exclusive lock on the folder (its open descriptor; None where there is no flock);
+    InputError if another run holds it."""
+    if fcntl is None:
+        return None
+    descriptor = os.open(path, os.O_RDONLY)
+    try:
+        fcntl.flock(descriptor, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        os.close(descriptor)
+        raise InputError(path, ["another trajmatch run is writing this folder; wait for it to end "
+                                "(or stop it) before resuming or replacing it, or choose another -o"]) from None
+    return descriptor
+
+
+def _empty(path: Path) -> None:
+    """Remove everything inside `path` (checked replaceable), keeping the folder."""
+    for entry in path.iterdir():
+        if entry.is_dir() and not entry.is_symlink():
+            shutil.rmtree(entry)
+        else:
+            entry.unlink()
 
 
 def _cell(value) -> str:

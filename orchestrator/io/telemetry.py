@@ -1,14 +1,19 @@
 """Reference histories from CSV files: a time column and channel columns (docs/matching.md).
 
-The file: optional comment lines starting with '#', one header line of column
-names, then one line per sample, cells separated by commas. An empty cell or
-nan is a gap (that sample of that channel is masked); the time column must be
-finite and strictly increasing. Values are converted to SI with the units the
-scenario declares for each column (UNITS). Every problem is reported at once,
-naming the file, the line and the column (InputError: exit 2).
+The file: UTF-8 (a leading byte-order mark is ignored), optional comment lines
+starting with '#', one header line of column names, then one line per sample,
+cells separated by commas. A number is plain ASCII decimal (NUMBER: sign,
+digits, point, exponent); an empty cell or nan is a gap (that sample of that
+channel is masked); the time column must be finite and strictly increasing.
+Each channel is converted to SI with the unit the scenario declares for it
+(UNITS), also when two channels read one column. Every problem is reported at
+once, naming the file, the line and the column (InputError: exit 2).
 """
 
+import codecs
 import math
+import re
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -24,15 +29,22 @@ MAX_PROBLEMS = 20
 """At most this many bad cells are listed (then a count of the rest)."""
 MAX_BYTES = 50_000_000
 """Largest reference file read (50 MB)."""
+NUMBER = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+"""A number in a cell: ASCII digits only (Python's float() also takes '6_988.9' and other
+scripts' digits, which a telemetry file does not mean)."""
+BLANKS = " \t"
+"""Stripped around a cell (ASCII blanks only, as the numbers)."""
 
 
 @dataclass(frozen=True)
 class TelemetryTable:
-    """The samples of a reference file in SI: times (n,), each channel column (n,) with nan gaps."""
+    """The samples of a reference file in SI: times (n,), values (n, channels) with nan gaps, and
+    the file's line of each sample (n,)."""
 
     path: Path
-    times: np.ndarray
-    columns: dict = field(hash=False)
+    times: np.ndarray = field(hash=False, compare=False)
+    values: np.ndarray = field(hash=False, compare=False)
+    lines: np.ndarray = field(hash=False, compare=False)
 
 
 def si_unit(unit: str) -> tuple[str, float]:
@@ -48,14 +60,15 @@ def _text(path: Path) -> str:
         raise InputError(path, [f"cannot read: {error.strerror or error}"]) from None
     if len(data) > MAX_BYTES:
         raise InputError(path, [f"larger than the {MAX_BYTES:,} byte limit of a reference file"])
+    mark = len(codecs.BOM_UTF8) if data.startswith(codecs.BOM_UTF8) else 0
     try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError as error:
-        raise InputError(path, [f"not UTF-8 text ({error.reason} at byte {error.start})"]) from None
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as error:     # its offset counts from after the mark
+        raise InputError(path, [f"not UTF-8 text ({error.reason} at byte {error.start + mark})"]) from None
 
 
-def read_telemetry(path, time_column: str, time_unit: str, columns: dict[str, str]) -> TelemetryTable:
-    """The time column and the named channel columns ({name: declared unit}) of a CSV file, in SI."""
+def read_telemetry(path, time_column: str, time_unit: str, channels: Sequence[tuple[str, str]]) -> TelemetryTable:
+    """The time column and each channel, given as (column, declared unit), of a CSV file, in SI."""
     path = Path(path)
     lines = _text(path).splitlines()
     numbered = [(i + 1, line) for i, line in enumerate(lines) if line.strip() and not line.lstrip().startswith("#")]
@@ -63,14 +76,13 @@ def read_telemetry(path, time_column: str, time_unit: str, columns: dict[str, st
         raise InputError(path, ["no header line (the file has no data)"])
     header_line, header = numbered[0]
     names = [name.strip() for name in header.split(",")]
-    wanted = [time_column, *columns]
+    wanted = list(dict.fromkeys([time_column, *(column for column, _unit in channels)]))
     missing = [name for name in wanted if name not in names]
     if missing:
         raise InputError(path, [f"line {header_line}: no column {shown(name)} (columns: {', '.join(names)})"
                                 for name in missing])
     index = {name: names.index(name) for name in wanted}
-    factors = {time_column: UNITS[time_unit][1], **{name: UNITS[unit][1] for name, unit in columns.items()}}
-    values: dict[str, list[float]] = {name: [] for name in wanted}
+    values: dict[str, list[float]] = {name: [] for name in wanted}     # in the file's units
     problems: list[str] = []
     rows: list[int] = []
     for number, line in numbered[1:]:
@@ -80,30 +92,29 @@ def read_telemetry(path, time_column: str, time_unit: str, columns: dict[str, st
             continue
         rows.append(number)
         for name in wanted:
-            value, problem = _cell(cells[index[name]].strip(), name == time_column)
+            value, problem = _cell(cells[index[name]].strip(BLANKS), name == time_column)
             if problem:
                 problems.append(f"line {number}, column {index[name] + 1} ({name}): {problem}")
-            values[name].append(value * factors[name])
-    times = np.array(values[time_column], dtype=float)
+            values[name].append(value)
+    times = np.array(values[time_column], dtype=float) * UNITS[time_unit][1]
     for k in np.flatnonzero(np.diff(times) <= 0):
         problems.append(f"line {rows[k + 1]}, column {index[time_column] + 1} ({time_column}): time "
                         f"{times[k + 1]:g} s does not increase (previous {times[k]:g} s)")
-    if len(times) < 2:
-        problems.append("needs at least two samples")
     if problems:
         extra = [f"... and {len(problems) - MAX_PROBLEMS} more"] if len(problems) > MAX_PROBLEMS else []
         raise InputError(path, problems[:MAX_PROBLEMS] + extra)
-    return TelemetryTable(path, times, {name: np.array(values[name], dtype=float) for name in columns})
+    columns = [np.array(values[column], dtype=float) * UNITS[unit][1] for column, unit in channels]
+    table = np.column_stack(columns) if columns else np.zeros((len(times), 0))
+    return TelemetryTable(path, times, table, np.array(rows, dtype=int))
 
 
 def _cell(text: str, is_time: bool) -> tuple[float, str]:
     """(value, problem): an empty cell or nan is a gap (nan), except in the time column."""
     if text.lower() in ("", "nan"):
         return math.nan, "the time is missing" if is_time else ""
-    try:
-        value = float(text)
-    except ValueError:
+    if not NUMBER.fullmatch(text):
         return math.nan, f"{shown(text)} is not a number"
-    if not math.isfinite(value):
+    value = float(text)
+    if not math.isfinite(value):                # beyond the largest float (1e309)
         return math.nan, f"{shown(text)} is not finite"
     return value, ""

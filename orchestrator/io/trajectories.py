@@ -8,6 +8,8 @@ import numpy as np
 from rv6dof.domain import altitude_of
 from rv6dof.frames import STATE_NAMES
 
+from .atomic import atomic_file
+
 
 def flight_columns(states: np.ndarray, earth=None) -> dict[str, np.ndarray]:
     """State columns plus altitude (m) and speed (m/s, inertial) for tables and plots.
@@ -27,13 +29,14 @@ def write_trajectories_csv(path: Path, times: np.ndarray, runs: dict[str, np.nda
 
     Every number is written as Python's repr of the float (the shortest text that reads
     back to the same double). A run shorter than the grid (a failed candidate) is padded
-    with empty cells. `comments` become leading '# ' lines; earth: as flight_columns.
+    with empty cells. `comments` become leading '# ' lines; earth: as flight_columns. The
+    file appears whole or not at all (a full disk leaves no file cut mid-row).
     """
     tables = {name: flight_columns(states, earth) for name, states in runs.items()}
     header = ["time_s"] + [f"{run}_{channel}" for run, cols in tables.items() for channel in cols]
     n = len(times)
     columns = [_cells(times, n)] + [_cells(column, n) for cols in tables.values() for column in cols.values()]
-    with open(path, "w", newline="") as handle:
+    with atomic_file(path) as partial, open(partial, "w", newline="") as handle:
         for line in comments:
             handle.write(f"# {line}\n")
         csv.writer(handle, lineterminator="\r\n").writerow(header)       # names quoted as they need

@@ -137,4 +137,7 @@ def fit_table(summary: dict) -> str:
     lines.append("")
     lines += [f"experiment {n}: J {e['J']:.6g} (weight {e['weight']:g}; reference {e['reference']})"
               for n, e in summary["experiments"].items()]
+    unavailable = (summary.get("cramer_rao") or {}).get("unavailable")
+    if unavailable:
+        lines += ["", f"warning: {unavailable}; the fit above stands, its uncertainty is unknown"]
     return "\n".join(lines)

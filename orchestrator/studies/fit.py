@@ -78,10 +78,13 @@ def information(scenario: Scenario, experiments: ExperimentSet, space: DesignSpa
     names = [e.name for e in scenario.experiments]
     fisher, noise = {}, {}
     for name in names:
-        centre = each[0][name]
-        if not centre.ok or any(not each[k][name].ok for k in range(1, len(points))):
-            raise RuntimeError(f"experiment {name}: a flight of the Cramer-Rao differences failed")
-        B, noise[name] = whitening(scenario, name, centre)
+        failed = next((k for k in range(len(points)) if not each[k][name].ok), None)
+        if failed is not None:
+            where = "the fit itself" if failed == 0 else \
+                f"{space.free[(failed - 1) // 2]} {'+-'[(failed - 1) % 2]} {step:g} of its bound range"
+            raise InformationUnavailable(f"experiment {name}: the flight at {where} failed "
+                                         f"({each[failed][name].message})")
+        B, noise[name] = whitening(scenario, name, each[0][name])
         J = np.column_stack([(each[1 + 2 * i][name].residual - each[2 + 2 * i][name].residual) / (2 * step)
                              for i in range(n)])
         WJ = B[:, None] * J
@@ -106,6 +109,11 @@ class Fit:
     per_experiment: dict        # name -> Evaluation at the fit
     information: Information | None
     wall_time_s: float
+    information_problem: str | None = None    # why there are no bounds (a neighbour's flight failed)
+
+
+class InformationUnavailable(RuntimeError):
+    """The bounds cannot be computed at this design (a flight of the differences failed)."""
 
 
 def fit(scenario: Scenario, engine, starts: list, *, on_iteration=None, should_stop=None) -> Fit:
@@ -118,7 +126,10 @@ def fit(scenario: Scenario, engine, starts: list, *, on_iteration=None, should_s
                       on_iteration=on_iteration, **options)
     design = result.best.design
     per = experiments.each([design])[0]
-    report = None
+    report, problem = None, None
     if result.status != "interrupted" and all(e.ok for e in per.values()):
-        report = information(scenario, experiments, space, design)
-    return Fit(result, per, report, time.perf_counter() - started)
+        try:
+            report = information(scenario, experiments, space, design)
+        except (InformationUnavailable, np.linalg.LinAlgError) as error:   # the fit stands without them
+            problem = f"no Cramer-Rao bounds: {error}"
+    return Fit(result, per, report, time.perf_counter() - started, problem)

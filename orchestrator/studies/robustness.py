@@ -91,15 +91,15 @@ def robustness_job(scenario: Scenario, robustness: Robustness, design: dict, out
                   "dispersions": [vars(d) for d in robustness.dispersions],
                   "second_design": robustness.second_design}
     folder = RunFolder(outdir, parameters, columns(robustness), resume=resume, force=force,
-                       inputs=[scenario.source],
+                       inputs=scenario.inputs,
                        info={"scenario": str(scenario.source), "fmu": str(fmu)})
     points = plan_points(robustness, scenario, design, samples, seed)
-    with folder:
+    with folder:                      # the folder stays locked until its outputs are written
         counts = run_points(folder, engine, scenario, fmu, points, on_start, on_point)
-    summary = summarise(scenario, robustness, design, folder.done, samples, counts)
-    summary.update({"seed": seed, "notes": degenerate(robustness, scenario, design),
-                    "wall_time_s": time.perf_counter() - started, **run_info(scenario, folder, engine)})
-    write_robustness_outputs(folder, scenario, folder.done, samples, summary, drawing)
+        summary = summarise(scenario, robustness, design, folder.done, samples, counts)
+        summary.update({"seed": seed, "notes": degenerate(robustness, scenario, design),
+                        "wall_time_s": time.perf_counter() - started, **run_info(scenario, folder, engine)})
+        write_robustness_outputs(folder, scenario, folder.done, samples, summary, drawing)
     return summary
 
 

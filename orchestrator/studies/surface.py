@@ -199,16 +199,16 @@ def surface_job(scenario: Scenario, plan: SurfacePlan, outdir, *, engine: Engine
     started = time.perf_counter()
     fmu = prepare_fmu(scenario.fmu, scenario.source.name)
     parameters = {"command": "surface", **identity(scenario, fmu), **plan.parameters()}
-    folder = RunFolder(outdir, parameters, COLUMNS, resume=resume, force=force, inputs=[scenario.source],
+    folder = RunFolder(outdir, parameters, COLUMNS, resume=resume, force=force, inputs=scenario.inputs,
                        info={"scenario": str(scenario.source), "fmu": str(fmu)})
     points = [(p.key, Case(design=p.design),
                {"key": p.key, "kind": p.kind, "i": p.i, "j": p.j, **p.design, "feasible": p.feasible})
               for p in plan.points]
-    with folder:
+    with folder:                      # the folder stays locked until its outputs are written
         counts = run_points(folder, engine, scenario, fmu, points, on_start, on_point)
-    summary = summarise_surface(plan, folder.done, counts, time.perf_counter() - started)
-    summary.update(run_info(scenario, folder, engine))
-    write_surface_outputs(folder, plan, scenario, folder.done, summary, drawing)
+        summary = summarise_surface(plan, folder.done, counts, time.perf_counter() - started)
+        summary.update(run_info(scenario, folder, engine))
+        write_surface_outputs(folder, plan, scenario, folder.done, summary, drawing)
     return summary
 
 

@@ -53,7 +53,7 @@ def test_a_scenario_larger_than_the_limit_is_refused_before_parsing(tmp_path, ca
     path = tmp_path / "big.yaml"
     path.write_text("values: [" + "1, " * (MAX_INPUT_BYTES // 3 + 10) + "1]\n")
     started = time.monotonic()
-    with pytest.raises(InputError, match="larger than the 1,000,000 byte limit"):
+    with pytest.raises(InputError, match="more than the limit of 1000000 bytes"):
         load_scenario(path)
     assert time.monotonic() - started < 2
 
@@ -65,7 +65,7 @@ def test_a_vehicle_file_larger_than_the_limit_is_refused(scenario_file, tmp_path
     start = text.index("vehicle: ", text.index("candidate:"))
     path = tmp_path / "scenario.yaml"
     path.write_text(text[:start] + f"vehicle: {vehicle}" + text[text.index("\n", start):])
-    with pytest.raises(InputError, match="huge_vehicle.yaml: larger than the 1,000,000 byte limit"):
+    with pytest.raises(InputError, match="huge_vehicle.yaml: is 1000001 bytes, more than the limit of 1000000 bytes"):
         load_scenario(path)
 
 
@@ -74,7 +74,7 @@ def test_an_endless_file_is_refused(command, tmp_path, capsys):
     command = [str(tmp_path / c) if c == "X" else c for c in command]
     started = time.monotonic()
     assert main(command) == 2
-    assert "/dev/zero: larger than the 1,000,000 byte limit" in capsys.readouterr().err
+    assert "/dev/zero: is not a regular file (a FIFO, device or socket)" in capsys.readouterr().err
     assert time.monotonic() - started < 5
 
 
@@ -82,4 +82,4 @@ def test_a_result_file_larger_than_the_limit_is_refused(scenario_file, tmp_path,
     result = tmp_path / "result.json"
     result.write_text(" " * (MAX_INPUT_BYTES + 1))
     assert main(["simulate", str(scenario_file), "--result", str(result), "-o", str(tmp_path / "o")]) == 2
-    assert "result.json: larger than the 1,000,000 byte limit" in capsys.readouterr().err
+    assert "result.json: is 1000001 bytes, more than the limit of 1000000 bytes" in capsys.readouterr().err

@@ -16,6 +16,7 @@ import pytest
 from orchestrator.cli import main
 from orchestrator.errors import OutputError
 from orchestrator.io.output_folder import OutputFolder
+from orchestrator.io.replace_guard import write_marker
 
 
 @contextmanager
@@ -66,13 +67,16 @@ def test_stale_staging_of_dead_runs_is_removed(tmp_path):
     stale = [tmp_path / f".out.partial-{dead.pid}", tmp_path / f".other.old-{dead.pid}"]
     for path in stale:
         path.mkdir()
+        write_marker(path)                                   # trajmatch's staging folders
         (path / "trajectories.csv").write_text("t\n")
-    (tmp_path / f".result.json.partial-{dead.pid}").write_text("{")
+    file = tmp_path / f".result.json.partial-{dead.pid}"    # a file: never swept (no marker inside)
+    file.write_text("{")
     live = tmp_path / f".busy.partial-{os.getppid()}"      # a live process's staging stays
     live.mkdir()
+    write_marker(live)
     with OutputFolder(tmp_path / "out") as out:
         out.write_json("x.json", {})
-    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([live.name, "out"])
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([live.name, file.name, "out"])
 
 
 def _commit(path: str, writer: int, barrier, results) -> None:

@@ -9,6 +9,7 @@ import pytest
 from orchestrator.cli import main
 from orchestrator.errors import InputError
 from orchestrator.io.output_folder import MARKER, OutputFolder
+from orchestrator.io.replace_guard import write_marker
 from orchestrator.io.trajectories import read_trajectories_csv, write_trajectories_csv
 from rv6dof.frames import STATE_NAMES
 
@@ -34,7 +35,7 @@ def test_existing_folder_is_refused_without_force_and_replaced_with_it(tmp_path)
     with pytest.raises(InputError, match="not made by trajmatch"):
         OutputFolder(target, force=True)
     assert (target / "old.txt").read_text() == "keep me"
-    (target / MARKER).write_text("")
+    write_marker(target, ["old.txt"])                  # what trajmatch wrote there: replaceable
     with OutputFolder(target, force=True) as out:
         out.write_json("new.json", [])
     assert sorted(p.name for p in target.iterdir()) == sorted([MARKER, "new.json"])
@@ -44,7 +45,7 @@ def test_a_failing_run_leaves_the_previous_folder_untouched(tmp_path):
     target = tmp_path / "run"
     target.mkdir()
     (target / "old.txt").write_text("previous")
-    (target / MARKER).write_text("")
+    write_marker(target, ["old.txt"])
     with pytest.raises(RuntimeError):
         with OutputFolder(target, force=True) as out:
             out.write_json("half.json", {})
