@@ -18,8 +18,11 @@ A file reference's residual is (y_c(t_k) - d_c,k) / sigma_c at its own sample
 times (the candidate's outputs interpolated there, orchestrator.matching.experiments);
 a component reference's is the method's sqrt(W_c q_n) (x_c - x~_c) on the grid.
 Plain data, parsed once; the file is read here through orchestrator.io.telemetry.
+SIGMA_RANGE and WEIGHT_RANGE keep r finite and well scaled; flight_problems holds
+every experiment to what the experiment: settings can fly.
 """
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -28,7 +31,20 @@ import numpy as np
 
 from ..errors import InputError, shown
 from ..io.telemetry import UNITS, read_telemetry
-from .reader import Reader
+from ..limits import MAX_COMMUNICATION_STEPS
+from .parameters import FT
+from .reader import MISSING, Reader
+
+SIGMA_RANGE = (1e-9, 1e9)
+"""A channel's noise sigma, in its declared unit: 1/sigma^2 and the residual (y - d) / sigma stay
+finite and well scaled (a difference of 1e8 over sigma 1e-9, squared and summed over a 50 MB file,
+is below 1e50); finer than a ring-laser gyro's noise and coarser than any physical one."""
+WEIGHT_RANGE = (1e-6, 1e6)
+"""An experiment's weight w_e (J = sum w_e J_e): weights are relative, and a ratio of at most 1e12
+(below 1 / double precision, 4.5e15) keeps every experiment's part of J and of the Fisher matrix."""
+MIN_USED_SAMPLES = 2
+"""Fewest samples used (finite, inside window_s) per channel: one point is no history (the
+candidate is flown at least one step either way, for the spline to the samples)."""
 
 
 @dataclass(frozen=True)
@@ -50,6 +66,8 @@ class FileReference:
     times: np.ndarray = field(hash=False, compare=False, repr=False)
     values: np.ndarray = field(hash=False, compare=False, repr=False)    # (n_samples, n_channels)
     window: tuple[float, float] | None = None
+    lines: np.ndarray | None = field(default=None, hash=False, compare=False, repr=False)  # each sample's line
+    key: str = ""                   # the scenario key of the mapping (experiments[i].reference), for messages
 
     def mask(self) -> np.ndarray:
         """(n_samples, n_channels) True where a sample is used: finite and inside the window."""
@@ -87,26 +105,75 @@ def parse_file_reference(read: Reader, spec: dict, where: str, base: Path, outpu
     section = read.section(spec, "channels", f"{where}.channels")
     if not section:
         read.problem(f"{where}.channels", "needs at least one channel")
-    channels = _channels(read, section, where, outputs)
+    channels = _channels(read, section, where, outputs, time_column)
     window = _window(read, spec, where)
     if read.problems or not path.is_file():
         return None
     try:
-        table = read_telemetry(path, time_column, time_unit, {c.column: c.unit for c in channels})
+        table = read_telemetry(path, time_column, time_unit, [(c.column, c.unit) for c in channels])
     except InputError as error:
         for problem in error.problems:
             read.problem(f"{where}.file", f"{path}: {problem}")
         return None
-    values = np.column_stack([table.columns[c.column] for c in channels])
-    reference = FileReference(path, tuple(channels), table.times, values, window)
-    if not reference.mask().any():
-        read.problem(where, f"{path}: no sample left (every value missing or outside window_s)")
-    if table.times[0] < 0:
+    reference = FileReference(path, tuple(channels), table.times, table.values, window, table.lines, where)
+    for c, used in zip(channels, reference.mask().sum(axis=0), strict=True):
+        if used < MIN_USED_SAMPLES:
+            read.problem(f"{where}.channels.{c.output}", f"{path}: {used} usable sample{'' if used == 1 else 's'} "
+                         f"(finite, inside window_s); a channel needs at least {MIN_USED_SAMPLES}")
+    if len(table.times) and table.times[0] < 0:
         read.problem(where, f"{path}: times start at {table.times[0]:g} s; the flight starts at t = 0")
     return reference
 
 
-def _channels(read: Reader, section: dict, where: str, outputs: dict | None) -> list[Channel]:
+def parse_weight(read: Reader, spec: dict, where: str) -> float:
+    """An experiment's `weight` (default 1), in WEIGHT_RANGE."""
+    return _ranged(read, spec, "weight", where, WEIGHT_RANGE, 1.0, "the stated range")
+
+
+def flight_problems(flight, state, experiments: tuple[MatchExperiment, ...]) -> list[tuple[str, str]]:
+    """(key path, reason) for each flight that the `experiment:` settings (flight, the scenario's
+    Experiment) cannot fly from the top-level start (state) or the experiments'.
+
+    Each start must be above experiment.stop.altitude_below_ft (a flight stops once its altitude
+    is at or below it): with experiments:, each experiment's start (the top-level initial_state is
+    only their base), else the top-level one. A file reference is flown to its last sample used,
+    which must lie within experiment.max_time_s (what the step limit bounds)."""
+    problems = []
+    stop = flight.stop_altitude_m
+    for e in experiments:
+        if stop >= e.initial_state.altitude_m:
+            problems.append(("experiment.stop.altitude_below_ft",
+                             f"{stop / FT:.6g} must be below the start of experiment {e.name!r} "
+                             f"(initial_state.altitude_ft {e.initial_state.altitude_m / FT:.6g})"))
+        if isinstance(e.reference, FileReference):
+            problems += _reach_problems(e.reference, flight)
+    if not experiments and stop >= state.altitude_m:
+        problems.append(("experiment.stop.altitude_below_ft", f"{stop / FT:.6g} must be below "
+                         f"initial_state.altitude_ft ({state.altitude_m / FT:.6g})"))
+    return problems
+
+
+def _reach_problems(reference: FileReference, flight) -> list[tuple[str, str]]:
+    used = np.flatnonzero(reference.mask().any(axis=1))
+    if not len(used) or not reference.times[used[-1]] > flight.max_time:
+        return []
+    last = used[-1]
+    line = f"line {reference.lines[last]}: " if reference.lines is not None else ""
+    return [(f"{reference.key}.file", f"{reference.path}: {line}the last sample used, t = "
+             f"{reference.times[last]:g} s, is beyond experiment.max_time_s ({flight.max_time:g} s), the longest "
+             f"flight (at most {MAX_COMMUNICATION_STEPS:,} steps of step_s): end window_s before it or raise "
+             "max_time_s")]
+
+
+def _ranged(read: Reader, data, key: str, where: str, bounds: tuple[float, float], default, note: str) -> float:
+    """A finite number `key` of data in [bounds]; the note says what the range is in or for."""
+    value = read.number(data, key, f"{where}.{key}", default)
+    if math.isfinite(value) and not bounds[0] <= value <= bounds[1]:
+        read.problem(f"{where}.{key}", f"{shown(value)} must be between {bounds[0]:g} and {bounds[1]:g} ({note})")
+    return value
+
+
+def _channels(read: Reader, section: dict, where: str, outputs: dict | None, time_column: str) -> list[Channel]:
     """The channels: mapping; each output checked against the FMU (an output, a convertible unit)."""
     channels = []
     for output, entry in section.items():
@@ -116,8 +183,10 @@ def _channels(read: Reader, section: dict, where: str, outputs: dict | None) -> 
             continue
         read.unknown(entry, {"column", "unit", "sigma"}, at)
         unit = read.string(entry, "unit", f"{at}.unit", choices=tuple(UNITS))
-        sigma = read.number(entry, "sigma", f"{at}.sigma", gt=0)
+        sigma = _ranged(read, entry, "sigma", at, SIGMA_RANGE, MISSING, f"in its unit, {unit}")
         column = read.string(entry, "column", f"{at}.column", output)
+        if column and column == time_column:
+            read.problem(f"{at}.column", f"{shown(column)} is the time column, not a channel's")
         variable = outputs.get(output) if outputs is not None else None
         if outputs is not None and (variable is None or variable.causality != "output"):
             read.problem(at, f"{shown(output)} is not an output of the FMU")
@@ -128,11 +197,13 @@ def _channels(read: Reader, section: dict, where: str, outputs: dict | None) -> 
 
 
 def _window(read: Reader, spec: dict, where: str) -> tuple[float, float] | None:
+    """window_s: [start, end], two finite numbers (s), start < end; None when not given."""
     if "window_s" not in spec:
         return None
     pair = spec["window_s"]
-    if (not isinstance(pair, list) or len(pair) != 2 or pair[0] >= pair[1]
-            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in pair)):
-        read.problem(f"{where}.window_s", f"{shown(pair)} must be [start, end] in s, start < end")
+    if (not isinstance(pair, list) or len(pair) != 2
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in pair)
+            or pair[0] >= pair[1]):
+        read.problem(f"{where}.window_s", f"{shown(pair)} must be [start, end] in s: finite numbers, start < end")
         return None
     return (float(pair[0]), float(pair[1]))

@@ -61,7 +61,7 @@ class DataEvaluator:
         self.session = FmuSession(fmu_path, ("candidate",))
         used_times = self.reference.times[self.reference.mask().any(axis=1)]
         step = scenario.experiment.step
-        self.n_steps = int(math.ceil(used_times[-1] / step - 1e-9))
+        self.n_steps = max(1, int(math.ceil(used_times[-1] / step - 1e-9)))   # the spline: two grid points
         self.outputs = tuple(dict.fromkeys(STATE_NAMES + tuple(c.output for c in self.reference.channels)))
 
     def fly(self, design: dict, overrides: dict | None = None):
