@@ -56,7 +56,7 @@ static void log_text(const instance *c, fmi2Status status, const char *category,
 
 static void log_error(const instance *c, const char *format, ...)
 {
-    char text[1024];
+    char text[8192];
     va_list arguments;
     va_start(arguments, format);
     vsnprintf(text, sizeof text, format, arguments);
@@ -417,8 +417,9 @@ static fmi2Status restore(instance *c, const unsigned char *buffer, const char *
     if (bad_state(c, buffer, function)) return fmi2Error;
     int restored_phase = 0;
     double restored_time = 0.0;
-    if (rv_state_restore(buffer, c->model, &restored_phase, &restored_time) != FMU_MODEL_OK) {
-        log_error(c, "%s: the FMU state was not restored (the instance is unchanged)", function);
+    char why[RV_STATE_WHY_SIZE] = "";
+    if (rv_state_restore(buffer, c->model, &restored_phase, &restored_time, why, sizeof why) != FMU_MODEL_OK) {
+        log_error(c, "%s: the FMU state was not restored (the instance is unchanged): %s", function, why);
         return fmi2Error;
     }
     c->phase = (phase)restored_phase;
@@ -532,7 +533,7 @@ fmi2Status fmi2DoStep(fmi2Component component, fmi2Real currentCommunicationPoin
                   isnan(t) ? fabs(t) : t, isnan(c->time) ? fabs(c->time) : c->time, RV_MAX_TIME_S);
         return fmi2Discard;
     }
-    fmi2Status status = status_of(fmu_model_do_step(c->model, t, communicationStepSize));
+    fmi2Status status = status_of(fmu_model_do_step(c->model, "fmi2DoStep", t, communicationStepSize));
     if (status == fmi2OK) c->time = t + communicationStepSize;
     return status;
 }

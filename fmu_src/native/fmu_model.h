@@ -1,6 +1,7 @@
-/* The contract between the generic FMI 2.0 co-simulation layer (fmi2_cosimulation.c)
-   and one model (slave.c): the layer knows nothing of the vehicle, the model
-   knows nothing of FMI. */
+/* The contract between the generic co-simulation layers (fmi2_cosimulation.c,
+   fmi3/fmi3_cosimulation.c) and one model (slave.c, thrust_law/thrust_law_model.c):
+   the layers know nothing of the vehicle, the model knows nothing of FMI. Where a
+   model message names the FMI function the host called, the layer passes its name. */
 #ifndef RV_FMU_MODEL_H
 #define RV_FMU_MODEL_H
 
@@ -13,8 +14,8 @@ RV_INTERNAL_BEGIN
 
 typedef struct fmu_model fmu_model;
 
-/* How a model message is logged: an error (fmi2Error, always), or information
-   (fmi2OK, category logAll, when the host turned logging on). */
+/* How a model message is logged: an error (fmi2Error / fmi3Error, always), or
+   information (OK, category logAll, when the host turned logging on). */
 typedef enum { FMU_MODEL_LOG_ERROR = 0, FMU_MODEL_LOG_INFO = 1 } fmu_model_log_kind;
 
 /* Receives every message of the model. */
@@ -43,12 +44,15 @@ fmu_model_status fmu_model_get_string(fmu_model *model, unsigned vr, const char 
 /* Check parameters, load tables, build the model. Problems are logged and make
    every later step return DISCARD; the call itself returns OK then. */
 fmu_model_status fmu_model_exit_initialization(fmu_model *model);
-fmu_model_status fmu_model_do_step(fmu_model *model, double current_time, double step_size);
+/* function: the layer's doStep (fmi2DoStep, fmi3DoStep), as messages name it. */
+fmu_model_status fmu_model_do_step(fmu_model *model, const char *function, double current_time, double step_size);
 
 /* The dynamic part of the model (variables, state, stop reason), as plain bytes. */
 size_t fmu_model_state_size(void);
 void fmu_model_state_save(const fmu_model *model, void *buffer);
-fmu_model_status fmu_model_state_restore(fmu_model *model, const void *buffer);
+/* OK, or ERROR with the model unchanged and why it was refused in why (size bytes), which
+   the model does not log: the layer does, naming its function. */
+fmu_model_status fmu_model_state_restore(fmu_model *model, const void *buffer, char *why, size_t size);
 
 RV_INTERNAL_END
 

@@ -499,7 +499,7 @@ fmu_model_status fmu_model_exit_initialization(fmu_model *model)
     return FMU_MODEL_OK;
 }
 
-fmu_model_status fmu_model_do_step(fmu_model *model, double current_time, double step_size)
+fmu_model_status fmu_model_do_step(fmu_model *model, const char *function, double current_time, double step_size)
 {
     dynamic_part *d = &model->d;
     char t[RV_REPR_SIZE];
@@ -511,7 +511,7 @@ fmu_model_status fmu_model_do_step(fmu_model *model, double current_time, double
     }
     char problem[1024];
     if (rv_substep_problem(step_size, d->max_step, problem, sizeof problem)) {   /* refused, not stopped */
-        snprintf(model->message, sizeof model->message, "fmi2DoStep: %s", problem);
+        snprintf(model->message, sizeof model->message, "%s: %s", function, problem);
         report(model, model->message);
         return FMU_MODEL_DISCARD;
     }
@@ -588,10 +588,41 @@ static int parameters_valid(const fmu_model *model, const dynamic_part *d)
                                   &found[0][0], ITEM, MOST) == 0;
 }
 
-/* Why saved (bytes that passed the layer's checksum) is not a state this model can
-   be in, or NULL. A state after initialisation gets its FlightModel rebuilt from its
-   parameters into *rebuilt (the stored one is not trusted). */
-static const char *state_problem(fmu_model *model, const dynamic_part *saved, FlightModel *rebuilt)
+/* Why this instance lacks a table a state after initialisation was built with (`then`,
+   a kind of table: "aero database"), into why; 0 when it holds that table (`now`). */
+static int table_problem(const char *kind, const table_origin *now, const table_origin *then, char *why,
+                         size_t size)
+{
+    if (same_origin(now, then)) return 0;
+    if (!now->loaded)
+        snprintf(why, size, "the state was taken with the %s %s, and this instance has none loaded (its own did "
+                 "not load)", kind, then->path);
+    else if (strncmp(now->path, then->path, PATH_SIZE) != 0)
+        snprintf(why, size, "the state was taken with the %s %s, this instance has %s loaded", kind, then->path,
+                 now->path);
+    else
+        snprintf(why, size, "the state was taken with the %s %s as it was then, and the file has changed since "
+                 "(its size or times differ)", kind, then->path);
+    return 1;
+}
+
+/* Why the tables a state after initialisation was built with are not this instance's, into
+   why; 0 when they are (the flight model is rebuilt on them). */
+static int tables_problem(const fmu_model *model, const dynamic_part *saved, char *why, size_t size)
+{
+    if (!model->aero_origin.loaded && !model->atmosphere_origin.loaded) {
+        snprintf(why, size, "this instance has loaded no tables (it has not left initialization mode, or its "
+                 "tables did not load), and the state needs those it was taken with: the aero database %s and "
+                 "the atmosphere table %s", saved->aero_origin.path, saved->atmosphere_origin.path);
+        return 1;
+    }
+    return table_problem("aero database", &model->aero_origin, &saved->aero_origin, why, size) ||
+           table_problem("atmosphere table", &model->atmosphere_origin, &saved->atmosphere_origin, why, size);
+}
+
+/* Why saved's form (bytes that passed the layer's checksum) is not one this model can
+   be in, or NULL: flags, terminated texts, no model only when stopped. */
+static const char *form_problem(const dynamic_part *saved)
 {
     if (!is_flag(saved->inverse_square_gravity) || !is_flag(saved->has_model) || !is_flag(saved->stopped) ||
         !is_flag(saved->burnt_out) || !is_flag(saved->observations_stale) || !is_flag(saved->aero_origin.loaded) ||
@@ -601,12 +632,15 @@ static const char *state_problem(fmu_model *model, const dynamic_part *saved, Fl
         !terminated(saved->stopped_reason, RV_MESSAGE_SIZE) || !terminated(saved->aero_origin.path, PATH_SIZE) ||
         !terminated(saved->atmosphere, PATH_SIZE) || !terminated(saved->atmosphere_origin.path, PATH_SIZE))
         return "a text field is not terminated";
-    if (!saved->has_model)
-        return saved->stopped && !saved->observations_stale ? NULL : "no model, yet not stopped";
-    if (!same_origin(&model->aero_origin, &saved->aero_origin) ||
-        !same_origin(&model->atmosphere_origin, &saved->atmosphere_origin))
-        return "it was taken with tables that are no longer loaded (another aero database or atmosphere, "
-               "or none loaded yet)";
+    if (!saved->has_model && !(saved->stopped && !saved->observations_stale)) return "no model, yet not stopped";
+    return NULL;
+}
+
+/* Why a state after initialisation, on this instance's tables, is not one this model can
+   be in, or NULL. Its FlightModel is rebuilt from its parameters into *rebuilt (the
+   stored one is not trusted). */
+static const char *flight_problem(fmu_model *model, const dynamic_part *saved, FlightModel *rebuilt)
+{
     if (!parameters_valid(model, saved)) return "its parameters are not valid";
     if (saved->max_step != saved->reals[RV_VR_max_step]) return "its max_step is not its parameter's";
     build_flight_model(model, saved, rebuilt);
@@ -622,18 +656,27 @@ static const char *state_problem(fmu_model *model, const dynamic_part *saved, Fl
     return NULL;
 }
 
-fmu_model_status fmu_model_state_restore(fmu_model *model, const void *buffer)
+/* Why saved cannot be restored into this instance, into why: its form, its tables (the
+   instance's must be those it was taken with), then its flight. 0 when it can. */
+static int state_problem(fmu_model *model, const dynamic_part *saved, FlightModel *rebuilt, char *why, size_t size)
+{
+    const char *problem = form_problem(saved);
+    if (problem == NULL && saved->has_model) {
+        if (tables_problem(model, saved, why, size)) return 1;
+        problem = flight_problem(model, saved, rebuilt);
+    }
+    if (problem == NULL) return 0;
+    snprintf(why, size, "the FMU state is not one this FMU can be in: %s", problem);
+    return 1;
+}
+
+fmu_model_status fmu_model_state_restore(fmu_model *model, const void *buffer, char *why, size_t size)
 {
     dynamic_part saved;
     memcpy(&saved, buffer, sizeof saved);
     FlightModel rebuilt;
     memset(&rebuilt, 0, sizeof rebuilt);
-    const char *problem = state_problem(model, &saved, &rebuilt);
-    if (problem != NULL) {
-        snprintf(model->message, sizeof model->message, "the FMU state is not one this FMU can be in: %s", problem);
-        report(model, model->message);
-        return FMU_MODEL_ERROR;
-    }
+    if (state_problem(model, &saved, &rebuilt, why, size)) return FMU_MODEL_ERROR;
     saved.model = rebuilt;   /* zero without a model: never read then */
     saved.model.atmosphere = &model->atmosphere;
     saved.model.aero = &model->aero;

@@ -41,8 +41,20 @@ int rv_state_problem(const rv_state_format *format, const unsigned char *buffer,
 {
     rv_state_header header;
     memcpy(&header, buffer, sizeof header);
-    if (header.magic != format->magic || header.version != format->version || header.size != rv_state_size()) {
-        snprintf(why, size, "%s: not an FMU state of this FMU (version, size or platform differ)", function);
+    if (header.magic != format->magic) {
+        snprintf(why, size, "%s: not an FMU state of this FMU: its magic number 0x%08x is not this FMI layer's "
+                 "0x%08x (a state of another FMU or of the other FMI version, or no FMU state)", function,
+                 header.magic, format->magic);
+        return RV_STATE_NOT_OURS;
+    }
+    if (header.version != format->version) {
+        snprintf(why, size, "%s: not an FMU state of this FMU: its format version %u is not this FMU's %u "
+                 "(a state of an older or newer build)", function, header.version, format->version);
+        return RV_STATE_NOT_OURS;
+    }
+    if (header.size != rv_state_size()) {
+        snprintf(why, size, "%s: not an FMU state of this FMU: its size %zu bytes is not this FMU's %zu (a state "
+                 "of another model, or of another build or platform)", function, header.size, rv_state_size());
         return RV_STATE_NOT_OURS;
     }
     if (header.checksum != checksum_of(buffer)) {
@@ -63,11 +75,12 @@ int rv_state_problem(const rv_state_format *format, const unsigned char *buffer,
     return 0;
 }
 
-fmu_model_status rv_state_restore(const unsigned char *buffer, fmu_model *model, int *phase, double *time)
+fmu_model_status rv_state_restore(const unsigned char *buffer, fmu_model *model, int *phase, double *time, char *why,
+                                  size_t size)
 {
     rv_state_header header;
     memcpy(&header, buffer, sizeof header);
-    fmu_model_status status = fmu_model_state_restore(model, buffer + sizeof header);
+    fmu_model_status status = fmu_model_state_restore(model, buffer + sizeof header, why, size);
     if (status == FMU_MODEL_OK) {
         *phase = header.phase;
         *time = header.time;

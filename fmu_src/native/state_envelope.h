@@ -16,6 +16,7 @@
 RV_INTERNAL_BEGIN
 
 #define RV_STATE_MAX_TIME_S RV_MAX_TIME_S   /* |time| of a state at most (s): a doStep's bound */
+#define RV_STATE_WHY_SIZE 4096             /* why a state was refused: room for two table paths */
 
 /* What a layer writes and accepts: its own magic and version (a layer reads only its
    own states), and its phases, one bit each (a state holds exactly one of them). */
@@ -44,15 +45,18 @@ void rv_state_write(const rv_state_format *format, int phase, double time, const
 
 /* 0 when buffer (rv_state_size() bytes) holds a state `format` wrote, intact, with one
    of its phases and a finite time within RV_STATE_MAX_TIME_S; otherwise RV_STATE_NOT_OURS
-   (magic, version or size), RV_STATE_CORRUPTED (checksum) or RV_STATE_BAD_FIELD, with why
-   filled in: the message to log, "<function>: <the reason>". The model's part is checked
-   by rv_state_restore. */
+   (magic, version or size, each named), RV_STATE_CORRUPTED (checksum) or RV_STATE_BAD_FIELD,
+   with why filled in: the message to log, "<function>: <the reason>". The magic, version
+   and size are read before anything else, so a buffer of another FMU's state (at least a
+   header long) is refused unread. The model's part is checked by rv_state_restore. */
 int rv_state_problem(const rv_state_format *format, const unsigned char *buffer, const char *function, char *why,
                      size_t size);
 
-/* Restores the model's part of a checked state into `model` (which checks it and logs
-   why not; the model is unchanged then) and returns the layer's phase and time. */
-fmu_model_status rv_state_restore(const unsigned char *buffer, fmu_model *model, int *phase, double *time);
+/* Restores the model's part of a checked state into `model` (which checks it; when it
+   refuses, the model is unchanged and why, size bytes, says why, for the layer to log)
+   and returns the layer's phase and time. */
+fmu_model_status rv_state_restore(const unsigned char *buffer, fmu_model *model, int *phase, double *time, char *why,
+                                  size_t size);
 
 RV_INTERNAL_END
 

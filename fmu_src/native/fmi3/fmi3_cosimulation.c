@@ -51,7 +51,7 @@ static const rv_state_format STATE_FORMAT = {0x52563633u /* "RV63" */, 2u, ANY_P
 static void log_error(const instance *c, const char *format, ...)
 {
     if (c->log_message == NULL) return;
-    char text[1024];
+    char text[8192];
     va_list arguments;
     va_start(arguments, format);
     vsnprintf(text, sizeof text, format, arguments);
@@ -487,8 +487,9 @@ fmi3Status fmi3SetFMUState(fmi3Instance component, fmi3FMUState FMUState)
     if (bad_state(c, FMUState, "fmi3SetFMUState")) return fmi3Error;
     int restored_phase = 0;
     double restored_time = 0.0;
-    if (rv_state_restore(FMUState, c->model, &restored_phase, &restored_time) != FMU_MODEL_OK) {
-        log_error(c, "fmi3SetFMUState: the FMU state was not restored (the instance is unchanged)");
+    char why[RV_STATE_WHY_SIZE] = "";
+    if (rv_state_restore(FMUState, c->model, &restored_phase, &restored_time, why, sizeof why) != FMU_MODEL_OK) {
+        log_error(c, "fmi3SetFMUState: the FMU state was not restored (the instance is unchanged): %s", why);
         return fmi3Error;
     }
     c->phase = (phase)restored_phase;
@@ -762,7 +763,8 @@ fmi3Status fmi3DoStep(fmi3Instance component, fmi3Float64 currentCommunicationPo
         *lastSuccessfulTime = c->time;
         return fmi3Error;
     }
-    fmi3Status status = status_of(fmu_model_do_step(c->model, currentCommunicationPoint, communicationStepSize));
+    fmi3Status status = status_of(fmu_model_do_step(c->model, "fmi3DoStep", currentCommunicationPoint,
+                                                    communicationStepSize));
     if (status == fmi3OK) {
         c->time = currentCommunicationPoint + communicationStepSize;
         *lastSuccessfulTime = c->time;

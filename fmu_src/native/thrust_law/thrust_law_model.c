@@ -210,9 +210,9 @@ fmu_model_status fmu_model_exit_initialization(fmu_model *model)
     return FMU_MODEL_OK;
 }
 
-fmu_model_status fmu_model_do_step(fmu_model *model, double current_time, double step_size)
+fmu_model_status fmu_model_do_step(fmu_model *model, const char *function, double current_time, double step_size)
 {
-    (void)step_size;
+    (void)function; (void)step_size;
     dynamic_part *d = &model->d;
     char t[RV_REPR_SIZE], problems[PROBLEMS_SIZE];
     if (d->stopped) {
@@ -237,8 +237,9 @@ size_t fmu_model_state_size(void) { return sizeof(dynamic_part); }
 
 void fmu_model_state_save(const fmu_model *model, void *buffer) { memcpy(buffer, &model->d, sizeof model->d); }
 
-fmu_model_status fmu_model_state_restore(fmu_model *model, const void *buffer)
+fmu_model_status fmu_model_state_restore(fmu_model *model, const void *buffer, char *why, size_t size)
 {
+    (void)why; (void)size;   /* every state past the layer's checks restores (its texts terminated here) */
     dynamic_part restored;
     memcpy(&restored, buffer, sizeof restored);
     restored.mode[sizeof restored.mode - 1] = '\0';

@@ -1,0 +1,256 @@
+"""Why an FMU state is refused, in the refusal itself (issue "reliability round 4", item 33b).
+
+Once a live state set into a fresh instance logged "fmi2SetFMUstate: the FMU state was not
+restored (the instance is unchanged)" and nothing of why. Each reason a host can meet without
+forging bytes, in both native FMUs (FMI 2 and FMI 3): the instance has no tables loaded (never
+initialised), it was initialised with another aero database or atmosphere table, the table file
+changed since the state was taken, a state of another model (the thrust law's, same layer), of
+the other FMI layer, or of another build (its format version). Forged and corrupted states:
+tests/native/test_native_state.py.
+"""
+
+import functools
+import shutil
+import struct
+from ctypes import byref
+from pathlib import Path
+
+import pytest
+from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException
+
+from orchestrator.fmi.native3_build import ensure_native3_fmu
+from orchestrator.fmi.thrust_law_native import ensure_native_thrust_law_fmu
+
+FMI_ERROR = 3   # fmi2Error and fmi3Error
+STEP = 0.01
+NOT_RESTORED = "the FMU state was not restored (the instance is unchanged): "
+VERSION_OFFSET = 4   # rv_state_header: unsigned magic, then unsigned version (state_envelope.h)
+
+
+@functools.cache
+def _extracted(fmu: Path):
+    """The FMU's model description and its folder, extracted once per test run."""
+    return read_model_description(str(fmu)), extract(str(fmu))
+
+
+def _status(call, *args) -> int:
+    try:
+        call(*args)
+        return 0
+    except FMICallException as error:
+        return error.status
+
+
+class Fmi2:
+    """One FMI 2.0 instance on fmpy's FMU2Slave, its messages into `messages`."""
+
+    set_function, deserialize_function = "fmi2SetFMUstate", "fmi2DeSerializeFMUstate"
+
+    def __init__(self, fmu: Path, name: str, messages: list):
+        from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+        from fmpy.logging import addLoggerProxy
+
+        md, folder = _extracted(fmu)
+        self.vr = {v.name: v.valueReference for v in md.modelVariables}
+        self.callbacks = fmi2CallbackFunctions()
+        self.callbacks.logger = fmi2CallbackLoggerTYPE(lambda _env, _name, _status, _category, text:
+                                                       messages.append(text.decode()))
+        addLoggerProxy(byref(self.callbacks))
+        self.slave = FMU2Slave(guid=md.guid, unzipDirectory=folder, modelIdentifier=md.coSimulation.modelIdentifier,
+                               instanceName=name)
+        self.slave.instantiate(loggingOn=False, callbacks=self.callbacks)
+        self.resources = Path(folder) / "resources"
+
+    def initialise(self, strings: dict | None = None) -> None:
+        self.slave.setupExperiment(startTime=0.0)
+        for name, value in (strings or {}).items():
+            self.slave.setString([self.vr[name]], [value])
+        self.slave.enterInitializationMode()
+        self.slave.exitInitializationMode()
+
+    def step(self, t: float) -> None:
+        self.slave.doStep(t, STEP)
+
+    def state(self):
+        return self.slave.getFMUstate()
+
+    def set(self, state) -> int:
+        return _status(self.slave.setFMUstate, state)
+
+    def serialized(self) -> bytes:
+        return bytes(self.slave.serializeFMUstate(self.slave.getFMUstate()))
+
+    def deserialize(self, data: bytes) -> int:
+        return _status(self.slave.deSerializeFMUstate, data)
+
+    def free(self) -> None:
+        self.slave.freeInstance()
+
+
+class Fmi3(Fmi2):
+    """The same on fmpy's FMU3Slave."""
+
+    set_function, deserialize_function = "fmi3SetFMUState", "fmi3DeserializeFMUState"
+
+    def __init__(self, fmu: Path, name: str, messages: list):
+        from fmpy.fmi3 import FMU3Slave
+
+        md, folder = _extracted(fmu)
+        self.vr = {v.name: v.valueReference for v in md.modelVariables}
+        self.slave = FMU3Slave(guid=md.guid, unzipDirectory=folder, modelIdentifier=md.coSimulation.modelIdentifier,
+                               instanceName=name)
+        self.slave.instantiate(loggingOn=False, logMessage=lambda _e, _s, _c, text: messages.append(text.decode()))
+        self.resources = Path(folder) / "resources"
+
+    def initialise(self, strings: dict | None = None) -> None:
+        for name, value in (strings or {}).items():
+            self.slave.setString([self.vr[name]], [value])
+        self.slave.enterInitializationMode(startTime=0.0)
+        self.slave.exitInitializationMode()
+
+    def state(self):
+        return self.slave.getFMUState()
+
+    def set(self, state) -> int:
+        return _status(self.slave.setFMUState, state)
+
+    def serialized(self) -> bytes:
+        return bytes(self.slave.serializeFMUState(self.slave.getFMUState()))
+
+    def deserialize(self, data: bytes) -> int:
+        return _status(self.slave.deserializeFMUState, data)
+
+
+LAYERS = {"native": Fmi2, "native3": Fmi3}
+
+
+@pytest.fixture(params=sorted(LAYERS))
+def layer(request, native_fmu_path):
+    fmu = native_fmu_path if request.param == "native" else ensure_native3_fmu().path
+    return LAYERS[request.param], fmu
+
+
+def _flown(kind, fmu, name, messages, strings=None):
+    """An instance initialised (with the String parameters `strings`) that flew 10 steps."""
+    instance = kind(fmu, name, messages)
+    instance.initialise(strings)
+    for n in range(10):
+        instance.step(n * STEP)
+    return instance
+
+
+def _refused(instance, state, messages) -> str:
+    """The one message of a refused set: it names the function, says not restored, and why."""
+    messages.clear()
+    assert instance.set(state) == FMI_ERROR
+    assert len(messages) == 1, messages
+    (message,) = messages
+    assert message.startswith(f"{instance.set_function}: {NOT_RESTORED}"), message
+    return message[len(f"{instance.set_function}: {NOT_RESTORED}"):]
+
+
+def test_a_live_state_into_a_fresh_instance_says_it_has_no_tables(layer):
+    kind, fmu = layer
+    messages: list = []
+    source, fresh = _flown(kind, fmu, "source", messages), kind(fmu, "fresh", messages)
+    assert _refused(fresh, source.state(), messages) == (
+        "this instance has loaded no tables (it has not left initialization mode, or its tables did not "
+        "load), and the state needs those it was taken with: the aero database "
+        f"{fresh.resources / 'example_sphere_cone.txt'} and the atmosphere table {fresh.resources / 'us1976.txt'}")
+    fresh.initialise()                              # now it has them: the same state restores
+    assert fresh.set(source.state()) == 0
+    source.free()
+    fresh.free()
+
+
+def test_a_state_into_an_instance_with_another_aero_database_names_both(layer, tmp_path):
+    kind, fmu = layer
+    messages: list = []
+    source = _flown(kind, fmu, "source", messages)
+    other = tmp_path / "same_numbers.txt"
+    shutil.copyfile(source.resources / "example_sphere_cone.txt", other)
+    target = _flown(kind, fmu, "target", messages, {"aero_database": str(other)})
+    assert _refused(target, source.state(), messages) == (
+        f"the state was taken with the aero database {source.resources / 'example_sphere_cone.txt'}, "
+        f"this instance has {other} loaded")
+    source.free()
+    target.free()
+
+
+def test_a_state_into_an_instance_with_another_atmosphere_names_both(layer, tmp_path):
+    kind, fmu = layer
+    messages: list = []
+    air = tmp_path / "us1976_copy.txt"
+    shutil.copyfile(Path(_extracted(fmu)[1]) / "resources" / "us1976.txt", air)
+    source = _flown(kind, fmu, "source", messages, {"atmosphere": str(air)})
+    target = _flown(kind, fmu, "target", messages)
+    assert _refused(target, source.state(), messages) == (
+        f"the state was taken with the atmosphere table {air}, this instance has "
+        f"{target.resources / 'us1976.txt'} loaded")
+    source.free()
+    target.free()
+
+
+def test_a_state_of_a_table_file_since_changed_says_so(layer, tmp_path):
+    kind, fmu = layer
+    messages: list = []
+    database = tmp_path / "database.txt"
+    shutil.copyfile(Path(_extracted(fmu)[1]) / "resources" / "example_sphere_cone.txt", database)
+    source = _flown(kind, fmu, "source", messages, {"aero_database": str(database)})
+    with database.open("a") as file:
+        file.write("# edited after the state was taken\n")
+    target = _flown(kind, fmu, "target", messages, {"aero_database": str(database)})
+    assert _refused(target, source.state(), messages) == (
+        f"the state was taken with the aero database {database} as it was then, and the file has changed "
+        "since (its size or times differ)")
+    source.free()
+    target.free()
+
+
+def test_a_state_of_the_thrust_law_into_the_vehicle_names_its_size(native_fmu_path):
+    """Both FMI 2 FMUs share the layer (its magic and version): the size tells them apart."""
+    messages: list = []
+    law = Fmi2(ensure_native_thrust_law_fmu().path, "law", messages)
+    law.initialise()
+    vehicle = Fmi2(native_fmu_path, "vehicle", messages)
+    vehicle.initialise()
+    size = len(law.serialized())
+    messages.clear()
+    assert vehicle.set(law.state()) == FMI_ERROR
+    assert messages == [f"fmi2SetFMUstate: not an FMU state of this FMU: its size {size} bytes is not this "
+                        f"FMU's {len(vehicle.serialized())} (a state of another model, or of another build "
+                        "or platform)"]
+    law.free()
+    vehicle.free()
+
+
+def test_a_state_of_the_other_fmi_layer_names_its_magic(native_fmu_path):
+    messages: list = []
+    two = _flown(Fmi2, native_fmu_path, "two", messages)
+    three = _flown(Fmi3, ensure_native3_fmu().path, "three", messages)
+    for source, target, magic, expected in ((two, three, 0x52563646, 0x52563633),
+                                            (three, two, 0x52563633, 0x52563646)):
+        messages.clear()
+        assert target.deserialize(source.serialized()) == FMI_ERROR
+        assert messages == [f"{target.deserialize_function}: not an FMU state of this FMU: its magic number "
+                            f"0x{magic:08x} is not this FMI layer's 0x{expected:08x} (a state of another FMU "
+                            "or of the other FMI version, or no FMU state)"]
+    two.free()
+    three.free()
+
+
+def test_a_state_of_another_build_names_its_version(layer):
+    """A serialized state kept from a build with another format version (here: its version
+    field patched, which the check reads before the checksum)."""
+    kind, fmu = layer
+    messages: list = []
+    instance = _flown(kind, fmu, "a", messages)
+    data = instance.serialized()
+    (version,) = struct.unpack_from("<I", data, VERSION_OFFSET)
+    older = data[:VERSION_OFFSET] + struct.pack("<I", version - 1) + data[VERSION_OFFSET + 4:]
+    messages.clear()
+    assert instance.deserialize(older) == FMI_ERROR
+    assert messages == [f"{instance.deserialize_function}: not an FMU state of this FMU: its format version "
+                        f"{version - 1} is not this FMU's {version} (a state of an older or newer build)"]
+    instance.free()
