@@ -8,9 +8,9 @@ from pathlib import Path
 
 import pytest
 from fmpy import extract, read_model_description
-from fmpy.fmi1 import FMICallException
 
 from orchestrator.fmi.native3_build import MODEL_IDENTIFIER, ensure_native3_fmu
+from tests.native.state_corruption import call as _status
 
 NATIVE = Path(__file__).resolve().parents[2] / "fmu_src" / "native"
 FMI_DISCARD, FMI_ERROR = 2, 3   # fmi2 and fmi3 alike
@@ -19,14 +19,6 @@ FMI_DISCARD, FMI_ERROR = 2, 3   # fmi2 and fmi3 alike
 def _cap(function: str) -> str:
     return (f"{function}: communication step size 1000.0 s needs more than 100000 substeps of max_step = "
             "1e-06 s (the cap per doStep): not integrated; take shorter communication steps")
-
-
-def _status(call, *args) -> int:
-    try:
-        call(*args)
-        return 0
-    except FMICallException as error:
-        return error.status
 
 
 @pytest.fixture(scope="module")

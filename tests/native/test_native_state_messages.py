@@ -17,10 +17,10 @@ from pathlib import Path
 
 import pytest
 from fmpy import extract, read_model_description
-from fmpy.fmi1 import FMICallException
 
 from orchestrator.fmi.native3_build import ensure_native3_fmu
 from orchestrator.fmi.thrust_law_native import ensure_native_thrust_law_fmu
+from tests.native.state_corruption import call as _status
 
 FMI_ERROR = 3   # fmi2Error and fmi3Error
 STEP = 0.01
@@ -32,14 +32,6 @@ VERSION_OFFSET = 4   # rv_state_header: unsigned magic, then unsigned version (s
 def _extracted(fmu: Path):
     """The FMU's model description and its folder, extracted once per test run."""
     return read_model_description(str(fmu)), extract(str(fmu))
-
-
-def _status(call, *args) -> int:
-    try:
-        call(*args)
-        return 0
-    except FMICallException as error:
-        return error.status
 
 
 class Fmi2:
