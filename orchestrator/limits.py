@@ -8,6 +8,9 @@ them. The FMU's own parameter limits are in fmu_src/rv6dof/interface.py.
 
 import math
 import os
+from collections.abc import Callable, Mapping
+from numbers import Integral
+from typing import Any
 
 MIN_STEP_S = 1.0e-6
 """Shortest experiment.step_s (s): the FMU's shortest max_step."""
@@ -32,6 +35,9 @@ MAX_SEED = 2**32 - 1
 """Largest seed (--seed, robustness.seed); seeds are whole numbers from 0."""
 WORKERS_PER_CORE = 4
 """Most worker processes per core of this machine (--workers, optimization.workers)."""
+MAX_CONSTRAINTS = 1_000
+"""Most optimization.constraints (SLSQP evaluates every one at each iteration: 1,000 about double
+the example's run time; the shipped scenarios have 1 to 3)."""
 MAX_AERO_PANELS = 250_000
 """Most surface panels of `aero generate`'s mesh, (cap + cone + base rings) x azimuth_panels
 (the example's: 30,720)."""
@@ -49,8 +55,9 @@ def max_workers() -> int:
 
 def count_problem(name: str, value, minimum: int, maximum: int) -> str | None:
     """Why a whole-number option or key is out of [minimum, maximum], or None."""
-    if isinstance(value, bool) or not isinstance(value, int):
+    if isinstance(value, bool) or not isinstance(value, Integral):
         return f"{name} {value!r}: must be a whole number"
+    value = int(value)
     if value < minimum:
         return f"{name} {value}: must be >= {minimum}"
     if value > maximum:
@@ -72,6 +79,52 @@ def grid_problem(name: str, nx: int, ny: int) -> str | None:
     if nx * ny > MAX_GRID_POINTS:
         return f"{name} {nx}x{ny}: {nx * ny:,} points, more than the limit of {MAX_GRID_POINTS:,}"
     return None
+
+
+def count_range(option: str) -> tuple[int, int]:
+    """The least and the largest value of a whole-number run option (an API keyword)."""
+    return {"workers": (1, max_workers()), "multistart": (0, MAX_MULTISTART), "seed": (0, MAX_SEED),
+            "samples": (1, MAX_SAMPLES), "robust": (1, MAX_SAMPLES), "robust_check": (1, MAX_SAMPLES),
+            "cut_points": (0, MAX_CUT_POINTS)}[option]
+
+
+def flag(option: str) -> str:
+    """The CLI's spelling of an API keyword: cut_points -> --cut-points."""
+    return "--" + option.replace("_", "-")
+
+
+def option_problems(options: Mapping[str, Any], spell: Callable[[str], str] = str) -> list[str]:
+    """Why run options are outside their stated limits, each named spell(keyword) (the API's
+    keyword; with `flag`, the CLI's option); None is an option not given. The one check of
+    the CLI (orchestrator.cli.common.check_options) and the API: the counts of count_range,
+    grid (NX, NY) and robust_k."""
+    problems = []
+    for option, value in options.items():
+        name = spell(option)
+        if value is None:
+            problem = None
+        elif option == "grid":
+            problem = _grid_problem(name, value)
+        elif option == "robust_k":
+            problem = range_problem(name, value, 0.0, MAX_ROBUST_K)
+        else:
+            problem = count_problem(name, value, *count_range(option))
+            if problem is None and option == "cut_points" and value == 1:
+                problem = f"{name} 1: 0 (no cuts) or at least 2"
+        if problem:
+            problems.append(problem)
+    return problems
+
+
+def _grid_problem(name: str, grid) -> str | None:
+    """Why `grid` is not (NX, NY), NX and NY >= 2 and NX x NY <= MAX_GRID_POINTS, or None."""
+    if (not isinstance(grid, (tuple, list)) or len(grid) != 2
+            or any(isinstance(n, bool) or not isinstance(n, Integral) for n in grid)):
+        return f"{name} {grid!r}: must be two whole numbers NX, NY"
+    nx, ny = grid
+    if nx < 2 or ny < 2:
+        return f"{name} {nx}x{ny}: needs at least 2 points along each axis"
+    return grid_problem(name, nx, ny)
 
 
 def steps_problem(step: float, max_time: float) -> str | None:

@@ -38,7 +38,7 @@ from orchestrator.engines import EngineChoice
 from orchestrator.io.run_folder import read_points
 from orchestrator.jobs import scenario_fmu
 from orchestrator.studies.robustness import robustness_job
-from orchestrator.studies.surface import parse_grid, plan_surface, surface_job
+from orchestrator.studies.surface import plan_surface, surface_job
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "models" / "scenarios" / "example.yaml"
@@ -183,7 +183,7 @@ def main() -> None:
     args = parser.parse_args()
     scenario = load_scenario(EXAMPLE)
     scenario_fmu(scenario)
-    plan = plan_surface(scenario, grid=parse_grid(args.grid), cut_points=0)
+    plan = plan_surface(scenario, grid=tuple(int(n) for n in args.grid.split("x")), cut_points=0)
     robustness = scenario.robustness_section()
     design = scenario.design(scenario.objective.candidate)
     kinds = args.engines.split(",")

@@ -9,16 +9,16 @@ def say(*lines: str) -> None:
     print(*lines, sep="\n", flush=True)
 
 
-def check_count(value: int | None, option: str, minimum: int, maximum: int,
-                source: str = "command line") -> None:
-    """A count (workers, starts, samples, a seed) in [minimum, maximum], the stated limits of
-    orchestrator.limits; InputError naming `option` otherwise (None: not given)."""
+def check_options(source: str = "command line", spell=None, **options) -> None:
+    """Run options (workers, multistart, seed, samples, grid, cut_points, robust...; None: not
+    given) within the stated limits of orchestrator.limits, the API's check; InputError naming
+    each option as spell(keyword) (default: its --flag) otherwise."""
     from ..errors import InputError
-    from ..limits import count_problem
+    from ..limits import flag, option_problems
 
-    problem = None if value is None else count_problem(option, value, minimum, maximum)
-    if problem:
-        raise InputError(source, [problem])
+    problems = option_problems(options, spell or flag)
+    if problems:
+        raise InputError(source, problems)
 
 
 def add_scenario_argument(parser) -> None:
@@ -54,10 +54,11 @@ def load_scenario_of(args, several: bool = False):
     return scenario
 
 
-def input_files(args) -> list[str]:
-    """The files a command reads (its scenario, a --result); --force never replaces a folder
-    holding one."""
-    return [path for path in (getattr(args, "scenario", None), getattr(args, "result", None)) if path]
+def input_files(args, scenario=None) -> list:
+    """The files a command reads (its scenario and every file the scenario names, a
+    --result); --force never replaces a folder holding one."""
+    given = [path for path in (getattr(args, "scenario", None), getattr(args, "result", None)) if path]
+    return given + list(scenario.inputs if scenario is not None else ())
 
 
 def design_from(args, scenario) -> dict:

@@ -11,8 +11,7 @@ import sys
 from typing import TYPE_CHECKING
 
 from ..interrupt import stop_on_signals
-from ..limits import MAX_SAMPLES, MAX_SEED, max_workers
-from .common import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, add_scenario_argument, check_count, load_scenario_of, say
+from .common import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, add_scenario_argument, check_options, load_scenario_of, say
 
 
 def _common(sub) -> None:
@@ -80,7 +79,6 @@ if TYPE_CHECKING:
 def engine_choice(args) -> "EngineChoice":
     from ..engines import EngineChoice
 
-    check_count(args.workers, "--workers", 1, max_workers())
     if args.serial:
         return EngineChoice("serial")
     return EngineChoice("dask" if args.scheduler else args.engine, workers=args.workers,
@@ -113,15 +111,28 @@ class _Progress:
         self.bar.close()
 
 
+def _grid(text: str) -> tuple[int, int]:
+    """--grid NXxNY as (NX, NY); check_options checks the counts (the API's rule)."""
+    from ..errors import InputError
+
+    try:
+        nx, ny = (int(p) for p in text.lower().split("x"))
+    except ValueError:
+        raise InputError("command line", [f"--grid {text}: must be NXxNY, e.g. 41x41"]) from None
+    return nx, ny
+
+
 def cmd_surface(args) -> int:
     from ..config.design import parse_design_assignments, read_result_design
     from ..report.drawing import Drawing
-    from ..studies.surface import parse_grid, plan_surface, surface_job
+    from ..studies.surface import plan_surface, surface_job
 
+    grid = _grid(args.grid)
+    check_options(workers=args.workers, grid=grid, cut_points=args.cut_points)
     scenario = load_scenario_of(args)
     engine = engine_choice(args)
     optimum = read_result_design(args.result) if args.result else None
-    plan = plan_surface(scenario, x=args.x, y=args.y, grid=parse_grid(args.grid),
+    plan = plan_surface(scenario, x=args.x, y=args.y, grid=grid,
                         fix=parse_design_assignments(args.fix, "--fix"), optimum=optimum, cut_points=args.cut_points)
     progress = _Progress(len(plan.points), f"surface {args.x} x {args.y}", args.quiet)
     try:
@@ -160,12 +171,11 @@ def cmd_robustness(args) -> int:
     from ..report.drawing import Drawing
     from ..studies.robustness import robustness_job
 
+    check_options(workers=args.workers, samples=args.samples, seed=args.seed)   # before the progress bar
     scenario = load_scenario_of(args)
     robustness = scenario.robustness_section()
     engine = engine_choice(args)
     design = read_result_design(args.result) if args.result else scenario.design(scenario.objective.candidate)
-    check_count(args.samples, "--samples", 1, MAX_SAMPLES)  # before the progress bar
-    check_count(args.seed, "--seed", 0, MAX_SEED)
     samples = robustness.samples if args.samples is None else args.samples
     progress = _Progress(samples + 2, "robustness", args.quiet)
     try:

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from ..errors import InputError, shown
-from ..limits import MAX_ROBUST_K, MAX_SAMPLES, MAX_SEED, count_problem, range_problem
+from ..limits import MAX_SAMPLES, MAX_SEED, flag, option_problems
 from .parameters import DESIGN_PARAMETERS, FT
 from .reader import Reader
 
@@ -145,13 +145,9 @@ def _dispersion(read: Reader, key: str, spec) -> Dispersion | None:
 def check_robust(scenario: "Scenario", robust: int | None, k: float, check: int | None) -> None:
     """InputError (exit 2) for --robust or --robust-check outside 1 ... MAX_SAMPLES, --robust-k
     not finite or outside 0 ... MAX_ROBUST_K (orchestrator.limits), or no robustness block."""
-    problems = [range_problem("--robust-k", k, 0.0, MAX_ROBUST_K)]
-    if robust is not None:
-        problems.append(count_problem("--robust", robust, 1, MAX_SAMPLES))
-    if check is not None:
-        problems.append(count_problem("--robust-check", check, 1, MAX_SAMPLES))
-    if any(problems):
-        raise InputError("command line", [p for p in problems if p])
+    problems = option_problems({"robust_k": k, "robust": robust, "robust_check": check}, flag)
+    if problems:
+        raise InputError("command line", problems)
     if robust is None:
         return
     if scenario.robustness is None:

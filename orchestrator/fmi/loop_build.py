@@ -5,7 +5,8 @@ orchestrator/fmi/native_loop/stepper.c is compiled with the system C compiler
 flags and compiler is compiled into the library (tm_source_hash), so a library
 left from older sources is never used: the master then flies with its Python
 loop (orchestrator/fmi/stepping.py), which gives the same numbers.
-`trajmatch build` builds it beside the FMUs.
+`trajmatch build` builds it beside the FMUs. TRAJMATCH_LOOP (read by stepping.loop_kind)
+and TRAJMATCH_BUILD_DIR are checked here before a command starts (environment_problems).
 """
 
 import ctypes
@@ -17,11 +18,14 @@ import threading
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..paths import BUILD
+from ..errors import shown
+from ..paths import BUILD, BUILD_DIR_VARIABLE
 from .build import BuildError
 
 LOOP_SOURCE = Path(__file__).resolve().parent / "native_loop" / "stepper.c"
 LOOP_LIBRARY = BUILD / "trajmatch_stepper.so"
+LOOP_VARIABLE = "TRAJMATCH_LOOP"
+LOOP_KINDS = ("auto", "c", "python")
 LOOP_CFLAGS = ("-std=c11", "-O2", "-Wall", "-Wextra", "-Werror", "-fPIC", "-fvisibility=hidden")
 
 
@@ -39,6 +43,29 @@ class LoopBuildResult:
 _LOADED: dict[str, object] = {}
 _LOAD_LOCK = threading.Lock()
 """Libraries loaded in this process by path (None: missing or stale when looked for)."""
+
+
+def wanted_loop() -> str:
+    """What $TRAJMATCH_LOOP asks for, lower case (auto when unset or empty)."""
+    return os.environ.get(LOOP_VARIABLE, "").strip().lower() or "auto"
+
+
+def loop_variable_problem() -> str | None:
+    """Why $TRAJMATCH_LOOP is not one of LOOP_KINDS, or None."""
+    if wanted_loop() in LOOP_KINDS:
+        return None
+    return f"{LOOP_VARIABLE} = {shown(os.environ[LOOP_VARIABLE])}: must be one of {', '.join(LOOP_KINDS)}"
+
+
+def environment_problems() -> list[str]:
+    """What is wrong with $TRAJMATCH_LOOP and with $TRAJMATCH_BUILD_DIR (a file, or a path
+    through one, cannot hold the builds): checked before a command starts."""
+    problems = [loop_variable_problem()]
+    there = next(p for p in (BUILD, *BUILD.parents) if p.exists())
+    if os.environ.get(BUILD_DIR_VARIABLE) and not there.is_dir():
+        problems.append(f"{BUILD_DIR_VARIABLE} = {shown(os.environ[BUILD_DIR_VARIABLE])}: is not a folder"
+                        + ("" if there == BUILD else f" ({there} is not one)"))
+    return [p for p in problems if p]
 
 
 def _compiler() -> str:

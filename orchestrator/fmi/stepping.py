@@ -13,7 +13,6 @@ chooses; `c` fails when the library is missing.
 """
 
 import ctypes
-import os
 from ctypes import POINTER, Structure, addressof, byref, c_double, c_int32, c_int64, c_void_p
 from dataclasses import dataclass, field
 
@@ -21,10 +20,9 @@ import numpy as np
 from fmpy.fmi2 import fmi2Boolean, fmi2Real, fmi2String, fmi2ValueReference
 
 from ..errors import RunError
-from .loop_build import load_loop_library
+from .loop_build import load_loop_library, loop_variable_problem, wanted_loop
 
 FMI_WARNING = 1
-LOOP_KINDS = ("auto", "c", "python")
 DONE, STOPPED, FULL, FAILED, NO_RECORDING, BAD_PLAN = range(6)
 CALL_NAMES = {1: "doStep", 2: "getReal", 3: "setReal", 4: "reset", 5: "setupExperiment", 6: "setBoolean",
               7: "setString", 8: "enterInitializationMode", 9: "exitInitializationMode", 10: "setReal"}
@@ -40,9 +38,10 @@ CHUNK_ROWS = 4096
 
 def loop_kind() -> str:
     """c or python: the loop TRAJMATCH_LOOP asks for (auto: c when the library is current)."""
-    wanted = os.environ.get("TRAJMATCH_LOOP", "auto").strip().lower() or "auto"
-    if wanted not in LOOP_KINDS:
-        raise RunError(f"TRAJMATCH_LOOP = {wanted!r}: must be one of {', '.join(LOOP_KINDS)}")
+    problem = loop_variable_problem()   # the CLI refuses it before a command starts (exit 2)
+    if problem:
+        raise RunError(problem)
+    wanted = wanted_loop()
     if wanted == "python":
         return "python"
     if load_loop_library() is not None:

@@ -33,7 +33,7 @@ from ..fmi.prepare import prepare_fmu
 from ..io.atomic import write_atomic
 from ..io.run_folder import RunFolder
 from ..io.serialise import write_json
-from ..limits import MAX_SAMPLES, MAX_SEED, count_problem
+from ..limits import flag, option_problems
 from ..matching.cases import Case
 from .points import SCORE_COLUMNS, RunCounts, identity, number, run_info, run_points
 from .sampling import degenerate, nominal_si, sample, second_design, variates_of
@@ -81,9 +81,9 @@ def robustness_job(scenario: Scenario, robustness: Robustness, design: dict, out
     started = time.perf_counter()
     samples = robustness.samples if samples is None else samples
     seed = robustness.seed if seed is None else seed
-    problems = [count_problem("--samples", samples, 1, MAX_SAMPLES), count_problem("--seed", seed, 0, MAX_SEED)]
-    if any(problems):
-        raise InputError("command line", [p for p in problems if p])
+    problems = option_problems({"samples": samples, "seed": seed}, flag)
+    if problems:
+        raise InputError("command line", problems)
     fmu = prepare_fmu(scenario.fmu, scenario.source.name)
     check_fmu_parameters(robustness, fmu, scenario.source.name)
     parameters = {"command": "robustness", **identity(scenario, fmu), "design": design,

@@ -29,7 +29,7 @@ from ..errors import InputError
 from ..fmi.prepare import prepare_fmu
 from ..io.run_folder import RunFolder
 from ..io.serialise import write_json
-from ..limits import MAX_CUT_POINTS, grid_problem
+from ..limits import flag, option_problems
 from ..matching.cases import Case
 from ..matching.design_space import DesignSpace
 from .points import SCORE_COLUMNS, RunCounts, identity, number, run_info, run_points
@@ -69,39 +69,21 @@ class SurfacePlan:
                 "ratio": self.ratio, "ratio_source": self.ratio_source, "cut_points": self.cut_points}
 
 
-def parse_grid(text: str) -> tuple[int, int]:
-    """'41x41' -> (41, 41): points along x and along y, each >= 2."""
-    parts = str(text).lower().split("x")
-    try:
-        nx, ny = (int(p) for p in parts)
-    except ValueError:
-        raise InputError("command line", [f"--grid {text}: must be NXxNY, e.g. 41x41"]) from None
-    if nx < 2 or ny < 2:
-        raise InputError("command line", [f"--grid {text}: needs at least 2 points along each axis"])
-    too_many = grid_problem("--grid", nx, ny)
-    if too_many:
-        raise InputError("command line", [too_many])
-    return nx, ny
-
-
 def _check_request(space: DesignSpace, x: str, y: str, fix: dict, cut_points: int | None) -> None:
     """The axes, the fixed values and the cut size; InputError lists every problem."""
     problems = []
-    for flag, name in (("--x", x), ("--y", y)):
+    for option, name in (("--x", x), ("--y", y)):
         if name not in DESIGN_PARAMETERS:
-            problems.append(f"{flag} {name}: must be one of {', '.join(DESIGN_PARAMETERS)}")
+            problems.append(f"{option} {name}: must be one of {', '.join(DESIGN_PARAMETERS)}")
         elif name not in space.free:
-            problems.append(f"{flag} {name}: not a free parameter of the scenario "
+            problems.append(f"{option} {name}: not a free parameter of the scenario "
                             f"(optimization.free: {', '.join(space.free)}), so it has no bounds")
     if x == y:
         problems.append(f"--x and --y are both {x}")
     for name in fix:
         if name in (x, y):
             problems.append(f"--fix {name}: is an axis of the surface")
-    if cut_points is not None and cut_points != 0 and cut_points < 2:
-        problems.append(f"--cut-points {cut_points}: 0 (no cuts) or at least 2")
-    if cut_points is not None and cut_points > MAX_CUT_POINTS:
-        problems.append(f"--cut-points {cut_points}: must be <= {MAX_CUT_POINTS:,} (the stated limit)")
+    problems += option_problems({"cut_points": cut_points}, flag)     # the CLI's and the API's one rule
     if problems:
         raise InputError("command line", problems)
 
