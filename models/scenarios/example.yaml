@@ -57,7 +57,7 @@ similarity:
 optimization:
   free: [m, x_cm, Ixx, I]
   bounds:                   # Table 2
-    m: [0.0, 14.996]        # 0 <= m1 <= 0.1 m2
+    m: [1.0e-6, 14.996]     # 0 < m1 <= 0.1 m2 (the FMU's floor: it flies no m below 1e-6 kg)
     x_cm: [-0.125, 0.125]
     Ixx: [0.5, 0.8]
     I: [3.0, 6.234375]      # envelope of the m-dependent bounds below

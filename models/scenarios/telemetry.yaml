@@ -53,7 +53,7 @@ objective:
 optimization:
   free: [m, x_cm, Ixx, I, C_A_scale]
   bounds:
-    m: [0.0, 14.996]
+    m: [1.0e-6, 14.996]
     x_cm: [-0.125, 0.125]
     Ixx: [0.5, 0.8]
     I: [3.0, 6.234375]

@@ -87,7 +87,7 @@ similarity:
 optimization:
   free: [m, x_cm, Ixx, I, propellant_mass, propellant_station]
   bounds:
-    m: [0.0, 14.996]
+    m: [1.0e-6, 14.996]     # the FMU's floor (it flies no m below 1e-6 kg) to 0.1 m2
     x_cm: [-0.125, 0.125]
     Ixx: [0.5, 0.8]
     I: [3.0, 6.234375]

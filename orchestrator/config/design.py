@@ -1,12 +1,35 @@
-"""Designs given on the command line: NAME=VALUE assignments (--set, --fix) and --result files."""
+"""Designs given on the command line: NAME=VALUE assignments (--set, --fix) and --result files.
+
+A design holds values of the vehicle FMU's Real parameters (rv6dof.interface), one each: the
+design parameters and any other one a scenario may free (optimization.free); design_name_problem
+is the one rule for the names either gives.
+"""
 
 import json
 import math
 from pathlib import Path
 
-from ..errors import InputError, shown
+from rv6dof.interface import REAL_PARAMETERS
+
+from ..errors import SHOWN_CHARACTERS, InputError, shown
 from .parameters import DESIGN_PARAMETERS, FREE_PARAMETERS
 from .reader import read_input_text
+
+_FMU_PARAMETERS = frozenset(v.name for v in REAL_PARAMETERS)
+
+
+def design_name_problem(name: str) -> str | None:
+    """Why a design cannot hold a value named `name`, or None: it must be one of the vehicle FMU's
+    Real parameters (a per-experiment free parameter p@experiment is one experiment's value of p)."""
+    if name in FREE_PARAMETERS or name in _FMU_PARAMETERS:
+        return None
+    base, at, experiment = name.partition("@")
+    if at and experiment and base in _FMU_PARAMETERS:
+        return (f"{shown(name)} is the value of {base} in experiment {shown(experiment)} "
+                f"(optimization.per_experiment); a design holds one value of {base}, and the vehicle FMU has "
+                f"no parameter {shown(name)}")
+    return (f"{shown(name)} is not one of {', '.join(FREE_PARAMETERS)} nor another Real parameter of the "
+            "vehicle FMU")
 
 
 def parse_design_assignments(items, option: str) -> dict:
@@ -18,8 +41,9 @@ def parse_design_assignments(items, option: str) -> dict:
     for item in items or []:
         for part in filter(None, (p.strip() for p in item.split(","))):
             name, _, text = part.partition("=")
-            if name not in FREE_PARAMETERS:
-                problems.append(f"{option} {part}: {shown(name)} is not one of {', '.join(FREE_PARAMETERS)}")
+            problem = design_name_problem(name)
+            if problem:
+                problems.append(f"{option} {part}: {problem}")
                 continue
             try:
                 value = float(text)
@@ -36,17 +60,25 @@ def parse_design_assignments(items, option: str) -> dict:
 
 
 def read_result_design(path) -> dict:
-    """The design (m, x_cm, Ixx, I) of a trajmatch result.json (optimize: parameters; simulate: design)."""
+    """The design (m, x_cm, Ixx, I and any other free parameter) of a trajmatch result.json
+    (optimize: parameters; simulate: design); each name by design_name_problem's rule."""
     path = Path(path)
     text = read_input_text(path)
     try:
         data = json.loads(text)
-        parameters = data.get("parameters") or data.get("design")
+        key = "parameters" if data.get("parameters") else "design"
+        parameters = data.get(key)
         design = {k: float(parameters[k]) for k in DESIGN_PARAMETERS}
         design.update({k: float(v) for k, v in parameters.items() if k not in design})  # any free parameter
-    except (ValueError, KeyError, TypeError, AttributeError) as error:
-        raise InputError(path, [f"parameters: not a trajmatch result.json ({error})"]) from None
-    bad = [f"parameters.{k}: {v!r} must be finite" for k, v in design.items() if not math.isfinite(v)]
+    except (ValueError, KeyError, TypeError, AttributeError, RecursionError) as error:
+        raise InputError(path, [f"parameters: not a trajmatch result.json ({_cut(str(error))})"]) from None
+    bad = [f"{key}.{_cut(k)}: {problem}" for k in design if (problem := design_name_problem(k))]
+    bad += [f"{key}.{k}: {v!r} must be finite" for k, v in design.items() if not math.isfinite(v)]
     if bad:
         raise InputError(path, bad)
     return design
+
+
+def _cut(text: str) -> str:
+    """A key or reason for a message, at most SHOWN_CHARACTERS long."""
+    return text if len(text) <= SHOWN_CHARACTERS else text[:SHOWN_CHARACTERS - 3] + "..."

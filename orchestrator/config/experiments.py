@@ -174,7 +174,8 @@ def _ranged(read: Reader, data, key: str, where: str, bounds: tuple[float, float
 
 
 def _channels(read: Reader, section: dict, where: str, outputs: dict | None, time_column: str) -> list[Channel]:
-    """The channels: mapping; each output checked against the FMU (an output, a convertible unit)."""
+    """The channels: mapping; each output checked against the FMU (an output, a convertible unit),
+    in the FMU's order of its outputs (the order they are written in does not matter)."""
     channels = []
     for output, entry in section.items():
         at = f"{where}.channels.{output}"
@@ -193,7 +194,9 @@ def _channels(read: Reader, section: dict, where: str, outputs: dict | None, tim
         elif variable is not None and unit in UNITS and UNITS[unit][0] != (variable.unit or "1"):
             read.problem(f"{at}.unit", f"{unit} does not convert to the output's unit {variable.unit}")
         channels.append(Channel(output, column, unit, sigma * UNITS.get(unit, ("", 1.0))[1]))
-    return channels
+    order = {name: i for i, name in enumerate(outputs or ())}
+    # the FMU's output order, whatever the file's: the residual (and so the fit) cannot depend on it
+    return sorted(channels, key=lambda c: (order.get(c.output, len(order)), c.output))
 
 
 def _window(read: Reader, spec: dict, where: str) -> tuple[float, float] | None:

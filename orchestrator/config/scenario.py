@@ -18,14 +18,15 @@ from rv6dof.frames import STATE_NAMES
 from rv6dof.initial_state import initial_state
 
 from ..errors import InputError, shown
-from ..limits import MAX_ITERATIONS, steps_problem
+from ..io.input_file import resolved_or_refused
+from ..limits import MAX_CONSTRAINTS, MAX_ITERATIONS, steps_problem
 from ..paths import COMPONENT_FMUS, DEFAULT_FMU_KIND, fmu_path
 from .body import parse_body
 from .connections import connection_problems, fmu_variables, parse_connections
-from .experiments import MatchExperiment, parse_file_reference
-from .fmu_parameters import fmu_parameter_problems
+from .experiments import MatchExperiment, flight_problems, parse_file_reference, parse_weight
+from .fmu_parameters import bound_problems, fmu_parameter_problems
 from .parameters import DESIGN_PARAMETERS, FREE_PARAMETERS, FT, VEHICLE_PARAMETERS, mass_property_problems
-from .reader import MISSING, Reader, load_yaml
+from .reader import MISSING, Reader, _yaml11_float, load_yaml
 from .robustness import Robustness, parse_robustness
 from .weighting import OBJECTIVE_KEYS, Weighting, parse_weighting
 
@@ -143,6 +144,7 @@ class Scenario:
     robustness: Robustness | None = None      # the robustness: section (dispersions, samples)
     connections: tuple = ()                   # Connection objects (orchestrator.config.connections)
     experiments: tuple = ()                   # MatchExperiment objects (orchestrator.config.experiments)
+    inputs: tuple = ()                        # every file it reads (--force never replaces a folder holding one)
 
     def experiment_named(self, name: str) -> MatchExperiment:
         return next(e for e in self.experiments if e.name == name)
@@ -210,9 +212,25 @@ class Scenario:
         return self.components[self.objective.reference]
 
 
+NAMED_STARTS = ("similarity", "box_centre")
+"""The named starts of optimization.start and --start (besides a start design)."""
+SIMILARITY_FROM_FILE = ("similarity needs the reference's mass properties, unknown for a file reference: "
+                        "give a start design or box_centre")
+"""Why the similarity start cannot start a fit with a file reference."""
+
+
+def start_problem(start, experiments) -> str | None:
+    """Why `start` (a named start or a start design) cannot start the optimisation of
+    `experiments` (empty: a single-experiment scenario), or None: the one rule of the
+    scenario's optimization.start, --start and the API's start=."""
+    if start == "similarity" and any(e.from_file for e in experiments):
+        return SIMILARITY_FROM_FILE
+    return None
+
+
 def load_scenario(path) -> Scenario:
     """Parse and check a scenario file and the vehicle files it references."""
-    path = Path(path).resolve()
+    path = resolved_or_refused(path)
     data = load_yaml(path)
     read = Reader(path)
     base = path.parent
@@ -237,9 +255,9 @@ def load_scenario(path) -> Scenario:
                                state_section, environment_section) if several else ()
     optimization = _optimization(read, read.section(data, "optimization", "optimization"), fmu,
                                  tuple(e.name for e in experiments))
-    if any(e.from_file for e in experiments) and optimization.start == "similarity":
-        read.problem("optimization.start", "similarity needs the reference's mass properties, unknown for a "
-                     "file reference: give a start design, box_centre, or add --multistart")
+    problem = start_problem(optimization.start, experiments)
+    if problem:
+        read.problem("optimization.start", problem)
     if any(e.from_file for e in experiments) and not objective.weighting.is_raw:
         read.problem("objective", "normalise and output_error apply to component references; a file "
                      "reference is weighted by its channels' sigma")
@@ -247,17 +265,15 @@ def load_scenario(path) -> Scenario:
     connections = parse_connections(read, data.get("connections"))
     _check_connections(read, connections, components, fmu, objective.reference)
     name = read.string(head, "name", "scenario.name", path.stem)
-    if experiment.stop_altitude_m >= state.altitude_m:
-        read.problem("experiment.stop.altitude_below_ft",
-                     f"{experiment.stop_altitude_m / FT:.6g} must be below initial_state.altitude_ft "
-                     f"({state.altitude_m / FT:.6g})")
+    for where, reason in flight_problems(experiment, state, experiments):
+        read.problem(where, reason)
     read.raise_if_any()
     scenario = Scenario(source=path, sha256=hashlib.sha256(path.read_bytes()).hexdigest(),
                         name=name, fmu=fmu,
                         components=components, initial_state=state, environment=environment,
                         experiment=experiment, objective=objective, optimization=optimization,
                         min_static_margin=margin, robustness=robustness, connections=connections,
-                        experiments=experiments)
+                        experiments=experiments, inputs=tuple(dict.fromkeys([*read.files, fmu])))
     for where, reason in fmu_parameter_problems(scenario):   # the FMUs' own rules
         read.problem(where, reason)
     read.raise_if_any()
@@ -283,8 +299,9 @@ def _experiments(read: Reader, entries, components: dict, base: Path, fmu: Path,
             read.problem(f"{where}.name", f"{shown(name)} must be a unique name without '@'")
         state_over = read.section(spec, "initial_state", f"{where}.initial_state", required=False)
         environment_over = read.section(spec, "environment", f"{where}.environment", required=False)
-        environment = _environment(read, {**environment_section, **environment_over}, base)
-        state = _initial_state(read, {**state_section, **state_over}, environment["earth"])
+        inner = _ExperimentReader(read, where, {"initial_state": state_over, "environment": environment_over})
+        environment = _environment(inner, {**environment_section, **environment_over}, base)
+        state = _initial_state(inner, {**state_section, **state_over}, environment["earth"])
         reference = spec.get("reference")
         if isinstance(reference, dict):
             reference = parse_file_reference(read, reference, f"{where}.reference", base, variables)
@@ -292,10 +309,28 @@ def _experiments(read: Reader, entries, components: dict, base: Path, fmu: Path,
             read.problem(f"{where}.reference", f"{shown(reference)} must be a vehicle component "
                          f"({', '.join(n for n, c in components.items() if c.is_vehicle)}) or a file: mapping")
             reference = None
-        weight = read.number(spec, "weight", f"{where}.weight", 1.0, gt=0)
+        weight = parse_weight(read, spec, where)
         if reference is not None:
             found.append(MatchExperiment(name, state, environment, reference, weight))
     return tuple(found)
+
+
+class _ExperimentReader(Reader):
+    """The reader of one experiment's initial_state and environment (the top-level sections with
+    the experiment's keys over them): a problem is reported at its full key path
+    (experiments[i].initial_state.key), but for an inherited key's that the top-level section
+    reported already. Its problems and files are the scenario reader's."""
+
+    def __init__(self, read: Reader, where: str, given: dict):
+        super().__init__(read.source)
+        self.problems, self.files = read.problems, read.files
+        self._where, self._given, self._reported = where, given, set(read.problems)
+
+    def problem(self, path: str, text: str) -> None:
+        section, _, rest = path.partition(".")
+        inherited = rest.split(".", 1)[0] not in self._given.get(section, {})
+        if not (inherited and f"{path}: {text}" in self._reported):
+            super().problem(f"{self._where}.{path}", text)
 
 
 def _check_connections(read: Reader, connections, components: dict, vehicle_fmu: Path,
@@ -330,6 +365,7 @@ def _vehicle(read: Reader, path: Path, where: str) -> tuple[str, dict]:
     name = inner.string(vehicle, "name", "vehicle.name", path.stem)
     for problem in inner.problems:
         read.problem(where, f"{path.name}: {problem}")
+    read.files += inner.files
     return name, values
 
 
@@ -381,7 +417,8 @@ def _fmu_component(read: Reader, name: str, spec: dict, base: Path) -> Component
     where = f"components.{name}"
     read.unknown(spec, {"fmu", "parameters"}, where)
     text = read.string(spec, "fmu", f"{where}.fmu")
-    path = COMPONENT_FMUS.get(text) or (base / text).resolve()
+    path = COMPONENT_FMUS.get(text) or resolved_or_refused(base / text, f"{read.source.name}: {where}.fmu")
+    read.files.append(path)
     variables = fmu_variables(path)
     if variables is None:
         read.problem(f"{where}.fmu", f"{shown(text)}: not a readable FMU ({path}; "
@@ -500,6 +537,7 @@ def _free_parameters(read: Reader, free, fmu: Path) -> tuple[list, dict]:
     if not isinstance(free, list) or not free or not all(isinstance(p, str) for p in free):
         read.problem("optimization.free", f"{shown(free)} must be a non-empty list of parameter names")
         return [], {}
+    free = _once(read, free, "optimization.free")
     extra = [p for p in free if p not in FREE_PARAMETERS]
     if not extra:
         return free, {}
@@ -520,6 +558,18 @@ def _free_parameters(read: Reader, free, fmu: Path) -> tuple[list, dict]:
     return free, defaults
 
 
+def _once(read: Reader, names: list, where: str) -> list:
+    """The names of a list, each once; a name given twice is a problem at its second place (it
+    would be one parameter in two places of the solver's vector)."""
+    first: dict = {}
+    for i, name in enumerate(names):
+        if name in first:
+            read.problem(f"{where}[{i}]", f"{shown(name)} given twice (also {where}[{first[name]}]); "
+                         "list each parameter once")
+        first.setdefault(name, i)
+    return list(first)
+
+
 def _per_experiment(read: Reader, s: dict, free: list, bounds_section: dict, experiments: tuple) -> list:
     """optimization.per_experiment: free parameters with one value per experiment (p@name each,
     sharing p's bounds); the rest are shared by every experiment."""
@@ -530,6 +580,7 @@ def _per_experiment(read: Reader, s: dict, free: list, bounds_section: dict, exp
     if not isinstance(names, list) or any(n not in free for n in names):
         read.problem("optimization.per_experiment", f"{shown(names)} must list free parameters")
         return free
+    names = _once(read, names, "optimization.per_experiment")
     expanded = []
     for p in free:
         expanded += [f"{p}@{e}" for e in experiments] if p in names else [p]
@@ -551,6 +602,7 @@ def _optimization(read: Reader, s: dict, fmu: Path, experiments: tuple = ()) -> 
     free = _per_experiment(read, s, free, section, experiments)
     for name in free:
         pair = section.get(name)
+        pair = [_yaml11_float(v) for v in pair] if isinstance(pair, list) else pair  # 1e300 as read.number reads it
         where = f"optimization.bounds.{name}"
         if (not isinstance(pair, list) or len(pair) != 2
                 or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
@@ -561,8 +613,17 @@ def _optimization(read: Reader, s: dict, fmu: Path, experiments: tuple = ()) -> 
             read.problem(where, f"lower {shown(pair[0])} >= upper {shown(pair[1])}")
             continue
         bounds[name] = (float(pair[0]), float(pair[1]))
+        base_name = name.partition("@")[0]          # p@experiment has p's bounds: reported once, at p
+        for reason in bound_problems(base_name, bounds[name]):
+            if f"optimization.bounds.{base_name}: {reason}" not in read.problems:
+                read.problem(f"optimization.bounds.{base_name}", reason)
     constraints = []
-    for i, spec in enumerate(s.get("constraints", []) or []):
+    specs = s.get("constraints", []) or []
+    if isinstance(specs, list) and len(specs) > MAX_CONSTRAINTS:
+        read.problem("optimization.constraints", f"{len(specs):,} constraints, more than the limit of "
+                     f"{MAX_CONSTRAINTS:,}")
+        specs = []
+    for i, spec in enumerate(specs):
         where = f"optimization.constraints[{i}]"
         if not isinstance(spec, dict):
             read.problem(where, f"{shown(spec)} must be a mapping")
@@ -610,6 +671,6 @@ def _start(read: Reader, start, free: list, bounds: dict) -> str | dict:
             if k in bounds and not bounds[k][0] <= value <= bounds[k][1]:
                 read.problem(f"optimization.start.{k}", f"{shown(value)} is outside its bounds "
                              f"[{shown(bounds[k][0])}, {shown(bounds[k][1])}]")
-    elif start not in ("similarity", "box_centre"):
+    elif start not in NAMED_STARTS:
         read.problem("optimization.start", f"{shown(start)} must be similarity, box_centre or a mapping")
     return start

@@ -9,11 +9,14 @@ rad^2 s for psi, theta. With the method's W (velocities and rates at 1) J reads
 """
 
 from rv6dof.frames import STATE_NAMES
+from rv6dof.interface import UNITS as FMU_UNITS
 
-UNITS = {"m": "kg", "x_cm": "m", "Ixx": "kg m^2", "I": "kg m^2", "propellant_mass": "kg",
+UNITS = {**FMU_UNITS, "m": "kg", "x_cm": "m", "Ixx": "kg m^2", "I": "kg m^2", "propellant_mass": "kg",
          "propellant_station": "m", "X": "m", "Y": "m", "Z": "m",
          "psi": "rad", "theta": "rad", "u": "m/s", "v": "m/s", "w": "m/s", "p_bar": "rad/s", "q": "rad/s",
          "r": "rad/s", "altitude": "m", "speed": "m/s"}
+"""Units as the reports write them: these spelled out, every other FMU variable (any parameter
+a scenario may free: q0, C_A_scale, body_gm, ...) with its modelDescription unit."""
 
 J_PART_UNITS = {"m": "m^2 s", "rad": "rad^2 s", "m/s": "m^2/s", "rad/s": "rad^2/s"}
 """A channel's unit -> the unit of its part of J (unit^2 x s)."""

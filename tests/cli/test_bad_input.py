@@ -53,27 +53,26 @@ def test_an_entry_speed_the_fmu_refuses_is_bad_input_at_load(scenario_file, tmp_
 
 
 def test_a_reference_the_fmu_cannot_fly_fails_cleanly(scenario_file, tmp_path, capsys):
-    database = tmp_path / "unusable.json"
-    database.write_text('{"format": "not an aero database"}')
-    path = _variant(scenario_file, tmp_path,
-                    (r"^(    vehicle: .*full_weight\.yaml)$", rf"\1\n    parameters: {{aero_database: {database}}}"))
+    """A pitch rate that takes theta to the frame's singularity within the first steps: a
+    failure in flight (what the FMU refuses at load is bad input, exit 2)."""
+    path = _variant(scenario_file, tmp_path, (r"^  q_rad_s: .*$", "  q_rad_s: -50.0"))
     assert main(["simulate", str(path), "-o", str(tmp_path / "out")]) == 1
     err = capsys.readouterr().err
     assert "the reference component 'target' failed" in err and "Traceback" not in err
 
 
 def test_optimize_with_no_scored_candidate_fails_with_the_first_reason(scenario_file, tmp_path, capsys):
-    database = tmp_path / "unusable.json"
-    database.write_text('{"format": "not an aero database"}')
+    """Every candidate's initial pitch rate (a free parameter) takes it to the frame's singularity."""
     path = _variant(scenario_file, tmp_path,
-                    (r"^(    vehicle: .*lightweight\.yaml)$", rf"\1\n    parameters: {{aero_database: {database}}}"),
+                    (r"^  free: \[m, x_cm, Ixx, I\]$", "  free: [m, x_cm, Ixx, I, q0]"),
+                    (r"^(    Ixx: \[0.5, 0.8\])$", "\\1\n    q0: [-60.0, -50.0]"),
                     (r"max_iterations: \d+", "max_iterations: 2"))
     out = tmp_path / "out"
     assert main(["optimize", str(path), "-o", str(out), "--quiet"]) == 1
     result = json.loads((out / "result.json").read_text())
     assert result["status"] == "failed"
     assert result["message"].startswith("no candidate could be scored; the first failure: candidate:")
-    assert "unusable.json" in result["message"] or "aero" in result["message"]
+    assert "pitch angle theta" in result["message"]
     assert "status: failed (no candidate could be scored" in capsys.readouterr().out
 
 
@@ -81,7 +80,7 @@ def test_a_start_outside_the_bounds_is_bad_input(scenario_file, tmp_path, capsys
     path = _variant(scenario_file, tmp_path, (r"start: similarity .*$",
                                               "start: {m: 100.0, x_cm: 0.0, Ixx: 0.6, I: 5.0}"))
     assert main(["optimize", str(path), "-o", str(tmp_path / "out"), "--quiet"]) == 2
-    assert "optimization.start.m: 100.0 is outside its bounds [0.0, 14.996]" in capsys.readouterr().err
+    assert "optimization.start.m: 100.0 is outside its bounds [1e-06, 14.996]" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("stop_ft", ["400000", "450000"])

@@ -1,10 +1,13 @@
 """environment.body: a preset by name, a preset changed, or a new sphere or ellipsoid."""
 
+import shutil
+
 import pytest
 import yaml
 
 from orchestrator.cli import main
 from orchestrator.config.scenario import load_scenario
+from orchestrator.paths import ATMOSPHERE_TABLE
 from rv6dof.bodies import MARS, NESC_SPHERE
 
 from .test_scenario import EXAMPLE, _copy_models, _write
@@ -65,7 +68,7 @@ def test_a_bad_body_exits_2_naming_the_key(tmp_path, capsys, environment, expect
 
 def test_the_atmosphere_key_is_a_file_relative_to_the_scenario(tmp_path):
     path = _scenario(tmp_path, {"atmosphere": "air.csv"})
-    (path.parent / "air.csv").write_text("placeholder", encoding="utf-8")   # read by the FMU, not here
+    shutil.copyfile(ATMOSPHERE_TABLE, path.parent / "air.csv")        # read (checked) at load too
     assert load_scenario(path).fmu_parameters("target")["atmosphere"] == str(path.parent / "air.csv")
 
 

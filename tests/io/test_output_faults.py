@@ -46,7 +46,6 @@ def test_a_fit_whose_bounds_cannot_be_computed_is_written_with_the_reason(tmp_pa
     first, second = lines[header + 1].split(","), lines[header + 2].split(",")
     two_samples = "\n".join([lines[header], ",".join(["0.0", *first[1:]]), ",".join(["0.001", *second[1:]])]) + "\n"
     scenario = telemetry_copy(tmp_path, {
-        "m: [0.0, 14.996]": "m: [1.0e-6, 14.996]",
         "start: box_centre": "start: {m: 1.0e-6, x_cm: 0.0, Ixx: 0.65, I: 4.5, C_A_scale: 1.0}",
         "max_iterations: 80": "max_iterations: 1"}, two_samples)
     done = trajmatch(tmp_path, "optimize", str(scenario), "-o", str(tmp_path / "fit"))

@@ -39,7 +39,7 @@ def synthetic_text(fmu: Path, *, free=("x_cm", "Ixx"), spin: float | None = None
     text = re.sub(r"  free: \[[^\]]*\]", f"  free: [{', '.join(free)}]", text)
     text = re.sub(r"  bounds:\s*#[^\n]*\n(    [^\n]*\n)+",
                   "  bounds:\n" + "".join(f"    {k}: {b}\n" for k, b in
-                                          (("m", "[0.0, 14.996]"), ("x_cm", "[-0.125, 0.125]"),
+                                          (("m", "[1.0e-6, 14.996]"), ("x_cm", "[-0.125, 0.125]"),
                                            ("Ixx", "[0.5, 0.8]"), ("I", "[3.0, 6.234375]"))), text)
     return text
 
