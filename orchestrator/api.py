@@ -6,14 +6,19 @@ Everything else under `orchestrator` is internal and may change between versions
 (the message names the file, key and value), a failed run RunError; numbers are SI.
 """
 
+import math
 from dataclasses import dataclass, field
+from numbers import Real
 from pathlib import Path
 from types import MappingProxyType
 from typing import Mapping
 
+import numpy as np
+
 from .config.scenario import Scenario
 from .config.scenario import load_scenario as _load_scenario
-from .errors import InputError, RunError
+from .errors import InputError, RunError, shown
+from .limits import option_problems
 from .paths import PROJECT_ROOT
 
 EXAMPLE_SCENARIO = PROJECT_ROOT / "models" / "scenarios" / "example.yaml"
@@ -24,8 +29,21 @@ __all__ = ["EXAMPLE_SCENARIO", "IdentifiabilityResult", "InputError", "Optimisat
            "optimize", "robustness", "simulate", "surface"]
 
 
-def _frozen(data: dict) -> Mapping:
-    return MappingProxyType(data)
+def _frozen(value):
+    """A deep read-only copy: mappings as read-only views of copies, lists, tuples and numpy
+    arrays as tuples (nested, as result.json's lists), sets as frozensets; the rest (numbers,
+    text, paths) as is. It shares no container with the job's summary."""
+    if isinstance(value, Mapping):
+        return MappingProxyType({key: _frozen(item) for key, item in value.items()})
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
+        if not isinstance(value, list):        # a 0-d array: its number
+            return value
+    if isinstance(value, (list, tuple)):
+        return tuple(_frozen(item) for item in value)
+    if isinstance(value, (set, frozenset)):
+        return frozenset(_frozen(item) for item in value)
+    return value
 
 
 @dataclass(frozen=True)
@@ -40,26 +58,33 @@ class SimulationResult:
     J_channels: Mapping              # channel name -> J_i
     epsilon_channels: Mapping        # channel name -> epsilon_i
     out: Path | None = None          # the run folder (result.json, report.html, figures) if written
-    summary: Mapping = field(default_factory=dict, repr=False)    # result.json's content
+    summary: Mapping = field(default_factory=lambda: _frozen({}), repr=False)    # result.json's content
 
 
 @dataclass(frozen=True)
 class OptimisationResult:
-    """The similarity start, SLSQP and the identifiability report (`optimise`)."""
+    """`optimise`: a single-experiment scenario's similarity start, SLSQP and identifiability
+    report, or the fit of a scenario with experiments: (each experiment flown at every design)."""
 
-    status: str                      # converged | max_iterations | interrupted | failed
+    status: str                      # converged | stopped | max_iterations | interrupted | failed
     message: str
     parameters: Mapping              # the optimum (every free parameter)
-    initial_guess: Mapping           # the similarity guess
-    J: float
-    J_initial: float
-    epsilon: float
-    J_channels: Mapping
+    initial_guess: Mapping           # the start: the similarity guess; a fit: its best local optimum's start
+    J: float                         # a fit: sum_e w_e J_e over its experiments
+    J_initial: float                 # J at initial_guess
+    epsilon: float                   # a fit: the largest over its experiments
+    J_channels: Mapping              # a fit: sum_e w_e J_e,i
     epsilon_channels: Mapping
     iterations: int
     evaluations: int
     out: Path
     summary: Mapping = field(repr=False)
+    crlb: Mapping = field(default_factory=lambda: _frozen({}))
+    """parameter -> 1-sigma Cramer-Rao bound (SI) at the optimum, of every experiment together
+    (empty when there is no report: stopped first, or a flight of its differences failed)."""
+    experiments: Mapping = field(default_factory=lambda: _frozen({}))
+    """A fit: experiment -> its weight, J, epsilon, J_channels, epsilon_channels, reference and
+    crlb (its own bounds); empty for a single-experiment scenario."""
 
 
 @dataclass(frozen=True)
@@ -110,15 +135,37 @@ def _scenario(scenario) -> Scenario:
     return scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
 
 
-def _design(scenario: Scenario, design: Mapping | None) -> dict:
-    """The candidate's design with `design`'s values over it; InputError for a design that
-    cannot be a vehicle (the CLI's rule)."""
-    from .config.parameters import FREE_PARAMETERS, mass_property_problems
+def _check(function: str, **options) -> None:
+    """InputError naming `function`'s argument for a run option outside its stated limit (the
+    CLI's check, orchestrator.limits.option_problems), before anything is loaded or flown."""
+    problems = option_problems(options)
+    if problems:
+        raise InputError(f"{function}()", problems)
 
-    unknown = [k for k in (design or {}) if k not in FREE_PARAMETERS]
-    full = {**scenario.design(scenario.objective.candidate), **(design or {})}
-    problems = [f"design {k}: not one of {', '.join(FREE_PARAMETERS)}" for k in unknown]
-    problems += [f"design {name}: {reason}" for name, reason in mass_property_problems(full)]
+
+def _design(scenario: Scenario, design: Mapping | None) -> dict:
+    """The candidate's design with `design`'s values over it; InputError for a design that is
+    not {name: number}, a name a design cannot hold (the CLI's rule, design_name_problem) or
+    a design that cannot be a vehicle (mass_property_problems)."""
+    from .config.design import design_name_problem
+    from .config.parameters import mass_property_problems
+
+    if design is not None and not isinstance(design, Mapping):
+        raise InputError("design", [f"design {shown(design)}: must be a mapping {{parameter: value (SI)}}"])
+    given, problems = {}, []
+    for name, value in (design or {}).items():
+        if not isinstance(name, str):
+            problems.append(f"design {shown(name)}: must be a parameter's name (a string)")
+        elif problem := design_name_problem(name):
+            problems.append(f"design {name}: {problem}")
+        elif isinstance(value, bool) or not isinstance(value, Real) or not math.isfinite(value):
+            problems.append(f"design {name}: {shown(value)} must be a finite number (SI)")
+        else:
+            given[name] = float(value)
+    if problems:
+        raise InputError("design", problems)
+    full = {**scenario.design(scenario.objective.candidate), **given}
+    problems = [f"design {name}: {reason}" for name, reason in mass_property_problems(full)]
     if problems:
         raise InputError("design", problems)
     return full
@@ -127,7 +174,7 @@ def _design(scenario: Scenario, design: Mapping | None) -> dict:
 def _out(out, force: bool, scenario: Scenario):
     from .io.output_folder import OutputFolder
 
-    return OutputFolder(out, force, [scenario.source])
+    return OutputFolder(out, force, scenario.inputs)
 
 
 def simulate(scenario, design: Mapping | None = None, *, out=None, force: bool = False) -> SimulationResult:
@@ -142,29 +189,55 @@ def simulate(scenario, design: Mapping | None = None, *, out=None, force: bool =
 
         with Evaluator(scenario, scenario_fmu(scenario)) as evaluator:
             e = evaluator.evaluate(full)
-        return SimulationResult(e.ok, e.message, _frozen(dict(full)), e.J, e.epsilon,
+        return SimulationResult(e.ok, e.message, _frozen(full), e.J, e.epsilon,
                                 _frozen(by_channel(e.J_channels)), _frozen(by_channel(e.epsilon_channels)))
     from .jobs import simulate_job
 
     with _out(out, force, scenario) as folder:
-        s = simulate_job(scenario, full, folder)
-    return SimulationResult(s["ok"], s["message"], _frozen(dict(full)), s["J"], s["epsilon"],
-                            _frozen(s["J_channels"]), _frozen(s["epsilon_channels"]), folder.path, _frozen(s))
+        s = _frozen(simulate_job(scenario, full, folder))
+    return SimulationResult(s["ok"], s["message"], s["design"], s["J"], s["epsilon"], s["J_channels"],
+                            s["epsilon_channels"], folder.path, s)
 
 
 def optimise(scenario, out, *, force: bool = False, multistart: int = 0, seed: int = 0,
              workers: int | None = None, start: str | None = None) -> OptimisationResult:
-    """`trajmatch optimize`: the similarity guess, SLSQP, the identifiability report and the
-    flat fallback; writes the run folder `out` (result.json, report.html, figures)."""
-    from .jobs import optimize_job
+    """`trajmatch optimize`: for a single-experiment scenario the similarity guess, SLSQP, the
+    identifiability report and the flat fallback; for one with experiments: the fit and its
+    Cramer-Rao bounds. Writes the run folder `out` (result.json; report.html and figures but
+    for a fit). start: similarity or box_centre (None: the scenario's optimization.start)."""
+    from .config.scenario import start_problem
+    from .jobs import fit_job, named_start_problem, optimize_job
 
+    _check("optimise", workers=workers, multistart=multistart, seed=seed)
+    problem = named_start_problem(start)
+    if problem:
+        raise InputError("optimise()", [f"start {problem}"])
     scenario = _scenario(scenario)
+    if workers is None:
+        problems = option_problems({"workers": scenario.optimization.workers}, "optimization.{}".format)
+        if problems:
+            raise InputError(scenario.source.name, problems)
+    problem = start_problem(start, scenario.experiments)
+    if problem:
+        raise InputError("optimise()", [f"start: {problem}"])
+    job = fit_job if scenario.experiments else optimize_job
     with _out(out, force, scenario) as folder:
-        s = optimize_job(scenario, folder, multistart=multistart, seed=seed, workers=workers, start=start)
-    return OptimisationResult(s["status"], s["message"], _frozen(s["parameters"]), _frozen(s["initial_guess"]),
-                              s["J"], s["J_initial"], s["epsilon"], _frozen(s["J_channels"]),
-                              _frozen(s["epsilon_channels"]), s["iterations"], s["evaluations"], folder.path,
-                              _frozen(s))
+        s = job(scenario, folder, multistart=multistart, seed=seed, workers=workers, start=start)
+    return _optimisation_result(_frozen(s), folder.path)
+
+
+def _optimisation_result(s: Mapping, out: Path) -> OptimisationResult:
+    """The result of optimize_job's or fit_job's (frozen) summary."""
+    if "experiments" in s:                                          # a fit
+        report = s["cramer_rao"].get("bounds", {})
+        crlb = report.get("all", _frozen({}))
+        experiments = _frozen({name: {**e, "crlb": report.get(name, {})} for name, e in s["experiments"].items()})
+        J_initial = s["J_start"]
+    else:
+        crlb, experiments, J_initial = s["identifiability"].get("crlb", _frozen({})), _frozen({}), s["J_initial"]
+    return OptimisationResult(s["status"], s["message"], s["parameters"], s["initial_guess"], s["J"], J_initial,
+                              s["epsilon"], s["J_channels"], s["epsilon_channels"], s["iterations"],
+                              s["evaluations"], out, s, crlb, experiments)
 
 
 optimize = optimise
@@ -181,10 +254,10 @@ def identify(scenario, design: Mapping | None = None, *, out=None, force: bool =
     else:
         with _out(out, force, scenario) as folder:
             s = identify_job(scenario, full, folder)
+    s = _frozen(s)
     report = s["identifiability"]
-    return IdentifiabilityResult(_frozen(dict(full)), tuple(report["free"]), tuple(report["eigenvalues"]),
-                                 report["condition_number"], _frozen(report["crlb"]),
-                                 tuple(f["words"] for f in report["flat"]), _frozen(s))
+    return IdentifiabilityResult(s["design"], report["free"], tuple(report["eigenvalues"]), report["condition_number"],
+                                 report["crlb"], tuple(f["words"] for f in report["flat"]), s)
 
 
 def _engine(workers: int | None, scheduler: str | None):
@@ -203,13 +276,13 @@ def surface(scenario, out, *, x: str = "Ixx", y: str = "I", grid: tuple[int, int
     unless `workers` (a local Dask cluster) or `scheduler` is given."""
     from .studies.surface import plan_surface, surface_job
 
+    _check("surface", grid=grid, cut_points=cut_points, workers=workers)
     scenario = _scenario(scenario)
     plan = plan_surface(scenario, x=x, y=y, grid=tuple(grid), fix=dict(fix or {}),
                         optimum=dict(optimum) if optimum else None, cut_points=cut_points)
-    s = surface_job(scenario, plan, out, engine=_engine(workers, scheduler), resume=resume, force=force)
-    return SurfaceResult(s["points"], s["ok"], s["failed"], _frozen(s["slice"]),
-                         _frozen(s["best_feasible_grid_point"]) if s["best_feasible_grid_point"] else None,
-                         Path(s["output"]), _frozen(s))
+    s = _frozen(surface_job(scenario, plan, out, engine=_engine(workers, scheduler), resume=resume, force=force))
+    return SurfaceResult(s["points"], s["ok"], s["failed"], s["slice"], s["best_feasible_grid_point"] or None,
+                         Path(s["output"]), s)
 
 
 def robustness(scenario, out, *, design: Mapping | None = None, samples: int | None = None,
@@ -219,8 +292,9 @@ def robustness(scenario, out, *, design: Mapping | None = None, samples: int | N
     candidate's values overridden by these); serial unless `workers` or `scheduler`."""
     from .studies.robustness import robustness_job
 
+    _check("robustness", samples=samples, seed=seed, workers=workers)
     scenario = _scenario(scenario)
-    s = robustness_job(scenario, scenario.robustness_section(), _design(scenario, design), out, samples=samples,
-                       seed=seed, engine=_engine(workers, scheduler), resume=resume, force=force)
-    return RobustnessResult(s["samples"], s["ok"], s["failed"], _frozen(s["J"]), _frozen(s["epsilon"]),
-                            Path(s["output"]), _frozen(s))
+    s = _frozen(robustness_job(scenario, scenario.robustness_section(), _design(scenario, design), out,
+                               samples=samples, seed=seed, engine=_engine(workers, scheduler), resume=resume,
+                               force=force))
+    return RobustnessResult(s["samples"], s["ok"], s["failed"], s["J"], s["epsilon"], Path(s["output"]), s)

@@ -14,8 +14,9 @@ import numpy as np
 from rv6dof.assembly import earth_of, with_defaults
 
 from .config.parameters import FREE_PARAMETERS
-from .config.scenario import LinearConstraint, Scenario
+from .config.scenario import NAMED_STARTS, LinearConstraint, Scenario, start_problem
 from .engines import make_engine
+from .errors import InputError, shown
 from .fmi.build import fmu_sha256
 from .fmi.prepare import prepare_fmu
 from .io.output_folder import OutputFolder
@@ -398,24 +399,38 @@ def identify_job(scenario: Scenario, design: dict, out: OutputFolder | None = No
     return summary
 
 
+def named_start_problem(start) -> str | None:
+    """Why `start` is not None (the scenario's) or one of NAMED_STARTS, or None."""
+    if start is None or (isinstance(start, str) and start in NAMED_STARTS):
+        return None
+    return f"{shown(start)}: must be {' or '.join(NAMED_STARTS)}"
+
+
 def fit_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, seed: int = 0,
-            workers: int | None = None, start: str | dict | None = None, engine: str = "pool",
+            workers: int | None = None, start: str | dict | None = None, engine: str = "auto",
             scheduler: str | None = None, on_iteration=None, should_stop=None, on_result=None) -> dict:
     """optimize for a scenario with experiments: the solver on the stacked residual, then the
-    Cramer-Rao bounds of every experiment alone and of all together; result.json."""
+    Cramer-Rao bounds of every experiment alone and of all together; result.json.
+
+    should_stop(): polled between evaluations; true ends the fit with the best point so far
+    (status "interrupted", and stopped_during names the step). A stop request seen before
+    result.json is written is recorded there the same way, so its status and the exit
+    code agree (as optimize_job does)."""
     from .matching.experiments import case_evaluator
     from .studies.fit import fit
 
-    fmu = scenario_fmu(scenario)
     config = scenario.optimization
+    first = start or config.start
+    problem = start_problem(first, scenario.experiments)
+    if problem:
+        raise InputError(scenario.source.name, [f"start: {problem}"])
+    fmu = scenario_fmu(scenario)
     workers = config.workers if workers is None else workers
     with ExitStack() as stack:
         evaluator = stack.enter_context(case_evaluator(scenario, fmu))
         space = DesignSpace.for_scenario(scenario)
-        first = start or config.start
-        guess = None
         if first == "similarity":
-            name = next(e.name for e in scenario.experiments if not e.from_file)
+            name = scenario.experiments[0].name     # every reference is a component (start_problem)
             single = scenario.for_experiment(name)
             guess = guess_for(single, evaluator.evaluators[name], DesignSpace.for_scenario(single))
             design = {**space.to_design(np.full(len(space.free), 0.5)), **guess.design}
@@ -428,6 +443,11 @@ def fit_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, seed:
                                                  workers=workers, scheduler=scheduler, evaluator=evaluator))
         done = fit(scenario, runner, starts, on_iteration=on_iteration, should_stop=should_stop)
     summary = _fit_summary(scenario, fmu, done, workers)
+    if summary["status"] == "interrupted":
+        summary.update(interrupted("the fit"))
+    elif should_stop is not None and should_stop():
+        summary.update(interrupted("the Cramer-Rao bounds", "every step had finished: "
+                                   f"{summary['status']} ({summary['message']})"))
     if on_result:
         on_result(summary)
     write_result(out.staging, summary)
@@ -439,21 +459,57 @@ def reference_name(reference) -> str:
     return reference if isinstance(reference, str) else str(reference.path)
 
 
-def _fit_summary(scenario: Scenario, fmu, done, workers) -> dict:
-    result, best = done.result, done.result.best
+def fit_references(scenario: Scenario) -> dict:
+    """result.json's reference of a fit: each experiment's reference component's design, or its
+    file's path."""
+    return {e.name: reference_name(e.reference) if e.from_file else scenario.design(e.reference)
+            for e in scenario.experiments}
+
+
+def _cramer_rao(done) -> dict:
+    """result.json's cramer_rao: the bounds (all experiments and each alone), or why there are none."""
     info = done.information
+    if info is not None:
+        return {"bounds": info.crlb, "correlation": info.correlation, "noise": info.noise,
+                "trajectories": info.flights}
+    if done.information_problem:
+        reason = done.information_problem
+    elif done.result.status == "interrupted":
+        reason = "no Cramer-Rao bounds: the fit was stopped first"
+    else:
+        failed = next((f"experiment {n}: {e.message}" for n, e in done.per_experiment.items() if not e.ok),
+                      done.result.message)
+        reason = f"no Cramer-Rao bounds: the fit's design could not be flown ({failed})"
+    return {"unavailable": reason}
+
+
+def _fit_summary(scenario: Scenario, fmu, done, workers) -> dict:
+    """result.json of a fit: the optimize form's scores of the experiments' flights at the fit
+    (J_channels = sum_e w_e J_e,c as J = sum_e w_e J_e; epsilon and epsilon_channels the largest
+    over the experiments: epsilon of the weighted channels, as each experiment's), each
+    experiment's own, the Cramer-Rao bounds."""
+    from .matching.experiments import stack
+
+    result, best = done.result, done.result.best
+    free = scenario.optimization.free
+    total = stack(best.design, [(e, done.per_experiment[e.name]) for e in scenario.experiments])
     return {
         "status": result.status, "message": result.message, "J": best.J, "J_start": best.J_start,
-        "parameters": {k: best.design[k] for k in scenario.optimization.free},
+        "epsilon": max(e.epsilon for e in done.per_experiment.values()) if total.ok else total.epsilon,
+        "J_channels": by_channel(total.J_channels),
+        "epsilon_channels": by_channel(total.epsilon_channels),
+        "parameters": {k: best.design[k] for k in free},
+        "initial_guess": {k: best.start_design[k] for k in free},
+        "reference": fit_references(scenario),
         "experiments": {name: {"weight": scenario.experiment_named(name).weight, "J": e.J, "epsilon": e.epsilon,
+                               "J_channels": by_channel(e.J_channels),
+                               "epsilon_channels": by_channel(e.epsilon_channels),
                                "reference": reference_name(scenario.experiment_named(name).reference)}
                         for name, e in done.per_experiment.items()},
         "optimality": {"measure": best.optimality, "tolerance": best.optimality_tolerance, "method": best.method,
                        "jacobian": scenario.optimization.jacobian, "definition": OPTIMALITY_DEFINITION},
         "active_bounds": best.active, "iterations": best.iterations, "evaluations": result.evaluations,
-        "cramer_rao": ({"unavailable": done.information_problem} if done.information_problem else None)
-        if info is None else {"bounds": info.crlb, "correlation": info.correlation,
-                              "noise": info.noise, "trajectories": info.flights},
+        "cramer_rao": _cramer_rao(done),
         "local_optima": [{"start": o.start, "status": o.status, "J": o.J, "design": o.design,
                           "evaluations": o.evaluations, "optimality": o.optimality} for o in result.local_optima],
         "wall_time_s": done.wall_time_s, "workers": workers, **fmu_record(fmu),

@@ -12,7 +12,6 @@ from typing import Any
 from ..config.parameters import FREE_PARAMETERS
 from ..errors import InputError, RunError, os_error_text
 from ..interrupt import ignore_stop_signals, stop_on_signals
-from ..limits import MAX_MULTISTART, MAX_SEED, max_workers
 from ..paths import PYTHON_FMU as DEFAULT_FMU
 from .common import (
     EXIT_BAD_INPUT,
@@ -20,7 +19,7 @@ from .common import (
     EXIT_INTERRUPTED,
     EXIT_OK,
     add_scenario_argument,
-    check_count,
+    check_options,
     design_from,
     input_files,
     load_scenario_of,
@@ -74,7 +73,7 @@ def cmd_similarity(args) -> int:
     if args.out:
         from ..io.output_folder import OutputFolder
 
-        with OutputFolder(args.out, args.force, input_files(args)) as out:
+        with OutputFolder(args.out, args.force, input_files(args, scenario)) as out:
             out.write_json("similarity.json", {
                 "initial_guess": guess.design, "rules": [vars(r) for r in guess.rules],
                 "ratios": [{**vars(r), "matched": r.matched} for r in guess.ratios],
@@ -92,7 +91,7 @@ def cmd_simulate(args) -> int:
 
         scenario = load_scenario_of(args)
         design = design_from(args, scenario)
-        out = OutputFolder(args.out, args.force, input_files(args))
+        out = OutputFolder(args.out, args.force, input_files(args, scenario))
         drawing.prepare(run_figures_ahead(scenario))
         with out:
             from ..jobs import simulate_job
@@ -200,9 +199,8 @@ def cmd_optimize(args) -> int:
     """Optimise; SIGINT/SIGTERM stop it between evaluations, the best point is written (exit 130/143)."""
     from ..report.drawing import Drawing
 
-    check_count(args.workers, "--workers", 1, max_workers())
-    check_count(args.multistart, "--multistart", 0, MAX_MULTISTART)
-    check_count(args.seed, "--seed", 0, MAX_SEED)
+    check_options(workers=args.workers, multistart=args.multistart, seed=args.seed, robust=args.robust,
+                  robust_k=args.robust_k, robust_check=args.robust_check)
     with stop_on_signals() as stop, Drawing(preload=FIGURE_DATA) as drawing:    # it starts before the imports
         from ..config.robustness import check_robust
         from ..io.output_folder import OutputFolder
@@ -211,10 +209,11 @@ def cmd_optimize(args) -> int:
         if scenario.experiments and args.robust:
             raise InputError(scenario.source.name, ["experiments: --robust takes a single-experiment scenario"])
         if args.workers is None:
-            check_count(scenario.optimization.workers, "optimization.workers", 1, max_workers(),
-                        scenario.source.name)
+            check_options(scenario.source.name, "optimization.{}".format, workers=scenario.optimization.workers)
         check_robust(scenario, args.robust, args.robust_k, args.robust_check)
-        out = OutputFolder(args.out, args.force, input_files(args))
+        if scenario.experiments and args.start:
+            _check_fit_start(args.start, scenario)
+        out = OutputFolder(args.out, args.force, input_files(args, scenario))
         progress = _SlsqpProgress(scenario.optimization.max_iterations * (1 + args.multistart), args.quiet)
 
         def on_result(summary):
@@ -257,6 +256,16 @@ def outcome_code(status: str, stop) -> int:
     return EXIT_OK if status in FINISHED else EXIT_FAILED
 
 
+def _check_fit_start(start: str, scenario) -> None:
+    """--start for a scenario with experiments, by the rule of its optimization.start
+    (orchestrator.config.scenario.start_problem); before the output folder is made."""
+    from ..config.scenario import start_problem
+
+    problem = start_problem(start, scenario.experiments)
+    if problem:
+        raise InputError("command line", [f"--start: {problem}"])
+
+
 def _fit(args, scenario, out, stop, close_bar) -> int:
     """optimize for a scenario with experiments: (orchestrator.jobs.fit_job)."""
     from ..jobs import fit_job
@@ -279,6 +288,8 @@ def _fit(args, scenario, out, stop, close_bar) -> int:
                               should_stop=stop, on_result=on_result)
     finally:
         close_bar()
+    if "stopped_during" in summary:
+        say(f"interrupted during {summary['stopped_during']}: result.json records it")
     say(f"wrote {out.path}")
     return outcome_code(summary["status"], stop)
 
@@ -408,8 +419,12 @@ def skip_final_collection() -> None:
 
 def _run(args) -> int:
     from ..fmi.build import BuildError
+    from ..fmi.loop_build import environment_problems
 
     try:
+        problems = environment_problems()
+        if problems:
+            raise InputError("environment", problems)
         return args.func(args)
     except InputError as error:
         print(f"trajmatch {args.command}: bad input:\n{error}", file=sys.stderr)
