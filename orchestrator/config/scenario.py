@@ -11,6 +11,7 @@ key's name says otherwise (altitude_ft, *_deg).
 import dataclasses
 import hashlib
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -25,6 +26,7 @@ from .body import parse_body
 from .connections import connection_problems, fmu_variables, parse_connections
 from .experiments import MatchExperiment, flight_problems, parse_file_reference, parse_weight
 from .fmu_parameters import bound_problems, fmu_parameter_problems
+from .frozen import FrozenDict
 from .parameters import DESIGN_PARAMETERS, FREE_PARAMETERS, FT, VEHICLE_PARAMETERS, mass_property_problems
 from .reader import MISSING, Reader, _yaml11_float, load_yaml
 from .robustness import Robustness, parse_robustness
@@ -112,7 +114,7 @@ class LinearConstraint:
 @dataclass(frozen=True)
 class Optimization:
     free: tuple[str, ...]
-    bounds: dict = field(hash=False)            # name -> (lower, upper)
+    bounds: Mapping = field(hash=False)         # name -> (lower, upper); read-only (FrozenDict)
     constraints: tuple[LinearConstraint, ...]
     method: str
     start: str | dict
@@ -642,7 +644,7 @@ def _optimization(read: Reader, s: dict, fmu: Path, experiments: tuple = ()) -> 
                                             coefficients, lower, upper))
     start = _start(read, s.get("start", "similarity"), free, bounds)
     return Optimization(
-        free=tuple(free), bounds=bounds, constraints=tuple(constraints),
+        free=tuple(free), bounds=FrozenDict(bounds), constraints=tuple(constraints),
         method=read.string(s, "method", "optimization.method", "SLSQP", choices=("SLSQP", "least_squares")),
         start=start,
         max_iterations=read.integer(s, "max_iterations", "optimization.max_iterations", 40, ge=1,

@@ -8,6 +8,7 @@ e.g. {"/J": "nan", "/J_channels/u": "nan"}. Reading back, `restore_non_finite` p
 
 import json
 import math
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
@@ -25,6 +26,8 @@ def _default(value):
         return value.tolist()
     if isinstance(value, Path):
         return str(value)
+    if isinstance(value, Mapping):               # a read-only mapping (config.frozen.FrozenDict)
+        return dict(value)
     raise TypeError(f"not JSON serialisable: {type(value).__name__}")
 
 
