@@ -46,9 +46,10 @@ def fine_flight(fmu: Path):
     return outcome.trajectory
 
 
-def main() -> None:
+def main(seed: int = SEED, path: Path = OUTPUT) -> None:
+    """Write the telemetry of `seed` to `path` (the shipped file: the defaults)."""
     flight = fine_flight(ensure_native_fmu().path)
-    rng = np.random.default_rng(SEED)
+    rng = np.random.default_rng(seed)
     nominal = np.arange(0.0, DURATION_S + 1e-9, 1 / RATE_HZ)
     times = np.clip(nominal + rng.uniform(-JITTER_S, JITTER_S, len(nominal)), 0.0, None)
     times = times[(times < GAP_S[0]) | (times > GAP_S[1])]
@@ -56,7 +57,7 @@ def main() -> None:
              f"# truth: {', '.join(f'{k}={v}' for k, v in TRUTH.items())} (lightweight vehicle, telemetry.yaml start)",
              f"# sampled at {RATE_HZ:g} Hz with jitter uniform +-{JITTER_S:g} s, "
              f"no samples in {GAP_S[0]:g}..{GAP_S[1]:g} s, three missing cells",
-             f"# noise: Gaussian, seed {SEED}; sigma "
+             f"# noise: Gaussian, seed {seed}; sigma "
              + ", ".join(f"{c} {s:g} {u}" for c, (_o, u, _f, s) in COLUMNS.items()),
              "t," + ",".join(COLUMNS)]
     data = {}
@@ -67,10 +68,16 @@ def main() -> None:
     for k, t in enumerate(times):
         cells = ["" if (k, c) in missing else f"{data[c][k]:.9g}" for c in COLUMNS]
         lines.append(f"{t:.6f}," + ",".join(cells))
-    OUTPUT.parent.mkdir(parents=True, exist_ok=True)
-    OUTPUT.write_text("\n".join(lines) + "\n")
-    print(f"wrote {OUTPUT} ({len(times)} samples)")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text("\n".join(lines) + "\n")
+    print(f"wrote {path} ({len(times)} samples)")
 
 
 if __name__ == "__main__":
-    main()
+    import argparse
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seed", type=int, default=SEED, help=f"the noise seed (default {SEED}, the shipped file's)")
+    parser.add_argument("--output", type=Path, default=OUTPUT, help="the CSV to write (default: the shipped file)")
+    options = parser.parse_args()
+    main(options.seed, options.output)

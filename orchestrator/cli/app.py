@@ -269,12 +269,16 @@ def _check_fit_start(start: str, scenario) -> None:
 def _fit(args, scenario, out, stop, close_bar) -> int:
     """optimize for a scenario with experiments: (orchestrator.jobs.fit_job)."""
     from ..jobs import fit_job
+    from ..matching.fit_quality import quality_line
     from ..report.text import fit_table
 
     def on_result(summary):
         close_bar()
         o = summary["optimality"]
+        quality = summary.get("fit_quality")
         say("", fit_table(summary), "",
+            *([quality_line(quality)] + ([f"warning: {quality['warning']}"] if quality["warning"] else [])
+              if quality else []),
             f"status: {summary['status']} ({summary['message']})",
             f"optimality: {o['measure']:.3g} (tolerance {o['tolerance']:g}; {o['method']}, "
             f"{o['jacobian']} differences)",

@@ -18,9 +18,10 @@ them in parallel. Two solvers:
  - least_squares (SciPy TRF) on r with the Jacobian, for bound-only problems;
    linear constraints are mapped to bounds where they can be
    (orchestrator.matching.bound_map).
-Either way the status is "converged" only when the KKT residual omega of the
-gradient of cost / cost(start) (orchestrator.matching.optimality) is at most
-the optimality tolerance; otherwise "stopped" with the reason and omega.
+Either way the status is "converged" only when the convergence test of
+orchestrator.matching.optimality passes (the Gauss-Newton model's gain left is
+negligible on the cost's scale, or no step is left); otherwise "stopped" with the
+reason, the gain left and omega.
 An evaluation without a residual (the robust objective's aggregate) gets its
 gradient from forward differences of the cost itself. A design the FMU rejects
 scores `penalty` (in phi). A stop request (`should_stop()` true, checked
@@ -37,7 +38,7 @@ from scipy.optimize import least_squares, minimize
 from .bound_map import bound_map
 from .design_space import DesignSpace
 from .evaluation import Evaluation
-from .optimality import Optimality, optimality
+from .optimality import Optimality, converged, gain_scale, optimality
 from .residual import with_factors
 from .weighting import weighted_cost
 
@@ -75,6 +76,9 @@ class LocalOptimum:
     optimality: float = float("nan")            # omega at `design` (nan: not computed)
     optimality_tolerance: float = OPTIMALITY_TOLERANCE
     method: str = "SLSQP"
+    predicted_gain: float = float("nan")        # the cost the Gauss-Newton step would still gain
+    gain_tolerance: float = float("nan")        # converged at most this x its scale (matching.optimality)
+    gain_scale: str = "cost"                    # "chi-square" (one unit) or "cost" (the cost itself)
 
 
 @dataclass
@@ -99,13 +103,14 @@ class Settings:
     method: str = "SLSQP"
     jacobian: str = "forward"
     optimality_tolerance: float = OPTIMALITY_TOLERANCE
+    chi_square: bool = False        # the cost is a chi-square (orchestrator.matching.optimality)
 
 
 def solver_options(config) -> dict:
     """optimise()'s solver keywords from an Optimization section (orchestrator.config.scenario)."""
     return {"penalty": config.penalty, "ftol": config.ftol, "max_iterations": config.max_iterations,
             "fd_step": config.finite_difference_step, "method": config.method, "jacobian": config.jacobian,
-            "optimality_tolerance": config.optimality_tolerance}
+            "optimality_tolerance": config.optimality_tolerance, "chi_square": config.chi_square_cost}
 
 
 class StopRequested(Exception):
@@ -312,9 +317,8 @@ def _run_slsqp(objective: _Objective, z0: np.ndarray, settings: Settings, record
         if objective.best is None:
             return "failed", message, iterations
         best_cost, best_z, _ = objective.best
-        omega = objective.optimality(best_z).measure
-        if omega <= settings.optimality_tolerance:
-            return "converged", message, iterations
+        if converged(objective.optimality(best_z), best_cost, settings.chi_square, settings.optimality_tolerance):
+            return "converged", f"the convergence test passed after an SLSQP round ({message})", iterations
         if best_cost < start_cost * (1.0 - 1e-12):
             delta = min(1.0, max(2.0 * float(np.max(np.abs(best_z - z))), TRUST_FLOOR))
             z = best_z
@@ -383,9 +387,9 @@ def _run_least_squares(objective: _Objective, z0: np.ndarray, settings: Settings
                            max_nfev=settings.max_iterations)
     if objective.best is None:
         return "failed", str(result.message), int(result.njev or 0)
-    omega = objective.optimality(objective.best[1]).measure
     iterations = int(result.njev or 0)
-    if omega <= settings.optimality_tolerance:
+    if converged(objective.optimality(objective.best[1]), objective.best[0], settings.chi_square,
+                 settings.optimality_tolerance):
         return "converged", str(result.message), iterations
     reason = "the iteration limit was reached" if result.status == 0 else "TRF stopped"
     return "stopped", f"{reason}: {result.message}", iterations
@@ -395,12 +399,12 @@ def minimise_from(label: str, z0: np.ndarray, space: DesignSpace, engine, *, pen
                   ftol: float, max_iterations: int, fd_step: float, history: list,
                   on_iteration=None, started: float | None = None, should_stop=never_stop,
                   factors=None, method: str = "SLSQP", jacobian: str = "forward",
-                  optimality_tolerance: float = OPTIMALITY_TOLERANCE) -> LocalOptimum:
+                  optimality_tolerance: float = OPTIMALITY_TOLERANCE, chi_square: bool = False) -> LocalOptimum:
     """One run from scaled start z0; appends IterationRecords to `history`.
 
     The start is always evaluated, so even a run stopped at once has a best point.
     """
-    settings = Settings(penalty, ftol, max_iterations, fd_step, method, jacobian, optimality_tolerance)
+    settings = Settings(penalty, ftol, max_iterations, fd_step, method, jacobian, optimality_tolerance, chi_square)
     if method not in METHODS or jacobian not in JACOBIANS:
         raise ValueError(f"method {method!r} (one of {METHODS}), jacobian {jacobian!r} (one of {JACOBIANS})")
     started = time.perf_counter() if started is None else started
@@ -421,7 +425,7 @@ def minimise_from(label: str, z0: np.ndarray, space: DesignSpace, engine, *, pen
         iterations[0] += 1
 
     record(z0)
-    omega = float("nan")
+    omega = gain = float("nan")
     try:
         run = _run_least_squares if method == "least_squares" else _run_slsqp
         status, message, _n = run(objective, z0, settings, record, reference)
@@ -436,21 +440,25 @@ def minimise_from(label: str, z0: np.ndarray, space: DesignSpace, engine, *, pen
         _, best_z, best_eval = objective.best
         if status != "interrupted":
             try:
-                omega = objective.optimality(best_z).measure
+                final = objective.optimality(best_z)
+                omega, gain = final.measure, final.predicted_decrease
             except StopRequested:
                 status, message = "interrupted", "interrupted (stop signal); best point so far"
+    gain_tolerance, scale, scale_name = gain_scale(objective.cost(best_eval), chi_square)
     if status in ("converged", "stopped"):
-        message = f"{message} (optimality {omega:.3g}, tolerance {optimality_tolerance:g})"
+        unit = " chi-square" if chi_square else ""
+        message = (f"{message} (gain left {gain:.3g}{unit}, tolerance {gain_tolerance * scale:.3g}{unit}; "
+                   f"optimality {omega:.3g}, tolerance {optimality_tolerance:g})")
     return LocalOptimum(label, space.to_design(z0), space.to_design(best_z), best_eval.J,
                         start_eval.J, status, message, max(iterations[0] - 1, 0), objective.count,
                         space.active(best_z), objective.cost(best_eval), tuple(best_eval.J_channels),
-                        omega, optimality_tolerance, method)
+                        omega, optimality_tolerance, method, gain, gain_tolerance, scale_name)
 
 
 def optimise(space: DesignSpace, engine, starts: list[tuple[str, dict]], *, penalty: float,
              ftol: float, max_iterations: int, fd_step: float, on_iteration=None,
              should_stop=never_stop, factors=None, method: str = "SLSQP", jacobian: str = "forward",
-             optimality_tolerance: float = OPTIMALITY_TOLERANCE) -> OptimizationResult:
+             optimality_tolerance: float = OPTIMALITY_TOLERANCE, chi_square: bool = False) -> OptimizationResult:
     """The chosen solver from each start in turn; the best local optimum wins. Stops early
     when `should_stop()` turns true."""
     started = time.perf_counter()
@@ -461,7 +469,8 @@ def optimise(space: DesignSpace, engine, starts: list[tuple[str, dict]], *, pena
                                 ftol=ftol, max_iterations=max_iterations, fd_step=fd_step,
                                 history=history, on_iteration=on_iteration, started=started,
                                 should_stop=should_stop, factors=factors, method=method,
-                                jacobian=jacobian, optimality_tolerance=optimality_tolerance)
+                                jacobian=jacobian, optimality_tolerance=optimality_tolerance,
+                                chi_square=chi_square)
         optima.append(optimum)
         if optimum.status == "interrupted":
             break

@@ -17,7 +17,7 @@ from orchestrator.engines.serial import SerialEngine
 from orchestrator.matching.bound_map import bound_map
 from orchestrator.matching.cases import CaseEvaluator
 from orchestrator.matching.design_space import DesignSpace
-from orchestrator.matching.optimality import optimality
+from orchestrator.matching.optimality import RELATIVE_GAIN, optimality
 from orchestrator.matching.optimize import _Objective, optimise, solver_options
 from orchestrator.matching.residual import residual_vector, with_factors
 from orchestrator.matching.similarity import guess_for
@@ -73,11 +73,11 @@ def test_the_example_reaches_its_least_squares_optimum(example, method):
     result = optimise(space, SerialEngine(evaluator), [("similarity", guess.design)], **options)
     assert result.best.J <= EXAMPLE_J_GOAL
     assert result.evaluations <= 100
-    assert result.status in ("converged", "stopped")
-    assert np.isfinite(result.best.optimality)
-    converged = result.best.optimality <= scenario.optimization.optimality_tolerance
-    assert (result.status == "converged") == converged
-    assert "optimality" in result.best.message
+    assert result.status == "converged"           # the gain left is negligible on J's own scale
+    best = result.best
+    assert np.isfinite(best.optimality) and best.gain_scale == "cost" and best.gain_tolerance == RELATIVE_GAIN
+    assert 0 <= best.predicted_gain <= RELATIVE_GAIN * best.cost
+    assert "optimality" in best.message and "gain left" in best.message
 
 
 def test_a_run_cut_short_is_stopped_not_converged(example):
