@@ -12,7 +12,7 @@ from pathlib import Path
 from rv6dof.interface import REAL_PARAMETERS
 
 from ..errors import SHOWN_CHARACTERS, InputError, shown
-from .parameters import DESIGN_PARAMETERS, FREE_PARAMETERS
+from .parameters import DESIGN_PARAMETERS, FREE_PARAMETERS, mass_property_problems
 from .reader import read_input_text
 
 _FMU_PARAMETERS = frozenset(v.name for v in REAL_PARAMETERS)
@@ -61,7 +61,8 @@ def parse_design_assignments(items, option: str) -> dict:
 
 def read_result_design(path) -> dict:
     """The design (m, x_cm, Ixx, I and any other free parameter) of a trajmatch result.json
-    (optimize: parameters; simulate: design); each name by design_name_problem's rule."""
+    (optimize: parameters; simulate: design); each name by design_name_problem's rule, the
+    values by mass_property_problems' (the FMU's limits, the mass properties)."""
     path = Path(path)
     text = read_input_text(path)
     try:
@@ -74,6 +75,8 @@ def read_result_design(path) -> dict:
         raise InputError(path, [f"parameters: not a trajmatch result.json ({_cut(str(error))})"]) from None
     bad = [f"{key}.{_cut(k)}: {problem}" for k in design if (problem := design_name_problem(k))]
     bad += [f"{key}.{k}: {v!r} must be finite" for k, v in design.items() if not math.isfinite(v)]
+    if not bad:     # its values by the design rules, as every design's
+        bad = [f"{key}.{k}: {reason}" for k, reason in mass_property_problems(design)]
     if bad:
         raise InputError(path, bad)
     return design

@@ -28,20 +28,43 @@ from ..errors import shown
 from ..paths import COMPONENT_FMUS, DEFAULT_AERO_DATABASE
 
 SHARED_KEYS = {
-    "h0": "initial_state.altitude_ft",
+    "X0": "initial_state", "Y0": "initial_state", "h0": "initial_state.altitude_ft",
     "u0": "initial_state.speed_m_s", "v0": "initial_state.speed_m_s", "w0": "initial_state.speed_m_s",
     "theta0": "initial_state.flight_path_angle_deg",
     "psi0": "initial_state.psi_deg",
     "p_bar0": "initial_state.p_bar_rad_s", "q0": "initial_state.q_rad_s", "r0": "initial_state.r_rad_s",
     "latitude0": "initial_state.latitude_deg", "longitude0": "initial_state.longitude_deg",
     "density_scale": "environment.density_scale", "g0": "environment.g0",
-    "atmosphere": "environment.atmosphere",
+    "inverse_square_gravity": "environment.inverse_square_gravity",
+    "atmosphere": "environment.atmosphere", "earth": "environment.body",
+    "body_radius": "environment.body", "body_flattening": "environment.body", "body_gm": "environment.body",
+    "body_j2": "environment.body", "body_rotation_rate": "environment.body",
     "max_step": "experiment.max_step_s",
 }
-"""The scenario key that sets each vehicle FMU parameter shared by every vehicle."""
+"""The scenario key that sets each vehicle FMU parameter shared by every vehicle: every one
+Scenario.fmu_parameters sets after a vehicle component's own values."""
 
 REAL_PARAMETERS = {v.name: v for v in interface.REAL_PARAMETERS}
 """The vehicle FMU's Real parameters by name, with their limits (rv6dof.interface)."""
+
+
+def shared_parameter_problem(name: str) -> str | None:
+    """Why a vehicle's parameters (vehicle.parameters, components.<name>.parameters) cannot give
+    `name`, or None: the scenario sets it for every vehicle from its own key (SHARED_KEYS), after
+    the components' values, so a vehicle's value would never be flown. A design may give it."""
+    key = SHARED_KEYS.get(name)
+    if key is None:
+        return None
+    return f"{name} is the scenario's, not a vehicle's: {key} sets it for every vehicle component; give it there"
+
+
+def limit_problems(values) -> list[tuple[str, str]]:
+    """(parameter, reason) for each value of a vehicle FMU Real parameter outside the FMU's limits
+    (rv6dof.interface.limit_problem, the FMU's own rule), in the order given; other names are
+    not this rule's to judge."""
+    return [(name, problem) for name, value in values.items()
+            if (variable := REAL_PARAMETERS.get(name)) is not None
+            and (problem := interface.limit_problem(variable, float(value)))]
 
 
 def fmu_parameter_problems(scenario) -> list[tuple[str, str]]:
@@ -80,20 +103,16 @@ def _component_problems(scenario, name: str, component, tables: dict) -> list[tu
 def bound_problems(name: str, bounds: tuple[float, float]) -> list[str]:
     """Why the vehicle FMU would refuse an end of a free parameter's bounds: the limit rule it
     applies to every value (rv6dof.interface.limit_problem); none for a name it has no limits for."""
-    variable = REAL_PARAMETERS.get(name)
-    if variable is None:
-        return []
     return [f"{side} {shown(value)} is outside the FMU's limits: {problem}"
             for side, value in zip(("lower", "upper"), bounds, strict=True)
-            if (problem := interface.limit_problem(variable, value))]
+            for _, problem in limit_problems({name: value})]
 
 
 def vehicle_problems(values: dict, tables: dict | None = None) -> list[tuple[str, str]]:
     """(parameter, reason) the vehicle FMU would give for these values (all of them set);
     tables: what aero_table and atmosphere_problem gave for each file, to share between calls."""
     tables = {} if tables is None else tables
-    found = [(v.name, problem) for v in interface.REAL_PARAMETERS
-             if (problem := interface.limit_problem(v, float(values[v.name])))]
+    found = limit_problems({name: values[name] for name in REAL_PARAMETERS})
     database, table = values["aero_database"], values.get("atmosphere", "")
     if ("aero_database", database) not in tables:
         tables[("aero_database", database)] = aero_table(database)

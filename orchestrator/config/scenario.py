@@ -18,16 +18,17 @@ from pathlib import Path
 from rv6dof.frames import STATE_NAMES
 from rv6dof.initial_state import initial_state
 
-from ..errors import InputError, shown
+from ..errors import SHOWN_CHARACTERS, InputError, shown
 from ..io.input_file import resolved_or_refused
 from ..limits import MAX_CONSTRAINTS, MAX_ITERATIONS, steps_problem
 from ..paths import COMPONENT_FMUS, DEFAULT_FMU_KIND, fmu_path
 from .body import parse_body
 from .connections import connection_problems, fmu_variables, parse_connections
+from .design import design_name_problem
 from .experiments import MatchExperiment, flight_problems, parse_file_reference, parse_weight
-from .fmu_parameters import bound_problems, fmu_parameter_problems
+from .fmu_parameters import bound_problems, fmu_parameter_problems, shared_parameter_problem
 from .frozen import FrozenDict
-from .parameters import DESIGN_PARAMETERS, FREE_PARAMETERS, FT, VEHICLE_PARAMETERS, mass_property_problems
+from .parameters import DESIGN_PARAMETERS, FREE_PARAMETERS, FT, mass_property_problems
 from .reader import MISSING, Reader, _yaml11_float, load_yaml
 from .robustness import Robustness, parse_robustness
 from .weighting import OBJECTIVE_KEYS, Weighting, parse_weighting
@@ -127,7 +128,8 @@ class Optimization:
     flat_fallback: bool = True      # a flat parameter takes its similarity rule's value (docs/method.md)
     defaults: dict = field(default_factory=dict, hash=False)  # FMU start values of free non-vehicle parameters
     jacobian: str = "forward"       # the residual Jacobian: forward (n + 1 flights) or central (2 n + 1)
-    optimality_tolerance: float = 1e-6   # "converged": omega <= this (orchestrator.matching.optimality)
+    optimality_tolerance: float = 1e-6   # "converged": omega <= this, or the gain left negligible (matching.optimality)
+    chi_square_cost: bool = False   # every reference a file with stated sigma: the cost is a chi-square
 
 
 @dataclass(frozen=True)
@@ -257,6 +259,8 @@ def load_scenario(path) -> Scenario:
                                state_section, environment_section) if several else ()
     optimization = _optimization(read, read.section(data, "optimization", "optimization"), fmu,
                                  tuple(e.name for e in experiments))
+    if experiments and all(e.from_file for e in experiments):
+        optimization = dataclasses.replace(optimization, chi_square_cost=True)
     problem = start_problem(optimization.start, experiments)
     if problem:
         read.problem("optimization.start", problem)
@@ -372,15 +376,21 @@ def _vehicle(read: Reader, path: Path, where: str) -> tuple[str, dict]:
 
 
 def _vehicle_parameters(read: Reader, parameters: dict, where: str, base: Path) -> dict:
-    read.unknown(parameters, VEHICLE_PARAMETERS, where)
+    """A vehicle's parameters (vehicle.parameters, components.<name>.parameters): aero_database,
+    a path from the file's folder, and any Real parameter a design may hold (design_name_problem)
+    but those the scenario sets for every vehicle after them (shared_parameter_problem); the
+    values by the design rules (mass_property_problems: the FMU's limits, the mass properties)."""
     values: dict = {}
-    for name in VEHICLE_PARAMETERS:
-        if name not in parameters:
-            continue
-        if name == "aero_database":
-            values[name] = str(read.path(parameters, name, f"{where}.{name}", base))
+    for key in parameters:
+        name = key if isinstance(key, str) and len(key) <= SHOWN_CHARACTERS else shown(key)
+        if not isinstance(key, str):
+            read.problem(f"{where}.{name}", "must be a parameter's name (a string)")
+        elif key == "aero_database":
+            values[key] = str(read.path(parameters, key, f"{where}.{key}", base))
+        elif problem := shared_parameter_problem(key) or design_name_problem(key):
+            read.problem(f"{where}.{name}", problem)
         else:
-            values[name] = read.number(parameters, name, f"{where}.{name}")
+            values[key] = read.number(parameters, key, f"{where}.{key}")
     for name, reason in mass_property_problems({k: v for k, v in values.items() if v == v}):
         read.problem(f"{where}.{name}", reason)
     return values

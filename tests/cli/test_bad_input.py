@@ -33,13 +33,22 @@ def test_simulate_refuses_a_design_it_can_tell_is_impossible(scenario_file, tmp_
     assert not (tmp_path / "out").exists()
 
 
-@pytest.mark.parametrize("assignment", ["m=1e-300", "m=1e300", "Ixx=1e-300", "I=1e308"])
-def test_simulate_reports_a_design_the_fmu_refuses_as_a_failed_run(scenario_file, tmp_path, capsys,
-                                                                   assignment):
-    assert main(["simulate", str(scenario_file), "--set", assignment, "-o", str(tmp_path / "out")]) == 1
+@pytest.mark.parametrize("assignment, fragment", [
+    ("m=1e-300", "design m: m = 1e-300 must be >= 1e-06 kg"), ("m=1e300", "design m: m = 1e+300 must be <= "),
+    ("Ixx=1e-300", "design Ixx: Ixx = 1e-300 must be >= "), ("I=1e308", "design I: I = 1e+308 must be <= ")])
+def test_simulate_refuses_a_design_outside_the_fmus_limits_before_flying(scenario_file, tmp_path, capsys,
+                                                                        assignment, fragment):
+    """The FMU's limits of a parameter are checked where the value is given (one rule)."""
+    assert main(["simulate", str(scenario_file), "--set", assignment, "-o", str(tmp_path / "out")]) == 2
+    assert fragment in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
+
+
+def test_simulate_reports_a_design_that_fails_in_flight_as_a_failed_run(scenario_file, tmp_path, capsys):
+    """An initial pitch rate that takes the candidate to the frame's singularity at once."""
+    assert main(["simulate", str(scenario_file), "--set", "q0=-50", "-o", str(tmp_path / "out")]) == 1
     printed = capsys.readouterr()
-    name = assignment.split("=")[0]
-    assert f"candidate failed: candidate: parameter {name} = " in printed.out
+    assert "candidate failed: candidate: stopped at t = 0.02 s: pitch angle theta" in printed.out
     assert "Traceback" not in printed.err
     assert json.loads((tmp_path / "out" / "result.json").read_text())["status"] == "failed"
 

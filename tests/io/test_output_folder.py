@@ -92,10 +92,10 @@ def test_cli_simulate_of_an_impossible_design_exits_2_and_says_why(tmp_path, cap
     assert not (tmp_path / "bad").exists()
 
 
-def test_cli_simulate_of_a_design_the_fmu_rejects_exits_1_and_says_why(tmp_path, capsys, fmu_path):
-    code = main(["simulate", str(EXAMPLE), "--set", "m=1e-300", "-o", str(tmp_path / "bad")])
+def test_cli_simulate_of_a_design_that_fails_in_flight_exits_1_and_says_why(tmp_path, capsys, fmu_path):
+    code = main(["simulate", str(EXAMPLE), "--set", "q0=-50", "-o", str(tmp_path / "bad")])
     assert code == 1
-    assert "parameter m = 1e-300 must be >= " in capsys.readouterr().out
+    assert "pitch angle theta = " in capsys.readouterr().out
     assert json.loads((tmp_path / "bad" / "result.json").read_text())["status"] == "failed"
 
 

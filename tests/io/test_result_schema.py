@@ -29,7 +29,7 @@ def runs(tmp_path_factory, scenario_file, example_optimum):
     root = tmp_path_factory.mktemp("results")
     (root / "optimize").symlink_to(example_optimum)
     assert main(["simulate", str(scenario_file), "--set", "x_cm=-0.05", "-o", str(root / "simulate")]) == 0
-    assert main(["simulate", str(scenario_file), "--set", "m=1e-300", "-o", str(root / "failed")]) == 1
+    assert main(["simulate", str(scenario_file), "--set", "q0=-50", "-o", str(root / "failed")]) == 1
     return root
 
 
