@@ -46,6 +46,24 @@ def _frozen(value):
     return value
 
 
+def _tables(flown: Mapping) -> Mapping:
+    """experiment -> run -> _table of each Trajectory the job flew, as read-only views."""
+    return MappingProxyType({experiment: MappingProxyType({run: _table(t) for run, t in runs.items()})
+                             for experiment, runs in flown.items()})
+
+
+def _table(trajectory) -> np.ndarray:
+    """A Trajectory as fmpy.simulate_fmu returns a run: a structured array of float64 fields,
+    "time" (s) then each output recorded (SI), in the trajectory's (the FMU's) order. Read only
+    for good: its memory is a bytes object, so flags.writeable cannot be set back."""
+    dtype = np.dtype([("time", np.float64)] + [(name, np.float64) for name in trajectory.names])
+    table = np.empty(len(trajectory.times), dtype)
+    table["time"] = trajectory.times
+    for i, name in enumerate(trajectory.names):
+        table[name] = trajectory.values[:, i]
+    return np.frombuffer(table.tobytes(), dtype)
+
+
 @dataclass(frozen=True)
 class SimulationResult:
     """One candidate design flown beside the reference (`simulate`)."""
@@ -59,6 +77,9 @@ class SimulationResult:
     epsilon_channels: Mapping        # channel name -> epsilon_i
     out: Path | None = None          # the run folder (result.json, report.html, figures) if written
     summary: Mapping = field(default_factory=lambda: _frozen({}), repr=False)    # result.json's content
+    trajectories: Mapping = field(default_factory=lambda: _tables({}), repr=False)
+    """experiment ("experiment") -> run ("target", "candidate"; "no_thrust" with a motor and
+    `out`) -> read-only structured array: "time" (s), then every output recorded (SI)."""
 
 
 @dataclass(frozen=True)
@@ -85,6 +106,11 @@ class OptimisationResult:
     experiments: Mapping = field(default_factory=lambda: _frozen({}))
     """A fit: experiment -> its weight, J, epsilon, J_channels, epsilon_channels, reference and
     crlb (its own bounds); empty for a single-experiment scenario."""
+    trajectories: Mapping = field(default_factory=lambda: _tables({}), repr=False)
+    """experiment (a single-experiment scenario's: "experiment") -> run -> read-only structured
+    array ("time" (s), then every output recorded, SI): "target" (a component reference),
+    "measured" (a file reference's samples, nan where a cell is missing), "optimum"; a
+    single-experiment scenario's also "guess" (and "nominal", "no_thrust" when flown)."""
 
 
 @dataclass(frozen=True)
@@ -178,25 +204,31 @@ def _out(out, force: bool, scenario: Scenario):
 
 
 def simulate(scenario, design: Mapping | None = None, *, out=None, force: bool = False) -> SimulationResult:
-    """Fly `design` (the candidate's values, overridden by these) beside the reference.
-    With `out`, write the run folder as `trajmatch simulate` does."""
+    """Fly `design` (the candidate's values, overridden by these) beside the reference; the
+    result's `trajectories` hold both flights. With `out`, write the run folder as `trajmatch
+    simulate` does."""
     scenario = _scenario(scenario)
     full = _design(scenario, design)
     if out is None:
-        from .jobs import scenario_fmu
+        from .jobs import SINGLE_EXPERIMENT, in_output_order, scenario_fmu
         from .matching.evaluation import Evaluator
         from .matching.residuals import by_channel
 
         with Evaluator(scenario, scenario_fmu(scenario)) as evaluator:
-            e = evaluator.evaluate(full)
+            e, trajectory = evaluator.evaluate_flown(full)
+            outputs = evaluator.session.outputs
+            flown = {SINGLE_EXPERIMENT: {"target": in_output_order(evaluator.target, outputs),
+                                         "candidate": in_output_order(trajectory, outputs)}}
         return SimulationResult(e.ok, e.message, _frozen(full), e.J, e.epsilon,
-                                _frozen(by_channel(e.J_channels)), _frozen(by_channel(e.epsilon_channels)))
+                                _frozen(by_channel(e.J_channels)), _frozen(by_channel(e.epsilon_channels)),
+                                trajectories=_tables(flown))
     from .jobs import simulate_job
 
+    flown = {}
     with _out(out, force, scenario) as folder:
-        s = _frozen(simulate_job(scenario, full, folder))
+        s = _frozen(simulate_job(scenario, full, folder, on_flown=flown.update))
     return SimulationResult(s["ok"], s["message"], s["design"], s["J"], s["epsilon"], s["J_channels"],
-                            s["epsilon_channels"], folder.path, s)
+                            s["epsilon_channels"], folder.path, s, _tables(flown))
 
 
 def optimise(scenario, out, *, force: bool = False, multistart: int = 0, seed: int = 0,
@@ -204,7 +236,9 @@ def optimise(scenario, out, *, force: bool = False, multistart: int = 0, seed: i
     """`trajmatch optimize`: for a single-experiment scenario the similarity guess, SLSQP, the
     identifiability report and the flat fallback; for one with experiments: the fit and its
     Cramer-Rao bounds. Writes the run folder `out` (result.json; report.html and figures but
-    for a fit). start: similarity or box_centre (None: the scenario's optimization.start)."""
+    for a fit). start: similarity or box_centre (None: the scenario's optimization.start). The
+    result's `trajectories` hold the flights of its outputs (the job flies none more for them
+    but, in a fit, the optimum once per experiment: its engine keeps scores, not flights)."""
     from .config.scenario import start_problem
     from .jobs import fit_job, named_start_problem, optimize_job
 
@@ -221,13 +255,15 @@ def optimise(scenario, out, *, force: bool = False, multistart: int = 0, seed: i
     if problem:
         raise InputError("optimise()", [f"start: {problem}"])
     job = fit_job if scenario.experiments else optimize_job
+    flown: dict = {}
     with _out(out, force, scenario) as folder:
-        s = job(scenario, folder, multistart=multistart, seed=seed, workers=workers, start=start)
-    return _optimisation_result(_frozen(s), folder.path)
+        s = job(scenario, folder, multistart=multistart, seed=seed, workers=workers, start=start,
+                on_flown=flown.update)
+    return _optimisation_result(_frozen(s), folder.path, _tables(flown))
 
 
-def _optimisation_result(s: Mapping, out: Path) -> OptimisationResult:
-    """The result of optimize_job's or fit_job's (frozen) summary."""
+def _optimisation_result(s: Mapping, out: Path, trajectories: Mapping = MappingProxyType({})) -> OptimisationResult:
+    """The result of optimize_job's or fit_job's (frozen) summary and _tables of its flights."""
     if "experiments" in s:                                          # a fit
         report = s["cramer_rao"].get("bounds", {})
         crlb = report.get("all", _frozen({}))
@@ -237,7 +273,7 @@ def _optimisation_result(s: Mapping, out: Path) -> OptimisationResult:
         crlb, experiments, J_initial = s["identifiability"].get("crlb", _frozen({})), _frozen({}), s["J_initial"]
     return OptimisationResult(s["status"], s["message"], s["parameters"], s["initial_guess"], s["J"], J_initial,
                               s["epsilon"], s["J_channels"], s["epsilon_channels"], s["iterations"],
-                              s["evaluations"], out, s, crlb, experiments)
+                              s["evaluations"], out, s, crlb, experiments, trajectories)
 
 
 optimize = optimise

@@ -6,18 +6,20 @@ through callbacks.
 
 import platform
 from contextlib import ExitStack
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from rv6dof.assembly import earth_of, with_defaults
+from rv6dof.frames import STATE_NAMES
 
 from .config.parameters import FREE_PARAMETERS
 from .config.scenario import NAMED_STARTS, LinearConstraint, Scenario, start_problem
 from .engines import make_engine
 from .errors import InputError, shown
 from .fmi.build import fmu_sha256
+from .fmi.master import Trajectory
 from .fmi.prepare import prepare_fmu
 from .io.output_folder import OutputFolder
 from .io.results import write_result
@@ -47,6 +49,8 @@ from .report.plots import (
 from .studies.design_plan import design_plan, interrupted, plan_summary
 from .studies.thrust import ThrustStudy, motor_component, thrust_study
 
+SINGLE_EXPERIMENT = "experiment"
+"""The name of a single-experiment scenario's one experiment (its YAML and result.json name none)."""
 MOTOR_LABELS = {"target": "target a_ref", "thrust": "with thrust", "no thrust": "motor off",
                 "thrust applied": "thrust applied", "command": "thrust law command"}
 
@@ -88,6 +92,8 @@ class Flights:
     times: np.ndarray
     runs: dict          # "target" and each design's name -> states (n, 11)
     scores: dict        # design's name -> Evaluation
+    flown: dict = field(default_factory=dict)
+    """The same runs as flown: name -> Trajectory of every output recorded (in_output_order)."""
 
     def write(self, out: OutputFolder, labels: dict[str, str], scenario: Scenario, scored: str,
               figures: Figures) -> None:
@@ -110,16 +116,31 @@ def scenario_earth(scenario: Scenario):
     return earth_of(with_defaults(scenario.fmu_parameters(scenario.objective.reference)))
 
 
+def in_output_order(trajectory: Trajectory | None, outputs: tuple[str, ...]) -> Trajectory:
+    """The trajectory's columns in the FMU's order of its outputs (`outputs`), as fmpy records
+    them; None (never flown): no rows of the states."""
+    if trajectory is None:
+        return Trajectory(STATE_NAMES, np.zeros(0), np.zeros((0, len(STATE_NAMES))))
+    rank = {name: i for i, name in enumerate(outputs)}
+    names = tuple(sorted(trajectory.names, key=lambda name: rank.get(name, len(rank))))
+    if names == trajectory.names:
+        return trajectory
+    return Trajectory(names, trajectory.times, trajectory.values[:, [trajectory.names.index(n) for n in names]])
+
+
 def _fly(evaluator: Evaluator, designs: dict[str, dict], flown: dict | None = None) -> Flights:
     """Fly each design once (or take flown[name] = (Evaluation, Trajectory))."""
+    outputs = evaluator.session.outputs
     runs, scores = {"target": evaluator.target_states}, {}
+    trajectories = {"target": in_output_order(evaluator.target, outputs)}
     for name, design in designs.items():
         if flown and name in flown and flown[name][0].design == design:
             scores[name], trajectory = flown[name]
         else:
             scores[name], trajectory = evaluator.evaluate_flown(design)
         runs[name] = trajectory.values if trajectory is not None else np.empty((0, 11))
-    return Flights(evaluator.target.times, runs, scores)
+        trajectories[name] = in_output_order(trajectory, outputs)
+    return Flights(evaluator.target.times, runs, scores, trajectories)
 
 
 def _thrust_flights(evaluator: Evaluator, name: str, design: dict, flown: dict) -> ThrustStudy | None:
@@ -135,7 +156,8 @@ def _with_motor_off(flights: Flights, study: ThrustStudy | None) -> Flights:
     """The motor-off flight beside the others (CSV and plots: run no_thrust)."""
     if study is None:
         return flights
-    return replace(flights, runs={**flights.runs, "no_thrust": study.trajectory(study.off_flight).values})
+    off = study.trajectory(study.off_flight)
+    return replace(flights, runs={**flights.runs, "no_thrust": off.values}, flown={**flights.flown, "no_thrust": off})
 
 
 def _motor_summary(study: ThrustStudy | None) -> dict:
@@ -165,14 +187,18 @@ def similarity_job(scenario: Scenario) -> dict:
     return {"guess": guess, "evaluation": evaluation, "reference": scenario.design(scenario.objective.reference)}
 
 
-def simulate_job(scenario: Scenario, design: dict, out: OutputFolder, drawing: Drawing | None = None) -> dict:
+def simulate_job(scenario: Scenario, design: dict, out: OutputFolder, drawing: Drawing | None = None,
+                 on_flown=None) -> dict:
     """Fly one candidate design beside the reference; write J, epsilon, CSV, plots (drawn by
-    `drawing`'s workers; None: in this process)."""
+    `drawing`'s workers; None: in this process). on_flown(trajectories): told what was flown,
+    {SINGLE_EXPERIMENT: {"target" | "candidate" | "no_thrust": Trajectory}}."""
     fmu = scenario_fmu(scenario)
     with Evaluator(scenario, fmu) as evaluator:
         flown: dict = {}
         study = _thrust_flights(evaluator, "candidate", design, flown)
         flights = _with_motor_off(_fly(evaluator, {"candidate": design}, flown), study)
+    if on_flown:
+        on_flown({SINGLE_EXPERIMENT: flights.flown})
     evaluation = flights.scores["candidate"]
     summary = {"status": "ok" if evaluation.ok else "failed", "design": design, **_score(evaluation),
                "reference": scenario.design(scenario.objective.reference),
@@ -238,7 +264,7 @@ def optimize_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, 
                  engine: str = "auto", scheduler: str | None = None,
                  on_iteration=None, on_guess=None, on_result=None, should_stop=None, robust: int = 0,
                  robust_k: float = 0.0, robust_check: int | None = None, on_step=None,
-                 drawing: Drawing | None = None) -> dict:
+                 drawing: Drawing | None = None, on_flown=None) -> dict:
     """Similarity guess, then SLSQP (optionally from more spread starts) under the scenario's
     weighting; the identifiability report and flat fallback; with robust = N, the robust design
     from the nominal optimum. Write every output.
@@ -248,7 +274,9 @@ def optimize_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, 
     request seen before result.json is written is recorded there the same way, so its
     status and the exit code agree. on_result(summary) gets the summary before any
     output is written, so a failed write loses no numbers. The figures are drawn by `drawing`'s
-    workers while the CSVs are written (None: in this process).
+    workers while the CSVs are written (None: in this process). on_flown(trajectories): told
+    the flights of the outputs (no more flown for it), {SINGLE_EXPERIMENT: {"target" | "guess" |
+    "nominal" | "optimum" | "no_thrust": Trajectory}}.
     """
     fmu = scenario_fmu(scenario)
     config = scenario.optimization
@@ -273,6 +301,8 @@ def optimize_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, 
         flown = dict(plan.flown)
         study = _thrust_flights(evaluator, "optimum", plan.design, flown)
         flights = _with_motor_off(_fly(evaluator, designs, flown), study)
+    if on_flown:
+        on_flown({SINGLE_EXPERIMENT: flights.flown})
     summary = _optimize_summary(scenario, fmu, result, guess, flights.scores, workers)
     summary.update(plan_summary(plan, scenario, guess))
     summary.update(_motor_summary(study))
@@ -338,6 +368,15 @@ def design_values(design: dict, scenario: Scenario) -> dict:
     return {k: design[k] for k in names}
 
 
+def optimality_record(best, scenario: Scenario) -> dict:
+    """result.json's optimality: the convergence test's numbers at the best local optimum
+    (orchestrator.matching.optimality)."""
+    return {"measure": best.optimality, "tolerance": best.optimality_tolerance,
+            "predicted_gain": best.predicted_gain, "gain_tolerance": best.gain_tolerance,
+            "gain_scale": best.gain_scale, "method": best.method, "jacobian": scenario.optimization.jacobian,
+            "definition": OPTIMALITY_DEFINITION}
+
+
 def _optimize_summary(scenario, fmu, result: OptimizationResult, guess, scores, workers) -> dict:
     best, optimum = result.best, scores["optimum"]
     return {
@@ -350,9 +389,7 @@ def _optimize_summary(scenario, fmu, result: OptimizationResult, guess, scores, 
         "reference": scenario.design(scenario.objective.reference),
         "active_bounds": best.active,
         "iterations": best.iterations, "evaluations": result.evaluations,
-        "optimality": {"measure": best.optimality, "tolerance": best.optimality_tolerance,
-                       "method": best.method, "jacobian": scenario.optimization.jacobian,
-                       "definition": OPTIMALITY_DEFINITION},
+        "optimality": optimality_record(best, scenario),
         "wall_time_s": result.wall_time_s, "workers": workers,
         "local_optima": [{"start": o.start, "status": o.status, "message": o.message, "J": o.J,
                           "J_start": o.J_start, "start_design": o.start_design, "design": o.design,
@@ -408,14 +445,16 @@ def named_start_problem(start) -> str | None:
 
 def fit_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, seed: int = 0,
             workers: int | None = None, start: str | dict | None = None, engine: str = "auto",
-            scheduler: str | None = None, on_iteration=None, should_stop=None, on_result=None) -> dict:
+            scheduler: str | None = None, on_iteration=None, should_stop=None, on_result=None,
+            on_flown=None) -> dict:
     """optimize for a scenario with experiments: the solver on the stacked residual, then the
     Cramer-Rao bounds of every experiment alone and of all together; result.json.
 
     should_stop(): polled between evaluations; true ends the fit with the best point so far
     (status "interrupted", and stopped_during names the step). A stop request seen before
     result.json is written is recorded there the same way, so its status and the exit
-    code agree (as optimize_job does)."""
+    code agree (as optimize_job does). on_flown(trajectories): told each experiment's reference
+    and the fit's design flown (fit_flights: one more flight per experiment, only for it)."""
     from .matching.experiments import case_evaluator
     from .studies.fit import fit
 
@@ -442,6 +481,8 @@ def fit_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, seed:
         runner = stack.enter_context(make_engine(optimize_engine_kind(engine, workers, scheduler), scenario, fmu,
                                                  workers=workers, scheduler=scheduler, evaluator=evaluator))
         done = fit(scenario, runner, starts, on_iteration=on_iteration, should_stop=should_stop)
+        if on_flown:
+            on_flown(fit_flights(scenario, evaluator, done.result.best.design))
     summary = _fit_summary(scenario, fmu, done, workers)
     if summary["status"] == "interrupted":
         summary.update(interrupted("the fit"))
@@ -452,6 +493,29 @@ def fit_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, seed:
         on_result(summary)
     write_result(out.staging, summary)
     return summary
+
+
+def fit_flights(scenario: Scenario, evaluator, design: dict) -> dict:
+    """experiment -> {"target" (a component reference's recorded flight) or "measured" (a file's
+    samples: its times, each channel in SI, nan where a cell is missing), "optimum": the
+    candidate at `design`}: Trajectories. The optimum is flown once more per experiment, here:
+    the fit's engine keeps the scores of its flights, not their trajectories."""
+    evaluator.use_nominal()
+    flown = {}
+    for e in scenario.experiments:
+        one = evaluator.evaluators[e.name]
+        outputs = one.session.outputs
+        if e.from_file:
+            reference = e.reference
+            runs = {"measured": Trajectory(tuple(c.output for c in reference.channels), reference.times,
+                                           reference.values)}
+        else:
+            runs = {"target": in_output_order(one.target, outputs)}
+        values = scenario.experiment_design(design, e.name)     # as the engine's case flies it
+        flies = bool(np.isfinite(list(values.values())).all())  # else never flown (as Evaluator's rule)
+        runs["optimum"] = in_output_order(one.fly(values)[0] if flies else None, outputs)
+        flown[e.name] = runs
+    return flown
 
 
 def reference_name(reference) -> str:
@@ -483,6 +547,26 @@ def _cramer_rao(done) -> dict:
     return {"unavailable": reason}
 
 
+def _fit_quality(scenario: Scenario, done) -> dict | None:
+    """Chi-square per degree of freedom of a fit whose every reference states its noise: a file's
+    channel sigmas, or objective.noise for every weighted channel of a component reference
+    (each experiment's residual whitened as for its Cramer-Rao bounds, studies.fit.whitening,
+    unweighted, summed; orchestrator.matching.fit_quality). None where a noise is not stated."""
+    from .matching.fit_quality import fit_quality
+    from .studies.fit import whitening
+
+    chi_square, samples = 0.0, 0
+    for name, evaluation in done.per_experiment.items():
+        if not evaluation.ok or evaluation.residual is None:
+            return None
+        whiten, noise = whitening(scenario, name, evaluation)
+        if any(source == "estimated" for _sigma, source in noise.values()):
+            return None
+        chi_square += float(np.sum((whiten * evaluation.residual) ** 2))
+        samples += len(evaluation.residual)
+    return fit_quality(chi_square, samples, len(scenario.optimization.free))
+
+
 def _fit_summary(scenario: Scenario, fmu, done, workers) -> dict:
     """result.json of a fit: the optimize form's scores of the experiments' flights at the fit
     (J_channels = sum_e w_e J_e,c as J = sum_e w_e J_e; epsilon and epsilon_channels the largest
@@ -506,10 +590,10 @@ def _fit_summary(scenario: Scenario, fmu, done, workers) -> dict:
                                "epsilon_channels": by_channel(e.epsilon_channels),
                                "reference": reference_name(scenario.experiment_named(name).reference)}
                         for name, e in done.per_experiment.items()},
-        "optimality": {"measure": best.optimality, "tolerance": best.optimality_tolerance, "method": best.method,
-                       "jacobian": scenario.optimization.jacobian, "definition": OPTIMALITY_DEFINITION},
+        "optimality": optimality_record(best, scenario),
         "active_bounds": best.active, "iterations": best.iterations, "evaluations": result.evaluations,
         "cramer_rao": _cramer_rao(done),
+        "fit_quality": _fit_quality(scenario, done),
         "local_optima": [{"start": o.start, "status": o.status, "J": o.J, "design": o.design,
                           "evaluations": o.evaluations, "optimality": o.optimality} for o in result.local_optima],
         "wall_time_s": done.wall_time_s, "workers": workers, **fmu_record(fmu),

@@ -237,7 +237,8 @@ def _assert_read_only_all_the_way_down(result) -> int:
     for f in dataclasses.fields(result):
         for path, value in _walk(getattr(result, f.name), (f.name,)):
             where = "/".join(map(str, path))
-            assert isinstance(value, (MappingProxyType, tuple, frozenset, *SCALARS)), (where, type(value))
+            assert isinstance(value, (MappingProxyType, tuple, frozenset, *SCALARS)) or (
+                isinstance(value, np.ndarray) and not value.flags.writeable), (where, type(value))
             attempts = []
             if isinstance(value, MappingProxyType):
                 key = next(iter(value), "new")
