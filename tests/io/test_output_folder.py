@@ -150,8 +150,8 @@ def test_trajectory_csv_is_what_the_csv_module_writes(tmp_path):
         row = [repr(float(times[k]))]
         for states in runs.values():
             if k < len(states):
-                row += [repr(float(v)) for v in states[k]] + [repr(float(-states[k, 2])),
-                                                             repr(float(np.linalg.norm(states[k, 5:8])))]
+                speed = np.linalg.norm(states[:, 5:8], axis=1)[k]     # as flight_columns: one norm per run
+                row += [repr(float(v)) for v in states[k]] + [repr(float(-states[k, 2])), repr(float(speed))]
             else:
                 row += [""] * len(names)
         writer.writerow(row)
