@@ -1,7 +1,6 @@
-"""trajmatch orchestrator: scenarios, the fmpy master, similarity analysis, SQP optimisation, CLI."""
+"""trajmatch orchestrator: scenarios, the fmpy master, similarity analysis, SQP optimisation, CLI.
 
-from .blas import one_blas_thread
-
-one_blas_thread()      # before anything imports numpy: results independent of the core count
+Importing it sets nothing in the process: the BLAS threads are chosen around the work
+(orchestrator.blas)."""
 
 __version__ = "0.1.0"

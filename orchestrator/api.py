@@ -15,6 +15,7 @@ from typing import Mapping
 
 import numpy as np
 
+from .blas import one_blas_thread
 from .config.scenario import Scenario
 from .config.scenario import load_scenario as _load_scenario
 from .errors import InputError, RunError, shown
@@ -203,6 +204,7 @@ def _out(out, force: bool, scenario: Scenario):
     return OutputFolder(out, force, scenario.inputs)
 
 
+@one_blas_thread()
 def simulate(scenario, design: Mapping | None = None, *, out=None, force: bool = False) -> SimulationResult:
     """Fly `design` (the candidate's values, overridden by these) beside the reference; the
     result's `trajectories` hold both flights. With `out`, write the run folder as `trajmatch
@@ -231,6 +233,7 @@ def simulate(scenario, design: Mapping | None = None, *, out=None, force: bool =
                             s["epsilon_channels"], folder.path, s, _tables(flown))
 
 
+@one_blas_thread()
 def optimise(scenario, out, *, force: bool = False, multistart: int = 0, seed: int = 0,
              workers: int | None = None, start: str | None = None) -> OptimisationResult:
     """`trajmatch optimize`: for a single-experiment scenario the similarity guess, SLSQP, the
@@ -279,6 +282,7 @@ def _optimisation_result(s: Mapping, out: Path, trajectories: Mapping = MappingP
 optimize = optimise
 
 
+@one_blas_thread()
 def identify(scenario, design: Mapping | None = None, *, out=None, force: bool = False) -> IdentifiabilityResult:
     """The identifiability report at `design` (2 n + 1 flights); with `out`, its files."""
     from .jobs import identify_job
@@ -304,6 +308,7 @@ def _engine(workers: int | None, scheduler: str | None):
     return EngineChoice("dask", workers=workers, scheduler=scheduler)
 
 
+@one_blas_thread()
 def surface(scenario, out, *, x: str = "Ixx", y: str = "I", grid: tuple[int, int] = (41, 41),
             fix: Mapping | None = None, optimum: Mapping | None = None, cut_points: int | None = None,
             workers: int | None = None, scheduler: str | None = None, resume: bool = False,
@@ -321,6 +326,7 @@ def surface(scenario, out, *, x: str = "Ixx", y: str = "I", grid: tuple[int, int
                          Path(s["output"]), s)
 
 
+@one_blas_thread()
 def robustness(scenario, out, *, design: Mapping | None = None, samples: int | None = None,
                seed: int | None = None, workers: int | None = None, scheduler: str | None = None,
                resume: bool = False, force: bool = False) -> RobustnessResult:

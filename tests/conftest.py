@@ -1,6 +1,6 @@
 """Shared fixtures: the built FMU, a fresh-interpreter FMU probe, a scenario copy, a local Dask cluster."""
 
-import orchestrator  # noqa: F401  (first: one BLAS thread in the test process, orchestrator.blas)
+import tests.blas_setting  # noqa: F401  (first, before numpy: one BLAS thread in the test process)
 
 # isort: split
 

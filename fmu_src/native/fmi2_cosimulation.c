@@ -3,8 +3,10 @@
 
    Every fmi2* function is exported; what is not supported (model exchange,
    directional derivatives, input derivatives, asynchronous steps) returns
-   fmi2Error with a logged message. Errors are always logged through the
-   host's logger, whatever loggingOn says. */
+   fmi2Error with a logged message. Of the status inquiries (FMI 2.0.5, 4.2.3)
+   it gives fmi2Terminated and fmi2LastSuccessfulTime; the others, which only an
+   asynchronous doStep has, are fmi2Discard ("cannot be retrieved"). Errors are
+   always logged through the host's logger, whatever loggingOn says. */
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -31,7 +33,9 @@ typedef struct {
     rv_allocator memory;
     fmi2Boolean logging_on;
     phase phase;
-    double time;   /* where the next doStep starts (s): the start time, then each step's end */
+    double time;   /* where the next doStep starts (s): the start time, then each step's end;
+                      the time of the published outputs (fmi2LastSuccessfulTime) */
+    fmi2Boolean discarded;   /* the last fmi2DoStep returned fmi2Discard (fmi2Terminated) */
     fmu_model *model;
 } instance;
 
@@ -76,9 +80,11 @@ static void model_logger(void *context, fmu_model_log_kind kind, const char *mes
     else log_text(c, fmi2Error, "logStatusError", text);
 }
 
+/* A stop of the model is fmi2Discard, as the Python slave's do_step returning False. */
 static fmi2Status status_of(fmu_model_status status)
 {
-    return status == FMU_MODEL_OK ? fmi2OK : status == FMU_MODEL_DISCARD ? fmi2Discard : fmi2Error;
+    if (status == FMU_MODEL_OK) return fmi2OK;
+    return status == FMU_MODEL_DISCARD || status == FMU_MODEL_STOPPED ? fmi2Discard : fmi2Error;
 }
 
 static const char *phase_name(phase p)
@@ -265,6 +271,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component component)
     instance *c = component;
     fmi2Status status = status_of(fmu_model_exit_initialization(c->model));
     c->phase = PHASE_STEP_COMPLETE;
+    c->discarded = fmi2False;
     return status;
 }
 
@@ -282,6 +289,7 @@ fmi2Status fmi2Reset(fmi2Component component)
     fmu_model_reset(c->model);
     c->phase = PHASE_INSTANTIATED;
     c->time = 0.0;
+    c->discarded = fmi2False;
     return fmi2OK;
 }
 
@@ -424,6 +432,7 @@ static fmi2Status restore(instance *c, const unsigned char *buffer, const char *
     }
     c->phase = (phase)restored_phase;
     c->time = restored_time;
+    c->discarded = fmi2False;   /* no step discarded since that state */
     return fmi2OK;
 }
 
@@ -521,6 +530,7 @@ fmi2Status fmi2DoStep(fmi2Component component, fmi2Real currentCommunicationPoin
     /* Discard, as the Python slave (whose doStep cannot return fmi2Error); its words: prefixed
        with the instance name, and NaN as Python's :g writes it ("nan", where glibc's %g writes
        a negative NaN "-nan") */
+    c->discarded = fmi2True;   /* until the step is done */
     if (rv_bad_step_size(communicationStepSize)) {
         double shown = isnan(communicationStepSize) ? fabs(communicationStepSize) : communicationStepSize;
         log_error(c, "%s: fmi2DoStep: communication step size %g s must be > 0 and finite", c->name, shown);
@@ -533,41 +543,104 @@ fmi2Status fmi2DoStep(fmi2Component component, fmi2Real currentCommunicationPoin
                   isnan(t) ? fabs(t) : t, isnan(c->time) ? fabs(c->time) : c->time, RV_MAX_TIME_S);
         return fmi2Discard;
     }
+    c->time = t;   /* the host's point, accepted as the instance's time: where a refused step leaves it */
     fmi2Status status = status_of(fmu_model_do_step(c->model, "fmi2DoStep", t, communicationStepSize));
-    if (status == fmi2OK) c->time = t + communicationStepSize;
+    if (status == fmi2OK) {
+        c->time = t + communicationStepSize;
+        c->discarded = fmi2False;
+    }
     return status;
 }
 
 fmi2Status fmi2CancelStep(fmi2Component component) { return unsupported(component, "fmi2CancelStep"); }
 
-fmi2Status fmi2GetStatus(fmi2Component component, const fmi2StatusKind s, fmi2Status *value)
+/* ---- status (FMI 2.0.5, 4.2.3) ------------------------------------------------ */
+
+/* Allowed in stepComplete, stepFailed and terminated (the table of 4.2.4); this layer's
+   step mode is stepComplete and stepFailed alike. */
+#define STATUS_PHASES (PHASE_STEP_COMPLETE | PHASE_TERMINATED)
+
+static const char *status_kind_name(fmi2StatusKind s)
 {
-    (void)s; (void)value;
-    return unsupported(component, "fmi2GetStatus");
+    switch (s) {
+    case fmi2DoStepStatus: return "fmi2DoStepStatus";
+    case fmi2PendingStatus: return "fmi2PendingStatus";
+    case fmi2LastSuccessfulTime: return "fmi2LastSuccessfulTime";
+    case fmi2Terminated: return "fmi2Terminated";
+    }
+    return NULL;
 }
 
+/* fmi2Error unless the call is allowed, s is a status kind and value is not NULL (logged). */
+static int bad_status_call(fmi2Component component, const char *function, fmi2StatusKind s, const void *value)
+{
+    if (refused(component, function, STATUS_PHASES)) return 1;
+    if (status_kind_name(s) == NULL) {
+        log_error(component, "%s: %d is not an fmi2StatusKind", function, (int)s);
+        return 1;
+    }
+    if (value == NULL) {
+        log_error(component, "%s: NULL value pointer", function);
+        return 1;
+    }
+    return 0;
+}
+
+/* A status this function cannot give: fmi2Discard (4.2.3: "If a status is required which
+   cannot be retrieved by the slave it returns fmi2Discard"), logged. */
+static fmi2Status no_status(fmi2Component component, const char *function, fmi2StatusKind s)
+{
+    if (s == fmi2LastSuccessfulTime)
+        log_error(component, "%s: fmi2LastSuccessfulTime is a Real status (fmi2GetRealStatus)", function);
+    else if (s == fmi2Terminated)
+        log_error(component, "%s: fmi2Terminated is a Boolean status (fmi2GetBooleanStatus)", function);
+    else
+        log_error(component, "%s: %s is given only while an fmi2DoStep is pending (fmi2Pending), and this FMU "
+                  "steps synchronously", function, status_kind_name(s));
+    return fmi2Discard;
+}
+
+fmi2Status fmi2GetStatus(fmi2Component component, const fmi2StatusKind s, fmi2Status *value)
+{
+    if (bad_status_call(component, "fmi2GetStatus", s, value)) return fmi2Error;
+    return no_status(component, "fmi2GetStatus", s);
+}
+
+/* fmi2LastSuccessfulTime: the instance's time, where the last fmi2OK step ended (the start
+   time before any), which is the time of the published outputs, the last good state. After
+   a discarded step it is that step's currentCommunicationPoint. */
 fmi2Status fmi2GetRealStatus(fmi2Component component, const fmi2StatusKind s, fmi2Real *value)
 {
-    (void)s; (void)value;
-    return unsupported(component, "fmi2GetRealStatus");
+    if (bad_status_call(component, "fmi2GetRealStatus", s, value)) return fmi2Error;
+    if (s != fmi2LastSuccessfulTime)
+        return no_status(component, "fmi2GetRealStatus", s);
+    *value = ((instance *)component)->time;
+    return fmi2OK;
 }
 
 fmi2Status fmi2GetIntegerStatus(fmi2Component component, const fmi2StatusKind s, fmi2Integer *value)
 {
-    (void)s; (void)value;
-    return unsupported(component, "fmi2GetIntegerStatus");
+    if (bad_status_call(component, "fmi2GetIntegerStatus", s, value)) return fmi2Error;
+    return no_status(component, "fmi2GetIntegerStatus", s);   /* FMI 2.0 has no Integer status */
 }
 
+/* fmi2Terminated: fmi2True after an fmi2DoStep returned fmi2Discard, until a step is done
+   again: the FMU then asks the host to end the run at fmi2LastSuccessfulTime. Every step of
+   a stopped model (the ground, the edge of its domain, a bad input or parameter) is
+   discarded; so is a refused one (a bad step size or time, the substep cap), as in the
+   Python FMU, whose wrapper says fmi2True after any discarded step. */
 fmi2Status fmi2GetBooleanStatus(fmi2Component component, const fmi2StatusKind s, fmi2Boolean *value)
 {
-    (void)s; (void)value;
-    return unsupported(component, "fmi2GetBooleanStatus");
+    if (bad_status_call(component, "fmi2GetBooleanStatus", s, value)) return fmi2Error;
+    if (s != fmi2Terminated) return no_status(component, "fmi2GetBooleanStatus", s);
+    *value = ((instance *)component)->discarded;
+    return fmi2OK;
 }
 
 fmi2Status fmi2GetStringStatus(fmi2Component component, const fmi2StatusKind s, fmi2String *value)
 {
-    (void)s; (void)value;
-    return unsupported(component, "fmi2GetStringStatus");
+    if (bad_status_call(component, "fmi2GetStringStatus", s, value)) return fmi2Error;
+    return no_status(component, "fmi2GetStringStatus", s);
 }
 
 /* ---- model exchange (not supported) -------------------------------------------- */

@@ -21,7 +21,11 @@ typedef enum { FMU_MODEL_LOG_ERROR = 0, FMU_MODEL_LOG_INFO = 1 } fmu_model_log_k
 /* Receives every message of the model. */
 typedef void (*fmu_model_logger)(void *context, fmu_model_log_kind kind, const char *message);
 
-typedef enum { FMU_MODEL_OK = 0, FMU_MODEL_DISCARD = 1, FMU_MODEL_ERROR = 2 } fmu_model_status;
+/* DISCARD: refused, the model unchanged. STOPPED, from fmu_model_do_step only: the model
+   stopped in this step by one of its stop rules (it left its domain, or an input is bad):
+   the step is not taken, the published state stays that of the step's start, and every
+   later step is refused with DISCARD. */
+typedef enum { FMU_MODEL_OK = 0, FMU_MODEL_DISCARD = 1, FMU_MODEL_ERROR = 2, FMU_MODEL_STOPPED = 3 } fmu_model_status;
 
 const char *fmu_model_guid(void);
 
@@ -44,7 +48,8 @@ fmu_model_status fmu_model_get_string(fmu_model *model, unsigned vr, const char 
 /* Check parameters, load tables, build the model. Problems are logged and make
    every later step return DISCARD; the call itself returns OK then. */
 fmu_model_status fmu_model_exit_initialization(fmu_model *model);
-/* function: the layer's doStep (fmi2DoStep, fmi3DoStep), as messages name it. */
+/* function: the layer's doStep (fmi2DoStep, fmi3DoStep), as messages name it. OK, DISCARD
+   (refused: a bad step, or the model has stopped) or STOPPED (it stops in this step). */
 fmu_model_status fmu_model_do_step(fmu_model *model, const char *function, double current_time, double step_size);
 
 /* The dynamic part of the model (variables, state, stop reason), as plain bytes. */

@@ -543,7 +543,7 @@ fmu_model_status fmu_model_do_step(fmu_model *model, const char *function, doubl
         snprintf(d->stopped_reason, sizeof d->stopped_reason, "stopped at t = %s s: %s",
                  rv_repr_double(current_time, t), problem);
         report(model, d->stopped_reason);
-        return FMU_MODEL_DISCARD;
+        return FMU_MODEL_STOPPED;
     }
     d->time = current_time + step_size;
     memcpy(d->reals + RV_FIRST_STATE, d->state, sizeof d->state);

@@ -3,6 +3,7 @@
 import multiprocessing
 import os
 
+from ..blas import one_blas_thread_process
 from ..config.scenario import Scenario
 from ..interrupt import ignore_interrupts, signals_blocked
 from ..matching.cases import CaseResult
@@ -13,7 +14,9 @@ _WORKER: dict = {}      # this worker process's CaseEvaluator, built once by _in
 
 
 def _init_worker(scenario: Scenario, fmu_path) -> None:
-    """Pool initializer: build this process's evaluator; Ctrl-C is the parent's to handle."""
+    """Pool initializer: one BLAS thread (the worker is trajmatch's own process), then build
+    its evaluator; Ctrl-C is the parent's to handle."""
+    one_blas_thread_process()
     ignore_interrupts()
     _WORKER["evaluator"] = case_evaluator(scenario, fmu_path)
 

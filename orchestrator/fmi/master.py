@@ -41,7 +41,7 @@ NATIVE_MODEL_IDENTIFIERS = (NATIVE_MODEL_IDENTIFIER, NATIVE3_FMU.stem)
 _CONVERTED = {"aero_database": (".json", convert_aero_database), "atmosphere": (".csv", convert_atmosphere_table)}
 """String parameters whose files the native FMU reads converted: (suffix converted, converter)."""
 
-FMI_OK, FMI_WARNING = 0, 1
+FMI_OK, FMI_WARNING, FMI_DISCARD = 0, 1, 2
 _CHUNK_ROWS = CHUNK_ROWS
 STATUS_NAMES = ("ok", "warning", "discard", "error", "fatal", "pending")
 

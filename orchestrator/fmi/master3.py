@@ -11,7 +11,7 @@ from ctypes import byref
 
 from fmpy.fmi3 import FMU3Slave, fmi3Boolean, fmi3Float64
 
-from .master import STATUS_NAMES, FmuInstance
+from .master import FMI_DISCARD, FMI_OK, STATUS_NAMES, FmuInstance
 
 
 class Fmu3Instance(FmuInstance):
@@ -47,6 +47,9 @@ class Fmu3Instance(FmuInstance):
         outputs = (byref(event), byref(terminate), byref(early), byref(reached))
 
         def step(t: float, h: float) -> int:
-            return do_step(component, t, h, True, *outputs)
+            status = do_step(component, t, h, True, *outputs)
+            # a model that stops returns fmi3OK with terminateSimulation, its outputs those of the
+            # step's start: the end of the run, as FMI 2's fmi2Discard
+            return FMI_DISCARD if status == FMI_OK and terminate.value else status
 
         return step, (lambda: get_float64(component, vr_array, width, values, width))

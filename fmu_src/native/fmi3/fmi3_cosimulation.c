@@ -7,7 +7,8 @@
    and configuration modes, clocks, derivatives, variable types the model has
    none of) returns fmi3Error with a logged message. The independent variable
    `time` (value reference FMI3_TIME_VALUE_REFERENCE, from the generated
-   fmi3_config.h) is kept here: the model knows nothing of FMI. Errors are always
+   fmi3_config.h) is kept here: the model knows nothing of FMI. A step in which the
+   model stops (fmu_model.h) returns fmi3OK with terminateSimulation. Errors are always
    logged, whatever loggingOn says. */
 #include <math.h>
 #include <stdarg.h>
@@ -37,6 +38,7 @@ typedef struct {
     fmi3LogMessageCallback log_message;
     rv_allocator memory;
     fmi3Boolean logging_on;
+    fmi3Boolean early_return_allowed;   /* the importer's, at instantiation */
     phase phase;
     double time;                 /* the independent variable: the last communication point reached (s) */
     fmu_model *model;
@@ -179,7 +181,7 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
                                          fmi3LogMessageCallback logMessage,
                                          fmi3IntermediateUpdateCallback intermediateUpdate)
 {
-    (void)visible; (void)eventModeUsed; (void)earlyReturnAllowed; (void)requiredIntermediateVariables;
+    (void)visible; (void)eventModeUsed; (void)requiredIntermediateVariables;
     (void)nRequiredIntermediateVariables; (void)intermediateUpdate;   /* no events, no intermediate updates */
     instance probe;   /* lets errors be logged before the instance exists */
     memset(&probe, 0, sizeof probe);
@@ -209,6 +211,7 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
     c->name = name;
     c->memory = memory;
     c->logging_on = loggingOn;
+    c->early_return_allowed = earlyReturnAllowed;
     c->phase = PHASE_INSTANTIATED;
     char resources[1024];
     resources_folder(resourcePath, resources, sizeof resources);
@@ -763,13 +766,22 @@ fmi3Status fmi3DoStep(fmi3Instance component, fmi3Float64 currentCommunicationPo
         *lastSuccessfulTime = c->time;
         return fmi3Error;
     }
-    fmi3Status status = status_of(fmu_model_do_step(c->model, "fmi3DoStep", currentCommunicationPoint,
-                                                    communicationStepSize));
-    if (status == fmi3OK) {
-        c->time = currentCommunicationPoint + communicationStepSize;
+    c->time = t;   /* the host's point, accepted as the instance's time: where a refused step leaves it */
+    *lastSuccessfulTime = c->time;
+    fmu_model_status done = fmu_model_do_step(c->model, "fmi3DoStep", t, communicationStepSize);
+    if (done == FMU_MODEL_OK) {
+        c->time = t + communicationStepSize;
         *lastSuccessfulTime = c->time;
+    } else if (done == FMU_MODEL_STOPPED) {
+        /* The model stopped (the ground, the edge of its domain, a bad input; logged): fmi3OK with
+           terminateSimulation, the FMU's request to end the run (4.2.1), at lastSuccessfulTime = the
+           time of its outputs, the step's start (not fmi3Discard, whose output arguments are
+           undefined: 2.2.4). An early return, where the importer allows one: the step ends short. */
+        *terminateSimulation = fmi3True;
+        *earlyReturn = c->early_return_allowed;
+        return fmi3OK;
     }
-    return status;
+    return status_of(done);
 }
 
 /* ---- scheduled execution (not supported) ---------------------------------------- */

@@ -1,0 +1,135 @@
+"""A run that ends inside the FMU ends the host's run, not the host (FMI 2.0.5 4.2.3, FMI 3.0 4.2.1).
+
+The vehicle reaches the ground at 41.7 s on its default experiment. The FMI 2 FMUs discard that
+step and then say fmi2Terminated = true and fmi2LastSuccessfulTime = the step's start (the time of
+their outputs); the FMI 3 twin returns fmi3OK with terminateSimulation. fmpy's simulate_fmu, which
+asks for these, returns the trajectory to the ground for every FMU, the pythonfmu one included.
+Before the fix the native FMUs answered fmi2Error ("not supported") and fmpy raised.
+"""
+
+import json
+import subprocess
+import sys
+
+import fmpy
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave, fmi2Discard, fmi2DoStepStatus, fmi2LastSuccessfulTime, fmi2OK, fmi2Terminated
+from fmpy.fmi3 import FMU3Slave
+
+GROUND_S = 41.7
+"""The last communication point (0.1 s grid) before the default entry reaches the ground."""
+
+
+@pytest.fixture(scope="module")
+def native3_fmu_path():
+    from orchestrator.fmi.native3_build import ensure_native3_fmu
+
+    return ensure_native3_fmu().path
+
+
+@pytest.fixture(scope="module")
+def thrust_law_native_path():
+    from orchestrator.fmi.thrust_law_native import ensure_native_thrust_law_fmu
+
+    return ensure_native_thrust_law_fmu().path
+
+
+TO_GROUND = ("import json, sys, fmpy\n"
+             "r = fmpy.simulate_fmu(sys.argv[1], stop_time=400.0, output_interval=0.1, output=['Z', 'u', 'q'])\n"
+             "print(json.dumps({name: r[name].tolist() for name in r.dtype.names}))")
+"""fmpy's simulate_fmu in a fresh interpreter: the pythonfmu FMU must not meet this process's rv6dof."""
+
+
+def _to_ground(path) -> dict:
+    done = subprocess.run([sys.executable, "-c", TO_GROUND, str(path)], capture_output=True, text=True,
+                          timeout=300)
+    assert done.returncode == 0, done.stderr[-3000:]
+    return {name: np.array(values) for name, values in json.loads(done.stdout.splitlines()[-1]).items()}
+
+
+def test_fmpy_flies_each_fmu_to_the_ground_and_keeps_the_trajectory(fmu_path, native_fmu_path, native3_fmu_path):
+    python, native, native3 = (_to_ground(p) for p in (fmu_path, native_fmu_path, native3_fmu_path))
+    assert python["time"][-1] == pytest.approx(GROUND_S, abs=1e-9)
+    assert native["time"][-1] == pytest.approx(GROUND_S, abs=1e-9)      # fmi2LastSuccessfulTime
+    assert len(native["time"]) == len(python["time"]) == len(native3["time"]) == 419
+    for name in ("Z", "u", "q"):       # the same rows, bit for bit, the last (the ground's step start) included
+        assert np.array_equal(native[name], python[name])
+        assert np.array_equal(native3[name], native[name])
+    assert -native["Z"][-1] > 0.0      # the outputs are those of the last good state, above the ground
+
+
+def _fmi2_slave(path, tmp_path):
+    description = read_model_description(str(path))
+    slave = FMU2Slave(guid=description.guid, unzipDirectory=extract(str(path), str(tmp_path)),
+                      modelIdentifier=description.coSimulation.modelIdentifier, instanceName="probe")
+    slave.instantiate()
+    slave.setupExperiment(startTime=0.0)
+    slave.enterInitializationMode()
+    slave.exitInitializationMode()
+    return slave
+
+
+def _raw(slave, name, value_type):
+    function = getattr(slave.dll, name)
+    function.restype = fmpy.fmi2.fmi2Status
+    function.argtypes = [fmpy.fmi2.fmi2Component, fmpy.fmi2.fmi2StatusKind, fmpy.fmi2.POINTER(value_type)]
+    return lambda kind: _call(function, slave.component, kind, value_type)
+
+
+def _call(function, component, kind, value_type):
+    value = value_type()
+    status = function(component, kind, fmpy.fmi2.byref(value))
+    return status, value.value
+
+
+def _step_to_discard(slave, step=0.1, limit=10_000):
+    """Steps of `step` until one is discarded: its start (s)."""
+    function = slave.dll.fmi2DoStep
+    for n in range(limit):
+        if function(slave.component, n * step, step, 1) == fmi2Discard:
+            return n * step
+    raise AssertionError("never discarded")
+
+
+@pytest.mark.parametrize("which", ["vehicle", "thrust_law"])
+def test_fmi2_status_after_a_discarded_step(which, native_fmu_path, thrust_law_native_path, tmp_path):
+    """fmi2Terminated false while the steps go on, true after the discard; fmi2LastSuccessfulTime the
+    discarded step's start; the asynchronous statuses fmi2Discard ("cannot be retrieved"), not Error.
+    The thrust law's default inputs (mass 0) are refused at its first step."""
+    slave = _fmi2_slave(native_fmu_path if which == "vehicle" else thrust_law_native_path, tmp_path)
+    boolean = _raw(slave, "fmi2GetBooleanStatus", fmpy.fmi2.fmi2Boolean)
+    real = _raw(slave, "fmi2GetRealStatus", fmpy.fmi2.fmi2Real)
+    integer = _raw(slave, "fmi2GetStatus", fmpy.fmi2.fmi2Status)
+    assert boolean(fmi2Terminated) == (fmi2OK, 0)
+    assert real(fmi2LastSuccessfulTime) == (fmi2OK, 0.0)
+    stopped_at = _step_to_discard(slave)
+    if which == "vehicle":
+        assert stopped_at == pytest.approx(GROUND_S, abs=1e-9)
+    else:
+        assert stopped_at == 0.0
+    assert boolean(fmi2Terminated) == (fmi2OK, 1)
+    assert real(fmi2LastSuccessfulTime) == (fmi2OK, stopped_at)
+    assert integer(fmi2DoStepStatus)[0] == fmi2Discard
+    slave.terminate()
+    slave.freeInstance()
+
+
+def test_fmi3_stop_is_ok_with_terminate_simulation(native3_fmu_path, tmp_path):
+    description = read_model_description(str(native3_fmu_path))
+    slave = FMU3Slave(guid=description.guid, unzipDirectory=extract(str(native3_fmu_path), str(tmp_path)),
+                      modelIdentifier=description.coSimulation.modelIdentifier, instanceName="probe")
+    slave.instantiate()
+    slave.enterInitializationMode(startTime=0.0)
+    slave.exitInitializationMode()
+    step, t = 0.1, 0.0
+    for n in range(10_000):
+        t = n * step
+        _event, terminate, early, last = slave.doStep(currentCommunicationPoint=t, communicationStepSize=step)
+        if terminate:
+            break
+    assert t == pytest.approx(GROUND_S, abs=1e-9)
+    assert (early, last) == (False, t)      # the outputs are those of the step's start
+    slave.terminate()
+    slave.freeInstance()
