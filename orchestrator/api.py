@@ -211,6 +211,19 @@ def simulate(scenario, design: Mapping | None = None, *, out=None, force: bool =
     simulate` does."""
     scenario = _scenario(scenario)
     full = _design(scenario, design)
+    if scenario.experiments:
+        from .jobs import simulate_experiments_job
+
+        flown: dict = {}
+        if out is None:
+            s = _frozen(simulate_experiments_job(scenario, full, None, on_flown=flown.update))
+            path = None
+        else:
+            with _out(out, force, scenario) as folder:
+                s = _frozen(simulate_experiments_job(scenario, full, folder, on_flown=flown.update))
+            path = folder.path
+        return SimulationResult(s["ok"], s["message"], s["design"], s["J"], s["epsilon"], s["J_channels"],
+                                s["epsilon_channels"], path, s, _tables(flown))
     if out is None:
         from .jobs import SINGLE_EXPERIMENT, in_output_order, scenario_fmu
         from .matching.evaluation import Evaluator
@@ -238,8 +251,8 @@ def optimise(scenario, out, *, force: bool = False, multistart: int = 0, seed: i
              workers: int | None = None, start: str | None = None) -> OptimisationResult:
     """`trajmatch optimize`: for a single-experiment scenario the similarity guess, SLSQP, the
     identifiability report and the flat fallback; for one with experiments: the fit and its
-    Cramer-Rao bounds. Writes the run folder `out` (result.json; report.html and figures but
-    for a fit). start: similarity or box_centre (None: the scenario's optimization.start). The
+    Cramer-Rao bounds. Writes the run folder `out` (result.json, report.html, figures and CSVs;
+    docs/results.md). start: similarity or box_centre (None: the scenario's optimization.start). The
     result's `trajectories` hold the flights of its outputs (the job flies none more for them
     but, in a fit, the optimum once per experiment: its engine keeps scores, not flights)."""
     from .config.scenario import start_problem
@@ -285,16 +298,23 @@ optimize = optimise
 @one_blas_thread()
 def identify(scenario, design: Mapping | None = None, *, out=None, force: bool = False) -> IdentifiabilityResult:
     """The identifiability report at `design` (2 n + 1 flights); with `out`, its files."""
-    from .jobs import identify_job
+    from .jobs import identify_experiments_job, identify_job
 
     scenario = _scenario(scenario)
     full = _design(scenario, design)
+    job = identify_experiments_job if scenario.experiments else identify_job
     if out is None:
-        s = identify_job(scenario, full)
+        s = job(scenario, full)
     else:
         with _out(out, force, scenario) as folder:
-            s = identify_job(scenario, full, folder)
+            s = job(scenario, full, folder)
     s = _frozen(s)
+    if "cramer_rao" in s:                                           # a scenario with experiments
+        c = s["cramer_rao"]
+        if "unavailable" in c:
+            raise RunError(c["unavailable"])
+        return IdentifiabilityResult(s["design"], tuple(s["parameters"]), tuple(c["eigenvalues"]),
+                                     c["condition_number"], c["bounds"]["all"], (), s)
     report = s["identifiability"]
     return IdentifiabilityResult(s["design"], report["free"], tuple(report["eigenvalues"]), report["condition_number"],
                                  report["crlb"], tuple(f["words"] for f in report["flat"]), s)

@@ -4,6 +4,7 @@ Each job returns a summary dict; the CLI turns it into text. Progress goes
 through callbacks.
 """
 
+import math
 import platform
 from contextlib import ExitStack
 from dataclasses import dataclass, field, replace
@@ -14,6 +15,7 @@ import numpy as np
 from rv6dof.assembly import earth_of, with_defaults
 from rv6dof.frames import STATE_NAMES
 
+from .config.experiments import FileReference
 from .config.parameters import FREE_PARAMETERS
 from .config.scenario import NAMED_STARTS, LinearConstraint, Scenario, start_problem
 from .engines import make_engine
@@ -224,18 +226,40 @@ def _write_report(out: OutputFolder, scenario: Scenario, command: str, summary: 
                      figure_names=(CHANNEL_FILE, FLIGHT_FILE, HISTORY_FILE, MOTOR_FILE))
 
 
+def experiment_scenario(scenario: Scenario, name: str) -> Scenario:
+    """One experiment of a scenario with experiments as a scenario of its own: its start,
+    environment and reference (a component: Scenario.for_experiment; a file: no reference
+    component, and experiment.max_time_s the file's last used sample)."""
+    experiment = scenario.experiment_named(name)
+    if not experiment.from_file:
+        return replace(scenario.for_experiment(name), experiments=())
+    reference = experiment.reference
+    assert isinstance(reference, FileReference)
+    last = float(reference.times[reference.mask().any(axis=1)][-1])
+    step = scenario.experiment.step
+    flown = max(1, math.ceil(last / step - 1e-9)) * step        # the grid the fit flies it on
+    return replace(scenario, initial_state=experiment.initial_state, environment=dict(experiment.environment),
+                   objective=replace(scenario.objective, reference=""),
+                   experiment=replace(scenario.experiment, max_time=flown), experiments=())
+
+
 def export_ssp_job(scenario: Scenario, design: dict, path: Path) -> dict:
     """The matching experiment as an SSP 1.0 archive: reference and candidate as two
     components of the FMU, their parameters, and the experiment (stop: the reference's
-    final time on the grid)."""
+    final time on the grid). Without a reference component (an experiment of a file
+    reference: experiment_scenario) the candidate alone, to the file's last sample."""
     from .fmi.ssp import write_ssp  # the XML writer only for this command
 
     fmu = scenario_fmu(scenario)
-    with Evaluator(scenario, fmu) as evaluator:
-        stop_time = float(evaluator.target.times[-1])
-    components = {scenario.objective.reference: scenario.fmu_parameters(scenario.objective.reference),
-                  scenario.objective.candidate: scenario.fmu_parameters(scenario.objective.candidate,
-                                                                        design)}
+    candidate = {scenario.objective.candidate: scenario.fmu_parameters(scenario.objective.candidate, design)}
+    if not scenario.objective.reference:
+        stop_time = scenario.experiment.max_time
+        components = candidate
+    else:
+        with Evaluator(scenario, fmu) as evaluator:
+            stop_time = float(evaluator.target.times[-1])
+        components = {scenario.objective.reference: scenario.fmu_parameters(scenario.objective.reference),
+                      **candidate}
     others = {name: c for name, c in scenario.components.items() if name not in components
               and any(name in (k.source, k.destination) for k in scenario.connections)}
     components.update({name: scenario.fmu_parameters(name) for name in others})
@@ -436,6 +460,47 @@ def identify_job(scenario: Scenario, design: dict, out: OutputFolder | None = No
     return summary
 
 
+def identify_experiments_job(scenario: Scenario, design: dict, out: OutputFolder | None = None,
+                             should_stop=None) -> dict:
+    """identify for a scenario with experiments: at `design` the Cramer-Rao bounds of every
+    experiment alone and of all together, and the correlations, by the fit's own rule
+    (orchestrator.studies.fit.information: central differences, 2 n + 1 designs flown in every
+    experiment). status "complete", "failed" (a flight of the differences failed: message) or
+    "interrupted" as identify_job."""
+    from .matching.experiments import ExperimentSet, case_evaluator
+    from .report.experiment_outputs import identify_tables
+    from .studies.fit import InformationUnavailable, information
+
+    fmu = scenario_fmu(scenario)
+    space = DesignSpace.for_scenario(scenario)
+    values = {k: design.get(k, scenario.free_value(k)) for k in space.free}
+    status, message, cramer_rao = "complete", "", {}
+    with ExitStack() as stack:
+        evaluator = stack.enter_context(case_evaluator(scenario, fmu))
+        engine = stack.enter_context(make_engine("serial", scenario, fmu, evaluator=evaluator))
+        try:
+            info = information(scenario, ExperimentSet(engine, scenario), space, {**space.fixed, **values})
+            assert info.fisher is not None
+            eigenvalues = np.linalg.eigvalsh(info.fisher)
+            cramer_rao = {"bounds": info.crlb, "correlation": info.correlation, "noise": info.noise,
+                          "trajectories": info.flights, "eigenvalues": eigenvalues.tolist(),
+                          "condition_number": float(eigenvalues[-1] / eigenvalues[0]) if eigenvalues[0] > 0
+                          else math.inf}
+        except (InformationUnavailable, np.linalg.LinAlgError) as error:
+            status, message = "failed", f"no Cramer-Rao bounds: {error}"
+            cramer_rao = {"unavailable": message}
+    summary = {"status": status, "message": message, "design": design, "parameters": values,
+               "reference": fit_references(scenario), "cramer_rao": cramer_rao, **fmu_record(fmu),
+               "config_sha256": scenario.sha256, "config": str(scenario.source), "versions": versions()}
+    if should_stop is not None and should_stop():
+        summary.update(status="interrupted", message="a stop signal arrived; the report was completed first")
+    if out is not None:
+        out.write_json("identifiability.json", summary)
+        write_study_report(out.staging, command="identify", scenario=scenario.name, summary=summary,
+                           tables=identify_tables(summary), figure_names=(), run=out.path.name)
+    return summary
+
+
 def named_start_problem(start) -> str | None:
     """Why `start` is not None (the scenario's) or one of NAMED_STARTS, or None."""
     if start is None or (isinstance(start, str) and start in NAMED_STARTS):
@@ -481,8 +546,9 @@ def fit_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, seed:
         runner = stack.enter_context(make_engine(optimize_engine_kind(engine, workers, scheduler), scenario, fmu,
                                                  workers=workers, scheduler=scheduler, evaluator=evaluator))
         done = fit(scenario, runner, starts, on_iteration=on_iteration, should_stop=should_stop)
-        if on_flown:
-            on_flown(fit_flights(scenario, evaluator, done.result.best.design))
+        flown = fit_flights(scenario, evaluator, done.result.best.design)
+    if on_flown:
+        on_flown(flown)
     summary = _fit_summary(scenario, fmu, done, workers)
     if summary["status"] == "interrupted":
         summary.update(interrupted("the fit"))
@@ -491,11 +557,27 @@ def fit_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, seed:
                                    f"{summary['status']} ({summary['message']})"))
     if on_result:
         on_result(summary)
-    write_result(out.staging, summary)
+    write_result(out.staging, summary)      # first: small, and the numbers whatever the files after it do
+    _write_experiment_outputs(out, scenario, "optimize", summary, flown, done.per_experiment, "optimum")
     return summary
 
 
-def fit_flights(scenario: Scenario, evaluator, design: dict) -> dict:
+EXPERIMENT_LABELS = {"measured": "measured", "optimum": "fit", "candidate": "candidate",
+                     "target": "reference component"}
+
+
+def _write_experiment_outputs(out: OutputFolder, scenario: Scenario, command: str, summary: dict, flown: dict,
+                              evaluations: dict, run: str, drawing: Drawing | None = None) -> None:
+    """Every experiment's trajectories, residuals and figure, then report.html
+    (orchestrator.report.experiment_outputs)."""
+    from .report.experiment_outputs import write_experiment_outputs, write_experiment_report
+
+    with Figures(drawing) as figures:
+        write_experiment_outputs(out, scenario, flown, evaluations, run, EXPERIMENT_LABELS, figures)
+    write_experiment_report(out, scenario, command, summary)
+
+
+def fit_flights(scenario: Scenario, evaluator, design: dict, run: str = "optimum") -> dict:
     """experiment -> {"target" (a component reference's recorded flight) or "measured" (a file's
     samples: its times, each channel in SI, nan where a cell is missing), "optimum": the
     candidate at `design`}: Trajectories. The optimum is flown once more per experiment, here:
@@ -513,7 +595,7 @@ def fit_flights(scenario: Scenario, evaluator, design: dict) -> dict:
             runs = {"target": in_output_order(one.target, outputs)}
         values = scenario.experiment_design(design, e.name)     # as the engine's case flies it
         flies = bool(np.isfinite(list(values.values())).all())  # else never flown (as Evaluator's rule)
-        runs["optimum"] = in_output_order(one.fly(values)[0] if flies else None, outputs)
+        runs[run] = in_output_order(one.fly(values)[0] if flies else None, outputs)
         flown[e.name] = runs
     return flown
 
@@ -547,7 +629,7 @@ def _cramer_rao(done) -> dict:
     return {"unavailable": reason}
 
 
-def _fit_quality(scenario: Scenario, done) -> dict | None:
+def _fit_quality(scenario: Scenario, per_experiment: dict, parameters: int) -> dict | None:
     """Chi-square per degree of freedom of a fit whose every reference states its noise: a file's
     channel sigmas, or objective.noise for every weighted channel of a component reference
     (each experiment's residual whitened as for its Cramer-Rao bounds, studies.fit.whitening,
@@ -556,7 +638,7 @@ def _fit_quality(scenario: Scenario, done) -> dict | None:
     from .studies.fit import whitening
 
     chi_square, samples = 0.0, 0
-    for name, evaluation in done.per_experiment.items():
+    for name, evaluation in per_experiment.items():
         if not evaluation.ok or evaluation.residual is None:
             return None
         whiten, noise = whitening(scenario, name, evaluation)
@@ -564,7 +646,48 @@ def _fit_quality(scenario: Scenario, done) -> dict | None:
             return None
         chi_square += float(np.sum((whiten * evaluation.residual) ** 2))
         samples += len(evaluation.residual)
-    return fit_quality(chi_square, samples, len(scenario.optimization.free))
+    return fit_quality(chi_square, samples, parameters)
+
+
+def experiment_scores(scenario: Scenario, per_experiment: dict) -> dict:
+    """result.json's experiments: each one's weight, J, epsilon (and per channel), reference."""
+    return {name: {"weight": scenario.experiment_named(name).weight, "J": e.J, "epsilon": e.epsilon,
+                   "J_channels": by_channel(e.J_channels), "epsilon_channels": by_channel(e.epsilon_channels),
+                   "reference": reference_name(scenario.experiment_named(name).reference),
+                   **({} if e.ok else {"message": e.message})}
+            for name, e in per_experiment.items()}
+
+
+def simulate_experiments_job(scenario: Scenario, design: dict, out: OutputFolder | None,
+                             drawing: Drawing | None = None, on_flown=None) -> dict:
+    """simulate for a scenario with experiments: the design flown in every experiment against its
+    reference (a component flown beside it, or a file's samples), scored as a fit scores it; the
+    same outputs as a fit (orchestrator.report.experiment_outputs). on_flown(trajectories): as
+    fit_flights gives them, the design's flight named "candidate"."""
+    from .matching.cases import Case
+    from .matching.experiments import case_evaluator, stack
+
+    fmu = scenario_fmu(scenario)
+    with case_evaluator(scenario, fmu) as evaluator:
+        per = {e.name: evaluator.evaluate_case(Case(design=scenario.experiment_design(design, e.name),
+                                                    experiment=e.name)).evaluation
+               for e in scenario.experiments}
+        flown = fit_flights(scenario, evaluator, design, "candidate")
+    if on_flown:
+        on_flown(flown)
+    total = stack(design, [(e, per[e.name]) for e in scenario.experiments])
+    summary = {"status": "ok" if total.ok else "failed", "message": total.message, "design": design,
+               "ok": total.ok, "J": total.J, "epsilon": total.epsilon,
+               "J_channels": by_channel(total.J_channels), "epsilon_channels": by_channel(total.epsilon_channels),
+               "parameters": {k: design[k] for k in design if k in scenario.optimization.free or k in FREE_PARAMETERS},
+               "reference": fit_references(scenario), "experiments": experiment_scores(scenario, per),
+               "fit_quality": _fit_quality(scenario, per, 0) if total.ok else None,
+               **fmu_record(fmu), "config_sha256": scenario.sha256, "config": str(scenario.source),
+               "versions": versions()}
+    if out is not None:
+        write_result(out.staging, summary)       # first: small, and the numbers whatever the files after it do
+        _write_experiment_outputs(out, scenario, "simulate", summary, flown, per, "candidate", drawing)
+    return summary
 
 
 def _fit_summary(scenario: Scenario, fmu, done, workers) -> dict:
@@ -585,15 +708,11 @@ def _fit_summary(scenario: Scenario, fmu, done, workers) -> dict:
         "parameters": {k: best.design[k] for k in free},
         "initial_guess": {k: best.start_design[k] for k in free},
         "reference": fit_references(scenario),
-        "experiments": {name: {"weight": scenario.experiment_named(name).weight, "J": e.J, "epsilon": e.epsilon,
-                               "J_channels": by_channel(e.J_channels),
-                               "epsilon_channels": by_channel(e.epsilon_channels),
-                               "reference": reference_name(scenario.experiment_named(name).reference)}
-                        for name, e in done.per_experiment.items()},
+        "experiments": experiment_scores(scenario, done.per_experiment),
         "optimality": optimality_record(best, scenario),
         "active_bounds": best.active, "iterations": best.iterations, "evaluations": result.evaluations,
         "cramer_rao": _cramer_rao(done),
-        "fit_quality": _fit_quality(scenario, done),
+        "fit_quality": _fit_quality(scenario, done.per_experiment, len(free)),
         "local_optima": [{"start": o.start, "status": o.status, "J": o.J, "design": o.design,
                           "evaluations": o.evaluations, "optimality": o.optimality} for o in result.local_optima],
         "wall_time_s": done.wall_time_s, "workers": workers, **fmu_record(fmu),

@@ -89,9 +89,11 @@ def cmd_simulate(args) -> int:
         from ..io.output_folder import OutputFolder
         from ..report.text import channel_table, design_table
 
-        scenario = load_scenario_of(args)
+        scenario = load_scenario_of(args, several=True)
         design = design_from(args, scenario)
         out = OutputFolder(args.out, args.force, input_files(args, scenario))
+        if scenario.experiments:
+            return _simulate_experiments(scenario, design, out, drawing)
         drawing.prepare(run_figures_ahead(scenario))
         with out:
             from ..jobs import simulate_job
@@ -108,6 +110,23 @@ def cmd_simulate(args) -> int:
                            scenario.objective.weights), *thrust_report(summary, scenario.objective.weights),
         f"wrote {path}")
     return EXIT_OK
+
+
+def _simulate_experiments(scenario, design: dict, out, drawing) -> int:
+    """simulate for a scenario with experiments (orchestrator.jobs.simulate_experiments_job)."""
+    from ..jobs import simulate_experiments_job
+    from ..matching.fit_quality import quality_line
+    from ..report.text import experiment_lines
+
+    with out:
+        summary = simulate_experiments_job(scenario, design, out, drawing)
+    quality = summary.get("fit_quality")
+    say("design: " + ", ".join(f"{k}={v:.6g}" for k, v in summary["parameters"].items()), "",
+        *experiment_lines(summary),
+        *([quality_line(quality)] + ([f"warning: {quality['warning']}"] if quality["warning"] else [])
+          if quality else []),
+        *([] if summary["ok"] else [f"candidate failed: {summary['message']}"]), f"wrote {out.path}")
+    return EXIT_OK if summary["ok"] else EXIT_FAILED
 
 
 def thrust_report(summary: dict, weights) -> list[str]:
@@ -305,17 +324,40 @@ def cmd_export_ssp(args) -> int:
     where = output_problem(Path(args.out))       # before the target is flown
     if where:
         raise InputError("command line", [f"-o {args.out}: {where}"])
-    scenario = load_scenario_of(args)
+    scenario = load_scenario_of(args, several=True)
     design = design_from(args, scenario)
-    try:
-        summary = export_ssp_job(scenario, design, Path(args.out))
-    except SSPError as error:
-        raise InputError(args.out, [str(error)]) from None
-    say(f"wrote {summary['path']} (components {', '.join(summary['components'])}; "
-         f"stop {summary['stop_time']:g} s, step {summary['step_size']:g} s)",
-         f"run it: ecos simulate --path {summary['path']} --parameterSet {summary['parameter_set']} "
-         f"--stopTime {summary['stop_time']!r} --stepSize {summary['step_size']!r}")
+    exports = _ssp_exports(args, scenario, design)
+    for scenario_of, design_of, path in exports:
+        try:
+            summary = export_ssp_job(scenario_of, design_of, path)
+        except SSPError as error:
+            raise InputError(str(path), [str(error)]) from None
+        say(f"wrote {summary['path']} (components {', '.join(summary['components'])}; "
+            f"stop {summary['stop_time']:g} s, step {summary['step_size']:g} s)",
+            f"run it: ecos simulate --path {summary['path']} --parameterSet {summary['parameter_set']} "
+            f"--stopTime {summary['stop_time']!r} --stepSize {summary['step_size']!r}")
     return EXIT_OK
+
+
+def _ssp_exports(args, scenario, design: dict) -> list[tuple]:
+    """(scenario, design, archive) of each export: the scenario itself, or for a scenario with
+    experiments the one --experiment names, or each as OUT_<experiment>.ssp when there are several
+    (one: OUT itself). An experiment's scenario is its own start, environment and reference."""
+    from ..jobs import experiment_scenario
+
+    out = Path(args.out)
+    if args.experiment is not None and not scenario.experiments:
+        raise InputError("command line", [f"--experiment {args.experiment}: the scenario has no experiments:"])
+    if not scenario.experiments:
+        return [(scenario, design, out)]
+    names = [e.name for e in scenario.experiments]
+    if args.experiment is not None and args.experiment not in names:
+        raise InputError("command line", [f"--experiment {args.experiment}: not an experiment of "
+                                          f"{scenario.source.name} ({', '.join(names)})"])
+    chosen = [args.experiment] if args.experiment is not None else names
+    several = len(chosen) > 1
+    return [(experiment_scenario(scenario, name), scenario.experiment_design(design, name),
+             out.with_name(f"{out.stem}_{name}{out.suffix}") if several else out) for name in chosen]
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -390,6 +432,9 @@ def build_parser() -> argparse.ArgumentParser:
     export.add_argument("--set", action="append", metavar="NAME=VALUE",
                         help=f"override a candidate design parameter, one of {', '.join(FREE_PARAMETERS)}; "
                              "repeatable")
+    export.add_argument("--experiment", metavar="NAME",
+                        help="a scenario with experiments: the one to export (default: each, as "
+                             "NAME_<experiment>.ssp when there are several)")
     export.set_defaults(func=cmd_export_ssp)
 
     from ..aero.cli import add_parser as add_aero

@@ -5,6 +5,7 @@ orchestrator.studies.
 """
 
 from .common import (
+    EXIT_FAILED,
     EXIT_INTERRUPTED,
     EXIT_OK,
     add_scenario_argument,
@@ -49,8 +50,10 @@ def cmd_identify(args) -> int:
     from ..report.identifiability import identifiability_report
 
     with stop_on_signals() as stop:
-        scenario = load_scenario_of(args)
+        scenario = load_scenario_of(args, several=True)
         design = design_from(args, scenario)
+        if scenario.experiments:
+            return _identify_experiments(args, scenario, design, stop)
         if args.out:
             from ..io.atomic import write_atomic
             from ..io.output_folder import OutputFolder
@@ -68,6 +71,26 @@ def cmd_identify(args) -> int:
     if summary["status"] == "interrupted":        # as identifiability.json records it
         return stop.exit_code if stop.requested else EXIT_INTERRUPTED
     return EXIT_OK
+
+
+def _identify_experiments(args, scenario, design: dict, stop) -> int:
+    """identify for a scenario with experiments (orchestrator.jobs.identify_experiments_job)."""
+    from ..jobs import identify_experiments_job
+    from ..report.text import fit_table
+
+    if args.out:
+        from ..io.output_folder import OutputFolder
+
+        with OutputFolder(args.out, args.force, input_files(args, scenario)) as out:
+            summary = identify_experiments_job(scenario, design, out, should_stop=stop)
+    else:
+        summary = identify_experiments_job(scenario, design, should_stop=stop)
+    say(fit_table(summary, "value"))
+    if args.out:
+        say(f"wrote {args.out}")
+    if summary["status"] == "interrupted":
+        return stop.exit_code if stop.requested else EXIT_INTERRUPTED
+    return EXIT_OK if summary["status"] == "complete" else EXIT_FAILED
 
 
 def optimize_reports(summary: dict) -> list[str]:

@@ -50,6 +50,13 @@ def interpolate(grid_times: np.ndarray, values: np.ndarray, times: np.ndarray) -
     return CubicSpline(grid_times, values, axis=0)(times)
 
 
+def fitted_samples(reference: FileReference, trajectory) -> np.ndarray:
+    """(n_samples, n_channels): the flown outputs of each reference channel at the file's sample
+    times (interpolate); `trajectory` (orchestrator.fmi.master.Trajectory) holds the channels."""
+    columns = [trajectory.names.index(c.output) for c in reference.channels]
+    return interpolate(trajectory.times, trajectory.values[:, columns], reference.times)
+
+
 class DataEvaluator:
     """The candidate flown from an experiment's start and scored against a file reference."""
 
@@ -78,8 +85,7 @@ class DataEvaluator:
         trajectory, ok, message = self.fly(design, overrides)
         if not ok or len(trajectory.times) != self.n_steps + 1:
             return Evaluation.failed(design, message or "the candidate stopped early")
-        columns = [self.outputs.index(c.output) for c in self.reference.channels]
-        samples = interpolate(trajectory.times, trajectory.values[:, columns], self.reference.times)
+        samples = fitted_samples(self.reference, trajectory)
         r, channels = sample_residual(self.reference, samples)
         J, J_channels = cost_of(r, channels)
         eps = np.zeros(len(STATE_NAMES))

@@ -70,3 +70,41 @@ def shares_by_name(J_channels: dict, weights) -> dict:
     total = sum(J_channels[n] for n in weighted if np.isfinite(J_channels[n]))
     shares = {n: (J_channels[n] / total if total > 0 and np.isfinite(J_channels[n]) else None) for n in weighted}
     return dict(sorted(shares.items(), key=lambda kv: -(kv[1] if kv[1] is not None else -1.0)))
+
+
+@dataclass(frozen=True)
+class SampleView:
+    """One channel of a file reference: the measured samples used (finite, inside the window),
+    the fitted history on the grid and at those samples, and the residual in sigma units."""
+
+    name: str
+    unit: str                               # the FMU output's SI unit
+    sigma: float                            # the channel's noise sigma (SI)
+    times: np.ndarray = field(repr=False)   # the used samples' times (s)
+    measured: np.ndarray = field(repr=False)
+    fitted: np.ndarray = field(repr=False)  # the flown output interpolated to `times`
+    grid_times: np.ndarray = field(repr=False)
+    grid_values: np.ndarray = field(repr=False)
+
+    @property
+    def residual(self) -> np.ndarray:
+        """(fitted - measured) / sigma: the channel's part of the file reference's residual."""
+        return (self.fitted - self.measured) / self.sigma
+
+    @property
+    def chi_square(self) -> float:
+        return float(np.sum(self.residual ** 2))
+
+
+def sample_views(reference, trajectory, samples: np.ndarray, units: dict) -> list[SampleView]:
+    """Every channel of a file reference (orchestrator.config.experiments.FileReference), in its
+    order: `samples` the flown outputs at the file's times (matching.experiments.fitted_samples),
+    `trajectory` the flight on the grid, units: output -> SI unit."""
+    mask = reference.mask()
+    views = []
+    for j, channel in enumerate(reference.channels):
+        used = mask[:, j]
+        views.append(SampleView(channel.output, units.get(channel.output, ""), channel.sigma,
+                                reference.times[used], reference.values[used, j], samples[used, j],
+                                trajectory.times, trajectory.channel(channel.output)))
+    return views

@@ -98,9 +98,11 @@ def _identifiability(summary: dict, text: str) -> dict | None:
 
 
 def _figures(folder: Path, names) -> list[dict]:
-    return [{"name": name, "caption": FIGURE_CAPTIONS.get(name, name),
-             "data": base64.b64encode((folder / name).read_bytes()).decode("ascii")}
-            for name in names if (folder / name).is_file()]
+    """Each figure of `names` present in `folder`, inlined; an entry is a file name (its caption
+    from FIGURE_CAPTIONS) or (file name, caption)."""
+    named = [entry if isinstance(entry, tuple) else (entry, FIGURE_CAPTIONS.get(entry, entry)) for entry in names]
+    return [{"name": name, "caption": caption, "data": base64.b64encode((folder / name).read_bytes()).decode("ascii")}
+            for name, caption in named if (folder / name).is_file()]
 
 
 def _environment():

@@ -128,6 +128,31 @@ def channel_figure(path: Path, views, labels: dict[str, str], title: str, scored
                          "lower panels: design minus target", [_share_text(v) for v in views])
 
 
+def samples_figure(path: Path, views, labels: dict[str, str], title: str, fitted: str) -> Path:
+    """A file reference's channels (views: orchestrator.matching.residuals.sample_views): the
+    measured samples used and the `fitted` run's history (top), the residual in sigma units
+    with the 3 sigma lines (bottom)."""
+    figure, pairs = _made(("pairs", len(views)))
+    line = STYLES.get(fitted, STYLES["optimum"])
+    for (top, bottom), view in zip(pairs, views, strict=True):
+        top.plot(view.grid_times, view.grid_values, label=labels.get(fitted, fitted), **line)
+        top.plot(view.times, view.measured, ".", ms=2.5, color="black", label=labels.get("measured", "measured"))
+        bottom.plot(view.times, view.residual, ".", ms=2.5, color=line.get("color", "tab:blue"))
+        bottom.axhline(0.0, color="black", lw=0.8)
+        for level in (-3.0, 3.0):
+            bottom.axhline(level, color="gray", lw=0.8, ls="--")
+        top.set_title(f"{view.name}: chi-square {view.chi_square:.4g} over {len(view.times)} samples "
+                      f"(sigma {view.sigma:.3g} {pretty_unit(view.unit)})", fontsize=9, y=1.0)
+        top.set_ylabel(f"{view.name} ({pretty_unit(view.unit)})")
+        bottom.set_ylabel(f"residual ({chr(0x3c3)})")
+        bottom.set_xlabel("time (s)")
+    handles, names = pairs[0][0].get_legend_handles_labels()
+    figure.legend(handles, names, loc="lower center", ncol=len(handles), fontsize=9, frameon=True)
+    figure.suptitle(f"{title}\nmeasured samples and the fitted history; lower panels: (fitted - measured) / "
+                    "sigma, 3 sigma dashed", fontsize=10)
+    return save_figure(figure, path)
+
+
 def flight_figure(path: Path, views, labels: dict[str, str], title: str) -> Path:
     """Altitude and speed of each run, and each run minus the target below."""
     return _pairs_figure(path, views, FLIGHT_UNITS, labels,

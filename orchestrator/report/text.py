@@ -120,13 +120,20 @@ def local_optima_table(optima) -> str:
     return "\n".join(lines)
 
 
-def fit_table(summary: dict) -> str:
+def experiment_lines(summary: dict) -> list[str]:
+    """One line per experiment of a fit or a simulate run: its J (weight, reference), or why it failed."""
+    return [f"experiment {n}: J {e['J']:.6g} (weight {e['weight']:g}; reference {e['reference']})"
+            + (f": failed, {e['message']}" if "message" in e else "")
+            for n, e in summary.get("experiments", {}).items()]
+
+
+def fit_table(summary: dict, value: str = "fit") -> str:
     """The fit over several experiments: each parameter, its Cramer-Rao bound from all the
     experiments together and from each alone (inf or > its range: not determined there)."""
     parameters = summary["parameters"]
     bounds = (summary.get("cramer_rao") or {}).get("bounds") or {}
     columns = ["all"] + [k for k in bounds if k != "all"]
-    head = f"{'parameter':18s} {'fit':>12s}" + "".join(f" {('CRLB ' + c)[:16]:>16s}" for c in columns)
+    head = f"{'parameter':18s} {value:>12s}" + "".join(f" {('CRLB ' + c)[:16]:>16s}" for c in columns)
     lines = [head]
     for name, value in parameters.items():
         row = f"{name:18s} {value:12.6g}"
@@ -134,9 +141,7 @@ def fit_table(summary: dict) -> str:
             b = bounds.get(c, {}).get(name, float("nan"))
             row += f" {b:16.4g}"
         lines.append(row)
-    lines.append("")
-    lines += [f"experiment {n}: J {e['J']:.6g} (weight {e['weight']:g}; reference {e['reference']})"
-              for n, e in summary["experiments"].items()]
+    lines += ["", *experiment_lines(summary)]
     unavailable = (summary.get("cramer_rao") or {}).get("unavailable")
     if unavailable:
         lines += ["", f"warning: {unavailable}; the fit above stands, its uncertainty is unknown"]

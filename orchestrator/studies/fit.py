@@ -38,6 +38,7 @@ class Information:
     correlation: np.ndarray
     noise: dict         # experiment -> {channel: (sigma, "stated" | "estimated" | "file")}
     flights: int
+    fisher: np.ndarray | None = None    # F of all the experiments, in the scaled parameters (bound range = 1)
 
 
 def whitening(scenario: Scenario, name: str, evaluation: Evaluation) -> tuple[np.ndarray, dict]:
@@ -100,7 +101,8 @@ def information(scenario: Scenario, experiments: ExperimentSet, space: DesignSpa
         if key == "all":
             with np.errstate(divide="ignore", invalid="ignore"):
                 correlation = covariance / np.outer(bound, bound)
-    return Information({"all": crlb.pop("all"), **crlb}, correlation, noise, len(points) * len(names))
+    return Information({"all": crlb.pop("all"), **crlb}, correlation, noise, len(points) * len(names),
+                       fisher["all"])
 
 
 @dataclass(frozen=True)
