@@ -6,10 +6,10 @@ STAMP := $(VENV)/.installed-stamp
 
 .PHONY: example test lint fmu benchmark clean
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[dev,hosts]'
+	$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[dev,hosts]'
 	touch $(STAMP)
 
 fmu: $(STAMP)

@@ -1,0 +1,1 @@
+"""The documents' shown outputs (README.md, docs/*.md) against the commands that print them."""
