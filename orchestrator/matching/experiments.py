@@ -27,7 +27,7 @@ from ..config.scenario import Scenario
 from ..fmi.master import FmuSession
 from .cases import Case, CaseEvaluator, CaseResult
 from .evaluation import Evaluation
-from .metrics import cost_of
+from .metrics import cost_of, epsilon_from_scales
 
 
 def sample_residual(reference: FileReference, sample_values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -39,6 +39,20 @@ def sample_residual(reference: FileReference, sample_values: np.ndarray) -> tupl
     index = np.array([STATE_NAMES.index(c.output) if c.output in STATE_NAMES else -1 for c in reference.channels])
     rows, columns = np.nonzero(mask)
     return scaled[rows, columns], index[columns].astype(np.int16)
+
+
+def sample_epsilon(reference: FileReference, samples: np.ndarray) -> tuple[float, np.ndarray]:
+    """The SMM epsilon against a file (orchestrator.matching.metrics.epsilon_from_scales): per
+    state channel max |y - d| / max |d| over its used samples; 0 for the channels it lacks."""
+    mask = reference.mask()
+    scale, difference, measured = (np.zeros(len(STATE_NAMES)) for _ in range(3))
+    for j, channel in enumerate(reference.channels):
+        if channel.output in STATE_NAMES and mask[:, j].any():
+            k, used = STATE_NAMES.index(channel.output), mask[:, j]
+            scale[k] = np.max(np.abs(reference.values[used, j]))
+            difference[k] = np.max(np.abs(samples[used, j] - reference.values[used, j]))
+            measured[k] = 1.0
+    return epsilon_from_scales(scale, difference, measured > 0)
 
 
 def interpolate(grid_times: np.ndarray, values: np.ndarray, times: np.ndarray) -> np.ndarray:
@@ -88,16 +102,8 @@ class DataEvaluator:
         samples = fitted_samples(self.reference, trajectory)
         r, channels = sample_residual(self.reference, samples)
         J, J_channels = cost_of(r, channels)
-        eps = np.zeros(len(STATE_NAMES))
-        mask = self.reference.mask()
-        for j, c in enumerate(self.reference.channels):
-            if c.output in STATE_NAMES and mask[:, j].any():
-                d = self.reference.values[mask[:, j], j]
-                scale = np.max(np.abs(d))
-                eps[STATE_NAMES.index(c.output)] = np.max(np.abs(samples[mask[:, j], j] - d)) / scale \
-                    if scale > 0 else math.inf
-        return Evaluation(design, True, J, tuple(J_channels), float(eps.max()), tuple(eps), "", r,
-                          channels)
+        epsilon, eps = sample_epsilon(self.reference, samples)
+        return Evaluation(design, True, J, tuple(J_channels), epsilon, tuple(eps), "", r, channels)
 
     def close(self) -> None:
         self.session.close()

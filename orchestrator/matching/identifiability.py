@@ -4,11 +4,9 @@ From the output sensitivities S (orchestrator.matching.sensitivity; scaled
 parameters z, each bound range = 1) and the residual r at the optimum
 (docs/method.md, "Identifiability"):
 
-    Fisher information  F = sum_n sum_c S_c(t_n)^T S_c(t_n) / sigma_c^2
-        (independent Gaussian measurement noise sigma_c per sample and channel;
-         sigma_c stated in objective.noise, or estimated as the residual RMS)
-    Cramer-Rao bound    sd(z_i) >= sqrt((F^-1)_ii);  in SI: x span_i
-    correlation         C_ij = (F^-1)_ij / sqrt((F^-1)_ii (F^-1)_jj)
+    Fisher information  F = sum_n sum_c S_c(t_n)^T S_c(t_n) / sigma_c^2, its Cramer-Rao
+        bounds and correlations (orchestrator.matching.information; sigma_c stated in
+        objective.noise, or that module's noise estimate)
     cost curvature      G = sum_c f_c W_c integral S_c^T S_c dt, g = sum_c f_c W_c integral S_c r_c dt
         (Gauss-Newton: cost(z + d) ~ cost + 2 g.d + d^T G d)
     flatness            Delta_i = (2 |g_i| + G_ii) / cost: the relative change of the cost
@@ -29,6 +27,8 @@ import numpy as np
 
 from rv6dof.frames import STATE_NAMES
 
+from .information import cramer_rao, fisher_information, noise_estimate
+from .residual import trapezoid_weights
 from .sensitivity import Sensitivity
 
 FLAT_THRESHOLD = 0.01
@@ -79,15 +79,6 @@ class Identifiability:
         return [p for p in self.free if p in names]
 
 
-def trapezoid_weights(times: np.ndarray) -> np.ndarray:
-    """w_n with integral y dt = sum_n w_n y_n (the rule of orchestrator.matching.metrics)."""
-    dt = np.diff(times)
-    w = np.zeros(len(times))
-    w[:-1] += dt / 2
-    w[1:] += dt / 2
-    return w
-
-
 def channel_noise(sensitivity: Sensitivity, noise) -> tuple[np.ndarray, tuple]:
     """sigma per weighted channel: objective.noise where stated, else the residual RMS."""
     sigma, source = [], []
@@ -97,16 +88,9 @@ def channel_noise(sensitivity: Sensitivity, noise) -> tuple[np.ndarray, tuple]:
             sigma.append(float(stated))
             source.append("stated")
         else:
-            sigma.append(float(np.sqrt(np.mean(sensitivity.residual[:, k] ** 2))))
+            sigma.append(noise_estimate(sensitivity.residual[:, k]))
             source.append("estimated")
     return np.array(sigma), tuple(source)
-
-
-def _safe_inverse(matrix: np.ndarray) -> np.ndarray:
-    try:
-        return np.linalg.inv(matrix)
-    except np.linalg.LinAlgError:
-        return np.linalg.pinv(matrix)
 
 
 def analyse(sensitivity: Sensitivity, weights, factors, noise, span, cost: float,
@@ -123,14 +107,12 @@ def analyse(sensitivity: Sensitivity, weights, factors, noise, span, cost: float
     channel_weight = np.asarray(weights, dtype=float)[index] * f[index]
     sigma, source = channel_noise(sensitivity, noise)
     with np.errstate(divide="ignore"):
-        inverse_variance = np.where(sigma > 0, 1.0 / sigma**2, 0.0)
-    fisher = np.einsum("tci,tcj,c->ij", S, S, inverse_variance)
+        whitening = np.where(sigma > 0, 1.0 / sigma, 0.0)
+    fisher = fisher_information((S * whitening[None, :, None]).reshape(-1, S.shape[-1]))
     eigenvalues, eigenvectors = np.linalg.eigh(fisher)
     condition = float(eigenvalues[-1] / eigenvalues[0]) if eigenvalues[0] > 0 else float("inf")
-    covariance = _safe_inverse(fisher)
-    crlb_scaled = np.sqrt(np.abs(np.diag(covariance)))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        correlation = covariance / np.outer(crlb_scaled, crlb_scaled)
+    bounds = cramer_rao(fisher)
+    crlb_scaled, correlation = bounds.scaled, bounds.correlation
     quadrature = trapezoid_weights(sensitivity.times)
     per_channel = np.einsum("t,tci,tci,c->ci", quadrature, S, S, channel_weight)
     curvature = np.einsum("t,tci,tcj,c->ij", quadrature, S, S, channel_weight)

@@ -38,6 +38,7 @@ from scipy.optimize import least_squares, minimize
 from .bound_map import bound_map
 from .design_space import DesignSpace
 from .evaluation import Evaluation
+from .jacobian import difference_points, slope
 from .optimality import Optimality, converged, gain_scale, optimality
 from .residual import with_factors
 from .weighting import weighted_cost
@@ -170,12 +171,8 @@ class _Objective:
         return with_factors(evaluation.residual, evaluation.residual_channels, self.factors)
 
     def _steps(self, z: np.ndarray) -> list[tuple[np.ndarray, ...]]:
-        """Per parameter: the perturbed points (forward: one, backward at the upper bound; central: two)."""
-        h = self.fd_step
-        eye = np.eye(len(z))
-        if self.jacobian_kind == "central":
-            return [(z + h * eye[i], z - h * eye[i]) for i in range(len(z))]
-        return [(z + (h if z[i] + h <= 1.0 else -h) * eye[i],) for i in range(len(z))]
+        """Per parameter: the perturbed points (orchestrator.matching.jacobian)."""
+        return difference_points(z, self.fd_step, self.jacobian_kind)
 
     def raw_jacobian(self, z) -> tuple[np.ndarray, np.ndarray] | None:
         """(r, J_r) at z in raw cost units, J_r w.r.t. z; None when z has no residual.
@@ -206,8 +203,7 @@ class _Objective:
         good = [(p, rp) for p, rp in found if rp is not None and rp.shape == r.shape]
         if len(good) == 2:
             (p1, r1), (p2, r2) = good
-            i = int(np.argmax(np.abs(p1 - p2)))
-            return (r1 - r2) / (p1[i] - p2[i])
+            return slope(p1, r1, p2, r2)
         if not good:
             i = int(np.argmax(np.abs(found[0][0] - z)))
             other = z.copy()
@@ -217,8 +213,7 @@ class _Objective:
                 return np.zeros_like(r)
             good = [(other, retry)]
         p, rp = good[0]
-        i = int(np.argmax(np.abs(p - z)))
-        return (rp - r) / (p[i] - z[i])
+        return slope(p, rp, z, r)
 
     def gradient(self, z) -> np.ndarray:
         """d phi / dz: 2 J_r^T r / scale, or forward differences of phi without a residual."""
@@ -227,10 +222,10 @@ class _Objective:
         if pair is not None:
             r, J = pair
             return 2.0 * (J.T @ r) / self.scale
-        steps = np.where(z + self.fd_step <= 1.0, self.fd_step, -self.fd_step)
-        points = [z] + [z + steps[i] * np.eye(len(z))[i] for i in range(len(z))]
-        values = [self.scaled(e) for e in self._evaluate(points)]
-        return (np.array(values[1:]) - values[0]) / steps
+        points = [pair[0] for pair in difference_points(z, self.fd_step, "forward")]
+        values = [self.scaled(e) for e in self._evaluate([z, *points])]
+        return np.array([float(slope(p, np.asarray(v), z, np.asarray(values[0])))
+                         for p, v in zip(points, values[1:], strict=True)])
 
     def optimality(self, z) -> Optimality:
         """omega at z (orchestrator.matching.optimality); nan without a residual."""

@@ -68,6 +68,5 @@ def with_factors(residual: np.ndarray, channels: np.ndarray, factors) -> np.ndar
 
 def channel_errors(residual: np.ndarray, times, weights) -> np.ndarray:
     """(n_times, n_weighted) x_c - x~_c back from r: r_{n,c} / sqrt(W_c q_n) (inverse of residual_vector)."""
-    channels = weighted_channels(weights)
-    root = np.sqrt(np.outer(trapezoid_weights(times), np.asarray(weights, dtype=float)[channels]))
-    return np.asarray(residual, dtype=float).reshape(len(times), len(channels)) / root
+    root = residual_roots(times, weights)
+    return np.asarray(residual, dtype=float).reshape(root.shape) / root

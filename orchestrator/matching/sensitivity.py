@@ -23,6 +23,7 @@ from rv6dof.frames import STATE_NAMES
 from ..errors import RunError
 from .design_space import DesignSpace
 from .evaluation import Evaluation, Evaluator
+from .jacobian import difference_points, slope
 from .residual import channel_errors
 
 CENTRAL_STEP = 1e-3
@@ -48,12 +49,10 @@ class Sensitivity:
 
 
 def perturbed_points(z: np.ndarray, step: float) -> list[tuple[str, int, np.ndarray]]:
-    """(sign, i, z +- h e_i) for each free parameter i: the 2 n points of central differences."""
-    points = []
-    for i in range(len(z)):
-        for sign in (+1, -1):
-            points.append(("+" if sign > 0 else "-", i, z + sign * step * np.eye(len(z))[i]))
-    return points
+    """(sign, i, z +- h e_i) for each free parameter i: the 2 n points of central differences
+    (orchestrator.matching.jacobian)."""
+    return [(sign, i, point) for i, pair in enumerate(difference_points(z, step, "central"))
+            for sign, point in zip("+-", pair, strict=True)]
 
 
 def channel_indices(weights) -> list[int]:
@@ -77,7 +76,9 @@ def sensitivity_at(evaluator: Evaluator, space: DesignSpace, z, *, step: float =
     centre_eval, centre_values = centre
     trajectories = {"centre": np.asarray(centre_values)}
     results: dict[tuple[str, int], tuple[Evaluation, np.ndarray]] = {}
+    points = {}
     for sign, i, point in perturbed_points(z, step):
+        points[(sign, i)] = point
         evaluation, trajectory = evaluator.evaluate_flown(space.to_design(point))
         flown += 1
         label = f"{space.free[i]}{sign}"
@@ -94,7 +95,7 @@ def sensitivity_at(evaluator: Evaluator, space: DesignSpace, z, *, step: float =
         """x - x~ on the weighted channels, from the evaluation's residual (the one spine)."""
         return channel_errors(np.asarray(evaluation.residual), times, weights)
 
-    S = np.stack([(errors(results[("+", i)][0]) - errors(results[("-", i)][0])) / (2.0 * step)
+    S = np.stack([slope(points[("+", i)], errors(results[("+", i)][0]), points[("-", i)], errors(results[("-", i)][0]))
                   for i in range(n)], axis=-1)
     residual = errors(centre_eval)
     return Sensitivity(space.free, tuple(STATE_NAMES[k] for k in channels), step,

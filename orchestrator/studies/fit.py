@@ -15,7 +15,6 @@ for every experiment alone and for all together (F = sum_e F_e): a parameter
 one flight leaves undetermined has a bound far beyond its range there.
 """
 
-import math
 import time
 from dataclasses import dataclass
 
@@ -28,7 +27,10 @@ from ..config.scenario import Scenario
 from ..matching.design_space import DesignSpace
 from ..matching.evaluation import Evaluation
 from ..matching.experiments import ExperimentSet
+from ..matching.information import cramer_rao, fisher_information, noise_estimate
+from ..matching.jacobian import difference_points, slope
 from ..matching.optimize import OptimizationResult, optimise, solver_options
+from ..matching.residual import residual_roots, weighted_channels
 from ..matching.sensitivity import CENTRAL_STEP
 
 
@@ -49,12 +51,9 @@ def whitening(scenario: Scenario, name: str, evaluation: Evaluation) -> tuple[np
     if isinstance(experiment.reference, FileReference):
         return np.ones(len(r)), {c.output: (c.sigma, "file") for c in experiment.reference.channels}
     weights = np.asarray(scenario.objective.weights, dtype=float)
-    used = [k for k in range(len(STATE_NAMES)) if weights[k] > 0]
-    n_times = len(r) // len(used)
-    h = scenario.experiment.step
-    q = np.full(n_times, h)
-    q[0] = q[-1] = h / 2
-    root = np.sqrt(np.outer(q, weights[used])).ravel()
+    used = weighted_channels(weights)
+    grid = np.arange(len(r) // len(used)) * scenario.experiment.step     # the master grid (fmi.master)
+    root = residual_roots(grid, weights).ravel()       # the factors the residual carries
     error = r / root
     stated = scenario.objective.weighting.noise
     sigma, noise = np.zeros(len(r)), {}
@@ -62,7 +61,7 @@ def whitening(scenario: Scenario, name: str, evaluation: Evaluation) -> tuple[np
         value = stated[k] if stated is not None and stated[k] is not None else None
         source = "stated" if value is not None else "estimated"
         if value is None:
-            value = float(np.sqrt(np.mean(error[channels == k] ** 2)))
+            value = noise_estimate(error[channels == k])
         noise[STATE_NAMES[k]] = (float(value), source)
         sigma[channels == k] = value
     with np.errstate(divide="ignore"):
@@ -73,8 +72,8 @@ def information(scenario: Scenario, experiments: ExperimentSet, space: DesignSpa
                 step: float = CENTRAL_STEP) -> Information:
     """Central-difference Jacobians of every experiment at `design`; the bounds per experiment and all."""
     z = space.to_scaled(design)
-    n = len(z)
-    points = [z] + [z + sign * step * np.eye(n)[i] for i in range(n) for sign in (+1, -1)]
+    pairs = difference_points(z, step, "central")
+    points = [z] + [p for pair in pairs for p in pair]
     each = experiments.each([space.to_design(p) for p in points])
     names = [e.name for e in scenario.experiments]
     fisher, noise = {}, {}
@@ -86,23 +85,15 @@ def information(scenario: Scenario, experiments: ExperimentSet, space: DesignSpa
             raise InformationUnavailable(f"experiment {name}: the flight at {where} failed "
                                          f"({each[failed][name].message})")
         B, noise[name] = whitening(scenario, name, each[0][name])
-        J = np.column_stack([(each[1 + 2 * i][name].residual - each[2 + 2 * i][name].residual) / (2 * step)
-                             for i in range(n)])
-        WJ = B[:, None] * J
-        fisher[name] = WJ.T @ WJ
-    fisher["all"] = sum(fisher[name] for name in names)
-    crlb, correlation = {}, np.eye(n)
-    for key, F in fisher.items():
-        covariance = np.linalg.pinv(F, rcond=1e-15, hermitian=True)
-        bound = np.sqrt(np.abs(np.diag(covariance)))
-        unseen = np.all(F == 0, axis=0)             # e.g. another experiment's own parameter
-        crlb[key] = {p: (math.inf if unseen[i] else float(bound[i] * space.span[i]))
-                     for i, p in enumerate(space.free)}
-        if key == "all":
-            with np.errstate(divide="ignore", invalid="ignore"):
-                correlation = covariance / np.outer(bound, bound)
-    return Information({"all": crlb.pop("all"), **crlb}, correlation, noise, len(points) * len(names),
-                       fisher["all"])
+        J = np.column_stack([slope(plus, each[1 + 2 * i][name].residual, minus, each[2 + 2 * i][name].residual)
+                             for i, (plus, minus) in enumerate(pairs)])
+        fisher[name] = fisher_information(B[:, None] * J)
+    fisher["all"] = np.sum([fisher[name] for name in names], axis=0)
+    bounds = {key: cramer_rao(F) for key, F in fisher.items()}    # an unseen parameter (another
+    crlb = {key: dict(zip(space.free, b.si(space.span).tolist(), strict=True))   # experiment's own): inf
+            for key, b in bounds.items()}
+    return Information({"all": crlb.pop("all"), **crlb}, bounds["all"].correlation, noise,
+                       len(points) * len(names), fisher["all"])
 
 
 @dataclass(frozen=True)
