@@ -32,7 +32,8 @@ def add_scenario_argument(parser) -> None:
 
 def load_scenario_of(args, several: bool = False):
     """The scenario of args.scenario, with the FMU that --fmu names, if given. The commands that
-    take a scenario with experiments: pass several=True (simulate, optimize, identify, export-ssp)."""
+    take a scenario with experiments: pass several=True (simulate, optimize, identify, export-ssp,
+    surface)."""
     from dataclasses import replace
     from pathlib import Path
 
@@ -44,7 +45,7 @@ def load_scenario_of(args, several: bool = False):
     scenario = load_scenario(args.scenario)
     if scenario.experiments and not several:
         raise InputError(scenario.source.name, [f"experiments: `trajmatch {args.command}` takes a single-experiment "
-                                                "scenario; simulate, optimize, identify and export-ssp take several"])
+                                                "scenario; simulate, optimize, identify, export-ssp and surface take several"])
     if getattr(args, "fmu", None):
         path = fmu_path(args.fmu, Path.cwd())
         problem = None if args.fmu in FMU_KINDS else fmu_file_problem(path)

@@ -197,7 +197,12 @@ class Scenario:
         return float(parameters[base] if base in parameters else self.optimization.defaults[base])
 
     def robustness_section(self) -> Robustness:
-        """The robustness: section; InputError when the file has none."""
+        """The robustness: section; InputError when the file has none, or has experiments: (the
+        Monte Carlo and the robust design disperse one flight beside its reference component)."""
+        if self.experiments:
+            raise InputError(self.source.name, ["experiments: the Monte Carlo and --robust disperse one flight "
+                                                "beside its reference component; they do not take a scenario "
+                                                "with experiments: (a file's samples cannot be dispersed)"])
         if self.robustness is None:
             raise InputError(self.source.name, ["robustness: missing"])
         return self.robustness

@@ -94,13 +94,14 @@ def _slice(scenario: Scenario, space: DesignSpace, x: str, y: str, fix: dict,
     optimum (--result) its values; without one the candidate's, with m at its upper bound and
     x_cm the reference vehicle's (the method's slice); --fix overrides either."""
     base = scenario.design(scenario.objective.candidate)
+    base.update({k: scenario.free_value(k) for k in space.free if "@" in k})    # per-experiment values
     if optimum:
         base.update(optimum)
     else:
         if "m" in space.free:
             base["m"] = scenario.optimization.bounds["m"][1]
         if "x_cm" in space.free:
-            base["x_cm"] = scenario.design(scenario.objective.reference)["x_cm"]
+            base["x_cm"] = reference_design(scenario)["x_cm"]
     base.update(fix)
     return {k: v for k, v in base.items() if k not in (x, y)}
 
@@ -169,8 +170,17 @@ def _cut_ratio(scenario: Scenario, optimum: dict | None) -> tuple[float, str]:
     if optimum:
         d, source = optimum, "optimum"
     else:
-        d, source = scenario.design(scenario.objective.reference), "reference"
+        d, source = reference_design(scenario), "reference"
     return d["Ixx"] / (d["I"] - d["m"] * d["x_cm"] ** 2), source
+
+
+def reference_design(scenario: Scenario) -> dict:
+    """The reference vehicle's design: the scenario's reference component or, with experiments,
+    the first experiment's that has one; the candidate's when every reference is a file."""
+    if scenario.objective.reference:
+        return scenario.design(scenario.objective.reference)
+    component = next((e.reference for e in scenario.experiments if not e.from_file), None)
+    return scenario.design(component if component is not None else scenario.objective.candidate)
 
 
 def surface_job(scenario: Scenario, plan: SurfacePlan, outdir, *, engine: EngineChoice = DEFAULT_ENGINE,

@@ -147,3 +147,23 @@ def test_the_api_simulates_and_identifies_a_scenario_with_experiments(fitted):
     identified = trajmatch.identify(TELEMETRY, design)
     assert identified.free == tuple(design)
     assert identified.crlb["m"] == pytest.approx(_result(fitted)["cramer_rao"]["bounds"]["all"]["m"], rel=1e-9)
+
+
+def test_a_surface_over_experiments_scores_each_point_as_simulate_does(fitted, tmp_path):
+    """J of a grid point is the stacked J over every experiment, as simulate flies that design."""
+    out = tmp_path / "surface"
+    assert _run("surface", TELEMETRY, "--result", fitted / "result.json", "--grid", "3x2", "--cut-points", "0",
+                "--engine", "threads", "-o", out) == 0
+    with open(out / "points.csv", newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    assert len(rows) == 6 and all(row["status"] == "ok" for row in rows)
+    row = rows[4]
+    design = {**_result(fitted)["parameters"], "Ixx": float(row["Ixx"]), "I": float(row["I"])}
+    assert float(row["J"]) == pytest.approx(trajmatch.simulate(TELEMETRY, design).J, rel=1e-12)
+
+
+def test_robustness_refuses_experiments_naming_why(capsys, tmp_path):
+    assert _run("robustness", THREE, "-o", tmp_path / "r") == 2
+    assert "robustness` takes a single-experiment scenario" in capsys.readouterr().err
+    with pytest.raises(trajmatch.InputError, match="a file's samples cannot be dispersed"):
+        trajmatch.robustness(THREE, tmp_path / "r")

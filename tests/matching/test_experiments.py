@@ -245,7 +245,7 @@ def test_the_experiments_fly_in_parallel_on_a_pool_with_the_serial_numbers(tmp_p
 
 
 def test_single_experiment_commands_refuse_experiments(capsys):
-    """similarity needs the reference's mass properties of one flight; surface and robustness
-    do not yet take experiments (simulate, optimize, identify and export-ssp do)."""
+    """similarity needs the reference's mass properties of one flight; robustness does not yet
+    take experiments (simulate, optimize, identify, export-ssp and surface do)."""
     assert main(["similarity", str(THREE)]) == 2
-    assert "simulate, optimize, identify and export-ssp take several" in capsys.readouterr().err
+    assert "simulate, optimize, identify, export-ssp and surface take several" in capsys.readouterr().err
