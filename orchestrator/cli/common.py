@@ -44,8 +44,9 @@ def load_scenario_of(args, several: bool = False):
 
     scenario = load_scenario(args.scenario)
     if scenario.experiments and not several:
-        raise InputError(scenario.source.name, [f"experiments: `trajmatch {args.command}` takes a single-experiment "
-                                                "scenario; simulate, optimize, identify, export-ssp and surface take several"])
+        raise InputError(scenario.source.name, [
+            f"experiments: `trajmatch {args.command}` takes a single-experiment scenario; simulate, optimize, "
+            "identify, export-ssp and surface take several"])
     if getattr(args, "fmu", None):
         path = fmu_path(args.fmu, Path.cwd())
         problem = None if args.fmu in FMU_KINDS else fmu_file_problem(path)
