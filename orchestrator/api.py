@@ -88,7 +88,7 @@ class OptimisationResult:
     """`optimise`: a single-experiment scenario's similarity start, SLSQP and identifiability
     report, or the fit of a scenario with experiments: (each experiment flown at every design)."""
 
-    status: str                      # converged | stopped | max_iterations | interrupted | failed
+    status: str                      # orchestrator.matching.status.RunStatus: converged | stopped | interrupted
     message: str
     parameters: Mapping              # the optimum (every free parameter)
     initial_guess: Mapping           # the start: the similarity guess; a fit: its best local optimum's start

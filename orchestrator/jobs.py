@@ -33,6 +33,7 @@ from .matching.optimality import OPTIMALITY_DEFINITION
 from .matching.optimize import OptimizationResult
 from .matching.residuals import by_channel, flight_views, shares_by_name, weighted_channel_views
 from .matching.similarity import SimilarityGuess, guess_for
+from .matching.status import RunStatus
 from .paths import fmu_kind
 from .report.drawing import Drawing, Figures
 from .report.figure import figure_title
@@ -202,7 +203,7 @@ def simulate_job(scenario: Scenario, design: dict, out: OutputFolder, drawing: D
     if on_flown:
         on_flown({SINGLE_EXPERIMENT: flights.flown})
     evaluation = flights.scores["candidate"]
-    summary = {"status": "ok" if evaluation.ok else "failed", "design": design, **_score(evaluation),
+    summary = {"status": RunStatus.OK if evaluation.ok else RunStatus.FAILED, "design": design, **_score(evaluation),
                "reference": scenario.design(scenario.objective.reference),
                **_motor_summary(study), **fmu_record(fmu),
                "config_sha256": scenario.sha256, "versions": versions()}
@@ -232,7 +233,7 @@ def experiment_scenario(scenario: Scenario, name: str) -> Scenario:
     component, and experiment.max_time_s the file's last used sample)."""
     experiment = scenario.experiment_named(name)
     if not experiment.from_file:
-        return replace(scenario.for_experiment(name), experiments=())
+        return scenario.for_experiment(name)
     reference = experiment.reference
     assert isinstance(reference, FileReference)
     last = float(reference.times[reference.mask().any(axis=1)][-1])
@@ -676,7 +677,7 @@ def simulate_experiments_job(scenario: Scenario, design: dict, out: OutputFolder
     if on_flown:
         on_flown(flown)
     total = stack(design, [(e, per[e.name]) for e in scenario.experiments])
-    summary = {"status": "ok" if total.ok else "failed", "message": total.message, "design": design,
+    summary = {"status": RunStatus.OK if total.ok else RunStatus.FAILED, "message": total.message, "design": design,
                "ok": total.ok, "J": total.J, "epsilon": total.epsilon,
                "J_channels": by_channel(total.J_channels), "epsilon_channels": by_channel(total.epsilon_channels),
                "parameters": {k: design[k] for k in design if k in scenario.optimization.free or k in FREE_PARAMETERS},

@@ -262,17 +262,17 @@ def cmd_optimize(args) -> int:
     return outcome_code(summary["status"], stop)
 
 
-FINISHED = ("converged", "stopped", "max_iterations")
-"""Statuses of a run that ended by itself (exit 0); "interrupted" is 130/143, anything else 1."""
 
 
 def outcome_code(status: str, stop) -> int:
     """The exit code of what result.json records: 128 + the signal (130 without one) when it
     says interrupted, else 0 or 1. A signal arriving after it was written changes nothing:
     the run it records is complete."""
-    if status == "interrupted":
+    from ..matching.status import RunStatus
+
+    if status == RunStatus.INTERRUPTED:
         return stop.exit_code if stop.requested else EXIT_INTERRUPTED
-    return EXIT_OK if status in FINISHED else EXIT_FAILED
+    return EXIT_OK if status in set(RunStatus) and RunStatus(status).finished else EXIT_FAILED
 
 
 def _check_fit_start(start: str, scenario) -> None:

@@ -155,11 +155,12 @@ class Scenario:
 
     def for_experiment(self, name: str) -> "Scenario":
         """The single-experiment scenario of one experiment with a component reference: its
-        start, environment and reference (designs given to it are per-experiment resolved)."""
+        start, environment and reference, no experiments: (designs given to it are per-experiment
+        resolved: experiment_design)."""
         e = self.experiment_named(name)
         assert isinstance(e.reference, str)
         return dataclasses.replace(
-            self, initial_state=e.initial_state, environment=dict(e.environment),
+            self, initial_state=e.initial_state, environment=dict(e.environment), experiments=(),
             objective=dataclasses.replace(self.objective, reference=e.reference),
             experiment=dataclasses.replace(self.experiment, stop_component=e.reference))
 

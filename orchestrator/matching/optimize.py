@@ -41,6 +41,7 @@ from .evaluation import Evaluation
 from .jacobian import difference_points, slope
 from .optimality import Optimality, converged, gain_scale, optimality
 from .residual import with_factors
+from .status import RunStatus
 from .weighting import weighted_cost
 
 METHODS = ("SLSQP", "least_squares")
@@ -302,7 +303,8 @@ def _run_slsqp(objective: _Objective, z0: np.ndarray, settings: Settings, record
         objective.scale = start_cost if np.isfinite(start_cost) and start_cost > 0 else reference
         remaining = settings.max_iterations - iterations
         if remaining <= 0:
-            return "stopped", f"the iteration limit ({settings.max_iterations}) was reached; {message}", iterations
+            limit = f"the iteration limit ({settings.max_iterations}) was reached"
+            return RunStatus.STOPPED, f"{limit}; {message}", iterations
         T = gauss_newton_transform(objective.raw_jacobian(z), objective.scale, n)
         low, high = np.maximum(0.0, z - delta), np.minimum(1.0, z + delta)
         result = _slsqp_round(objective, z.copy(), T, (low, high), rows, record, min(remaining, ROUND_ITERATIONS),
@@ -310,10 +312,10 @@ def _run_slsqp(objective: _Objective, z0: np.ndarray, settings: Settings, record
         iterations += max(int(result.nit), 1)
         message = str(result.message)
         if objective.best is None:
-            return "failed", message, iterations
+            return RunStatus.FAILED, message, iterations
         best_cost, best_z, _ = objective.best
         if converged(objective.optimality(best_z), best_cost, settings.chi_square, settings.optimality_tolerance):
-            return "converged", f"the convergence test passed after an SLSQP round ({message})", iterations
+            return RunStatus.CONVERGED, f"the convergence test passed after an SLSQP round ({message})", iterations
         if best_cost < start_cost * (1.0 - 1e-12):
             delta = min(1.0, max(2.0 * float(np.max(np.abs(best_z - z))), TRUST_FLOOR))
             z = best_z
@@ -321,7 +323,7 @@ def _run_slsqp(objective: _Objective, z0: np.ndarray, settings: Settings, record
         else:
             delta, idle = delta / 4, idle + 1
             if idle >= IDLE_ROUNDS:
-                return "stopped", f"no further decrease in {IDLE_ROUNDS} rounds from the best point " \
+                return RunStatus.STOPPED, f"no further decrease in {IDLE_ROUNDS} rounds from the best point " \
                                   f"(the local model no longer predicts the cost); SLSQP: {message}", iterations
 
 
@@ -334,8 +336,8 @@ def _run_plain_slsqp(objective: _Objective, z0: np.ndarray, settings: Settings, 
                       bounds=[(0.0, 1.0)] * len(z0), constraints=constraints, callback=record,
                       options={"maxiter": settings.max_iterations, "ftol": settings.ftol})
     if objective.best is None:
-        return "failed", str(result.message), int(result.nit)
-    return "stopped", f"SLSQP: {result.message} (no residual, so no optimality measure)", int(result.nit)
+        return RunStatus.FAILED, str(result.message), int(result.nit)
+    return RunStatus.STOPPED, f"SLSQP: {result.message} (no residual, so no optimality measure)", int(result.nit)
 
 
 TRUST_START = 0.25
@@ -355,7 +357,7 @@ def _run_least_squares(objective: _Objective, z0: np.ndarray, settings: Settings
     try:
         mapping = bound_map(space)
     except ValueError as error:
-        return "failed", f"least_squares: {error}", 0
+        return RunStatus.FAILED, f"least_squares: {error}", 0
     root = np.sqrt(reference)
     length = [0]
 
@@ -381,13 +383,13 @@ def _run_least_squares(objective: _Objective, z0: np.ndarray, settings: Settings
                            ftol=max(settings.ftol, 1e-15), xtol=1e-15, gtol=1e-15, x_scale=1.0,
                            max_nfev=settings.max_iterations)
     if objective.best is None:
-        return "failed", str(result.message), int(result.njev or 0)
+        return RunStatus.FAILED, str(result.message), int(result.njev or 0)
     iterations = int(result.njev or 0)
     if converged(objective.optimality(objective.best[1]), objective.best[0], settings.chi_square,
                  settings.optimality_tolerance):
-        return "converged", str(result.message), iterations
+        return RunStatus.CONVERGED, str(result.message), iterations
     reason = "the iteration limit was reached" if result.status == 0 else "TRF stopped"
-    return "stopped", f"{reason}: {result.message}", iterations
+    return RunStatus.STOPPED, f"{reason}: {result.message}", iterations
 
 
 def minimise_from(label: str, z0: np.ndarray, space: DesignSpace, engine, *, penalty: float,
@@ -425,22 +427,22 @@ def minimise_from(label: str, z0: np.ndarray, space: DesignSpace, engine, *, pen
         run = _run_least_squares if method == "least_squares" else _run_slsqp
         status, message, _n = run(objective, z0, settings, record, reference)
     except StopRequested:
-        status, message = "interrupted", "interrupted (stop signal); best point so far"
+        status, message = RunStatus.INTERRUPTED, "interrupted (stop signal); best point so far"
     if objective.best is None:
         best_z, best_eval = z0, start_eval
-        if status != "interrupted":
-            status, message = "failed", f"no candidate could be scored; the first failure: " \
+        if status != RunStatus.INTERRUPTED:
+            status, message = RunStatus.FAILED, f"no candidate could be scored; the first failure: " \
                                         f"{objective.first_failure or 'infeasible start'}"
     else:
         _, best_z, best_eval = objective.best
-        if status != "interrupted":
+        if status != RunStatus.INTERRUPTED:
             try:
                 final = objective.optimality(best_z)
                 omega, gain = final.measure, final.predicted_decrease
             except StopRequested:
-                status, message = "interrupted", "interrupted (stop signal); best point so far"
+                status, message = RunStatus.INTERRUPTED, "interrupted (stop signal); best point so far"
     gain_tolerance, scale, scale_name = gain_scale(objective.cost(best_eval), chi_square)
-    if status in ("converged", "stopped"):
+    if status in (RunStatus.CONVERGED, RunStatus.STOPPED):
         unit = " chi-square" if chi_square else ""
         message = (f"{message} (gain left {gain:.3g}{unit}, tolerance {gain_tolerance * scale:.3g}{unit}; "
                    f"optimality {omega:.3g}, tolerance {optimality_tolerance:g})")
@@ -467,12 +469,12 @@ def optimise(space: DesignSpace, engine, starts: list[tuple[str, dict]], *, pena
                                 jacobian=jacobian, optimality_tolerance=optimality_tolerance,
                                 chi_square=chi_square)
         optima.append(optimum)
-        if optimum.status == "interrupted":
+        if optimum.status == RunStatus.INTERRUPTED:
             break
     finite = [o for o in optima if np.isfinite(o.cost)]
     best = min(finite, key=lambda o: o.cost) if finite else optima[0]
     status, message = best.status, best.message
-    if optima[-1].status == "interrupted":
-        status, message = "interrupted", optima[-1].message
+    if optima[-1].status == RunStatus.INTERRUPTED:
+        status, message = RunStatus.INTERRUPTED, optima[-1].message
     return OptimizationResult(status, message, best, optima, history,
                               sum(o.evaluations for o in optima), time.perf_counter() - started)

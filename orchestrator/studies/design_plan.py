@@ -18,6 +18,7 @@ from ..config.scenario import Scenario
 from ..matching.design_space import DesignSpace
 from ..matching.optimize import OptimizationResult
 from ..matching.similarity import SimilarityGuess
+from ..matching.status import RunStatus
 from ..matching.weighting import describe
 from .identification import Stage, identification_stage, report_summary
 from .robust_design import RobustObjective, compare_designs
@@ -107,7 +108,7 @@ def plan_summary(plan: Plan, scenario: Scenario, guess: SimilarityGuess) -> dict
 
 def interrupted(step: str, note: str = "the best point so far is the result") -> dict:
     """result.json's status, message and stopped_during for a run a stop signal ended in `step`."""
-    return {"status": "interrupted", "stopped_during": step,
+    return {"status": RunStatus.INTERRUPTED, "stopped_during": step,
             "message": f"interrupted (stop signal) during {step}; {note}"}
 
 
