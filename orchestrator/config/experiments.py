@@ -24,13 +24,14 @@ every experiment to what the experiment: settings can fly.
 
 import math
 from dataclasses import dataclass, field
+from datetime import datetime
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ..errors import InputError, shown
-from ..io.telemetry import UNITS, read_telemetry
+from ..io.telemetry import FIRST, TIME_UNITS, UNITS, read_telemetry
 from ..limits import MAX_COMMUNICATION_STEPS
 from .parameters import FT
 from .reader import MISSING, Reader
@@ -99,9 +100,10 @@ def parse_file_reference(read: Reader, spec: dict, where: str, base: Path, outpu
     read.unknown(spec, {"file", "time", "channels", "window_s"}, where)
     path = read.path(spec, "file", f"{where}.file", base)
     time = read.section(spec, "time", f"{where}.time")
-    read.unknown(time, {"column", "unit"}, f"{where}.time")
+    read.unknown(time, {"column", "unit", "zero"}, f"{where}.time")
     time_column = read.string(time, "column", f"{where}.time.column", "t")
-    time_unit = read.string(time, "unit", f"{where}.time.unit", "s", choices=("s",))
+    time_unit = read.string(time, "unit", f"{where}.time.unit", "s", choices=tuple(TIME_UNITS))
+    zero = _time_zero(read, time, f"{where}.time.zero", time_unit)
     section = read.section(spec, "channels", f"{where}.channels")
     if not section:
         read.problem(f"{where}.channels", "needs at least one channel")
@@ -110,7 +112,7 @@ def parse_file_reference(read: Reader, spec: dict, where: str, base: Path, outpu
     if read.problems or not path.is_file():
         return None
     try:
-        table = read_telemetry(path, time_column, time_unit, [(c.column, c.unit) for c in channels])
+        table = read_telemetry(path, time_column, time_unit, [(c.column, c.unit) for c in channels], zero)
     except InputError as error:
         for problem in error.problems:
             read.problem(f"{where}.file", f"{path}: {problem}")
@@ -123,6 +125,29 @@ def parse_file_reference(read: Reader, spec: dict, where: str, base: Path, outpu
     if len(table.times) and table.times[0] < 0:
         read.problem(where, f"{path}: times start at {table.times[0]:g} s; the flight starts at t = 0")
     return reference
+
+
+def _time_zero(read: Reader, time: dict, key: str, unit: str) -> float | str:
+    """time.zero: where t = 0 is, in the time column's unit (a number), "first" (its first sample)
+    or, for iso8601, a date-time text; required for iso8601, default 0 otherwise."""
+    value = time.get("zero", MISSING)
+    if value is MISSING:
+        if unit == "iso8601":
+            read.problem(key, 'ISO 8601 times need a time zero: a date-time (e.g. "2026-12-24T10:15:30Z") or first')
+        return 0.0
+    if value == FIRST:
+        return FIRST
+    if unit == "iso8601":
+        if isinstance(value, datetime):        # YAML reads an unquoted date-time as one
+            return value.isoformat()
+        if not isinstance(value, str):
+            read.problem(key, f"{shown(value)}: must be a date-time text or first")
+            return FIRST
+        return value
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        read.problem(key, f"{shown(value)}: must be a finite number (the time column's unit) or first")
+        return 0.0
+    return float(value)
 
 
 def parse_weight(read: Reader, spec: dict, where: str) -> float:
