@@ -248,13 +248,18 @@ def simulate(scenario, design: Mapping | None = None, *, out=None, force: bool =
 
 @one_blas_thread()
 def optimise(scenario, out, *, force: bool = False, multistart: int = 0, seed: int = 0,
-             workers: int | None = None, start: str | None = None) -> OptimisationResult:
+             workers: int | None = None, start: str | None = None, robust: int | None = None,
+             robust_k: float = 0.0, robust_check: int | None = None) -> OptimisationResult:
     """`trajmatch optimize`: for a single-experiment scenario the similarity guess, SLSQP, the
     identifiability report and the flat fallback; for one with experiments: the fit and its
     Cramer-Rao bounds. Writes the run folder `out` (result.json, report.html, figures and CSVs;
-    docs/results.md). start: similarity or box_centre (None: the scenario's optimization.start). The
-    result's `trajectories` hold the flights of its outputs (the job flies none more for them
-    but, in a fit, the optimum once per experiment: its engine keeps scores, not flights)."""
+    docs/results.md). start: similarity or box_centre (None: the scenario's optimization.start).
+    robust = N: then the robust design over N dispersed cases of the scenario's robustness:
+    block (mean + robust_k std of the cost), compared with the nominal one on robust_check fresh
+    cases (`--robust`). The result's `trajectories` hold the flights of its outputs (the job flies
+    none more for them but, in a fit, the optimum once per experiment: its engine keeps scores,
+    not flights)."""
+    from .config.robustness import check_robust
     from .config.scenario import start_problem
     from .jobs import fit_job, named_start_problem, optimize_job
 
@@ -270,11 +275,12 @@ def optimise(scenario, out, *, force: bool = False, multistart: int = 0, seed: i
     problem = start_problem(start, scenario.experiments)
     if problem:
         raise InputError("optimise()", [f"start: {problem}"])
+    check_robust(scenario, robust, robust_k, robust_check)
     job = fit_job if scenario.experiments else optimize_job
     flown: dict = {}
     with _out(out, force, scenario) as folder:
         s = job(scenario, folder, multistart=multistart, seed=seed, workers=workers, start=start,
-                on_flown=flown.update)
+                on_flown=flown.update, robust=robust or 0, robust_k=robust_k, robust_check=robust_check)
     return _optimisation_result(_frozen(s), folder.path, _tables(flown))
 
 

@@ -512,9 +512,10 @@ def named_start_problem(start) -> str | None:
 def fit_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, seed: int = 0,
             workers: int | None = None, start: str | dict | None = None, engine: str = "auto",
             scheduler: str | None = None, on_iteration=None, should_stop=None, on_result=None,
-            on_flown=None) -> dict:
+            on_flown=None, robust: int = 0, robust_k: float = 0.0, robust_check: int | None = None) -> dict:
     """optimize for a scenario with experiments: the solver on the stacked residual, then the
-    Cramer-Rao bounds of every experiment alone and of all together; result.json.
+    Cramer-Rao bounds of every experiment alone and of all together; with robust = N, the robust
+    design from the fit (studies.fit.robust_fit); result.json.
 
     should_stop(): polled between evaluations; true ends the fit with the best point so far
     (status "interrupted", and stopped_during names the step). A stop request seen before
@@ -522,7 +523,7 @@ def fit_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, seed:
     code agree (as optimize_job does). on_flown(trajectories): told each experiment's reference
     and the fit's design flown (fit_flights: one more flight per experiment, only for it)."""
     from .matching.experiments import case_evaluator
-    from .studies.fit import fit
+    from .studies.fit import RobustRequest, fit
 
     config = scenario.optimization
     first = start or config.start
@@ -546,13 +547,16 @@ def fit_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, seed:
         starts += [(f"spread {i + 1}", space.to_design(z)) for i, z in enumerate(space.spread_starts(multistart, seed))]
         runner = stack.enter_context(make_engine(optimize_engine_kind(engine, workers, scheduler), scenario, fmu,
                                                  workers=workers, scheduler=scheduler, evaluator=evaluator))
-        done = fit(scenario, runner, starts, on_iteration=on_iteration, should_stop=should_stop)
+        request = RobustRequest(scenario.robustness_section(), robust, robust_k, robust_check) if robust else None
+        done = fit(scenario, runner, starts, on_iteration=on_iteration, should_stop=should_stop, robust=request)
         flown = fit_flights(scenario, evaluator, done.result.best.design)
     if on_flown:
         on_flown(flown)
     summary = _fit_summary(scenario, fmu, done, workers)
     if summary["status"] == "interrupted":
-        summary.update(interrupted("the fit"))
+        summary.update(interrupted("the robust design" if done.robust else "the fit"))
+        if done.robust:
+            summary["robust"]["status"] = RunStatus.INTERRUPTED
     elif should_stop is not None and should_stop():
         summary.update(interrupted("the Cramer-Rao bounds", "every step had finished: "
                                    f"{summary['status']} ({summary['message']})"))
@@ -699,23 +703,36 @@ def _fit_summary(scenario: Scenario, fmu, done, workers) -> dict:
     from .matching.experiments import stack
 
     result, best = done.result, done.result.best
+    first = done.robust.nominal.best if done.robust else best      # where the fit started
     free = scenario.optimization.free
     total = stack(best.design, [(e, done.per_experiment[e.name]) for e in scenario.experiments])
     return {
-        "status": result.status, "message": result.message, "J": best.J, "J_start": best.J_start,
+        "status": result.status, "message": result.message, "J": best.J, "J_start": first.J_start,
         "epsilon": max(e.epsilon for e in done.per_experiment.values()) if total.ok else total.epsilon,
         "J_channels": by_channel(total.J_channels),
         "epsilon_channels": by_channel(total.epsilon_channels),
         "parameters": {k: best.design[k] for k in free},
-        "initial_guess": {k: best.start_design[k] for k in free},
+        "initial_guess": {k: first.start_design[k] for k in free},
         "reference": fit_references(scenario),
         "experiments": experiment_scores(scenario, done.per_experiment),
         "optimality": optimality_record(best, scenario),
         "active_bounds": best.active, "iterations": best.iterations, "evaluations": result.evaluations,
         "cramer_rao": _cramer_rao(done),
-        "fit_quality": _fit_quality(scenario, done.per_experiment, len(free)),
+        "fit_quality": _fit_quality(scenario, done.robust.per_experiment if done.robust else done.per_experiment,
+                                    len(free)),     # of the estimate: with --robust, the fit before it
         "local_optima": [{"start": o.start, "status": o.status, "J": o.J, "design": o.design,
                           "evaluations": o.evaluations, "optimality": o.optimality} for o in result.local_optima],
         "wall_time_s": done.wall_time_s, "workers": workers, **fmu_record(fmu),
         "config_sha256": scenario.sha256, "config": str(scenario.source), "versions": versions(),
+        **({"robust": _robust_fit_summary(done.robust, free)} if done.robust else {}),
     }
+
+
+def _robust_fit_summary(robust, free) -> dict:
+    """result.json's robust: of a fit, in optimize's form (studies.design_plan.plan_summary)."""
+    result = robust.result
+    return {**robust.settings, "status": result.status, "iterations": result.best.iterations,
+            "evaluations": result.evaluations, "J_nominal_fit": robust.nominal.best.J,
+            "nominal_optimum": {k: robust.nominal.best.design[k] for k in free},
+            "robust_optimum": {k: result.best.design[k] for k in free},
+            "comparison": robust.comparison, "wall_time_s": result.wall_time_s}

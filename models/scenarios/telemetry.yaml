@@ -68,3 +68,16 @@ optimization:
   method: least_squares
   start: box_centre         # the reference's mass properties are unknown (data)
   max_iterations: 80
+
+# How the fit's design scores against the data when what the model assumes is off: each
+# sample flies the candidate from a dispersed entry state, density and aero scales (the
+# samples are what they were: only the candidate moves).
+robustness:
+  samples: 50
+  seed: 0
+  dispersions:
+    flight_path_angle_deg: {distribution: normal, sigma: 0.05}
+    q_rad_s: {distribution: normal, sigma: 0.002}
+    density_scale: {distribution: normal, sigma: 0.02, applies_to: candidate}
+    C_N_scale: {distribution: normal, sigma: 0.01, applies_to: candidate}
+  second_design: {x_cm: -0.20, Ixx: -0.05, I: -0.05}

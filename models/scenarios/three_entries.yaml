@@ -74,3 +74,20 @@ optimization:
   method: least_squares
   start: similarity         # the rules of thumb on the first experiment
   max_iterations: 60
+
+# The Monte Carlo (`trajmatch robustness`) and the robust design (`optimize --robust N`) over
+# the three flights: each sample is one set of errors, flown in every experiment and scored as
+# the fit scores (J = sum of the experiments'). A design dispersion moves the one vehicle; an
+# entry-state or density error moves every experiment's own value by the same amount.
+robustness:
+  samples: 50
+  seed: 0
+  dispersions:
+    x_cm: {distribution: uniform, half_width: 0.20, relative: true}
+    Ixx: {distribution: uniform, half_width: 0.05, relative: true}
+    I: {distribution: uniform, half_width: 0.05, relative: true}
+    flight_path_angle_deg: {distribution: normal, sigma: 0.1}
+    q_rad_s: {distribution: normal, sigma: 0.005}
+    density_scale: {distribution: normal, sigma: 0.05, applies_to: both}
+    C_N_scale: {distribution: normal, sigma: 0.02, applies_to: candidate}
+  second_design: {x_cm: -0.20, Ixx: -0.05, I: -0.05}

@@ -61,23 +61,38 @@ def cmd_build(args) -> int:
 
 
 def cmd_similarity(args) -> int:
+    from ..config.scenario import SIMILARITY_FROM_FILE
     from ..jobs import similarity_job
     from ..report.text import design_table, similarity_report
 
     scenario = load_scenario_of(args)
-    summary = similarity_job(scenario)
-    guess, evaluation = summary["guess"], summary["evaluation"]
-    say(similarity_report(guess), "",
-         design_table({"full weight": summary["reference"], "similarity guess": guess.design},
-                      {"full weight": (0.0, 0.0), "similarity guess": (evaluation.J, evaluation.epsilon)}))
+    if scenario.experiments:     # each experiment with a reference component: its own guess
+        named = [(e.name, scenario.for_experiment(e.name)) for e in scenario.experiments if not e.from_file]
+        if not named:
+            raise InputError(scenario.source.name, [f"experiments: every reference is a file: {SIMILARITY_FROM_FILE}"])
+        skipped = [e.name for e in scenario.experiments if e.from_file]
+    else:
+        named, skipped = [("", scenario)], []
+    records = {}
+    for name, single in named:
+        summary = similarity_job(single)
+        guess, evaluation = summary["guess"], summary["evaluation"]
+        say(*([f"experiment {name} (reference {single.objective.reference}):"] if name else []),
+            similarity_report(guess), "",
+            design_table({"full weight": summary["reference"], "similarity guess": guess.design},
+                         {"full weight": (0.0, 0.0), "similarity guess": (evaluation.J, evaluation.epsilon)}),
+            *([""] if name else []))
+        records[name] = {"initial_guess": guess.design, "rules": [vars(r) for r in guess.rules],
+                         "ratios": [{**vars(r), "matched": r.matched} for r in guess.ratios],
+                         "J": evaluation.J, "epsilon": evaluation.epsilon}
+    for name in skipped:
+        say(f"experiment {name}: no similarity guess: {SIMILARITY_FROM_FILE}")
     if args.out:
         from ..io.output_folder import OutputFolder
 
         with OutputFolder(args.out, args.force, input_files(args, scenario)) as out:
-            out.write_json("similarity.json", {
-                "initial_guess": guess.design, "rules": [vars(r) for r in guess.rules],
-                "ratios": [{**vars(r), "matched": r.matched} for r in guess.ratios],
-                "J": evaluation.J, "epsilon": evaluation.epsilon})
+            out.write_json("similarity.json", records[""] if "" in records else
+                           {"experiments": records, "file_references": skipped})
         say(f"wrote {out.path}")
     return EXIT_OK
 
@@ -89,7 +104,7 @@ def cmd_simulate(args) -> int:
         from ..io.output_folder import OutputFolder
         from ..report.text import channel_table, design_table
 
-        scenario = load_scenario_of(args, several=True)
+        scenario = load_scenario_of(args)
         design = design_from(args, scenario)
         out = OutputFolder(args.out, args.force, input_files(args, scenario))
         if scenario.experiments:
@@ -224,9 +239,7 @@ def cmd_optimize(args) -> int:
         from ..config.robustness import check_robust
         from ..io.output_folder import OutputFolder
 
-        scenario = load_scenario_of(args, several=True)
-        if scenario.experiments and args.robust:
-            raise InputError(scenario.source.name, ["experiments: --robust takes a single-experiment scenario"])
+        scenario = load_scenario_of(args)
         if args.workers is None:
             check_options(scenario.source.name, "optimization.{}".format, workers=scenario.optimization.workers)
         check_robust(scenario, args.robust, args.robust_k, args.robust_check)
@@ -289,6 +302,7 @@ def _fit(args, scenario, out, stop, close_bar) -> int:
     """optimize for a scenario with experiments: (orchestrator.jobs.fit_job)."""
     from ..jobs import fit_job
     from ..matching.fit_quality import quality_line
+    from ..report.identifiability import robust_report
     from ..report.text import fit_table
 
     def on_result(summary):
@@ -303,12 +317,15 @@ def _fit(args, scenario, out, stop, close_bar) -> int:
             f"{o['jacobian']} differences)",
             f"{summary['iterations']} iterations, {summary['evaluations']} designs flown in every experiment, "
             f"{summary['wall_time_s']:.1f} s")
+        if "robust" in summary:
+            say("", robust_report(summary["robust"]))
 
     try:
         with out:
             summary = fit_job(scenario, out, multistart=args.multistart, seed=args.seed, workers=args.workers,
                               start=args.start, engine=args.engine, scheduler=args.scheduler,
-                              should_stop=stop, on_result=on_result)
+                              should_stop=stop, on_result=on_result, robust=args.robust or 0,
+                              robust_k=args.robust_k, robust_check=args.robust_check)
     finally:
         close_bar()
     if "stopped_during" in summary:
@@ -324,7 +341,7 @@ def cmd_export_ssp(args) -> int:
     where = output_problem(Path(args.out))       # before the target is flown
     if where:
         raise InputError("command line", [f"-o {args.out}: {where}"])
-    scenario = load_scenario_of(args, several=True)
+    scenario = load_scenario_of(args)
     design = design_from(args, scenario)
     exports = _ssp_exports(args, scenario, design)
     for scenario_of, design_of, path in exports:

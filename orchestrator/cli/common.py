@@ -30,10 +30,8 @@ def add_scenario_argument(parser) -> None:
                              "file; default: the scenario's scenario.fmu (native when absent)")
 
 
-def load_scenario_of(args, several: bool = False):
-    """The scenario of args.scenario, with the FMU that --fmu names, if given. The commands that
-    take a scenario with experiments: pass several=True (simulate, optimize, identify, export-ssp,
-    surface)."""
+def load_scenario_of(args):
+    """The scenario of args.scenario, with the FMU that --fmu names, if given."""
     from dataclasses import replace
     from pathlib import Path
 
@@ -43,10 +41,6 @@ def load_scenario_of(args, several: bool = False):
     from ..paths import FMU_KINDS, fmu_path
 
     scenario = load_scenario(args.scenario)
-    if scenario.experiments and not several:
-        raise InputError(scenario.source.name, [
-            f"experiments: `trajmatch {args.command}` takes a single-experiment scenario; simulate, optimize, "
-            "identify, export-ssp and surface take several"])
     if getattr(args, "fmu", None):
         path = fmu_path(args.fmu, Path.cwd())
         problem = None if args.fmu in FMU_KINDS else fmu_file_problem(path)

@@ -50,7 +50,7 @@ def cmd_identify(args) -> int:
     from ..report.identifiability import identifiability_report
 
     with stop_on_signals() as stop:
-        scenario = load_scenario_of(args, several=True)
+        scenario = load_scenario_of(args)
         design = design_from(args, scenario)
         if scenario.experiments:
             return _identify_experiments(args, scenario, design, stop)

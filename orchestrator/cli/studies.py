@@ -129,7 +129,7 @@ def cmd_surface(args) -> int:
 
     grid = _grid(args.grid)
     check_options(workers=args.workers, grid=grid, cut_points=args.cut_points)
-    scenario = load_scenario_of(args, several=True)
+    scenario = load_scenario_of(args)
     engine = engine_choice(args)
     optimum = read_result_design(args.result) if args.result else None
     plan = plan_surface(scenario, x=args.x, y=args.y, grid=grid,

@@ -153,3 +153,4 @@ def check_robust(scenario: "Scenario", robust: int | None, k: float, check: int 
     if scenario.robustness is None:
         raise InputError(scenario.source.name, [f"robustness: missing: --robust {robust} draws its cases "
                                                 "from the scenario's robustness: dispersions"])
+    scenario.robustness_section()       # what the robust design cannot disperse

@@ -198,14 +198,18 @@ class Scenario:
         return float(parameters[base] if base in parameters else self.optimization.defaults[base])
 
     def robustness_section(self) -> Robustness:
-        """The robustness: section; InputError when the file has none, or has experiments: (the
-        Monte Carlo and the robust design disperse one flight beside its reference component)."""
-        if self.experiments:
-            raise InputError(self.source.name, ["experiments: the Monte Carlo and --robust disperse one flight "
-                                                "beside its reference component; they do not take a scenario "
-                                                "with experiments: (a file's samples cannot be dispersed)"])
+        """The robustness: section; InputError when the file has none, or, with experiments:, when
+        it disperses a design parameter that is free per experiment (a sample disperses one
+        vehicle: orchestrator.matching.experiments.experiment_case)."""
         if self.robustness is None:
             raise InputError(self.source.name, ["robustness: missing"])
+        per_experiment = {k.partition("@")[0] for k in self.optimization.free if "@" in k}
+        problems = [f"robustness.dispersions.{d.key}: {d.sets} is free per experiment "
+                    "(optimization.per_experiment); a design dispersion moves the one vehicle every "
+                    "experiment flies" for d in self.robustness.dispersions
+                    if d.kind == "design" and d.sets in per_experiment]
+        if problems:
+            raise InputError(self.source.name, problems)
         return self.robustness
 
     def design(self, component: str) -> dict:

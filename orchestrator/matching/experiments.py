@@ -16,6 +16,7 @@ engine process holds.
 """
 
 import dataclasses
+import inspect
 import math
 
 import numpy as np
@@ -71,6 +72,22 @@ def fitted_samples(reference: FileReference, trajectory) -> np.ndarray:
     return interpolate(trajectory.times, trajectory.values[:, columns], reference.times)
 
 
+def experiment_case(scenario: Scenario, case: Case, name: str) -> Case:
+    """A case of the top-level scenario as experiment `name` flies it: its design resolved for that
+    experiment (Scenario.experiment_design), and each condition moved from the experiment's own
+    start and environment by what the case moves it from the top-level one (a dispersion drawn
+    around the top-level values shifts every experiment alike; an aero scale, nominal 1, is kept)."""
+    e = scenario.experiment_named(name)
+    top, own = scenario.environment, e.environment
+
+    def moved(values: dict) -> dict:
+        return {k: v + (own[k] - top[k]) if k in top and k in own else v for k, v in values.items()}
+
+    start = {k: v + (getattr(e.initial_state, k) - getattr(scenario.initial_state, k)) for k, v in case.start.items()}
+    return dataclasses.replace(case, design=scenario.experiment_design(case.design, name), start=start,
+                               shared=moved(case.shared), candidate=moved(case.candidate), experiment=name)
+
+
 class DataEvaluator:
     """The candidate flown from an experiment's start and scored against a file reference."""
 
@@ -85,18 +102,25 @@ class DataEvaluator:
         self.n_steps = max(1, int(math.ceil(used_times[-1] / step - 1e-9)))   # the spline: two grid points
         self.outputs = tuple(dict.fromkeys(STATE_NAMES + tuple(c.output for c in self.reference.channels)))
 
-    def fly(self, design: dict, overrides: dict | None = None):
-        s = self.scenario
+    def fly(self, design: dict, overrides: dict | None = None, scenario: Scenario | None = None):
+        """The candidate's trajectory, ok and message: `design` flown from the experiment's start
+        and environment (or `scenario`'s: a case's conditions, Case.scenario_for)."""
+        s = scenario or self.scenario
         parameters = {**s.fmu_parameters(s.objective.candidate, design), **(overrides or {})}
         outcome = self.session.instances["candidate"].run(parameters, self.outputs, s.experiment.step,
                                                           n_steps=self.n_steps)
         return outcome.trajectory, outcome.ok, outcome.message
 
-    def evaluate(self, design: dict, overrides: dict | None = None) -> Evaluation:
+    def evaluate_case(self, case: Case) -> CaseResult:
+        """The case's candidate under its conditions (start, environment, aero scales: the data
+        are what they are, so they move the candidate alone) against the file."""
+        return CaseResult.of(self.evaluate(case.design, case.candidate or None, case.scenario_for(self.scenario)))
+
+    def evaluate(self, design: dict, overrides: dict | None = None, scenario: Scenario | None = None) -> Evaluation:
         design = {k: float(v) for k, v in design.items()}
         if not all(math.isfinite(v) for v in design.values()):
             return Evaluation.failed(design, f"non-finite design {design}")
-        trajectory, ok, message = self.fly(design, overrides)
+        trajectory, ok, message = self.fly(design, overrides, scenario)
         if not ok or len(trajectory.times) != self.n_steps + 1:
             return Evaluation.failed(design, message or "the candidate stopped early")
         samples = fitted_samples(self.reference, trajectory)
@@ -125,10 +149,7 @@ class ExperimentEvaluator:
             raise
 
     def evaluate_case(self, case: Case) -> CaseResult:
-        evaluator = self.evaluators[case.experiment]
-        if isinstance(evaluator, CaseEvaluator):
-            return evaluator.evaluate_case(dataclasses.replace(case, experiment=""))
-        return CaseResult.of(evaluator.evaluate(case.design, case.candidate or None))
+        return self.evaluators[case.experiment].evaluate_case(dataclasses.replace(case, experiment=""))
 
     def use_nominal(self) -> None:
         """Every experiment's evaluator back under its own conditions (CaseEvaluator.use_nominal)."""
@@ -177,10 +198,18 @@ class ExperimentSet:
         inner = self.engine.describe() if hasattr(self.engine, "describe") else "engine"
         return f"{len(self.scenario.experiments)} experiments on {inner}"
 
+    @property
+    def flights_per_case(self) -> int:
+        return len(self.scenario.experiments)
+
+    @property
+    def workers(self) -> int:
+        return getattr(self.engine, "workers", 1) or 1
+
     def each(self, designs: list[dict]) -> list[dict]:
         """Every design's Evaluation per experiment name (all sent to the engine together)."""
         experiments = self.scenario.experiments
-        items = [((d, e.name), Case(design=self.scenario.experiment_design(design, e.name), experiment=e.name))
+        items = [((d, e.name), experiment_case(self.scenario, Case(design=design), e.name))
                  for d, design in enumerate(designs) for e in experiments]
         results = dict(self.engine.stream(items))
         return [{e.name: results[(d, e.name)].evaluation for e in experiments} for d in range(len(designs))]
@@ -189,3 +218,28 @@ class ExperimentSet:
         experiments = self.scenario.experiments
         return [stack(design, [(e, per[e.name]) for e in experiments])
                 for design, per in zip(designs, self.each(designs), strict=True)]
+
+    def stream(self, items: list, batch: int | None = None):
+        """(key, CaseResult) of each (key, Case) of the top-level scenario: the case flown in every
+        experiment (experiment_case; all sent to the engine together), its results stacked (stack)
+        as soon as its last one is in. A case an experiment lost (status error) is an error (a
+        study computes it again on resume). batch: cases that share their conditions, kept
+        together (the engine's batch, one per experiment)."""
+        experiments = self.scenario.experiments
+        cases = {key: case for key, case in items}
+        flights = [((key, e.name), experiment_case(self.scenario, case, e.name)) for key, case in items
+                   for e in experiments]
+        options = {}
+        if batch is not None and "batch" in inspect.signature(self.engine.stream).parameters:
+            options["batch"] = batch * len(experiments)
+        arrived: dict = {}
+        for (key, name), result in self.engine.stream(flights, **options):
+            arrived.setdefault(key, {})[name] = result
+            if len(arrived[key]) < len(experiments):
+                continue
+            per = arrived.pop(key)
+            lost = next((r for r in per.values() if r.status == "error"), None)
+            if lost is not None:
+                yield key, lost
+                continue
+            yield key, CaseResult.of(stack(cases[key].design, [(e, per[e.name].evaluation) for e in experiments]))

@@ -22,7 +22,7 @@ Either way the status is "converged" only when the convergence test of
 orchestrator.matching.optimality passes (the Gauss-Newton model's gain left is
 negligible on the cost's scale, or no step is left); otherwise "stopped" with the
 reason, the gain left and omega.
-An evaluation without a residual (the robust objective's aggregate) gets its
+An evaluation without a residual (the robust objective's aggregate with k > 0) gets its
 gradient from forward differences of the cost itself. A design the FMU rejects
 scores `penalty` (in phi). A stop request (`should_stop()` true, checked
 before each batch of flights) returns the best feasible point so far with

@@ -23,6 +23,7 @@ import numpy as np
 from rv6dof.frames import STATE_NAMES
 
 from ..config.experiments import FileReference
+from ..config.robustness import Robustness
 from ..config.scenario import Scenario
 from ..matching.design_space import DesignSpace
 from ..matching.evaluation import Evaluation
@@ -32,6 +33,7 @@ from ..matching.jacobian import difference_points, slope
 from ..matching.optimize import OptimizationResult, optimise, solver_options
 from ..matching.residual import residual_roots, weighted_channels
 from ..matching.sensitivity import CENTRAL_STEP
+from .robust_design import RobustObjective, compare_designs
 
 
 @dataclass(frozen=True)
@@ -97,20 +99,43 @@ def information(scenario: Scenario, experiments: ExperimentSet, space: DesignSpa
 
 
 @dataclass(frozen=True)
-class Fit:
+class RobustRequest:
+    """--robust on a fit: the mean (+ k std) of the stacked cost over `samples` dispersed cases
+    of the scenario's robustness: block, from the fit's optimum; both optima compared on
+    `check` fresh cases (orchestrator.studies.robust_design)."""
+    robustness: Robustness
+    samples: int
+    k: float = 0.0
+    check: int | None = None
+
+
+@dataclass(frozen=True)
+class RobustFit:
+    nominal: OptimizationResult         # the fit the robust run started from
     result: OptimizationResult
-    per_experiment: dict        # name -> Evaluation at the fit
-    information: Information | None
+    comparison: dict | None             # None: stopped before both optima were compared
+    settings: dict
+    per_experiment: dict                # name -> Evaluation at the fit (nominal) optimum
+
+
+@dataclass(frozen=True)
+class Fit:
+    result: OptimizationResult          # with --robust, the robust run's (its best design is the result)
+    per_experiment: dict        # name -> Evaluation at the result's design
+    information: Information | None     # at the fit's own (nominal) optimum
     wall_time_s: float
     information_problem: str | None = None    # why there are no bounds (a neighbour's flight failed)
+    robust: RobustFit | None = None
 
 
 class InformationUnavailable(RuntimeError):
     """The bounds cannot be computed at this design (a flight of the differences failed)."""
 
 
-def fit(scenario: Scenario, engine, starts: list, *, on_iteration=None, should_stop=None) -> Fit:
-    """The solver over every experiment from `starts`, then the bounds at the best point."""
+def fit(scenario: Scenario, engine, starts: list, *, on_iteration=None, should_stop=None,
+        robust: RobustRequest | None = None) -> Fit:
+    """The solver over every experiment from `starts`, then the bounds at the best point; with
+    `robust`, the robust design from there (robust_fit)."""
     started = time.perf_counter()
     space = DesignSpace.for_scenario(scenario)
     experiments = ExperimentSet(engine, scenario)
@@ -125,4 +150,32 @@ def fit(scenario: Scenario, engine, starts: list, *, on_iteration=None, should_s
             report = information(scenario, experiments, space, design)
         except (InformationUnavailable, np.linalg.LinAlgError) as error:   # the fit stands without them
             problem = f"no Cramer-Rao bounds: {error}"
-    return Fit(result, per, report, time.perf_counter() - started, problem)
+    robust_run = None
+    if robust is not None and result.status != "interrupted" and all(e.ok for e in per.values()) \
+            and not (should_stop is not None and should_stop()):
+        robust_run = robust_fit(scenario, experiments, space, result, per, robust, on_iteration, should_stop)
+        per = experiments.each([robust_run.result.best.design])[0]
+    return Fit(robust_run.result if robust_run else result, per, report, time.perf_counter() - started, problem,
+               robust_run)
+
+
+def robust_fit(scenario: Scenario, experiments: ExperimentSet, space: DesignSpace, nominal: OptimizationResult,
+               fitted: dict, robust: RobustRequest, on_iteration=None, should_stop=None) -> RobustFit:
+    """The robust design of a fit: the solver on RobustObjective over the stacked experiments
+    (every dispersed case flown in every experiment: ExperimentSet.stream) from the fit's
+    optimum, then both optima on `check` fresh cases (seed + 1)."""
+    robustness = robust.robustness
+    objective = RobustObjective(experiments, scenario, robustness, robust.samples, robustness.seed, robust.k)
+    options = {} if should_stop is None else {"should_stop": should_stop}
+    result = optimise(space, objective, [("robust", nominal.best.design)], **solver_options(scenario.optimization),
+                      on_iteration=on_iteration, **options)
+    check = robust.check or robustness.samples
+    comparison = None
+    if result.status != "interrupted":
+        comparison = compare_designs(experiments, scenario, robustness,
+                                     {"nominal": nominal.best.design, "robust": result.best.design},
+                                     check, robustness.seed + 1, should_stop=should_stop)
+    settings = {"samples": robust.samples, "k": robust.k, "seed": robustness.seed,
+                "trajectories": objective.trajectories,
+                "check_samples": check, "check_seed": robustness.seed + 1}
+    return RobustFit(nominal, result, comparison, settings, fitted)

@@ -3,7 +3,6 @@
 Computing only: progress goes through callbacks, nothing prints.
 """
 
-import dataclasses
 import hashlib
 import json
 import math
@@ -17,7 +16,7 @@ from ..engines import EngineChoice, open_engine
 from ..fmi.build import fmu_sha256
 from ..io.run_folder import RunFolder
 from ..matching.cases import CaseResult
-from ..matching.experiments import stack
+from ..matching.experiments import ExperimentSet
 
 SCORE_COLUMNS = (["status", "J", "epsilon"] + [f"J_{n}" for n in STATE_NAMES]
                  + [f"epsilon_{n}" for n in STATE_NAMES] + ["message"])
@@ -82,7 +81,7 @@ def run_points(folder: RunFolder, engine_choice: EngineChoice, scenario: Scenari
         if on_start:
             on_start(engine, counts)
         items = [(key, case) for key, case, _row in missing]
-        stream = stacked_stream(engine, scenario, items) if scenario.experiments else engine.stream(items)
+        stream = (ExperimentSet(engine, scenario) if scenario.experiments else engine).stream(items)
         for key, result in stream:
             folder.append({**rows[key], **score_row(result)})
             counts.computed += 1
@@ -91,26 +90,3 @@ def run_points(folder: RunFolder, engine_choice: EngineChoice, scenario: Scenari
             if on_point:
                 on_point(key, result, counts)
     return counts
-
-
-def stacked_stream(engine, scenario: Scenario, items: list):
-    """(key, CaseResult) of each (key, Case) over a scenario's experiments: the case flown in every
-    experiment (all sent to the engine together), its results stacked as a fit stacks them
-    (J = sum_e w_e J_e; orchestrator.matching.experiments.stack) as soon as its last one is in.
-    A point an experiment lost (status error) is an error, computed again on resume."""
-    experiments = scenario.experiments
-    cases = {key: case for key, case in items}
-    flights = [((key, e.name), dataclasses.replace(case, design=scenario.experiment_design(case.design, e.name),
-                                                   experiment=e.name))
-               for key, case in items for e in experiments]
-    arrived: dict = {}
-    for (key, name), result in engine.stream(flights):
-        arrived.setdefault(key, {})[name] = result
-        if len(arrived[key]) < len(experiments):
-            continue
-        per = arrived.pop(key)
-        lost = next((r for r in per.values() if r.status == "error"), None)
-        if lost is not None:
-            yield key, lost
-            continue
-        yield key, CaseResult.of(stack(cases[key].design, [(e, per[e.name].evaluation) for e in experiments]))

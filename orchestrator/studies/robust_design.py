@@ -9,10 +9,13 @@ effect only. A design's dispersed mass properties follow it (relative spreads
 scale with it); the shared conditions (entry state, density, aero scales) are
 the same for every design.
 
-RobustObjective is engine-shaped (map(designs) -> Evaluations), so the SLSQP
-loop of orchestrator.matching.optimize runs on it unchanged: the n + 1 designs
-of a gradient become (n + 1) x N cases sent to the engine (pool or Dask)
-together. A design is scored failed (penalty) when any of its samples fails.
+RobustObjective is engine-shaped (map(designs) -> Evaluations), so the solvers
+of orchestrator.matching.optimize run on it unchanged: the n + 1 designs of a
+gradient become (n + 1) x N cases sent to the engine (pool or Dask) together.
+With k = 0 the aggregate carries the residual of the mean cost (mean_residual),
+so the solver has its Jacobian and convergence test. Over an ExperimentSet
+(a scenario with experiments) each case is flown in every experiment. A design
+is scored failed (penalty) when any of its samples fails.
 """
 
 import inspect
@@ -23,9 +26,15 @@ import numpy as np
 from ..config.robustness import Robustness
 from ..config.scenario import Scenario
 from ..matching.evaluation import Evaluation
+from ..matching.residual import with_factors
 from ..matching.weighting import weighted_cost
 from .sampling import sample, variates_of
 from .statistics import probability_under, statistics
+
+
+def flights_per_case(engine) -> int:
+    """Trajectories one case costs: one, or one per experiment (matching.experiments.ExperimentSet)."""
+    return getattr(engine, "flights_per_case", 1)
 
 
 class RobustObjective:
@@ -59,7 +68,7 @@ class RobustObjective:
         cases = [dict(zip(indices, self.cases(design, indices), strict=True)) for design in designs]
         items = [((d, i), cases[d][i]) for i in indices for d in range(len(designs))]
         self.indices_used.append(tuple(i for (_d, i), _c in items))
-        self.trajectories += len(items)
+        self.trajectories += len(items) * flights_per_case(self.engine)
         if "batch" in inspect.signature(self.engine.stream).parameters:
             results = dict(self.engine.stream(items, batch=len(designs)))
         else:
@@ -78,8 +87,22 @@ class RobustObjective:
         costs = np.array([weighted_cost(e, self.factors) for e in evaluations])
         value = float(costs.mean() + self.k * costs.std(ddof=0))
         mean = lambda key: tuple(np.mean([getattr(e, key) for e in evaluations], axis=0))  # noqa: E731
+        residual, channels = self.mean_residual(evaluations)
         return Evaluation(dict(design), True, value, mean("J_channels"),
-                          float(np.mean([e.epsilon for e in evaluations])), mean("epsilon_channels"))
+                          float(np.mean([e.epsilon for e in evaluations])), mean("epsilon_channels"),
+                          residual=residual, residual_channels=channels)
+
+    def mean_residual(self, evaluations: list[Evaluation]) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """With k = 0, the residual of the mean cost: (f r_1, ..., f r_N) / sqrt(N) (each sample's
+        residual with the channel factors f applied), whose square is the mean of the samples'
+        costs, so the solver has its Jacobian and convergence test (orchestrator.matching.optimize).
+        (None, None) with k > 0 (the standard deviation has no residual) or a sample without one."""
+        pairs = [(e.residual, e.residual_channels) for e in evaluations]
+        if self.k != 0 or any(r is None or c is None for r, c in pairs):
+            return None, None
+        root = math.sqrt(len(evaluations))
+        residual = np.concatenate([with_factors(r, c, self.factors) / root for r, c in pairs])  # type: ignore[arg-type]
+        return residual, np.concatenate([c for _r, c in pairs])
 
 
 def design_statistics(nominal: Evaluation, evaluations: list[Evaluation], tolerance: float,
@@ -117,6 +140,6 @@ def compare_designs(engine, scenario: Scenario, robustness: Robustness, designs:
             spread[k] += evaluations
     tolerance = scenario.objective.epsilon_tolerance
     return {"samples": samples, "seed": seed, "epsilon_tolerance": tolerance,
-            "trajectories": len(names) + checker.trajectories,
+            "trajectories": len(names) * flights_per_case(engine) + checker.trajectories,
             "designs": {n: design_statistics(nominal[k], spread[k], tolerance, factors)
                         for k, n in enumerate(names)}}

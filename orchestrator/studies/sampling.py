@@ -26,9 +26,15 @@ class Sample:
     values: dict        # dispersion key -> the value drawn, in the key's unit
 
 
+def follows_design(dispersion: Dispersion, design: dict) -> bool:
+    """A design dispersion, or a candidate's parameter that the design sets (a free C_A_scale):
+    dispersed around the design's value, not the FMU's nominal."""
+    return dispersion.kind == "design" or (dispersion.sets in design and dispersion.applies_to == "candidate")
+
+
 def nominal_si(dispersion: Dispersion, scenario: Scenario, design: dict) -> float:
     kind, sets = dispersion.kind, dispersion.sets
-    if kind == "design":
+    if follows_design(dispersion, design):
         return float(design[sets])
     if kind == "initial_state":
         return float(getattr(scenario.initial_state, sets))
@@ -65,7 +71,7 @@ def sample(robustness: Robustness, scenario: Scenario, design: dict, index: int,
         spread = d.spread * (abs(nominal) if d.relative else d.to_si)
         value = nominal + spread * float(u)
         values[d.key] = value / d.to_si
-        if d.kind == "design":
+        if follows_design(d, design):
             design[d.sets] = value
         elif d.kind == "initial_state":
             start[d.sets] = value

@@ -4,7 +4,7 @@ normalise: the factors are fixed from the recorded target before the run.
 cost: output_error: passes of SLSQP with R fixed, R re-estimated at each pass's
 optimum (orchestrator.matching.weighting.output_error_passes); every pass after
 the first starts from the previous optimum. With a RobustObjective as the
-engine, the factors go to it (it weights each sample's cost) and SLSQP
+engine, the factors go to it (it weights each sample's cost) and the solver
 minimises its aggregate as is.
 """
 

@@ -1,11 +1,12 @@
 """Every command on a scenario with experiments (issue "one problem, one path", item 3), on the
 shipped telemetry fit (one file reference) and three_entries (three component references).
 
-Before: a fit's run folder held result.json alone; simulate, identify and export-ssp exited 2
-("takes a single-experiment scenario"). Now a fit and a simulate write report.html, each
-experiment's channel figure, trajectories and residuals as CSV (units in the headers); the
-residuals are the ones the fit minimised (their squares sum to its J), simulate at the fit's
-design scores what the fit scored, and identify there gives the fit's Cramer-Rao bounds.
+Before: a fit's run folder held result.json alone; simulate, identify, export-ssp and
+similarity exited 2 ("takes a single-experiment scenario"). Now a fit and a simulate write
+report.html, each experiment's channel figure, trajectories and residuals as CSV (units in the
+headers); the residuals are the ones the fit minimised (their squares sum to its J), simulate
+at the fit's design scores what the fit scored, and identify there gives the fit's Cramer-Rao
+bounds. robustness and --robust: tests/studies/test_robust_experiments.py.
 """
 
 import csv
@@ -162,8 +163,21 @@ def test_a_surface_over_experiments_scores_each_point_as_simulate_does(fitted, t
     assert float(row["J"]) == pytest.approx(trajmatch.simulate(TELEMETRY, design).J, rel=1e-12)
 
 
-def test_robustness_refuses_experiments_naming_why(capsys, tmp_path):
-    assert _run("robustness", THREE, "-o", tmp_path / "r") == 2
-    assert "robustness` takes a single-experiment scenario" in capsys.readouterr().err
-    with pytest.raises(trajmatch.InputError, match="a file's samples cannot be dispersed"):
-        trajmatch.robustness(THREE, tmp_path / "r")
+def test_similarity_guesses_each_experiment_with_a_reference_component(capsys, tmp_path):
+    """similarity on three_entries: each experiment's guess from its own flight (before: exit 2,
+    "takes a single-experiment scenario"); on telemetry (a file): exit 2 naming why."""
+    assert _run("similarity", THREE, "-o", tmp_path / "s") == 0
+    out = capsys.readouterr().out
+    assert [line.split()[1] for line in out.splitlines() if line.startswith("experiment ")] == \
+        ["entry_20", "entry_25", "entry_30"]
+    written = json.loads((tmp_path / "s" / "similarity.json").read_text())
+    assert set(written["experiments"]) == {"entry_20", "entry_25", "entry_30"}
+    for name, record in written["experiments"].items():
+        guess = record["initial_guess"]
+        assert guess["m"] == 14.996, name                   # the mass rule: its upper bound
+        ratio = guess["Ixx"] / (guess["I"] - guess["m"] * guess["x_cm"] ** 2)
+        assert ratio == pytest.approx(0.62 / (5.2 - 10.0 * 0.05**2), rel=1e-9), name   # Eq. 13: the target's
+    aft = [r["initial_guess"]["x_cm"] for r in written["experiments"].values()]
+    assert len(set(aft)) == 3       # each from its own flight's static margin at the stop
+    assert _run("similarity", TELEMETRY) == 2
+    assert "every reference is a file: similarity needs the reference's mass properties" in capsys.readouterr().err

@@ -242,10 +242,3 @@ def test_the_experiments_fly_in_parallel_on_a_pool_with_the_serial_numbers(tmp_p
     assert serial[1].J < 1e-20 < serial[0].J
     for a, b in zip(parallel, serial, strict=True):
         np.testing.assert_array_equal(a.residual, b.residual)
-
-
-def test_single_experiment_commands_refuse_experiments(capsys):
-    """similarity needs the reference's mass properties of one flight; robustness does not yet
-    take experiments (simulate, optimize, identify, export-ssp and surface do)."""
-    assert main(["similarity", str(THREE)]) == 2
-    assert "simulate, optimize, identify, export-ssp and surface take several" in capsys.readouterr().err
