@@ -1,4 +1,4 @@
-"""Thrust augmentation's goals on a design of thrust_augmented.yaml (README, "Thrust-augmented
+"""Thrust augmentation's goals on a design of thrust_augmented.yaml (docs/examples.md, "Thrust-augmented
 example"): the speed channel's SMM epsilon over the old window (400,000 -> 245,000 ft) <= 1e-4
 and over the whole window <= 1e-3; J and epsilon per channel for both windows, with thrust and
 with the motor's mode off; the lowest altitude with the speed matched (|dV|/V <= 1e-3); the

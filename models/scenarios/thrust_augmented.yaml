@@ -67,7 +67,7 @@ experiment:                 # step_s: the communication step. The loop through t
   # the drag, which grows about 1 % per 0.01 s near 100,000 ft. At step_s = 0.01 that lag alone
   # leaves the design's speed 2.2e-2 (SMM) off the target's at the bottom (matched, |dV|/V <=
   # 1e-3, down to about 101,700 ft); at 0.005 the lag halves and the speed is matched over the
-  # whole window (README, "Thrust-augmented example").
+  # whole window (docs/examples.md, "Thrust-augmented example").
   step_s: 0.005
   max_step_s: 0.02
   stop:

@@ -4,7 +4,7 @@ Tolerance on a quoted reference value: half a unit in its last quoted digit
 (the reference's rounding) plus 1e-4 relative (the example mesh's
 discretisation error, from the refinement test below); every one of these is
 also checked against the 0.5 % band of the database's acceptance test
-(README.md, "Tests").
+(docs/testing.md).
 """
 
 import math

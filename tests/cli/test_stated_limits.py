@@ -133,11 +133,11 @@ def test_robustness_blames_the_seed_before_a_progress_bar(scenario_file, tmp_pat
     assert not out.exists()
 
 
-def test_the_limits_are_stated_in_the_readme():
+def test_the_limits_are_stated_in_the_cli_reference():
     from orchestrator.paths import PROJECT_ROOT
 
-    readme = (PROJECT_ROOT / "README.md").read_text()
-    section = readme[readme.index("### Limits"):]
+    reference = (PROJECT_ROOT / "docs" / "cli.md").read_text()
+    section = reference[reference.index("## Limits"):]
     for value in (f"{limits.MIN_STEP_S:g}", f"{limits.MAX_COMMUNICATION_STEPS:,}", f"{limits.MAX_GRID_POINTS:,}",
                   f"{limits.MAX_CUT_POINTS:,}", f"{limits.MAX_SAMPLES:,}", f"{limits.MAX_MULTISTART:,}",
                   f"{limits.MAX_ITERATIONS:,}", f"{limits.MAX_OUTPUT_ERROR_PASSES}", f"{limits.MAX_ROBUST_K:g}",

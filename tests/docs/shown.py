@@ -62,13 +62,15 @@ class Shown:
 
 # Every marked block, in the order of documents() and of the blocks in each document.
 SHOWN = (
-    Shown("example", "README.md", EXAMPLE, EXCERPT, TABLE_3, WALL_TIME.pattern),
-    Shown("telemetry", "README.md", TELEMETRY, WHOLE),
-    Shown("three_entries", "README.md", THREE_ENTRIES, WHOLE),
-    Shown("thrust_table_3", "README.md", THRUST, EXCERPT, TABLE_3, r"epsilon \(SMM\) "),
-    Shown("thrust_comparison", "README.md", THRUST, EXCERPT, r"No thrust \(the motor's mode off\) vs thrust",
+    Shown("readme_table_3", "README.md", EXAMPLE, EXCERPT, TABLE_3, r"epsilon \(SMM\) "),
+    Shown("readme_telemetry", "README.md", TELEMETRY, EXCERPT, r"parameter\s+fit\s", r"fit quality: "),
+    Shown("example", "docs/examples.md", EXAMPLE, EXCERPT, TABLE_3, WALL_TIME.pattern),
+    Shown("telemetry", "docs/examples.md", TELEMETRY, WHOLE),
+    Shown("three_entries", "docs/examples.md", THREE_ENTRIES, WHOLE),
+    Shown("thrust_table_3", "docs/examples.md", THRUST, EXCERPT, TABLE_3, r"epsilon \(SMM\) "),
+    Shown("thrust_comparison", "docs/examples.md", THRUST, EXCERPT, r"No thrust \(the motor's mode off\) vs thrust",
           r"no thrust: speed matched "),
-    Shown("mars_entry", "README.md", MARS_ENTRY, EXCERPT, TABLE_3, r"weighting: "),
+    Shown("mars_entry", "docs/examples.md", MARS_ENTRY, EXCERPT, TABLE_3, r"weighting: "),
     Shown("table_3_layout", "docs/method.md", EXAMPLE, LAYOUT),
 )
 

@@ -69,7 +69,7 @@ error of 1/sqrt(38) = 16 %: with this seed 20 refits give 1.30 x the bound (the 
 @pytest.mark.slow
 def test_noisy_refits_scatter_as_the_cramer_rao_bounds(tmp_path, native_fmu_path):
     """REFITS refits of the determined parameters (x_cm, Ixx, I; m and C_A_scale are flat, see
-    README) to the model at the truth plus seeded Gaussian noise of the stated sigma, at the
+    docs/examples.md) to the model at the truth plus seeded Gaussian noise of the stated sigma, at the
     file's own sample times (its 12 s, the gap, the missing cells). The RMS of
     (estimate - truth) / bound must be within 30 % of 1, for all and for each parameter."""
     scenario = load_scenario(variant(TELEMETRY.read_text(), tmp_path, native_fmu_path, free="x_cm, Ixx, I"))
