@@ -2,7 +2,7 @@
 
 Each bounds time or memory that a value could make unbounded (a step of
 1e-9 s, a 100000 x 100000 grid, a billion samples). A value outside its limit
-is bad input (exit 2) naming the option or key; README.md, "Limits", lists
+is bad input (exit 2) naming the option or key; docs/cli.md, "Limits", lists
 them. The FMU's own parameter limits are in fmu_src/rv6dof/interface.py.
 """
 

@@ -3,7 +3,7 @@
 The default kind, `auto`, is threads when every FMU of the scenario is
 compiled code flown by the compiled stepping loop (its flights run without the
 GIL), else processes (a pool for the optimisation's gradients, a local Dask
-cluster for the studies). Why, measured on 2 cores: see README, "Performance".
+cluster for the studies). Why, measured on 2 cores: see docs/performance.md, "Measured figures".
 """
 
 from dataclasses import dataclass

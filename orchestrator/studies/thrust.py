@@ -1,4 +1,4 @@
-"""Thrust augmentation's outputs (docs/method.md, "Three-FMU system"; README, "Thrust-augmented example").
+"""Thrust augmentation's outputs (docs/method.md, "Three-FMU system"; docs/examples.md, "Thrust-augmented example").
 
 For a scenario whose candidate's `thrust` input is fed by an fmu: component (the motor,
 build/ThrustLaw.fmu), a design is flown twice in the system: as it is, and with the motor's
