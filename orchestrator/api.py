@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 from numbers import Real
 from pathlib import Path
 from types import MappingProxyType
-from typing import Mapping
+from typing import Any, Mapping
 
 import numpy as np
 
@@ -21,6 +21,7 @@ from .config.scenario import load_scenario as _load_scenario
 from .errors import InputError, RunError, shown
 from .limits import option_problems
 from .paths import PROJECT_ROOT
+from .progress import IterationProgress, PointProgress, Tracker, progress_problem, sink_for
 
 EXAMPLE_SCENARIO = PROJECT_ROOT / "models" / "scenarios" / "example.yaml"
 """The worked example (README, "Worked example"), in a checkout or an installed package."""
@@ -170,6 +171,15 @@ def _check(function: str, **options) -> None:
         raise InputError(f"{function}()", problems)
 
 
+def _tracker(function: str, progress, total: int | None, unit: str) -> Tracker:
+    """The Tracker of a `progress` argument (orchestrator.progress.sink_for); InputError naming
+    `function` for one that is none of None, a bool or a function."""
+    problem = progress_problem(progress)
+    if problem:
+        raise InputError(f"{function}()", [problem])
+    return Tracker(function, total, sink_for(progress, unit=unit))
+
+
 def _design(scenario: Scenario, design: Mapping | None) -> dict:
     """The candidate's design with `design`'s values over it; InputError for a design that is
     not {name: number}, a name a design cannot hold (the CLI's rule, design_name_problem) or
@@ -249,7 +259,7 @@ def simulate(scenario, design: Mapping | None = None, *, out=None, force: bool =
 @one_blas_thread()
 def optimise(scenario, out, *, force: bool = False, multistart: int = 0, seed: int = 0,
              workers: int | None = None, start: str | None = None, robust: int | None = None,
-             robust_k: float = 0.0, robust_check: int | None = None) -> OptimisationResult:
+             robust_k: float = 0.0, robust_check: int | None = None, progress=None) -> OptimisationResult:
     """`trajmatch optimize`: for a single-experiment scenario the similarity guess, SLSQP, the
     identifiability report and the flat fallback; for one with experiments: the fit and its
     Cramer-Rao bounds. Writes the run folder `out` (result.json, report.html, figures and CSVs;
@@ -258,12 +268,15 @@ def optimise(scenario, out, *, force: bool = False, multistart: int = 0, seed: i
     block (mean + robust_k std of the cost), compared with the nominal one on robust_check fresh
     cases (`--robust`). The result's `trajectories` hold the flights of its outputs (the job flies
     none more for them but, in a fit, the optimum once per experiment: its engine keeps scores,
-    not flights)."""
+    not flights). progress: None or False (default) nothing; True a bar on standard error (plain
+    lines when it is not a terminal); a function: called with each ProgressEvent (an iteration:
+    done the iterations so far, of every start; a step of the single-experiment plan)."""
     from .config.robustness import check_robust
     from .config.scenario import start_problem
     from .jobs import fit_job, named_start_problem, optimize_job
 
     _check("optimise", workers=workers, multistart=multistart, seed=seed)
+    tracker = _tracker("optimise", progress, None, "it")
     problem = named_start_problem(start)
     if problem:
         raise InputError("optimise()", [f"start {problem}"])
@@ -277,10 +290,20 @@ def optimise(scenario, out, *, force: bool = False, multistart: int = 0, seed: i
         raise InputError("optimise()", [f"start: {problem}"])
     check_robust(scenario, robust, robust_k, robust_check)
     job = fit_job if scenario.experiments else optimize_job
+    config = scenario.optimization
+    tracker.total = config.max_iterations * (1 + multistart + (1 if robust else 0))
+    iterations = IterationProgress(tracker, config.method, config.max_iterations)
+    told: dict[str, Any] = {"on_iteration": iterations.on_iteration}
+    if not scenario.experiments:        # a fit tells no steps
+        told["on_step"] = iterations.on_step
     flown: dict = {}
-    with _out(out, force, scenario) as folder:
-        s = job(scenario, folder, multistart=multistart, seed=seed, workers=workers, start=start,
-                on_flown=flown.update, robust=robust or 0, robust_k=robust_k, robust_check=robust_check)
+    try:
+        with _out(out, force, scenario) as folder:
+            s = job(scenario, folder, multistart=multistart, seed=seed, workers=workers, start=start,
+                    on_flown=flown.update, robust=robust or 0, robust_k=robust_k, robust_check=robust_check,
+                    **told)
+    finally:
+        tracker.close()
     return _optimisation_result(_frozen(s), folder.path, _tables(flown))
 
 
@@ -338,16 +361,23 @@ def _engine(workers: int | None, scheduler: str | None):
 def surface(scenario, out, *, x: str = "Ixx", y: str = "I", grid: tuple[int, int] = (41, 41),
             fix: Mapping | None = None, optimum: Mapping | None = None, cut_points: int | None = None,
             workers: int | None = None, scheduler: str | None = None, resume: bool = False,
-            force: bool = False) -> SurfaceResult:
+            force: bool = False, progress=None) -> SurfaceResult:
     """J over (x, y) on the slice through `optimum` (docs/scale.md); serial in this process
-    unless `workers` (a local Dask cluster) or `scheduler` is given."""
+    unless `workers` (a local Dask cluster) or `scheduler` is given. progress: as optimise's
+    (done the points in the run folder)."""
     from .studies.surface import plan_surface, surface_job
 
     _check("surface", grid=grid, cut_points=cut_points, workers=workers)
+    tracker = _tracker("surface", progress, None, "pt")
+    points = PointProgress(tracker)
     scenario = _scenario(scenario)
     plan = plan_surface(scenario, x=x, y=y, grid=tuple(grid), fix=dict(fix or {}),
                         optimum=dict(optimum) if optimum else None, cut_points=cut_points)
-    s = _frozen(surface_job(scenario, plan, out, engine=_engine(workers, scheduler), resume=resume, force=force))
+    try:
+        s = _frozen(surface_job(scenario, plan, out, engine=_engine(workers, scheduler), resume=resume, force=force,
+                                on_start=points.on_start, on_point=points.on_point))
+    finally:
+        tracker.close()
     return SurfaceResult(s["points"], s["ok"], s["failed"], s["slice"], s["best_feasible_grid_point"] or None,
                          Path(s["output"]), s)
 
@@ -355,14 +385,20 @@ def surface(scenario, out, *, x: str = "Ixx", y: str = "I", grid: tuple[int, int
 @one_blas_thread()
 def robustness(scenario, out, *, design: Mapping | None = None, samples: int | None = None,
                seed: int | None = None, workers: int | None = None, scheduler: str | None = None,
-               resume: bool = False, force: bool = False) -> RobustnessResult:
+               resume: bool = False, force: bool = False, progress=None) -> RobustnessResult:
     """The Monte Carlo over the scenario's `robustness:` dispersions around `design` (the
-    candidate's values overridden by these); serial unless `workers` or `scheduler`."""
+    candidate's values overridden by these); serial unless `workers` or `scheduler`.
+    progress: as optimise's (done the points in the run folder: the samples and the two designs)."""
     from .studies.robustness import robustness_job
 
     _check("robustness", samples=samples, seed=seed, workers=workers)
+    tracker = _tracker("robustness", progress, None, "pt")
+    points = PointProgress(tracker)
     scenario = _scenario(scenario)
-    s = _frozen(robustness_job(scenario, scenario.robustness_section(), _design(scenario, design), out,
-                               samples=samples, seed=seed, engine=_engine(workers, scheduler), resume=resume,
-                               force=force))
+    try:
+        s = _frozen(robustness_job(scenario, scenario.robustness_section(), _design(scenario, design), out,
+                                   samples=samples, seed=seed, engine=_engine(workers, scheduler), resume=resume,
+                                   force=force, on_start=points.on_start, on_point=points.on_point))
+    finally:
+        tracker.close()
     return RobustnessResult(s["samples"], s["ok"], s["failed"], s["J"], s["epsilon"], Path(s["output"]), s)

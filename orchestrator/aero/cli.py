@@ -22,17 +22,28 @@ def _fail(command: str, message: str) -> int:
 
 def run_generate(args: argparse.Namespace) -> int:
     """Read GEOMETRY.yaml, write DATABASE.json."""
+    from ..progress import Silent, Tracker, sink_for
     from .database import generate_database, write_database
     from .geometry import load_geometry
 
+    quiet = getattr(args, "quiet", False)       # -q (orchestrator.cli's verbosity options)
+    progress = Tracker("aero generate", None, Silent() if quiet else sink_for(True, sys.stderr, "table"))
+
+    def on_progress(done: int, total: int, what: str) -> None:
+        progress.total = total
+        progress.update(done, detail=f"load table {done}/{total} ({what})")
+
     try:
         case = load_geometry(args.geometry)
-        db = generate_database(case)
+        db = generate_database(case, on_progress)
+        progress.close()
         path = write_database(db, args.output)
     except AeroInputError as exc:
         return _fail("generate", str(exc))
     except OSError as exc:
         return _fail("generate", f"{args.output}: cannot write: {exc.strerror or exc}")
+    finally:
+        progress.close()
     shape = (len(db["axes"]["log10_knudsen"]), len(db["axes"]["alpha_total_deg"]))
     print(f"wrote {path} ({shape[0]} log10 Kn x {shape[1]} alpha, "
           f"{path.stat().st_size / 1e6:.2f} MB)")

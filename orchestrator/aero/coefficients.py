@@ -82,15 +82,26 @@ def body_loads(model: StressModel, panels: Panels, ref: Reference, alpha_rad: np
             "C_m": out[:, 1, 1], "C_l": out[:, 1, 0]}
 
 
+LOAD_SETS = ("static", "pitch rate +", "pitch rate -", "roll rate +", "roll rate -")
+"""The body_loads sets coefficient_table computes, in its order (on_loads names each)."""
+
+
 def coefficient_table(model: StressModel, panels: Panels, ref: Reference,
-                      alpha_deg: np.ndarray, rate_step: float = RATE_STEP) -> dict[str, np.ndarray]:
-    """C_A, C_N, C_m, C_mq, C_lp, C_l0 over alpha_total (deg) for one regime."""
+                      alpha_deg: np.ndarray, rate_step: float = RATE_STEP,
+                      on_loads=None) -> dict[str, np.ndarray]:
+    """C_A, C_N, C_m, C_mq, C_lp, C_l0 over alpha_total (deg) for one regime. on_loads(name):
+    told as each of the LOAD_SETS is done (the long part: every panel at every alpha)."""
     alpha = np.radians(alpha_deg)
-    static = body_loads(model, panels, ref, alpha)
-    q_up = body_loads(model, panels, ref, alpha, (0.0, rate_step, 0.0))
-    q_dn = body_loads(model, panels, ref, alpha, (0.0, -rate_step, 0.0))
-    p_up = body_loads(model, panels, ref, alpha, (rate_step, 0.0, 0.0))
-    p_dn = body_loads(model, panels, ref, alpha, (-rate_step, 0.0, 0.0))
+    rates = {"static": (0.0, 0.0, 0.0), "pitch rate +": (0.0, rate_step, 0.0),
+             "pitch rate -": (0.0, -rate_step, 0.0), "roll rate +": (rate_step, 0.0, 0.0),
+             "roll rate -": (-rate_step, 0.0, 0.0)}
+    loads = {}
+    for name in LOAD_SETS:
+        loads[name] = body_loads(model, panels, ref, alpha, rates[name])
+        if on_loads:
+            on_loads(name)
+    static, q_up, q_dn = loads["static"], loads["pitch rate +"], loads["pitch rate -"]
+    p_up, p_dn = loads["roll rate +"], loads["roll rate -"]
     return {
         "C_A": static["C_A"], "C_N": static["C_N"], "C_m": static["C_m"],
         "C_mq": (q_up["C_m"] - q_dn["C_m"]) / (2.0 * rate_step),

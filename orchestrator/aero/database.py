@@ -21,7 +21,15 @@ from rv6dof.aero_database import COEFFICIENTS, FORMAT_NAME, FORMAT_VERSION
 from rv6dof.aero_database import problems as format_problems
 
 from . import bridge as bridge_module
-from .coefficients import RATE_STEP, Reference, case_panels, coefficient_table, regime_models, zero_alpha_derivatives
+from .coefficients import (
+    LOAD_SETS,
+    RATE_STEP,
+    Reference,
+    case_panels,
+    coefficient_table,
+    regime_models,
+    zero_alpha_derivatives,
+)
 from .errors import AeroInputError, read_input
 from .geometry import AeroCase
 
@@ -82,16 +90,24 @@ def _assumptions(case: AeroCase, cp_max: float) -> list[str]:
     ]
 
 
-def generate_database(case: AeroCase) -> dict[str, Any]:
-    """The database of a case (from `geometry.load_geometry`) as a JSON-ready dict."""
+def generate_database(case: AeroCase, on_progress=None) -> dict[str, Any]:
+    """The database of a case (from `geometry.load_geometry`) as a JSON-ready dict.
+    on_progress(done, total, what): told as each of the 2 x len(LOAD_SETS) load tables (each
+    regime's, every panel at every alpha: nearly all the time) is done."""
     g = case.geometry
     ref = Reference.from_case(case)
     panels = case_panels(case)
     continuum, free_molecular = regime_models(case)
     alpha = case.table.alpha_deg()
     log_kn = case.table.log10_knudsen()
-    cont = coefficient_table(continuum, panels, ref, alpha)
-    fm = coefficient_table(free_molecular, panels, ref, alpha)
+    total = 2 * len(LOAD_SETS)
+    done = iter(range(1, total + 1))
+
+    def told(regime: str):
+        return None if on_progress is None else lambda name: on_progress(next(done), total, f"{regime}, {name}")
+
+    cont = coefficient_table(continuum, panels, ref, alpha, on_loads=told("continuum"))
+    fm = coefficient_table(free_molecular, panels, ref, alpha, on_loads=told("free-molecular"))
     cont["C_l0"] = np.zeros_like(alpha)  # axisymmetric: exactly zero
     fm["C_l0"] = np.zeros_like(alpha)
     weight = bridge_module.bridge_factor(log_kn)[:, None]

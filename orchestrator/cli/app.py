@@ -5,9 +5,10 @@ key and value; no traceback). Computing lives in orchestrator.jobs and orchestra
 """
 
 import argparse
+import logging
 import sys
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 from ..config.parameters import FREE_PARAMETERS
 from ..errors import InputError, RunError, os_error_text
@@ -19,14 +20,19 @@ from .common import (
     EXIT_INTERRUPTED,
     EXIT_OK,
     add_scenario_argument,
+    add_verbosity_options,
     check_options,
+    command_logging,
     design_from,
     input_files,
     load_scenario_of,
+    progress_tracker,
     say,
 )
 from .identify import add_parser as add_identify
 from .identify import add_robust_arguments, optimize_reports
+
+log = logging.getLogger("trajmatch.cli.app")
 
 FIGURE_DATA = ("orchestrator.matching.residuals",)
 """The module of the run figures' data (ChannelView), for the figure workers to import early."""
@@ -48,15 +54,24 @@ def cmd_build(args) -> int:
     from ..fmi.native_package import NativeBuildResult
     from ..fmi.thrust_law_native import ensure_native_thrust_law_fmu
 
-    for result in (ensure_fmu(Path(args.output), force=args.force),
-                   ensure_native_fmu(Path(args.native_output), force=args.force),
-                   ensure_native3_fmu(force=args.force),
-                   ensure_thrust_law_fmu(Path(args.thrust_law_output), force=args.force),
-                   ensure_native_thrust_law_fmu(force=args.force),
-                   ensure_loop_library(force=args.force)):
-        say(f"{'built' if result.rebuilt else 'up to date'}: {result.path}")
-        if isinstance(result, NativeBuildResult):   # which platforms it holds, which are missing
-            say(f"  {result.summary()}")
+    builds: tuple[Callable[[], Any], ...] = (         # in turn: each is printed when done
+        lambda: ensure_fmu(Path(args.output), force=args.force),
+        lambda: ensure_native_fmu(Path(args.native_output), force=args.force),
+        lambda: ensure_native3_fmu(force=args.force),
+        lambda: ensure_thrust_law_fmu(Path(args.thrust_law_output), force=args.force),
+        lambda: ensure_native_thrust_law_fmu(force=args.force),
+        lambda: ensure_loop_library(force=args.force))
+    progress = progress_tracker(args, "build", len(builds), "file")
+    try:
+        for done, build in enumerate(builds, 1):
+            result = build()
+            say(f"{'built' if result.rebuilt else 'up to date'}: {result.path}")
+            if isinstance(result, NativeBuildResult):   # which platforms it holds, which are missing
+                say(f"  {result.summary()}")
+            progress.update(done, detail=f"{done}/{len(builds)} files, {result.path.name} "
+                                         f"{'built' if result.rebuilt else 'up to date'}")
+    finally:
+        progress.close()
     return EXIT_OK
 
 
@@ -193,40 +208,27 @@ def _effort(summary: dict) -> str:
             f"{summary['wall_time_s']:.1f} s")
 
 
-class _SlsqpProgress:
-    """The SLSQP progress bar on standard error, made at the first iteration (after the
-    similarity report is printed); stage messages written above it."""
+class _OptimizeProgress:
+    """optimize's callbacks: the similarity report on standard output once the guess is made,
+    then the solver's iterations and the steps after it on standard error (a bar on a
+    terminal, plain lines otherwise, nothing with -q: orchestrator.progress)."""
 
-    def __init__(self, total: int, quiet: bool):
-        self.total, self.quiet = total, quiet
-        self.bar: Any = None
+    def __init__(self, args, scenario):
+        from ..progress import IterationProgress
+
+        config = scenario.optimization
+        runs = 1 + args.multistart + (1 if args.robust else 0)
+        self.tracker = progress_tracker(args, "optimize", config.max_iterations * runs, "it")
+        iterations = IterationProgress(self.tracker, config.method, config.max_iterations)
+        self.on_iteration, self.on_step = iterations.on_iteration, iterations.on_step
 
     def on_guess(self, guess) -> None:
         from ..report.text import similarity_report
 
         say(similarity_report(guess), "")
 
-    def on_iteration(self, entry) -> None:
-        from tqdm import tqdm
-
-        if self.bar is None:
-            self.bar = tqdm(total=self.total, desc="SLSQP", unit="it", file=sys.stderr, dynamic_ncols=True,
-                            disable=self.quiet)
-        design = ", ".join(f"{k}={entry.design[k]:.4g}" for k in FREE_PARAMETERS if k in entry.design)
-        self.bar.set_description(f"SLSQP [{entry.start}]")
-        self.bar.set_postfix_str(f"J={entry.J:.5g} {design} evals={entry.evaluations}")
-        if entry.iteration > 0:
-            self.bar.update(1)
-
-    def on_step(self, text: str) -> None:
-        from tqdm import tqdm
-
-        if not self.quiet:
-            tqdm.write(text, file=sys.stderr)
-
     def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
+        self.tracker.close()
 
 
 def cmd_optimize(args) -> int:
@@ -246,7 +248,7 @@ def cmd_optimize(args) -> int:
         if scenario.experiments and args.start:
             _check_fit_start(args.start, scenario)
         out = OutputFolder(args.out, args.force, input_files(args, scenario))
-        progress = _SlsqpProgress(scenario.optimization.max_iterations * (1 + args.multistart), args.quiet)
+        progress = _OptimizeProgress(args, scenario)
 
         def on_result(summary):
             progress.close()
@@ -254,7 +256,7 @@ def cmd_optimize(args) -> int:
 
         if scenario.experiments:
             drawing.close()             # the fits draw in this process
-            return _fit(args, scenario, out, stop, progress.close)
+            return _fit(args, scenario, out, stop, progress)
         drawing.prepare(run_figures_ahead(scenario))
         try:
             with out:
@@ -298,7 +300,7 @@ def _check_fit_start(start: str, scenario) -> None:
         raise InputError("command line", [f"--start: {problem}"])
 
 
-def _fit(args, scenario, out, stop, close_bar) -> int:
+def _fit(args, scenario, out, stop, progress) -> int:
     """optimize for a scenario with experiments: (orchestrator.jobs.fit_job)."""
     from ..jobs import fit_job
     from ..matching.fit_quality import quality_line
@@ -306,7 +308,7 @@ def _fit(args, scenario, out, stop, close_bar) -> int:
     from ..report.text import fit_table
 
     def on_result(summary):
-        close_bar()
+        progress.close()
         o = summary["optimality"]
         quality = summary.get("fit_quality")
         say("", fit_table(summary), "",
@@ -325,9 +327,10 @@ def _fit(args, scenario, out, stop, close_bar) -> int:
             summary = fit_job(scenario, out, multistart=args.multistart, seed=args.seed, workers=args.workers,
                               start=args.start, engine=args.engine, scheduler=args.scheduler,
                               should_stop=stop, on_result=on_result, robust=args.robust or 0,
-                              robust_k=args.robust_k, robust_check=args.robust_check)
+                              robust_k=args.robust_k, robust_check=args.robust_check,
+                              on_iteration=progress.on_iteration)
     finally:
-        close_bar()
+        progress.close()
     if "stopped_during" in summary:
         say(f"interrupted during {summary['stopped_during']}: result.json records it")
     say(f"wrote {out.path}")
@@ -437,7 +440,6 @@ def build_parser() -> argparse.ArgumentParser:
                                "(default): threads, or a pool when an FMU runs Python")
     optimize.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
                           help="with --engine dask: an existing Dask scheduler (default: a local cluster)")
-    optimize.add_argument("--quiet", action="store_true", help="no progress bar")
     add_robust_arguments(optimize)
 
     export = commands.add_parser("export-ssp", help="the matching experiment as an SSP 1.0 archive",
@@ -459,6 +461,7 @@ def build_parser() -> argparse.ArgumentParser:
     from .studies import add_parsers as add_scale
     add_scale(commands)
     add_identify(commands)
+    add_verbosity_options(parser)
     return parser
 
 
@@ -466,7 +469,9 @@ def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return _run(args)
+        with command_logging(args.verbose, args.quiet):
+            log.debug("trajmatch %s", " ".join(sys.argv[1:] if argv is None else map(str, argv)))
+            return _run(args)
     finally:
         if argv is None:  # the console command: its exit code is decided, so a Ctrl-C
             ignore_stop_signals()  # during interpreter shutdown must not kill it (-2)
@@ -493,16 +498,16 @@ def _run(args) -> int:
             raise InputError("environment", problems)
         return args.func(args)
     except InputError as error:
-        print(f"trajmatch {args.command}: bad input:\n{error}", file=sys.stderr)
+        log.error("trajmatch %s: bad input:\n%s", args.command, error)
         return EXIT_BAD_INPUT
     except (RunError, BuildError) as error:
-        print(f"trajmatch {args.command}: failed: {error}", file=sys.stderr)
+        log.error("trajmatch %s: failed: %s", args.command, error)
         return EXIT_FAILED
     except OSError as error:
-        print(f"trajmatch {args.command}: failed: {os_error_text(error)}", file=sys.stderr)
+        log.error("trajmatch %s: failed: %s", args.command, os_error_text(error))
         return EXIT_FAILED
     except KeyboardInterrupt:
-        print(f"trajmatch {args.command}: interrupted", file=sys.stderr)
+        log.error("trajmatch %s: interrupted", args.command)
         return EXIT_INTERRUPTED
 
 

@@ -1,4 +1,9 @@
-"""What every command shares: exit codes and printing to standard output."""
+"""What every command shares: exit codes, printing to standard output, -v/-q, logging and
+progress on standard error."""
+
+import logging
+import sys
+from contextlib import contextmanager
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 """0 ok (complete), 1 the run failed, 2 bad input, 130 interrupted (Ctrl-C)."""
@@ -7,6 +12,84 @@ EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 def say(*lines: str) -> None:
     """Print lines to standard output at once."""
     print(*lines, sep="\n", flush=True)
+
+
+def add_verbosity_arguments(parser) -> None:
+    """-v/--verbose and -q/--quiet (one or the other) on one command's parser."""
+    chosen = parser.add_mutually_exclusive_group()
+    chosen.add_argument("-v", "--verbose", action="store_true",
+                        help="debug messages too (every iteration or point), on standard error")
+    chosen.add_argument("-q", "--quiet", action="store_true",
+                        help="no progress: only warnings and errors (on standard error)")
+
+
+def add_verbosity_options(parser) -> None:
+    """add_verbosity_arguments on every command of `parser` (each leaf of its subcommands)
+    that has no -v yet."""
+    import argparse
+
+    subcommands = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    if not subcommands:
+        if "--verbose" not in parser._option_string_actions:
+            add_verbosity_arguments(parser)
+        return
+    for action in subcommands:
+        for sub in {id(p): p for p in action.choices.values()}.values():     # an alias is the same parser
+            add_verbosity_options(sub)
+
+
+class _StandardError(logging.Handler):
+    """Records as lines on the current standard error (sys.stderr when emitted), above any
+    progress bar drawn there."""
+
+    def emit(self, record: logging.LogRecord) -> None:
+        from ..progress import write_line
+
+        try:
+            write_line(sys.stderr, self.format(record))
+        except Exception:       # logging's rule: a failed record never stops the program
+            self.handleError(record)
+
+
+class _Lines(logging.Formatter):
+    """Errors as their message (it names the command), warnings as "warning: ...", information
+    as is, debug records with their logger's name."""
+
+    def format(self, record: logging.LogRecord) -> str:
+        text = record.getMessage()
+        if record.levelno >= logging.ERROR or logging.INFO <= record.levelno < logging.WARNING:
+            return text
+        if record.levelno >= logging.WARNING:
+            return f"warning: {text}"
+        return f"debug {record.name}: {text}"
+
+
+@contextmanager
+def command_logging(verbose: bool = False, quiet: bool = False):
+    """The "trajmatch" loggers' records on standard error while a command runs: INFO and above
+    (DEBUG with verbose, WARNING with quiet), on the command's own handler (the root logger and
+    the caller's handlers are left alone); removed after, so main() can run again in one process."""
+    logger = logging.getLogger("trajmatch")
+    handler = _StandardError()
+    handler.setFormatter(_Lines())
+    before = logger.level, logger.propagate
+    logger.setLevel(logging.DEBUG if verbose else logging.WARNING if quiet else logging.INFO)
+    logger.propagate = False
+    logger.addHandler(handler)
+    try:
+        yield logger
+    finally:
+        logger.removeHandler(handler)
+        logger.setLevel(before[0])
+        logger.propagate = before[1]
+
+
+def progress_tracker(args, task: str, total: int | None, unit: str = "it"):
+    """A Tracker (orchestrator.progress) on standard error for a command: a bar on a terminal,
+    plain lines otherwise, nothing with -q."""
+    from ..progress import Silent, Tracker, sink_for
+
+    return Tracker(task, total, Silent() if getattr(args, "quiet", False) else sink_for(True, sys.stderr, unit))
 
 
 def check_options(source: str = "command line", spell=None, **options) -> None:

@@ -1,4 +1,4 @@
-"""`trajmatch surface` and `trajmatch robustness`: argparse, progress bars, printing.
+"""`trajmatch surface` and `trajmatch robustness`: argparse, progress, printing.
 
 Registered by orchestrator.cli.app's build_parser through `add_parsers(commands)`.
 Each command's func(args) returns an exit code (0 complete, 1 points the
@@ -7,11 +7,20 @@ InputError for bad input (the main CLI prints it, exit 2). Computing lives in
 orchestrator.studies.
 """
 
-import sys
 from typing import TYPE_CHECKING
 
 from ..interrupt import stop_on_signals
-from .common import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, add_scenario_argument, check_options, load_scenario_of, say
+from .common import (
+    EXIT_FAILED,
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    add_scenario_argument,
+    add_verbosity_arguments,
+    check_options,
+    load_scenario_of,
+    progress_tracker,
+    say,
+)
 
 
 def _common(sub) -> None:
@@ -33,7 +42,7 @@ def _common(sub) -> None:
     sub.add_argument("--engine", choices=("auto", "threads", "pool", "dask"), default="auto",
                      help="where the points run: threads of this process, a process pool or a Dask "
                           "cluster; auto (default): threads, or Dask when an FMU runs Python")
-    sub.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_verbosity_arguments(sub)
 
 
 def add_parsers(commands) -> None:
@@ -86,29 +95,18 @@ def engine_choice(args) -> "EngineChoice":
 
 
 class _Progress:
-    """A tqdm bar fed by the jobs' on_start / on_point callbacks."""
+    """The jobs' on_start / on_point on standard error (a bar on a terminal, plain lines
+    otherwise, nothing with -q: orchestrator.progress)."""
 
-    def __init__(self, total: int, description: str, quiet: bool):
-        from tqdm import tqdm
+    def __init__(self, args, total: int, task: str, unit: str):
+        from ..progress import PointProgress
 
-        self.bar = tqdm(total=total, desc=description, unit="pt", file=sys.stderr,
-                        dynamic_ncols=True, disable=quiet)
-        self.best = float("inf")
-
-    def on_start(self, engine, counts) -> None:
-        self.bar.n = counts.already
-        self.bar.refresh()
-        self.bar.write(f"{engine.describe()}: {counts.total - counts.already} of {counts.total} "
-                       f"points to compute")
-
-    def on_point(self, _key, result, counts) -> None:
-        if result.status == "ok":
-            self.best = min(self.best, result.evaluation.J)
-        self.bar.set_postfix_str(f"failed={counts.failed} errors={counts.errors} best J={self.best:.5g}")
-        self.bar.update(1)
+        self.tracker = progress_tracker(args, task, total, "pt")
+        points = PointProgress(self.tracker, unit)
+        self.on_start, self.on_point = points.on_start, points.on_point
 
     def close(self) -> None:
-        self.bar.close()
+        self.tracker.close()
 
 
 def _grid(text: str) -> tuple[int, int]:
@@ -134,7 +132,7 @@ def cmd_surface(args) -> int:
     optimum = read_result_design(args.result) if args.result else None
     plan = plan_surface(scenario, x=args.x, y=args.y, grid=grid,
                         fix=parse_design_assignments(args.fix, "--fix"), optimum=optimum, cut_points=args.cut_points)
-    progress = _Progress(len(plan.points), f"surface {args.x} x {args.y}", args.quiet)
+    progress = _Progress(args, len(plan.points), f"surface {args.x} x {args.y}", "point")
     try:
         with Drawing(preload=("orchestrator.studies.surface",), prepare=()) as drawing:    # start while the points fly
             summary = surface_job(scenario, plan, args.out, engine=engine, resume=args.resume, force=args.force,
@@ -177,7 +175,7 @@ def cmd_robustness(args) -> int:
     engine = engine_choice(args)
     design = read_result_design(args.result) if args.result else scenario.design(scenario.objective.candidate)
     samples = robustness.samples if args.samples is None else args.samples
-    progress = _Progress(samples + 2, "robustness", args.quiet)
+    progress = _Progress(args, samples + 2, "robustness", "point")
     try:
         with Drawing(prepare=()) as drawing:      # its workers start while the samples are flown
             summary = robustness_job(scenario, robustness, design, args.out, samples=args.samples,

@@ -41,7 +41,8 @@ def test_generate_then_plot(small_geometry, tmp_path, capsys):
     png = tmp_path / "db.png"
     assert run("aero", "plot", out, "-o", png) == 0
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    assert capsys.readouterr().err == ""
+    err = capsys.readouterr().err          # generate's progress lines only (tests/cli/test_progress.py)
+    assert all(line.startswith("aero generate: load table ") for line in err.splitlines()), err
 
 
 def test_generate_bad_geometry(small_geometry, tmp_path, capsys):
