@@ -3,9 +3,9 @@
 A job tells its progress through its callbacks (on_iteration, on_step, on_start, on_point);
 the adapters here (IterationProgress, PointProgress) turn them into ProgressEvents and hand
 them to one sink: a tqdm bar when the stream is a terminal (Bar), plain lines otherwise
-(Lines: no carriage return, each a complete sentence, at most one per tenth of the work or
-per LINE_EVERY_S seconds but for a new stage and the last state), a caller's function
-(Callback), or nothing (Silent, the API's default). A step message ("identifiability at the
+(Lines: no carriage return, each a complete sentence; a line once a tenth of the work or
+LINE_EVERY_S seconds have passed since the last, and for a new stage and the last state), a
+caller's function (Callback), or nothing (Silent, the API's default). A step message ("identifiability at the
 optimum (8 more flights)") is always a line of its own, above a bar, never inside it.
 
 Loggers are named under "trajmatch" (`logging.getLogger("trajmatch.<module>")`); the library
@@ -24,9 +24,9 @@ from typing import Any, Callable
 log = logging.getLogger("trajmatch.progress")
 
 LINE_EVERY_S = 5.0
-"""Plain lines: a line at least this long after the previous one (s), unless a tenth of the
-work has been done since it."""
+"""Plain lines: the next line once this long (s) has passed since the last, with progress..."""
 LINE_EVERY_FRACTION = 0.1
+"""... or once this fraction of the total has been done since it."""
 
 
 @dataclass(frozen=True)
@@ -85,9 +85,10 @@ class Callback:
 
 
 class Lines:
-    """Plain lines on a stream that is not a terminal (a file, a pipe): no carriage return, a
-    line per tenth of the work or per `every_s` seconds, for a new stage and, at close, the
-    last state if it was not shown; every step message."""
+    """Plain lines on a stream that is not a terminal (a file, a pipe), no carriage return: the
+    first count, then a line once `every_fraction` of the total or `every_s` seconds (with
+    progress) have passed since the last, at once for a new stage and the last unit, and at
+    close the last state if it was not shown; every step message."""
 
     def __init__(self, stream=None, every_s: float = LINE_EVERY_S, every_fraction: float = LINE_EVERY_FRACTION):
         self.stream = stream if stream is not None else sys.stderr
@@ -143,7 +144,7 @@ class Bar:
             from tqdm import tqdm
 
             self.bar = tqdm(total=event.total, desc=description, unit=self.unit, file=self.stream,
-                            dynamic_ncols=True)
+                            dynamic_ncols=True, initial=max(event.done - 1, 0))   # --resume: the done
         bar = self.bar
         bar.set_description_str(description, refresh=False)
         bar.set_postfix_str(event.detail, refresh=False)

@@ -213,4 +213,9 @@ def test_plain_lines_are_throttled_to_tenths_stages_and_the_last_state():
              for text in written]
     assert shown == [1, 11, 21, 31, 41, 50, 60, 70, 80, 90, "task: a step\n", 95]     # 95: at close
     assert all(text.endswith("\n") and "\r" not in text for text in written)
+    written.clear()
+    every = Tracker("task", 100, Lines(Stream(), every_s=0.0))      # the time rule alone: each count
+    for done in (1, 2, 2, 3):
+        every.update(done)
+    assert [text.split(",")[0] for text in written] == ["task: 1/100", "task: 2/100", "task: 3/100"]
     Tracker("task", 3, Silent()).update()        # nothing to write, nothing raised
