@@ -598,7 +598,7 @@ def fit_flights(scenario: Scenario, evaluator, design: dict, run: str = "optimum
                                            reference.values)}
         else:
             runs = {"target": in_output_order(one.target, outputs)}
-        values = scenario.experiment_design(design, e.name)     # as the engine's case flies it
+        values = scenario.fmu_design(design, e.name)     # as the engine's case flies it
         flies = bool(np.isfinite(list(values.values())).all())  # else never flown (as Evaluator's rule)
         runs[run] = in_output_order(one.fly(values)[0] if flies else None, outputs)
         flown[e.name] = runs

@@ -33,41 +33,48 @@ COLUMNS = {  # column: (FMU output, declared unit, factor from SI, sigma in the 
     "q_dps": ("q", "deg/s", 180 / np.pi, 0.05), "r_dps": ("r", "deg/s", 180 / np.pi, 0.05)}
 
 
-def fine_flight(fmu: Path):
+def fine_flight(fmu: Path, truth: dict = TRUTH):
     scenario = load_scenario(SCENARIO)
     scenario = dataclasses.replace(scenario, experiment=dataclasses.replace(
         scenario.experiment, step=FINE_STEP_S, max_step=FINE_STEP_S))
     names = tuple(output for output, *_ in COLUMNS.values())
     with FmuSession(fmu, ("truth",)) as session:
-        outcome = session.instances["truth"].run(scenario.fmu_parameters("candidate", TRUTH), names, FINE_STEP_S,
+        outcome = session.instances["truth"].run(scenario.fmu_parameters("candidate", truth), names, FINE_STEP_S,
                                                  n_steps=int(round((DURATION_S + 0.1) / FINE_STEP_S)))
     if not outcome.ok:
         raise SystemExit(f"the truth failed: {outcome.message}")
     return outcome.trajectory
 
 
-def main(seed: int = SEED, path: Path = OUTPUT) -> None:
-    """Write the telemetry of `seed` to `path` (the shipped file: the defaults)."""
-    flight = fine_flight(ensure_native_fmu().path)
+def main(seed: int = SEED, path: Path = OUTPUT, bias: dict | None = None, tag_delay_s: float = 0.0,
+         truth: dict | None = None) -> None:
+    """Write the telemetry of `seed` to `path` (the shipped file: the defaults). With sensor errors:
+    bias (column -> constant added, in the column's unit) and tag_delay_s (every time tag late by
+    this much: the sample tagged t + delay was measured at t)."""
+    truth = truth or TRUTH
+    flight = fine_flight(ensure_native_fmu().path, truth)
     rng = np.random.default_rng(seed)
     nominal = np.arange(0.0, DURATION_S + 1e-9, 1 / RATE_HZ)
     times = np.clip(nominal + rng.uniform(-JITTER_S, JITTER_S, len(nominal)), 0.0, None)
     times = times[(times < GAP_S[0]) | (times > GAP_S[1])]
+    bias = bias or {}
     lines = ["# SYNTHETIC TELEMETRY, not a measured flight: made by scripts/make_synthetic_telemetry.py",
-             f"# truth: {', '.join(f'{k}={v}' for k, v in TRUTH.items())} (lightweight vehicle, telemetry.yaml start)",
+             f"# truth: {', '.join(f'{k}={v}' for k, v in truth.items())} (lightweight vehicle, telemetry.yaml start)",
              f"# sampled at {RATE_HZ:g} Hz with jitter uniform +-{JITTER_S:g} s, "
              f"no samples in {GAP_S[0]:g}..{GAP_S[1]:g} s, three missing cells",
              f"# noise: Gaussian, seed {seed}; sigma "
-             + ", ".join(f"{c} {s:g} {u}" for c, (_o, u, _f, s) in COLUMNS.items()),
-             "t," + ",".join(COLUMNS)]
+             + ", ".join(f"{c} {s:g} {u}" for c, (_o, u, _f, s) in COLUMNS.items())]
+    if bias or tag_delay_s:
+        lines.append(f"# sensor errors: bias {bias or 'none'}; time tags late by {tag_delay_s:g} s")
+    lines.append("t," + ",".join(COLUMNS))
     data = {}
     for column, (output, _unit, factor, sigma) in COLUMNS.items():
         clean = np.interp(times, flight.times, flight.channel(output)) * factor
-        data[column] = clean + rng.normal(0.0, sigma, len(times))
+        data[column] = clean + bias.get(column, 0.0) + rng.normal(0.0, sigma, len(times))
     missing = {(7, "q_dps"), (33, "u_mps"), (71, "r_dps")}
     for k, t in enumerate(times):
         cells = ["" if (k, c) in missing else f"{data[c][k]:.9g}" for c in COLUMNS]
-        lines.append(f"{t:.6f}," + ",".join(cells))
+        lines.append(f"{t + tag_delay_s:.6f}," + ",".join(cells))
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(lines) + "\n")
     print(f"wrote {path} ({len(times)} samples)")

@@ -373,7 +373,7 @@ def _ssp_exports(args, scenario, design: dict) -> list[tuple]:
                                           f"{scenario.source.name} ({', '.join(names)})"])
     chosen = [args.experiment] if args.experiment is not None else names
     several = len(chosen) > 1
-    return [(experiment_scenario(scenario, name), scenario.experiment_design(design, name),
+    return [(experiment_scenario(scenario, name), scenario.fmu_design(design, name),
              out.with_name(f"{out.stem}_{name}{out.suffix}") if several else out) for name in chosen]
 
 

@@ -1,21 +1,26 @@
 """Designs given on the command line: NAME=VALUE assignments (--set, --fix) and --result files.
 
 A design holds values of the vehicle FMU's Real parameters (rv6dof.interface), one each: the
-design parameters and any other one a scenario may free (optimization.free); design_name_problem
-is the one rule for the names either gives.
+design parameters and any other one a scenario may free (optimization.free), and a file
+reference's sensor error terms (bias_q@flight); design_name_problem is the one rule for the
+names either gives.
 """
 
 import json
 import math
+import re
 from pathlib import Path
 
 from rv6dof.interface import REAL_PARAMETERS
 
 from ..errors import SHOWN_CHARACTERS, InputError, shown
+from .experiments import SENSOR_TERMS, TIME_OFFSET
 from .parameters import DESIGN_PARAMETERS, FREE_PARAMETERS, mass_property_problems
 from .reader import read_input_text
 
 _FMU_PARAMETERS = frozenset(v.name for v in REAL_PARAMETERS)
+SENSOR_NAME = re.compile(rf"({'|'.join(SENSOR_TERMS)})_[A-Za-z_][A-Za-z0-9_]*|{TIME_OFFSET}")
+"""A sensor error term's name (orchestrator.config.experiments): bias_<output>, scale_<output>, time_offset."""
 
 
 def design_name_problem(name: str) -> str | None:
@@ -24,6 +29,8 @@ def design_name_problem(name: str) -> str | None:
     if name in FREE_PARAMETERS or name in _FMU_PARAMETERS:
         return None
     base, at, experiment = name.partition("@")
+    if at and experiment and SENSOR_NAME.fullmatch(base):
+        return None         # a file reference's sensor error term (its scenario says whether it has it)
     if at and experiment and base in _FMU_PARAMETERS:
         return (f"{shown(name)} is the value of {base} in experiment {shown(experiment)} "
                 f"(optimization.per_experiment); a design holds one value of {base}, and the vehicle FMU has "

@@ -58,6 +58,59 @@ class Channel:
     sigma: float
 
 
+SENSOR_TERMS = ("bias", "scale")
+"""A channel's sensor error terms: measured = (1 + scale) y(t - time_offset) + bias + noise."""
+TIME_OFFSET = "time_offset"
+"""The file's time-tag offset (s): a sample tagged t was measured at t - time_offset (late tags: > 0)."""
+
+
+@dataclass(frozen=True)
+class SensorTerm:
+    """One sensor error term: fixed at `value`, or free within `bounds` (SI), starting at `start`."""
+
+    name: str                       # bias_<output>, scale_<output> or time_offset
+    value: float = 0.0
+    bounds: tuple[float, float] | None = None
+
+    @property
+    def free(self) -> bool:
+        return self.bounds is not None
+
+    @property
+    def start(self) -> float:
+        """The free term's start: the value in its bounds nearest to none (0)."""
+        return min(max(0.0, self.bounds[0]), self.bounds[1]) if self.bounds else self.value
+
+
+@dataclass(frozen=True)
+class SensorModel:
+    """A file's sensor errors (docs/matching.md, "Sensor errors"): per channel a bias and a scale
+    factor, for the file a time-tag offset; each fixed or free. No term given: none."""
+
+    terms: tuple[SensorTerm, ...] = ()
+
+    def term(self, name: str) -> SensorTerm | None:
+        return next((t for t in self.terms if t.name == name), None)
+
+    def value(self, name: str, design: dict) -> float:
+        """A term's value: the design's for a free one (its start when the design lacks it)."""
+        t = self.term(name)
+        if t is None:
+            return 0.0
+        return float(design.get(name, t.start)) if t.free else t.value
+
+    @property
+    def free(self) -> tuple[SensorTerm, ...]:
+        return tuple(t for t in self.terms if t.free)
+
+    def offsets(self) -> tuple[float, float]:
+        """(smallest, largest) time offset the fit can reach (s)."""
+        t = self.term(TIME_OFFSET)
+        if t is None:
+            return 0.0, 0.0
+        return t.bounds if t.bounds else (t.value, t.value)
+
+
 @dataclass(frozen=True)
 class FileReference:
     """Prescribed histories from a file: sample times (s) and values (SI, nan = gap) per channel."""
@@ -69,6 +122,7 @@ class FileReference:
     window: tuple[float, float] | None = None
     lines: np.ndarray | None = field(default=None, hash=False, compare=False, repr=False)  # each sample's line
     key: str = ""                   # the scenario key of the mapping (experiments[i].reference), for messages
+    sensor: SensorModel = SensorModel()
 
     def mask(self) -> np.ndarray:
         """(n_samples, n_channels) True where a sample is used: finite and inside the window."""
@@ -97,7 +151,7 @@ class MatchExperiment:
 def parse_file_reference(read: Reader, spec: dict, where: str, base: Path, outputs: dict | None
                          ) -> FileReference | None:
     """A `reference: {file: ...}` mapping; outputs: the FMU's {name: FmuVariable} (None: unchecked)."""
-    read.unknown(spec, {"file", "time", "channels", "window_s"}, where)
+    read.unknown(spec, {"file", "time", "channels", "window_s", "time_offset_s"}, where)
     path = read.path(spec, "file", f"{where}.file", base)
     time = read.section(spec, "time", f"{where}.time")
     read.unknown(time, {"column", "unit", "zero"}, f"{where}.time")
@@ -108,6 +162,7 @@ def parse_file_reference(read: Reader, spec: dict, where: str, base: Path, outpu
     if not section:
         read.problem(f"{where}.channels", "needs at least one channel")
     channels = _channels(read, section, where, outputs, time_column)
+    sensor = _sensor(read, spec, section, where, channels)
     window = _window(read, spec, where)
     if read.problems or not path.is_file():
         return None
@@ -117,7 +172,8 @@ def parse_file_reference(read: Reader, spec: dict, where: str, base: Path, outpu
         for problem in error.problems:
             read.problem(f"{where}.file", f"{path}: {problem}")
         return None
-    reference = FileReference(path, tuple(channels), table.times, table.values, window, table.lines, where)
+    reference = FileReference(path, tuple(channels), table.times, table.values, window, table.lines, where, sensor)
+    _offset_problems(read, reference, where)
     for c, used in zip(channels, reference.mask().sum(axis=0), strict=True):
         if used < MIN_USED_SAMPLES:
             read.problem(f"{where}.channels.{c.output}", f"{path}: {used} usable sample{'' if used == 1 else 's'} "
@@ -207,7 +263,7 @@ def _channels(read: Reader, section: dict, where: str, outputs: dict | None, tim
         if not isinstance(entry, dict):
             read.problem(at, f"{shown(entry)} must be a mapping with column, unit and sigma")
             continue
-        read.unknown(entry, {"column", "unit", "sigma"}, at)
+        read.unknown(entry, {"column", "unit", "sigma", *SENSOR_TERMS}, at)
         unit = read.string(entry, "unit", f"{at}.unit", choices=tuple(UNITS))
         sigma = _ranged(read, entry, "sigma", at, SIGMA_RANGE, MISSING, f"in its unit, {unit}")
         column = read.string(entry, "column", f"{at}.column", output)
@@ -222,6 +278,64 @@ def _channels(read: Reader, section: dict, where: str, outputs: dict | None, tim
     order = {name: i for i, name in enumerate(outputs or ())}
     # the FMU's output order, whatever the file's: the residual (and so the fit) cannot depend on it
     return sorted(channels, key=lambda c: (order.get(c.output, len(order)), c.output))
+
+
+SCALE_RANGE = (-0.5, 0.5)
+"""A scale factor's reach: a sensor that reads more than 50 % off is not a scale error to fit."""
+OFFSET_RANGE = (-1.0, 1.0)
+"""A time-tag offset's reach (s): beyond a second the tags are a different clock, not an offset."""
+
+
+def _sensor(read: Reader, spec: dict, section: dict, where: str, channels: list[Channel]) -> SensorModel:
+    """Each channel's bias (its declared unit) and scale (a fraction), and the file's time_offset_s:
+    a number fixes a term, [lower, upper] frees it within those bounds."""
+    terms = []
+    for c in channels:
+        given = section.get(c.output)
+        entry: dict = given if isinstance(given, dict) else {}
+        factor = UNITS.get(c.unit, ("", 1.0))[1]
+        for kind in SENSOR_TERMS:
+            if kind in entry:
+                bounds = SCALE_RANGE if kind == "scale" else None
+                term = _term(read, entry[kind], f"{kind}_{c.output}", f"{where}.channels.{c.output}.{kind}",
+                             factor if kind == "bias" else 1.0, bounds)
+                if term is not None:
+                    terms.append(term)
+    if "time_offset_s" in spec:
+        term = _term(read, spec["time_offset_s"], TIME_OFFSET, f"{where}.time_offset_s", 1.0, OFFSET_RANGE)
+        if term is not None:
+            terms.append(term)
+    return SensorModel(tuple(terms))
+
+
+def _term(read: Reader, given, name: str, key: str, factor: float, reach: tuple[float, float] | None
+          ) -> SensorTerm | None:
+    """A number (fixed) or [lower, upper] (free; lower < upper), in the key's unit, within reach."""
+    def number(v) -> bool:
+        return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+    pair = given if isinstance(given, list) and len(given) == 2 and all(number(v) for v in given) else None
+    if not number(given) and (pair is None or pair[0] >= pair[1]):
+        read.problem(key, f"{shown(given)} must be a number (fixed) or [lower, upper] with lower < upper (free)")
+        return None
+    values = [float(v) for v in (pair if pair is not None else [given])]
+    if reach is not None and not all(reach[0] <= v <= reach[1] for v in values):
+        read.problem(key, f"{shown(given)} must lie within [{reach[0]:g}, {reach[1]:g}]")
+        return None
+    if pair is not None:
+        return SensorTerm(name, bounds=(values[0] * factor, values[1] * factor))
+    return SensorTerm(name, value=values[0] * factor)
+
+
+def _offset_problems(read: Reader, reference: FileReference, where: str) -> None:
+    """A time offset that would need the flight before t = 0: the first sample used, moved by the
+    largest offset, must not come before the start."""
+    largest = reference.sensor.offsets()[1]
+    used = np.flatnonzero(reference.mask().any(axis=1))
+    if largest > 0 and len(used) and reference.times[used[0]] - largest < 0:
+        read.problem(f"{where}.time_offset_s", f"an offset up to {largest:g} s needs the flight "
+                     f"{largest - reference.times[used[0]]:g} s before its start (the first sample used is at "
+                     f"{reference.times[used[0]]:g} s): start window_s at {largest:g} s or more, or lower the bound")
 
 
 def _window(read: Reader, spec: dict, where: str) -> tuple[float, float] | None:

@@ -25,7 +25,7 @@ from ..paths import COMPONENT_FMUS, DEFAULT_FMU_KIND, fmu_path
 from .body import parse_body
 from .connections import connection_problems, fmu_variables, parse_connections
 from .design import design_name_problem
-from .experiments import MatchExperiment, flight_problems, parse_file_reference, parse_weight
+from .experiments import FileReference, MatchExperiment, flight_problems, parse_file_reference, parse_weight
 from .fmu_parameters import bound_problems, fmu_parameter_problems, shared_parameter_problem
 from .frozen import FrozenDict
 from .parameters import DESIGN_PARAMETERS, FREE_PARAMETERS, FT, mass_property_problems
@@ -164,6 +164,14 @@ class Scenario:
             objective=dataclasses.replace(self.objective, reference=e.reference),
             experiment=dataclasses.replace(self.experiment, stop_component=e.reference))
 
+    def fmu_design(self, design: dict, name: str) -> dict:
+        """experiment_design without the experiment's sensor error terms: what its candidate FMU is set to."""
+        values = self.experiment_design(design, name)
+        reference = self.experiment_named(name).reference
+        if isinstance(reference, FileReference):
+            values = {k: v for k, v in values.items() if reference.sensor.term(k) is None}
+        return values
+
     def experiment_design(self, design: dict, name: str) -> dict:
         """The FMU values of a design for one experiment: shared parameters as they are,
         per-experiment ones (p@name) as p; other experiments' dropped."""
@@ -193,6 +201,9 @@ class Scenario:
         scenario = self
         if experiment:
             e = self.experiment_named(experiment)
+            term = e.reference.sensor.term(base) if isinstance(e.reference, FileReference) else None
+            if term is not None:                                           # a sensor error term
+                return term.start
             scenario = dataclasses.replace(self, initial_state=e.initial_state, environment=dict(e.environment))
         parameters = scenario.fmu_parameters(self.objective.candidate)
         return float(parameters[base] if base in parameters else self.optimization.defaults[base])
@@ -269,6 +280,7 @@ def load_scenario(path) -> Scenario:
                                state_section, environment_section) if several else ()
     optimization = _optimization(read, read.section(data, "optimization", "optimization"), fmu,
                                  tuple(e.name for e in experiments))
+    optimization = with_sensor_terms(optimization, experiments)
     if experiments and all(e.from_file for e in experiments):
         optimization = dataclasses.replace(optimization, chi_square_cost=True)
     problem = start_problem(optimization.start, experiments)
@@ -679,6 +691,22 @@ def _optimization(read: Reader, s: dict, fmu: Path, experiments: tuple = ()) -> 
         jacobian=read.string(s, "jacobian", "optimization.jacobian", "forward", choices=("forward", "central")),
         optimality_tolerance=read.number(s, "optimality_tolerance", "optimization.optimality_tolerance", 1e-6,
                                          gt=0, lt=1))
+
+
+def with_sensor_terms(optimization: Optimization, experiments: tuple) -> Optimization:
+    """The free sensor error terms of every file reference (config.experiments.SensorModel) as free
+    parameters of their experiment: bias_q@flight, scale_u@flight, time_offset@flight, with their
+    bounds; a start design starts each where its term starts (none: 0 where the bounds allow)."""
+    terms = [(f"{t.name}@{e.name}", t) for e in experiments if isinstance(e.reference, FileReference)
+             for t in e.reference.sensor.free]
+    if not terms:
+        return optimization
+    start = optimization.start
+    if isinstance(start, dict):
+        start = {**start, **{name: t.start for name, t in terms}}
+    return dataclasses.replace(optimization, free=(*optimization.free, *(name for name, _t in terms)),
+                               bounds=FrozenDict({**optimization.bounds, **{n: t.bounds for n, t in terms}}),
+                               start=start)
 
 
 def _start(read: Reader, start, free: list, bounds: dict) -> str | dict:

@@ -18,12 +18,13 @@ engine process holds.
 import dataclasses
 import inspect
 import math
+from collections import OrderedDict
 
 import numpy as np
 
 from rv6dof.frames import STATE_NAMES
 
-from ..config.experiments import FileReference, MatchExperiment
+from ..config.experiments import TIME_OFFSET, FileReference, MatchExperiment
 from ..config.scenario import Scenario
 from ..fmi.master import FmuSession
 from .cases import Case, CaseEvaluator, CaseResult
@@ -65,11 +66,20 @@ def interpolate(grid_times: np.ndarray, values: np.ndarray, times: np.ndarray) -
     return CubicSpline(grid_times, values, axis=0)(times)
 
 
-def fitted_samples(reference: FileReference, trajectory) -> np.ndarray:
-    """(n_samples, n_channels): the flown outputs of each reference channel at the file's sample
-    times (interpolate); `trajectory` (orchestrator.fmi.master.Trajectory) holds the channels."""
+def fitted_samples(reference: FileReference, trajectory, design: dict | None = None) -> np.ndarray:
+    """(n_samples, n_channels): what each reference channel's sensor reads of the flight at the
+    file's sample times: (1 + scale_c) y_c(t_k - time_offset) + bias_c (interpolate; the terms
+    the design's, or fixed, or none: orchestrator.config.experiments.SensorModel). `trajectory`
+    (orchestrator.fmi.master.Trajectory) holds the channels; `design` the experiment's values."""
+    sensor, design = reference.sensor, design or {}
     columns = [trajectory.names.index(c.output) for c in reference.channels]
-    return interpolate(trajectory.times, trajectory.values[:, columns], reference.times)
+    times = reference.times - sensor.value(TIME_OFFSET, design)
+    samples = interpolate(trajectory.times, trajectory.values[:, columns], times)
+    if not sensor.terms:
+        return samples
+    scale = np.array([sensor.value(f"scale_{c.output}", design) for c in reference.channels])
+    bias = np.array([sensor.value(f"bias_{c.output}", design) for c in reference.channels])
+    return (1.0 + scale)[None, :] * samples + bias[None, :]
 
 
 def experiment_case(scenario: Scenario, case: Case, name: str) -> Case:
@@ -88,6 +98,10 @@ def experiment_case(scenario: Scenario, case: Case, name: str) -> Case:
                                shared=moved(case.shared), candidate=moved(case.candidate), experiment=name)
 
 
+FLIGHTS_KEPT = 32
+"""Flights a file reference's evaluator keeps (a Jacobian's centre and its columns, twice over)."""
+
+
 class DataEvaluator:
     """The candidate flown from an experiment's start and scored against a file reference."""
 
@@ -99,17 +113,31 @@ class DataEvaluator:
         self.session = FmuSession(fmu_path, ("candidate",))
         used_times = self.reference.times[self.reference.mask().any(axis=1)]
         step = scenario.experiment.step
-        self.n_steps = max(1, int(math.ceil(used_times[-1] / step - 1e-9)))   # the spline: two grid points
+        last = used_times[-1] - self.reference.sensor.offsets()[0]     # an early clock: flown past the tags
+        self.n_steps = max(1, int(math.ceil(last / step - 1e-9)))      # the spline: two grid points
         self.outputs = tuple(dict.fromkeys(STATE_NAMES + tuple(c.output for c in self.reference.channels)))
+        self._flights: OrderedDict = OrderedDict()
 
     def fly(self, design: dict, overrides: dict | None = None, scenario: Scenario | None = None):
         """The candidate's trajectory, ok and message: `design` flown from the experiment's start
-        and environment (or `scenario`'s: a case's conditions, Case.scenario_for)."""
+        and environment (or `scenario`'s: a case's conditions, Case.scenario_for). The last
+        FLIGHTS_KEPT flights are kept by their FMU parameters: a design that differs from one of
+        them only in sensor error terms (a Jacobian column of a bias) is not flown again (a
+        flight is a deterministic function of its parameters)."""
         s = scenario or self.scenario
         parameters = {**s.fmu_parameters(s.objective.candidate, design), **(overrides or {})}
+        key = tuple(sorted(parameters.items()))
+        if key in self._flights:
+            self._flights.move_to_end(key)
+            return self._flights[key]
         outcome = self.session.instances["candidate"].run(parameters, self.outputs, s.experiment.step,
                                                           n_steps=self.n_steps)
-        return outcome.trajectory, outcome.ok, outcome.message
+        flight = (outcome.trajectory, outcome.ok, outcome.message)
+        if self.reference.sensor.free:          # only then can a design come back with the same flight
+            self._flights[key] = flight
+            if len(self._flights) > FLIGHTS_KEPT:
+                self._flights.popitem(last=False)
+        return flight
 
     def evaluate_case(self, case: Case) -> CaseResult:
         """The case's candidate under its conditions (start, environment, aero scales: the data
@@ -120,10 +148,12 @@ class DataEvaluator:
         design = {k: float(v) for k, v in design.items()}
         if not all(math.isfinite(v) for v in design.values()):
             return Evaluation.failed(design, f"non-finite design {design}")
-        trajectory, ok, message = self.fly(design, overrides, scenario)
+        sensor = self.reference.sensor
+        trajectory, ok, message = self.fly({k: v for k, v in design.items() if sensor.term(k) is None},
+                                           overrides, scenario)
         if not ok or len(trajectory.times) != self.n_steps + 1:
             return Evaluation.failed(design, message or "the candidate stopped early")
-        samples = fitted_samples(self.reference, trajectory)
+        samples = fitted_samples(self.reference, trajectory, design)
         r, channels = sample_residual(self.reference, samples)
         J, J_channels = cost_of(r, channels)
         epsilon, eps = sample_epsilon(self.reference, samples)

@@ -72,7 +72,7 @@ def write_experiment_outputs(out, scenario, flown: dict, evaluations: dict, run:
             if len(flight.times) == 0:
                 continue                    # never flown: nothing to compare (result.json says why)
             write_trajectories_csv(name("trajectories", "csv"), flight.times, {run: flight.states}, earth=earth)
-            samples = fitted_samples(experiment.reference, flight)
+            samples = fitted_samples(experiment.reference, flight, evaluations[experiment.name].design)
             views = sample_views(experiment.reference, flight, samples, UNITS)
             _write_sample_residuals(name("residuals", "csv"), experiment, views)
             figures.draw(samples_figure, name("channels", "png"), views, labels, title, run)
@@ -116,7 +116,9 @@ def _write_sample_residuals(path: Path, experiment, views) -> None:
     sigmas = ", ".join(f"{v.name} {v.sigma:.6g} {v.unit}" for v in views)
     _write_table(path, [f"experiment {experiment.name}: reference {reference.path}",
                         f"residual = (fitted - measured) / sigma; sigma (SI): {sigmas}",
-                        "fitted: the flown output at the sample time (not-a-knot cubic spline through the grid)"],
+                        "fitted: the flown output at the sample time (not-a-knot cubic spline through the grid)"
+                        + ("; with the sensor errors: (1 + scale) y(t - time_offset) + bias"
+                           if reference.sensor.terms else "")],
                  header, columns)
 
 
