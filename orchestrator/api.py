@@ -82,6 +82,12 @@ class SimulationResult:
     """experiment ("experiment") -> run ("target", "candidate"; "no_thrust" with a motor and
     `out`) -> read-only structured array: "time" (s), then every output recorded (SI)."""
 
+    def _repr_html_(self) -> str:
+        """Jupyter's display: orchestrator.report.notebook (every text escaped)."""
+        from .report.notebook import simulation_html
+
+        return simulation_html(self)
+
 
 @dataclass(frozen=True)
 class OptimisationResult:
@@ -113,6 +119,12 @@ class OptimisationResult:
     "measured" (a file reference's samples, nan where a cell is missing), "optimum"; a
     single-experiment scenario's also "guess" (and "nominal", "no_thrust" when flown)."""
 
+    def _repr_html_(self) -> str:
+        """Jupyter's display: orchestrator.report.notebook (every text escaped)."""
+        from .report.notebook import optimisation_html
+
+        return optimisation_html(self)
+
 
 @dataclass(frozen=True)
 class IdentifiabilityResult:
@@ -125,6 +137,12 @@ class IdentifiabilityResult:
     crlb: Mapping                    # parameter -> 1-sigma Cramer-Rao bound (SI)
     flat: tuple                      # the flat directions' descriptions
     summary: Mapping = field(repr=False)
+
+    def _repr_html_(self) -> str:
+        """Jupyter's display: orchestrator.report.notebook (every text escaped)."""
+        from .report.notebook import identifiability_html
+
+        return identifiability_html(self)
 
 
 @dataclass(frozen=True)
@@ -139,6 +157,12 @@ class SurfaceResult:
     out: Path
     summary: Mapping = field(repr=False)
 
+    def _repr_html_(self) -> str:
+        """Jupyter's display: orchestrator.report.notebook (every text escaped)."""
+        from .report.notebook import surface_html
+
+        return surface_html(self)
+
 
 @dataclass(frozen=True)
 class RobustnessResult:
@@ -151,6 +175,12 @@ class RobustnessResult:
     epsilon: Mapping                 # the same, and probability (of epsilon <= the tolerance)
     out: Path
     summary: Mapping = field(repr=False)
+
+    def _repr_html_(self) -> str:
+        """Jupyter's display: orchestrator.report.notebook (every text escaped)."""
+        from .report.notebook import robustness_html
+
+        return robustness_html(self)
 
 
 def load_scenario(path) -> Scenario:
