@@ -13,6 +13,8 @@
           channels:                       # FMU output: its column, declared unit, noise sigma
             q: {column: q_meas, unit: deg/s, sigma: 0.01}
           window_s: [0.0, 12.0]           # optional: samples outside are ignored
+      - name: flight_2                    # a .parquet or .h5 / .hdf5 file is read as columns
+        reference: {file: ../telemetry/flight_2.h5, group: /flight, ...}   # group: HDF5 only
 
 A file reference's residual is (y_c(t_k) - d_c,k) / sigma_c at its own sample
 times (the candidate's outputs interpolated there, orchestrator.matching.experiments);
@@ -31,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError, shown
-from ..io.telemetry import FIRST, TIME_UNITS, UNITS, read_telemetry
+from ..io.telemetry import FIRST, TIME_UNITS, UNITS, file_format, read_telemetry
 from ..limits import MAX_COMMUNICATION_STEPS
 from .parameters import FT
 from .reader import MISSING, Reader
@@ -69,6 +71,7 @@ class FileReference:
     window: tuple[float, float] | None = None
     lines: np.ndarray | None = field(default=None, hash=False, compare=False, repr=False)  # each sample's line
     key: str = ""                   # the scenario key of the mapping (experiments[i].reference), for messages
+    row_word: str = "line"          # what `lines` counts: a CSV file's lines, a columnar file's rows
 
     def mask(self) -> np.ndarray:
         """(n_samples, n_channels) True where a sample is used: finite and inside the window."""
@@ -97,8 +100,9 @@ class MatchExperiment:
 def parse_file_reference(read: Reader, spec: dict, where: str, base: Path, outputs: dict | None
                          ) -> FileReference | None:
     """A `reference: {file: ...}` mapping; outputs: the FMU's {name: FmuVariable} (None: unchecked)."""
-    read.unknown(spec, {"file", "time", "channels", "window_s"}, where)
+    read.unknown(spec, {"file", "group", "time", "channels", "window_s"}, where)
     path = read.path(spec, "file", f"{where}.file", base)
+    group = _group(read, spec, where, path)
     time = read.section(spec, "time", f"{where}.time")
     read.unknown(time, {"column", "unit", "zero"}, f"{where}.time")
     time_column = read.string(time, "column", f"{where}.time.column", "t")
@@ -112,12 +116,13 @@ def parse_file_reference(read: Reader, spec: dict, where: str, base: Path, outpu
     if read.problems or not path.is_file():
         return None
     try:
-        table = read_telemetry(path, time_column, time_unit, [(c.column, c.unit) for c in channels], zero)
+        table = read_telemetry(path, time_column, time_unit, [(c.column, c.unit) for c in channels], zero, group)
     except InputError as error:
         for problem in error.problems:
             read.problem(f"{where}.file", f"{path}: {problem}")
         return None
-    reference = FileReference(path, tuple(channels), table.times, table.values, window, table.lines, where)
+    reference = FileReference(path, tuple(channels), table.times, table.values, window, table.lines, where,
+                              table.row_word)
     for c, used in zip(channels, reference.mask().sum(axis=0), strict=True):
         if used < MIN_USED_SAMPLES:
             read.problem(f"{where}.channels.{c.output}", f"{path}: {used} usable sample{'' if used == 1 else 's'} "
@@ -125,6 +130,16 @@ def parse_file_reference(read: Reader, spec: dict, where: str, base: Path, outpu
     if len(table.times) and table.times[0] < 0:
         read.problem(where, f"{path}: times start at {table.times[0]:g} s; the flight starts at t = 0")
     return reference
+
+
+def _group(read: Reader, spec: dict, where: str, path: Path) -> str:
+    """group: an HDF5 file's group holding the columns (default "/", the root); HDF5 files only."""
+    if "group" not in spec:
+        return "/"
+    group = read.string(spec, "group", f"{where}.group")
+    if file_format(path) != "hdf5":
+        read.problem(f"{where}.group", f"{shown(group)}: only an HDF5 file (.h5, .hdf5) has groups")
+    return group
 
 
 def _time_zero(read: Reader, time: dict, key: str, unit: str) -> float | str:
@@ -183,7 +198,7 @@ def _reach_problems(reference: FileReference, flight) -> list[tuple[str, str]]:
     if not len(used) or not reference.times[used[-1]] > flight.max_time:
         return []
     last = used[-1]
-    line = f"line {reference.lines[last]}: " if reference.lines is not None else ""
+    line = f"{reference.row_word} {reference.lines[last]}: " if reference.lines is not None else ""
     return [(f"{reference.key}.file", f"{reference.path}: {line}the last sample used, t = "
              f"{reference.times[last]:g} s, is beyond experiment.max_time_s ({flight.max_time:g} s), the longest "
              f"flight (at most {MAX_COMMUNICATION_STEPS:,} steps of step_s): end window_s before it or raise "

@@ -187,3 +187,25 @@ def test_surface_and_robustness(example, work):
     assert ["samples", "4"] in rows and ["ok", "4"] in rows
     assert ["J", *(number(mc.J[k]) for k in ("n", "mean", "std", "min", "p05", "p50", "p95", "max"))] in rows
     assert base64.b64decode(page.images[0]["src"].split(",", 1)[1]) == (mc.out / "J_histogram.png").read_bytes()
+
+
+def test_a_single_experiment_optimisation_shows_its_active_bounds(example, work):
+    result = trajmatch.optimise(example, work / "example")
+    rows = parsed(result).rows()
+    assert ["active bounds", "; ".join(result.summary["active_bounds"])] in rows
+    assert result.summary["active_bounds"] == ("x_cm = lower bound", "I_upper (upper)")   # README's example
+    for name, value in result.parameters.items():
+        assert [r for r in rows if r[0].startswith(f"{name} (")] == [
+            [f"{name} ({'kg' if name == 'm' else 'm' if name == 'x_cm' else 'kg m^2'})",
+             number(result.initial_guess[name]), number(value), number(result.crlb[name])]]
+
+
+def test_several_experiments_show_each_ones_bounds(work):
+    fit = trajmatch.optimise(shipped("three_entries.yaml", work), work / "three")
+    rows = parsed(fit).rows()
+    names = sorted(fit.experiments)
+    assert names == ["entry_20", "entry_25", "entry_30"]
+    assert ["parameter", "start", "optimum", "CRLB (1 sigma)", *(f"CRLB {n}" for n in names)] in rows
+    row = next(r for r in rows if r[0] == "m (kg)")
+    assert row[3:] == [number(fit.crlb["m"]), *(number(fit.experiments[n]["crlb"]["m"]) for n in names)]
+    assert [r[0] for r in rows if r and r[0] in names] == names
