@@ -177,7 +177,7 @@ def identifiability_html(result) -> str:
     rows = [(label(name), number(result.design.get(name)), number(result.crlb.get(name)),
              number(_relative(result.crlb.get(name), result.design.get(name)), "{:.3g} %"))
             for name in result.free]
-    parts = [_heading("IdentifiabilityResult", s.get("status", ""), ""),
+    parts = [_heading("IdentifiabilityResult", s.get("status", ""), s.get("message", "")),
              facts((("condition number", number(result.condition_number, "{:.4g}")),
                     ("eigenvalues", ", ".join(number(v, "{:.4g}") for v in result.eigenvalues)))),
              table(("parameter", "design", "CRLB (1 sigma)", "CRLB / |design|"), rows),
