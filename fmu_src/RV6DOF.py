@@ -85,7 +85,7 @@ class RV6DOF(Fmi2Slave):
         self._real.append(variable.default)
         self._vr[variable.name] = index
         values = self._real
-        initial = Fmi2Initial.exact if variable.causality == "output" else None
+        initial = Fmi2Initial.calculated if variable.causality == "output" else None   # no start
 
         def setter(value):
             values[index] = value

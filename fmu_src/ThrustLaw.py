@@ -39,7 +39,7 @@ class ThrustLaw(Fmi2Slave):
             options = dict(causality=_CAUSALITY[variable.causality],
                            variability=_VARIABILITY[variable.causality], description=variable.description)
             if variable.name == "thrust":
-                self.register_variable(Real("thrust", getter=self._command, initial=Fmi2Initial.exact, **options))
+                self.register_variable(Real("thrust", getter=self._command, initial=Fmi2Initial.calculated, **options))
             elif variable.kind == "Real":
                 self.register_variable(Real(variable.name, **options))
             else:

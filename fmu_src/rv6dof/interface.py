@@ -25,7 +25,11 @@ from .observations import OBSERVATION_NAMES, OBSERVATION_UNITS
 
 @dataclass(frozen=True, slots=True)
 class Variable:
-    """One FMU variable. kind: Real, Boolean or String; causality: parameter, input or output."""
+    """One FMU variable. kind: Real, Boolean or String; causality: parameter, input or output.
+
+    depends_on (outputs): the inputs the output follows within a communication point (direct
+    feedthrough, the FMUs' ModelStructure dependencies); empty: a function of the state alone.
+    """
 
     name: str
     kind: str
@@ -35,6 +39,7 @@ class Variable:
     description: str
     lower: float | None = None
     upper: float | None = None
+    depends_on: tuple[str, ...] = ()
 
 
 _V0, _GAMMA0, _ALPHA0 = 7000.0, math.radians(-25.0), math.radians(3.0)
@@ -53,8 +58,15 @@ def _real(name, default, unit, description, lower=None, upper=None):
     return Variable(name, "Real", "parameter", float(default), unit, description, lower, upper)
 
 
+FEEDTHROUGH = ("F_Ax", "thrust_applied", "axial_specific_force")
+"""The outputs that follow the input `thrust` at once: rv6dof.observations.propulsion_outputs adds
+the thrust applied now (the input while propellant is left). Every other output is a function of
+the state; the thrust acts on it only through the next step."""
+
+
 def _output(name, unit, description):
-    return Variable(name, "Real", "output", 0.0, unit, description)
+    return Variable(name, "Real", "output", 0.0, unit, description,
+                    depends_on=("thrust",) if name in FEEDTHROUGH else ())
 
 
 REAL_PARAMETERS = (

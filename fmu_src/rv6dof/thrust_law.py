@@ -29,7 +29,8 @@ VARIABLES = (
     Variable("mass", "Real", "input", 0.0, "kg", "candidate's current mass (vehicle output mass)"),
     Variable("thrust_max", "Real", "parameter", 1.0e4, "N", "largest thrust the motor gives", 0.0, 1.0e9),
     Variable("thrust", "Real", "output", 0.0, "N",
-             "thrust command clamp(mass a_ref - F_Ax_aero, 0, thrust_max) (0 in mode off)"),
+             "thrust command clamp(mass a_ref - F_Ax_aero, 0, thrust_max) (0 in mode off)",
+             depends_on=("a_ref", "F_Ax_aero", "mass")),
     Variable("mode", "String", "parameter", "drag_compensation", "",
              "thrust law: drag_compensation (match the reference's axial specific force) or off (no thrust)"),
 )

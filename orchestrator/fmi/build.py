@@ -1,4 +1,4 @@
-"""Build build/RV6DOF.fmu and build/ThrustLaw.fmu from fmu_src/ with pythonfmu, add units, validate.
+"""Build build/RV6DOF.fmu and build/ThrustLaw.fmu from fmu_src/ with pythonfmu, add units and structure.
 
 The vehicle FMU packs the slave script, the `rv6dof` physics package, the US
 1976 atmosphere table and the default aero database under resources/; the
@@ -18,6 +18,7 @@ from xml.etree import ElementTree
 
 from ..io.atomic import write_atomic
 from ..paths import ATMOSPHERE_TABLE, DEFAULT_AERO_DATABASE, PROJECT_ROOT, PYTHON_FMU, THRUST_LAW_FMU
+from .model_structure import fmi2_model_structure
 
 SLAVE_SCRIPT = PROJECT_ROOT / "fmu_src" / "RV6DOF.py"
 PHYSICS_PACKAGE = PROJECT_ROOT / "fmu_src" / "rv6dof"
@@ -46,8 +47,11 @@ class BuildResult:
     rebuilt: bool
 
 
+MODEL_STRUCTURE = Path(__file__).resolve().with_name("model_structure.py")
+
+
 def _inputs(aero_database: Path) -> list[Path]:
-    files = [SLAVE_SCRIPT, Path(__file__).resolve(), ATMOSPHERE_TABLE, aero_database]
+    files = [SLAVE_SCRIPT, Path(__file__).resolve(), MODEL_STRUCTURE, ATMOSPHERE_TABLE, aero_database]
     files += sorted(p for p in PHYSICS_PACKAGE.rglob("*.py"))
     return files
 
@@ -112,8 +116,13 @@ def _pythonfmu_build(work: Path, aero_database: Path) -> Path:
     )
 
 
-def _finish(raw: Path, out: Path, wanted: str, aero_database: Path | None, units: dict | None = None) -> None:
-    """Copy the raw FMU, adding units to modelDescription.xml and the build info."""
+def _finish(raw: Path, out: Path, wanted: str, aero_database: Path | None, variables=None) -> None:
+    """Copy the raw FMU, adding units and the ModelStructure to modelDescription.xml (`variables`:
+    the slave's table, default the vehicle's rv6dof.interface.VARIABLES) and the build info."""
+    if variables is None:
+        from rv6dof.interface import VARIABLES
+
+        variables = VARIABLES
     info: dict = {"source_hash": wanted}
     if aero_database is not None:
         info["aero_database"] = Path(aero_database).name
@@ -121,7 +130,8 @@ def _finish(raw: Path, out: Path, wanted: str, aero_database: Path | None, units
         for item in source.infolist():
             data = source.read(item.filename)
             if item.filename == "modelDescription.xml":
-                data = add_units(data, units)
+                units = {v.name: v.unit for v in variables if v.kind == "Real"}
+                data = with_model_structure(add_units(data, units), variables)
             target.writestr(item, data)
         target.writestr(BUILD_INFO, json.dumps(info, indent=2))
 
@@ -131,7 +141,7 @@ def thrust_law_source_hash() -> str:
     import pythonfmu
 
     digest = hashlib.sha256(f"pythonfmu {pythonfmu.__version__}\nThrustLaw\n".encode())
-    for path in [THRUST_LAW_SCRIPT, Path(__file__).resolve(), *sorted(PHYSICS_PACKAGE.rglob("*.py"))]:
+    for path in [THRUST_LAW_SCRIPT, Path(__file__).resolve(), MODEL_STRUCTURE, *sorted(PHYSICS_PACKAGE.rglob("*.py"))]:
         digest.update(_hash_name(path).encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()
@@ -141,7 +151,7 @@ def ensure_thrust_law_fmu(dest: Path = DEFAULT_THRUST_LAW_FMU, force: bool = Fal
     """Build the thrust-law FMU `dest` (name ThrustLaw.fmu) unless it is up to date."""
     from pythonfmu.builder import FmuBuilder
 
-    from rv6dof.thrust_law import UNITS
+    from rv6dof.thrust_law import VARIABLES
 
     dest = Path(dest)
     if not THRUST_LAW_SCRIPT.is_file():
@@ -153,7 +163,7 @@ def ensure_thrust_law_fmu(dest: Path = DEFAULT_THRUST_LAW_FMU, force: bool = Fal
         raw = FmuBuilder.build_FMU(THRUST_LAW_SCRIPT, dest=Path(work) / "raw",
                                    project_files=[PHYSICS_PACKAGE], needsExecutionTool=False)
         finished = Path(work) / "ThrustLaw.fmu"
-        _finish(raw, finished, wanted, None, UNITS)
+        _finish(raw, finished, wanted, None, VARIABLES)
         _install(finished, dest)
     return BuildResult(dest, wanted, rebuilt=True)
 
@@ -187,6 +197,21 @@ def add_units(model_description: bytes, units: dict | None = None) -> bytes:
         real = variable.find("Real")
         if real is not None:
             real.set("unit", units[variable.get("name", "")])
+    ElementTree.indent(root)
+    return ElementTree.tostring(root, encoding="UTF-8", xml_declaration=True)
+
+
+def with_model_structure(model_description: bytes, variables) -> bytes:
+    """pythonfmu's modelDescription.xml with the ModelStructure of `variables`, the slave's table
+    (orchestrator.fmi.model_structure: pythonfmu 0.7 lists the outputs only, with no dependencies
+    and no InitialUnknowns)."""
+    root = ElementTree.parse(io.BytesIO(model_description)).getroot()
+    names = [v.get("name") for v in root.iter("ScalarVariable")]
+    if names != [v.name for v in variables]:
+        raise BuildError(f"pythonfmu registered {names}, not the table's variables in order")
+    for structure in root.findall("ModelStructure"):
+        root.remove(structure)
+    fmi2_model_structure(root, variables)
     ElementTree.indent(root)
     return ElementTree.tostring(root, encoding="UTF-8", xml_declaration=True)
 

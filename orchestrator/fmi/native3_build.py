@@ -17,6 +17,7 @@ from pathlib import Path
 from xml.etree import ElementTree
 
 from ..paths import DEFAULT_AERO_DATABASE, NATIVE3_FMU
+from .model_structure import OUTPUT_INITIAL, fmi3_model_structure
 from .native_build import (
     CFLAGS,
     NATIVE_SOURCES,
@@ -71,17 +72,17 @@ def model_description(guid: str) -> bytes:
         "providesIntermediateUpdate": "false", "canReturnEarlyAfterIntermediateUpdate": "false"})
     describe_units_logs_experiment(root, set(UNITS.values()) | {"s"}, slave, "fmi3")
     variables = ElementTree.SubElement(root, "ModelVariables")
-    outputs = []
     for vr, v in enumerate(VARIABLES):
         attributes = {"name": v.name, "valueReference": str(vr), "description": v.description,
                       "causality": v.causality,
                       "variability": {"parameter": "fixed"}.get(v.causality,
                                                                 "continuous" if v.kind == "Real" else "discrete")}
         if v.causality == "output":
-            attributes["initial"] = "exact"
-            outputs.append(vr)
+            attributes["initial"] = OUTPUT_INITIAL   # no start (orchestrator.fmi.model_structure)
+        elif v.kind == "Real":
+            attributes["start"] = f"{float(v.default)!r}"
         if v.kind == "Real":
-            attributes.update(start=f"{float(v.default)!r}", unit=v.unit)
+            attributes["unit"] = v.unit
         elif v.kind == "Boolean":
             attributes["start"] = "true" if v.default else "false"
         element = ElementTree.SubElement(variables, _TYPES[v.kind], attributes)
@@ -90,9 +91,7 @@ def model_description(guid: str) -> bytes:
     ElementTree.SubElement(variables, "Float64", {
         "name": "time", "valueReference": str(time_value_reference()), "causality": "independent",
         "variability": "continuous", "unit": "s", "description": "simulation time"})
-    structure = ElementTree.SubElement(root, "ModelStructure")
-    for vr in outputs:
-        ElementTree.SubElement(structure, "Output", valueReference=str(vr))
+    fmi3_model_structure(root, VARIABLES)
     ElementTree.indent(root)
     return ElementTree.tostring(root, encoding="UTF-8", xml_declaration=True)
 

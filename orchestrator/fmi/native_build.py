@@ -28,6 +28,7 @@ from xml.etree import ElementTree
 from ..io.native_tables import aero_database_text, atmosphere_text
 from ..paths import ATMOSPHERE_TABLE, DEFAULT_AERO_DATABASE, NATIVE_FMU, PACKAGE, PROJECT_ROOT
 from .build import BASE_UNITS, PHYSICS_PACKAGE, SLAVE_SCRIPT
+from .model_structure import OUTPUT_INITIAL, fmi2_model_structure
 from .native_package import (
     NativeBuildError,
     NativeBuildResult,
@@ -189,24 +190,21 @@ def model_description(guid: str, source_files: list[str], identifier: str = MODE
         ElementTree.SubElement(files, "File", name=name)
     describe_units_logs_experiment(root, set(units.values()), slave, "fmi2")
     model_variables = ElementTree.SubElement(root, "ModelVariables")
-    outputs = []
     for vr, v in enumerate(variables):
         attributes = {"name": v.name, "valueReference": str(vr), "description": v.description,
                       "causality": v.causality,
                       "variability": {"parameter": "fixed"}.get(v.causality, "continuous")}
         if v.causality == "output":
-            attributes["initial"] = "exact"
-            outputs.append(vr + 1)
+            attributes["initial"] = OUTPUT_INITIAL   # no start (orchestrator.fmi.model_structure)
         element = ElementTree.SubElement(model_variables, "ScalarVariable", attributes)
         if v.kind == "Real":
-            ElementTree.SubElement(element, "Real", start=_real_text(float(v.default)), unit=v.unit)
+            start = {} if v.causality == "output" else {"start": _real_text(float(v.default))}
+            ElementTree.SubElement(element, "Real", {**start, "unit": v.unit})
         elif v.kind == "Boolean":
             ElementTree.SubElement(element, "Boolean", start="true" if v.default else "false")
         else:
             ElementTree.SubElement(element, "String", start=str(v.default))
-    structure = ElementTree.SubElement(ElementTree.SubElement(root, "ModelStructure"), "Outputs")
-    for index in outputs:
-        ElementTree.SubElement(structure, "Unknown", index=str(index))
+    fmi2_model_structure(root, variables)
     ElementTree.indent(root)
     return ElementTree.tostring(root, encoding="UTF-8", xml_declaration=True)
 
@@ -255,7 +253,8 @@ def native_inputs(aero_database: Path) -> list[Path]:
     """The files the vehicle's native FMUs are made of (their content hash is over these)."""
     files = sorted(NATIVE_SOURCES.glob("*.[ch]")) + sorted(PHYSICS_PACKAGE.glob("*.py"))
     files += [Path(__file__).resolve(), *(PACKAGE / "fmi" / f"{name}.py"
-                                          for name in ("build", "native_package", "toolchains")),
+                                          for name in ("build", "model_structure", "native_package",
+                                                       "toolchains")),
               PACKAGE / "io" / "native_tables.py", SLAVE_SCRIPT,
               ATMOSPHERE_TABLE, Path(aero_database)]
     return files + [fmi_header_dir() / name for name in FMI_HEADERS]

@@ -82,7 +82,7 @@ def _inputs() -> list[Path]:
     here = PROJECT_ROOT / "orchestrator" / "fmi"
     return [*MODEL_SOURCES, PROJECT_ROOT / "fmu_src" / "rv6dof" / "thrust_law.py",
             PROJECT_ROOT / "fmu_src" / "rv6dof" / "interface.py", THRUST_LAW_SCRIPT, Path(__file__).resolve(),
-            *(here / f"{name}.py" for name in ("native_build", "native_package", "toolchains")),
+            *(here / f"{name}.py" for name in ("native_build", "model_structure", "native_package", "toolchains")),
             *(fmi_header_dir() / name for name in FMI_HEADERS)]
 
 

@@ -70,8 +70,10 @@ def test_fmutool_check_fails_a_broken_copy(fmutool, fmu, tmp_path):
     with zipfile.ZipFile(fmu) as source, zipfile.ZipFile(broken, "w") as target:
         for item in source.infolist():
             data = source.read(item.filename)
-            if item.filename == "modelDescription.xml":     # first output: X, which has a start
-                data = data.replace(b'initial="exact"', b'initial="calculated"', 1)
+            if item.filename == "modelDescription.xml":     # first output: X, calculated, given a start
+                data = data.replace(b'initial="calculated">\n      <Real unit=',
+                                    b'initial="calculated">\n      <Real start="0" unit=', 1)
+                assert b'<Real start="0" unit="m"' in data
             target.writestr(item, data)
     command = [str(broken) if part == str(fmu) else part for part in fmutool]
     done = subprocess.run(command, capture_output=True, text=True, timeout=300)

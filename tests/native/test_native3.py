@@ -42,10 +42,13 @@ def test_fmpy_validate_is_clean_and_the_variables_are_the_fmi2_twins(native3_pat
     found = [(v.name, v.valueReference, v.type, v.causality, v.variability, v.unit)
              for v in fmi3.modelVariables if v.causality != "independent"]
     assert found == expected
-    # starts: the interface's defaults exactly (FMI 2 writes them with 16 digits, as pythonfmu does)
-    starts = {v.name: v.start for v in fmi3.modelVariables if v.causality != "independent"}
+    # starts: the interface's defaults exactly (FMI 2 writes them with 16 digits, as pythonfmu does);
+    # outputs have none (calculated, tests/fmi/test_model_structure.py)
+    starts = {v.name: v.start for v in fmi3.modelVariables if v.causality not in ("independent", "output")}
     assert {k: float(v) if isinstance(VARIABLES_BY_NAME[k].default, float) else v for k, v in starts.items()} == \
-        {v.name: v.default if v.kind != "Boolean" else ("true" if v.default else "false") for v in VARIABLES}
+        {v.name: v.default if v.kind != "Boolean" else ("true" if v.default else "false") for v in VARIABLES
+         if v.causality != "output"}
+    assert {v.start for v in fmi3.modelVariables if v.causality == "output"} == {None}
     (time,) = [v for v in fmi3.modelVariables if v.causality == "independent"]
     assert (time.name, time.valueReference, time.unit) == ("time", time_value_reference(), "s")
     assert time.valueReference == len(VARIABLES)
