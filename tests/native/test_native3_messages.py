@@ -116,3 +116,24 @@ def test_no_message_of_the_shared_c_sources_names_an_fmi_function():
     assert len(literals) > 300   # string literals, found past comments and character literals
     named = [(name, text) for name, text in literals if re.search(r"fmi[23][A-Z]", text)]
     assert named == []
+
+
+def test_event_mode_is_refused_at_instantiation_naming_why(native3_path):
+    """The FMU declares hasEventMode="false": an importer asking for event mode gets no instance
+    (fmi3InstantiateCoSimulation returns NULL) and one message saying why. Before the fix the
+    instance was made and failed later, in fmi3UpdateDiscreteStates."""
+    from fmpy.fmi3 import FMU3Slave
+
+    description = read_model_description(str(native3_path))
+    messages: list = []
+    slave = FMU3Slave(guid=description.guid, unzipDirectory=extract(str(native3_path)),
+                      modelIdentifier=MODEL_IDENTIFIER, instanceName="events")
+    with pytest.raises(Exception, match="Failed to instantiate FMU"):
+        slave.instantiate(eventModeUsed=True,
+                          logMessage=lambda _e, status, _c, text: messages.append((status, text.decode())))
+    assert slave.component is None
+    assert messages == [(FMI_ERROR, "fmi3InstantiateCoSimulation: eventModeUsed is true, and this FMU has no "
+                                    "event mode (hasEventMode=\"false\"): co-simulation in step mode only")]
+    slave.instantiate(eventModeUsed=False)          # the same call without event mode makes an instance
+    assert slave.component
+    slave.freeInstance()

@@ -181,8 +181,8 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
                                          fmi3LogMessageCallback logMessage,
                                          fmi3IntermediateUpdateCallback intermediateUpdate)
 {
-    (void)visible; (void)eventModeUsed; (void)requiredIntermediateVariables;
-    (void)nRequiredIntermediateVariables; (void)intermediateUpdate;   /* no events, no intermediate updates */
+    (void)visible; (void)requiredIntermediateVariables;
+    (void)nRequiredIntermediateVariables; (void)intermediateUpdate;   /* no intermediate updates */
     instance probe;   /* lets errors be logged before the instance exists */
     memset(&probe, 0, sizeof probe);
     probe.environment = instanceEnvironment;
@@ -194,6 +194,11 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
     if (instantiationToken == NULL || strcmp(instantiationToken, fmu_model_guid()) != 0) {
         log_error(&probe, "fmi3InstantiateCoSimulation: instantiation token %s is not this FMU's %s",
                   instantiationToken ? instantiationToken : "(null)", fmu_model_guid());
+        return NULL;
+    }
+    if (eventModeUsed) {   /* FMI 3.0: only an FMU that declares hasEventMode may be asked for it */
+        log_error(&probe, "fmi3InstantiateCoSimulation: eventModeUsed is true, and this FMU has no event mode "
+                  "(hasEventMode=\"false\"): co-simulation in step mode only");
         return NULL;
     }
     rv_allocator memory = {plain_allocate, free};
