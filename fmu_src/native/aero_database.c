@@ -148,6 +148,7 @@ int rv_load_aero_database(const char *path, const rv_allocator *memory, AeroTabl
     table_file file;
     if (rv_table_file_open(&file, path, memory, not_found, error, size) != 0) return -1;
     if (read_header(&file, table, error, size) != 0) { rv_table_file_close(&file); return -1; }
+    table->content = file.content;
     size_t rows = table->n_kn, cols = table->n_alpha, count = rows * cols;
     double *grid = memory->allocate(count + rows + cols, sizeof(double));
     double *single = memory->allocate(4 * count, sizeof(double));

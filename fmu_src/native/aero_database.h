@@ -15,6 +15,7 @@ typedef struct {
     double alpha0_deg, dalpha_deg, log_kn0, dlog_kn;
     size_t n_alpha, n_kn;
     double alpha_top, kn_top;
+    unsigned long long content;   /* the file's content hash (rv_content_hash) */
     double *nodes;  /* nodes[((k n_alpha + a) 4 + field) 6 + c], field 0..3 = (f, f_a, f_k, f_ak):
                        the 6 coefficients side by side, so their lookups vectorise */
 } AeroTable;

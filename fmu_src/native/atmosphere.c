@@ -129,6 +129,7 @@ int rv_load_atmosphere_table(const char *path, const rv_allocator *memory, Atmos
     volatile double ten = 10.0;    /* libm at run time, as Python computes it */
     const double log10_e = 1.0 / log(ten);
     table->rows = rows;
+    table->content = file.content;
     table->h0 = h[0];
     table->dh = (h[n] - h[0]) / (double)n;
     table->top = (double)n;

@@ -10,6 +10,7 @@ RV_INTERNAL_BEGIN
 typedef struct {
     size_t rows;
     double h0, dh, top;   /* first altitude (m), spacing (m), intervals (float) */
+    unsigned long long content;   /* the file's content hash (rv_content_hash) */
     double *at_coef;      /* per interval: cubics of ln rho, T, a, ln lambda (16) */
     double *eom_coef;     /* per interval: cubics of ln rho and log10 lambda (8) */
 } AtmosphereTable;

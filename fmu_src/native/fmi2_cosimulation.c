@@ -39,8 +39,9 @@ typedef struct {
     fmu_model *model;
 } instance;
 
-/* This layer's FMU states (state_envelope.h): its phase and time, the model's dynamic part. */
-static const rv_state_format STATE_FORMAT = {0x52563646u /* "RV6F" */, 2u, ANY_PHASE};
+/* This layer's FMU states (state_envelope.h): its phase and time, the model's dynamic part.
+   Version 3: the tables named by their contents' hash (a state restores into any instance). */
+static const rv_state_format STATE_FORMAT = {0x52563646u /* "RV6F" */, 3u, ANY_PHASE};
 
 /* ---- logging ----------------------------------------------------------------- */
 

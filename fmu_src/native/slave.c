@@ -24,12 +24,13 @@
 
 enum { PATH_SIZE = 1024, EARTH_SIZE = 64 };
 
-/* A loaded table file and what identifies its contents. */
+/* A loaded table file: where it is, what identifies the file, and its contents. */
 typedef struct {
     int loaded;
     char path[PATH_SIZE];
     size_t size;
-    unsigned long long hash;   /* of the file's identity (table_cache.h: device, inode, size, times) */
+    unsigned long long hash;      /* of the file's identity (table_cache.h: device, inode, size, times) */
+    unsigned long long content;   /* of its bytes (rv_content_hash): what an FMU state is checked by */
 } table_origin;
 
 /* Everything an FMU state holds: plain data, copied as bytes. */
@@ -368,6 +369,7 @@ static int load_tables(fmu_model *model)
         }
         model->atmosphere_origin = now;
         model->atmosphere_origin.loaded = 1;
+        model->atmosphere_origin.content = model->atmosphere.content;
     }
     table_path(model, model->d.aero_database, RV_DEFAULT_AERO_FILE, path, sizeof path);
     if (!same_file(&model->aero_origin, path, &now)) {
@@ -385,6 +387,7 @@ static int load_tables(fmu_model *model)
         }
         model->aero_origin = now;
         model->aero_origin.loaded = 1;
+        model->aero_origin.content = model->aero.content;
     }
     return 0;
 }
@@ -560,13 +563,6 @@ void fmu_model_state_save(const fmu_model *model, void *buffer)
     memcpy(buffer, &model->d, sizeof model->d);
 }
 
-/* Whether the loaded table `now` is the one a saved state was built with. */
-static int same_origin(const table_origin *now, const table_origin *then)
-{
-    return now->loaded && strncmp(now->path, then->path, PATH_SIZE) == 0 && now->size == then->size &&
-           now->hash == then->hash;
-}
-
 static int is_flag(int value) { return value == 0 || value == 1; }
 
 static int terminated(const char *text, size_t size) { return memchr(text, '\0', size) != NULL; }
@@ -588,36 +584,91 @@ static int parameters_valid(const fmu_model *model, const dynamic_part *d)
                                   &found[0][0], ITEM, MOST) == 0;
 }
 
-/* Why this instance lacks a table a state after initialisation was built with (`then`,
-   a kind of table: "aero database"), into why; 0 when it holds that table (`now`). */
-static int table_problem(const char *kind, const table_origin *now, const table_origin *then, char *why,
-                         size_t size)
+/* The tables of a state after initialisation, for this instance, and which of them it
+   acquired for the state (the others are the instance's own, already loaded). */
+typedef struct {
+    AtmosphereTable atmosphere;
+    AeroTable aero;
+    table_origin atmosphere_origin, aero_origin;
+    int fresh_atmosphere, fresh_aero;
+} table_set;
+
+static void release_fresh(table_set *set)
 {
-    if (same_origin(now, then)) return 0;
-    if (!now->loaded)
-        snprintf(why, size, "the state was taken with the %s %s, and this instance has none loaded (its own did "
-                 "not load)", kind, then->path);
-    else if (strncmp(now->path, then->path, PATH_SIZE) != 0)
-        snprintf(why, size, "the state was taken with the %s %s, this instance has %s loaded", kind, then->path,
-                 now->path);
-    else
+    if (set->fresh_atmosphere) rv_table_cache_release_atmosphere(&set->atmosphere);
+    if (set->fresh_aero) rv_table_cache_release_aero(&set->aero);
+}
+
+/* Why a table of this instance (`here`) is not the one the state was taken with (`then`),
+   into why; 0 when its contents are the same (whatever file or folder holds them). */
+static int content_problem(const char *kind, const table_origin *then, const table_origin *here, char *why,
+                           size_t size)
+{
+    if (here->size == then->size && here->content == then->content) return 0;
+    if (strncmp(here->path, then->path, PATH_SIZE) == 0)
         snprintf(why, size, "the state was taken with the %s %s as it was then, and the file has changed since "
-                 "(its size or times differ)", kind, then->path);
+                 "(its contents differ)", kind, then->path);
+    else
+        snprintf(why, size, "the state was taken with the %s %s, and %s, which its parameter names here, holds "
+                 "other contents", kind, then->path, here->path);
     return 1;
 }
 
-/* Why the tables a state after initialisation was built with are not this instance's, into
-   why; 0 when they are (the flight model is rebuilt on them). */
-static int tables_problem(const fmu_model *model, const dynamic_part *saved, char *why, size_t size)
+/* The tables the state's own parameters name (aero_database, atmosphere), found as
+   exit_initialization finds them, from this instance's resources: those it holds when they
+   are the same files, else acquired (table cache). Each must hold what the state was built
+   with (its size and content hash): so a state restores into a fresh instance, one with
+   other tables, or one of another copy of the FMU (another folder, another process).
+   0, or 1 with why and nothing acquired. */
+static int state_tables(fmu_model *model, const dynamic_part *saved, table_set *set, char *why, size_t size)
 {
-    if (!model->aero_origin.loaded && !model->atmosphere_origin.loaded) {
-        snprintf(why, size, "this instance has loaded no tables (it has not left initialization mode, or its "
-                 "tables did not load), and the state needs those it was taken with: the aero database %s and "
-                 "the atmosphere table %s", saved->aero_origin.path, saved->atmosphere_origin.path);
+    char path[PATH_SIZE + 64], error[1024];
+    int not_found = 0;
+    table_origin now;
+    memset(set, 0, sizeof *set);
+    table_path(model, saved->atmosphere, RV_ATMOSPHERE_FILE, path, sizeof path);
+    if (same_file(&model->atmosphere_origin, path, &now)) {
+        set->atmosphere = model->atmosphere;
+        set->atmosphere_origin = model->atmosphere_origin;
+    } else if (rv_table_cache_atmosphere(path, now.size, now.hash, &set->atmosphere, &not_found, error,
+                                         sizeof error)) {
+        snprintf(why, size, "the state needs the atmosphere table %s, which does not load here: %s", path, error);
+        return 1;
+    } else {
+        set->fresh_atmosphere = 1;
+        set->atmosphere_origin = now;
+        set->atmosphere_origin.loaded = 1;
+        set->atmosphere_origin.content = set->atmosphere.content;
+    }
+    table_path(model, saved->aero_database, RV_DEFAULT_AERO_FILE, path, sizeof path);
+    if (same_file(&model->aero_origin, path, &now)) {
+        set->aero = model->aero;
+        set->aero_origin = model->aero_origin;
+    } else if (rv_table_cache_aero(path, now.size, now.hash, &set->aero, &not_found, error, sizeof error)) {
+        snprintf(why, size, "the state needs the aero database %s, which does not load here: %s", path, error);
+        release_fresh(set);
+        return 1;
+    } else {
+        set->fresh_aero = 1;
+        set->aero_origin = now;
+        set->aero_origin.loaded = 1;
+        set->aero_origin.content = set->aero.content;
+    }
+    if (content_problem("aero database", &saved->aero_origin, &set->aero_origin, why, size) ||
+        content_problem("atmosphere table", &saved->atmosphere_origin, &set->atmosphere_origin, why, size)) {
+        release_fresh(set);
         return 1;
     }
-    return table_problem("aero database", &model->aero_origin, &saved->aero_origin, why, size) ||
-           table_problem("atmosphere table", &model->atmosphere_origin, &saved->atmosphere_origin, why, size);
+    return 0;
+}
+
+/* The instance's tables become those of set (views: nothing is acquired or released). */
+static void use_tables(fmu_model *model, const table_set *set)
+{
+    model->atmosphere = set->atmosphere;
+    model->aero = set->aero;
+    model->atmosphere_origin = set->atmosphere_origin;
+    model->aero_origin = set->aero_origin;
 }
 
 /* Why saved's form (bytes that passed the layer's checksum) is not one this model can
@@ -656,28 +707,40 @@ static const char *flight_problem(fmu_model *model, const dynamic_part *saved, F
     return NULL;
 }
 
-/* Why saved cannot be restored into this instance, into why: its form, its tables (the
-   instance's must be those it was taken with), then its flight. 0 when it can. */
-static int state_problem(fmu_model *model, const dynamic_part *saved, FlightModel *rebuilt, char *why, size_t size)
+static fmu_model_status not_restorable(const char *problem, char *why, size_t size)
 {
-    const char *problem = form_problem(saved);
-    if (problem == NULL && saved->has_model) {
-        if (tables_problem(model, saved, why, size)) return 1;
-        problem = flight_problem(model, saved, rebuilt);
-    }
-    if (problem == NULL) return 0;
     snprintf(why, size, "the FMU state is not one this FMU can be in: %s", problem);
-    return 1;
+    return FMU_MODEL_ERROR;
 }
 
+/* Checks saved's form, then (a state after initialisation) takes its tables and checks its
+   flight on them; only then does the instance change: its dynamic part becomes saved's, on
+   the state's tables (the ones it held before released when they are others). */
 fmu_model_status fmu_model_state_restore(fmu_model *model, const void *buffer, char *why, size_t size)
 {
     dynamic_part saved;
     memcpy(&saved, buffer, sizeof saved);
+    const char *problem = form_problem(&saved);
+    if (problem != NULL) return not_restorable(problem, why, size);
     FlightModel rebuilt;
-    memset(&rebuilt, 0, sizeof rebuilt);
-    if (state_problem(model, &saved, &rebuilt, why, size)) return FMU_MODEL_ERROR;
-    saved.model = rebuilt;   /* zero without a model: never read then */
+    memset(&rebuilt, 0, sizeof rebuilt);   /* zero without a model: never read then */
+    if (saved.has_model) {
+        table_set tables;
+        if (state_tables(model, &saved, &tables, why, size)) return FMU_MODEL_ERROR;
+        table_set held = {model->atmosphere, model->aero, model->atmosphere_origin, model->aero_origin,
+                          tables.fresh_atmosphere, tables.fresh_aero};
+        use_tables(model, &tables);
+        problem = flight_problem(model, &saved, &rebuilt);
+        if (problem != NULL) {
+            use_tables(model, &held);
+            release_fresh(&tables);
+            return not_restorable(problem, why, size);
+        }
+        release_fresh(&held);   /* the instance's own tables that the state's replaced */
+        saved.atmosphere_origin = model->atmosphere_origin;
+        saved.aero_origin = model->aero_origin;
+    }
+    saved.model = rebuilt;
     saved.model.atmosphere = &model->atmosphere;
     saved.model.aero = &model->aero;
     model->d = saved;

@@ -110,11 +110,22 @@ static FILE *open_checked(const char *path, int *not_found, char *error, size_t 
     return stream;
 }
 
+unsigned long long rv_content_hash(const char *bytes, size_t n)
+{
+    unsigned long long hash = 14695981039346656037ULL;
+    for (size_t i = 0; i < n; i++) {
+        hash ^= (unsigned char)bytes[i];
+        hash *= 1099511628211ULL;
+    }
+    return hash;
+}
+
 int rv_table_file_open(table_file *file, const char *path, const rv_allocator *memory,
                        int *not_found, char *error, size_t size)
 {
     file->text = NULL;
     file->cursor = NULL;
+    file->content = 0;
     file->memory = memory;
     *not_found = 0;
     if (size > 0) error[0] = '\0';
@@ -141,6 +152,7 @@ int rv_table_file_open(table_file *file, const char *path, const rv_allocator *m
         snprintf(error, size, "binary file (NUL byte)");
         return -1;
     }
+    file->content = rv_content_hash(file->text, length);
     file->cursor = file->text;
     return 0;
 }

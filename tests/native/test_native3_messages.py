@@ -3,6 +3,7 @@ round 4", item 33a): the model's substep cap once said "fmi2DoStep" in build/RV6
 The FMI 2 FMU keeps the fmi2 names (the Python FMU's words, tests/native/test_native_twin.py)."""
 
 import re
+import zipfile
 from ctypes import byref
 from pathlib import Path
 
@@ -72,16 +73,21 @@ def test_the_fmi2_fmu_still_names_fmi2_do_step(native_fmu_path):
     assert messages == [(FMI_ERROR, "two: " + _cap("fmi2DoStep"))]
 
 
-def test_no_fmi3_message_names_an_fmi2_function(native3_path):
+def test_no_fmi3_message_names_an_fmi2_function(native3_path, tmp_path):
     """Every refusal a host can meet in the FMI 3 FMU: the substep cap, bad doStep arguments, a
     refused set and get, a call out of its phase, an unsupported function, FMU states refused at
-    set and at de-serialisation, and a stopped instance."""
+    set (its aero database gone) and at de-serialisation, and a stopped instance."""
     messages: list = []
     slave, vr = _fmi3(native3_path, "three", messages)
     fresh, _ = _fmi3(native3_path, "fresh", messages)
+    database = tmp_path / "database.txt"
+    with zipfile.ZipFile(native3_path) as archive:
+        database.write_bytes(archive.read("resources/example_sphere_cone.txt"))
     slave.setFloat64([vr["max_step"]], [1e-6])
+    slave.setString([vr["aero_database"]], [str(database)])
     slave.enterInitializationMode(startTime=0.0)
     slave.exitInitializationMode()
+    database.unlink()                               # a state needing it cannot be restored elsewhere
     assert _status(slave.doStep, 0.0, 1000.0) == FMI_DISCARD
     state = slave.getFMUState()
     calls = [(slave.doStep, 0.5, 0.01), (slave.doStep, 0.0, -1.0), (slave.setFloat64, [vr["m"]], [1.0]),

@@ -2,10 +2,13 @@
 
 Once a live state set into a fresh instance logged "fmi2SetFMUstate: the FMU state was not
 restored (the instance is unchanged)" and nothing of why. Each reason a host can meet without
-forging bytes, in both native FMUs (FMI 2 and FMI 3): the instance has no tables loaded (never
-initialised), it was initialised with another aero database or atmosphere table, the table file
-changed since the state was taken, a state of another model (the thrust law's, same layer), of
-the other FMI layer, or of another build (its format version). Forged and corrupted states:
+forging bytes, in both native FMUs (FMI 2 and FMI 3): a table the state's parameters name does
+not load in this instance, or holds other contents than when the state was taken (the file
+changed since, or another copy of the FMU has other tables), a state of another model (the
+thrust law's, same layer), of the other FMI layer, or of another build (its format version).
+A state names its tables by their contents (issue 30): it restores into a fresh instance, or
+one initialised with other tables, on the tables its own parameters name
+(tests/native/test_state_handover.py flies it on). Forged and corrupted states:
 tests/native/test_native_state.py.
 """
 
@@ -39,11 +42,13 @@ class Fmi2:
 
     set_function, deserialize_function = "fmi2SetFMUstate", "fmi2DeSerializeFMUstate"
 
-    def __init__(self, fmu: Path, name: str, messages: list):
+    def __init__(self, fmu: Path, name: str, messages: list, folder: str | None = None):
+        """folder: where the FMU is extracted (default: once per test run)."""
         from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
         from fmpy.logging import addLoggerProxy
 
-        md, folder = _extracted(fmu)
+        md, extracted = _extracted(fmu)
+        folder = folder or extracted
         self.vr = {v.name: v.valueReference for v in md.modelVariables}
         self.callbacks = fmi2CallbackFunctions()
         self.callbacks.logger = fmi2CallbackLoggerTYPE(lambda _env, _name, _status, _category, text:
@@ -85,10 +90,11 @@ class Fmi3(Fmi2):
 
     set_function, deserialize_function = "fmi3SetFMUState", "fmi3DeserializeFMUState"
 
-    def __init__(self, fmu: Path, name: str, messages: list):
+    def __init__(self, fmu: Path, name: str, messages: list, folder: str | None = None):
         from fmpy.fmi3 import FMU3Slave
 
-        md, folder = _extracted(fmu)
+        md, extracted = _extracted(fmu)
+        folder = folder or extracted
         self.vr = {v.name: v.valueReference for v in md.modelVariables}
         self.slave = FMU3Slave(guid=md.guid, unzipDirectory=folder, modelIdentifier=md.coSimulation.modelIdentifier,
                                instanceName=name)
@@ -123,9 +129,9 @@ def layer(request, native_fmu_path):
     return LAYERS[request.param], fmu
 
 
-def _flown(kind, fmu, name, messages, strings=None):
+def _flown(kind, fmu, name, messages, strings=None, folder=None):
     """An instance initialised (with the String parameters `strings`) that flew 10 steps."""
-    instance = kind(fmu, name, messages)
+    instance = kind(fmu, name, messages, folder)
     instance.initialise(strings)
     for n in range(10):
         instance.step(n * STEP)
@@ -142,44 +148,65 @@ def _refused(instance, state, messages) -> str:
     return message[len(f"{instance.set_function}: {NOT_RESTORED}"):]
 
 
-def test_a_live_state_into_a_fresh_instance_says_it_has_no_tables(layer):
+def _restores(target, source, messages) -> None:
+    """The source's state restores into target, silently, and both fly on alike."""
+    messages.clear()
+    assert target.set(source.state()) == 0
+    assert messages == []
+    for n in range(10, 20):
+        source.step(n * STEP)
+        target.step(n * STEP)
+    outputs = [v for k, v in source.vr.items() if k in ("Z", "u", "q", "altitude", "mach")]
+    read = (lambda i: i.slave.getFloat64(outputs)) if hasattr(source.slave, "getFloat64") else \
+        (lambda i: i.slave.getReal(outputs))
+    assert list(read(target)) == list(read(source))
+
+
+def test_a_live_state_into_a_fresh_instance_restores_on_the_tables_it_names(layer):
     kind, fmu = layer
     messages: list = []
     source, fresh = _flown(kind, fmu, "source", messages), kind(fmu, "fresh", messages)
-    assert _refused(fresh, source.state(), messages) == (
-        "this instance has loaded no tables (it has not left initialization mode, or its tables did not "
-        "load), and the state needs those it was taken with: the aero database "
-        f"{fresh.resources / 'example_sphere_cone.txt'} and the atmosphere table {fresh.resources / 'us1976.txt'}")
-    fresh.initialise()                              # now it has them: the same state restores
-    assert fresh.set(source.state()) == 0
+    _restores(fresh, source, messages)
     source.free()
     fresh.free()
 
 
-def test_a_state_into_an_instance_with_another_aero_database_names_both(layer, tmp_path):
+def test_a_state_into_an_instance_with_another_aero_database_restores_on_its_own(layer, tmp_path):
     kind, fmu = layer
     messages: list = []
     source = _flown(kind, fmu, "source", messages)
     other = tmp_path / "same_numbers.txt"
     shutil.copyfile(source.resources / "example_sphere_cone.txt", other)
     target = _flown(kind, fmu, "target", messages, {"aero_database": str(other)})
-    assert _refused(target, source.state(), messages) == (
-        f"the state was taken with the aero database {source.resources / 'example_sphere_cone.txt'}, "
-        f"this instance has {other} loaded")
+    _restores(target, source, messages)
     source.free()
     target.free()
 
 
-def test_a_state_into_an_instance_with_another_atmosphere_names_both(layer, tmp_path):
+def test_a_state_into_an_instance_with_another_atmosphere_restores_on_its_own(layer, tmp_path):
     kind, fmu = layer
     messages: list = []
     air = tmp_path / "us1976_copy.txt"
     shutil.copyfile(Path(_extracted(fmu)[1]) / "resources" / "us1976.txt", air)
     source = _flown(kind, fmu, "source", messages, {"atmosphere": str(air)})
     target = _flown(kind, fmu, "target", messages)
+    _restores(target, source, messages)
+    source.free()
+    target.free()
+
+
+def test_a_state_whose_aero_database_is_gone_names_it(layer, tmp_path):
+    kind, fmu = layer
+    messages: list = []
+    database = tmp_path / "database.txt"
+    shutil.copyfile(Path(_extracted(fmu)[1]) / "resources" / "example_sphere_cone.txt", database)
+    source = _flown(kind, fmu, "source", messages, {"aero_database": str(database)})
+    database.unlink()
+    target = _flown(kind, fmu, "target", messages)
     assert _refused(target, source.state(), messages) == (
-        f"the state was taken with the atmosphere table {air}, this instance has "
-        f"{target.resources / 'us1976.txt'} loaded")
+        f"the state needs the aero database {database}, which does not load here: cannot open: No such file or "
+        "directory")
+    target.step(10 * STEP)                          # unchanged: it flies on from its own state
     source.free()
     target.free()
 
@@ -195,7 +222,24 @@ def test_a_state_of_a_table_file_since_changed_says_so(layer, tmp_path):
     target = _flown(kind, fmu, "target", messages, {"aero_database": str(database)})
     assert _refused(target, source.state(), messages) == (
         f"the state was taken with the aero database {database} as it was then, and the file has changed "
-        "since (its size or times differ)")
+        "since (its contents differ)")
+    source.free()
+    target.free()
+
+
+def test_a_state_into_a_copy_of_the_fmu_with_other_tables_names_both(layer, tmp_path):
+    """Another extraction of the FMU whose bundled database differs (by a comment): the state's
+    default database, found in that copy's resources, is not the one it was taken with."""
+    kind, fmu = layer
+    messages: list = []
+    copy = extract(str(fmu), str(tmp_path / "copy"))
+    with (Path(copy) / "resources" / "example_sphere_cone.txt").open("a") as file:
+        file.write("# another build's database\n")
+    source = _flown(kind, fmu, "source", messages)
+    target = _flown(kind, fmu, "target", messages, folder=copy)
+    assert _refused(target, source.state(), messages) == (
+        f"the state was taken with the aero database {source.resources / 'example_sphere_cone.txt'}, and "
+        f"{target.resources / 'example_sphere_cone.txt'}, which its parameter names here, holds other contents")
     source.free()
     target.free()
 

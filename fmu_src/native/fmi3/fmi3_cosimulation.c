@@ -45,8 +45,9 @@ typedef struct {
 } instance;
 
 /* This layer's FMU states (state_envelope.h, as the FMI 2 layer's): its phase and time,
-   the model's dynamic part, a checksum. Version 2: the first with the checksum. */
-static const rv_state_format STATE_FORMAT = {0x52563633u /* "RV63" */, 2u, ANY_PHASE};
+   the model's dynamic part, a checksum. Version 2: the first with the checksum; 3: the
+   tables named by their contents' hash (a state restores into any instance). */
+static const rv_state_format STATE_FORMAT = {0x52563633u /* "RV63" */, 3u, ANY_PHASE};
 
 /* ---- logging ----------------------------------------------------------------- */
 
