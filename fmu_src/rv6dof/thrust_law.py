@@ -17,16 +17,20 @@ slave fmu_src/ThrustLaw.py and the build's units).
 
 from math import isfinite
 
-from .interface import Variable, limit_problem
+from .interface import DEFAULTS, Variable, limit_problem
 
 MODES = ("drag_compensation", "off")
+
+VEHICLE_MASS = float(DEFAULTS["m"]) + float(DEFAULTS["propellant_mass"])
+"""The vehicle FMU's output mass at its defaults (kg): the start of the law's input mass, so a
+host that runs the law on its defaults steps it (a mass <= 0 stops the law)."""
 
 VARIABLES = (
     Variable("a_ref", "Real", "input", 0.0, "m/s2",
              "reference axial specific force F_Ax2 / m2 (n1 component, gravity excluded)"),
     Variable("F_Ax_aero", "Real", "input", 0.0, "N",
              "candidate's aerodynamic axial force alone, n1 component (vehicle output F_Ax_aero)"),
-    Variable("mass", "Real", "input", 0.0, "kg", "candidate's current mass (vehicle output mass)"),
+    Variable("mass", "Real", "input", VEHICLE_MASS, "kg", "candidate's current mass (vehicle output mass)"),
     Variable("thrust_max", "Real", "parameter", 1.0e4, "N", "largest thrust the motor gives", 0.0, 1.0e9),
     Variable("thrust", "Real", "output", 0.0, "N",
              "thrust command clamp(mass a_ref - F_Ax_aero, 0, thrust_max) (0 in mode off)",

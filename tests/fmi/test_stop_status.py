@@ -60,13 +60,17 @@ def test_fmpy_flies_each_fmu_to_the_ground_and_keeps_the_trajectory(fmu_path, na
     assert -native["Z"][-1] > 0.0      # the outputs are those of the last good state, above the ground
 
 
-def _fmi2_slave(path, tmp_path):
+def _fmi2_slave(path, tmp_path, inputs=None):
+    """An initialised FMU2Slave, its Real `inputs` ({name: value}) set."""
     description = read_model_description(str(path))
     slave = FMU2Slave(guid=description.guid, unzipDirectory=extract(str(path), str(tmp_path)),
                       modelIdentifier=description.coSimulation.modelIdentifier, instanceName="probe")
     slave.instantiate()
     slave.setupExperiment(startTime=0.0)
     slave.enterInitializationMode()
+    vr = {v.name: v.valueReference for v in description.modelVariables}
+    for name, value in (inputs or {}).items():
+        slave.setReal([vr[name]], [value])
     slave.exitInitializationMode()
     return slave
 
@@ -97,8 +101,9 @@ def _step_to_discard(slave, step=0.1, limit=10_000):
 def test_fmi2_status_after_a_discarded_step(which, native_fmu_path, thrust_law_native_path, tmp_path):
     """fmi2Terminated false while the steps go on, true after the discard; fmi2LastSuccessfulTime the
     discarded step's start; the asynchronous statuses fmi2Discard ("cannot be retrieved"), not Error.
-    The thrust law's default inputs (mass 0) are refused at its first step."""
-    slave = _fmi2_slave(native_fmu_path if which == "vehicle" else thrust_law_native_path, tmp_path)
+    The thrust law is given mass 0, which it refuses at its first step."""
+    slave = _fmi2_slave(native_fmu_path if which == "vehicle" else thrust_law_native_path, tmp_path,
+                        {} if which == "vehicle" else {"mass": 0.0})
     boolean = _raw(slave, "fmi2GetBooleanStatus", fmpy.fmi2.fmi2Boolean)
     real = _raw(slave, "fmi2GetRealStatus", fmpy.fmi2.fmi2Real)
     integer = _raw(slave, "fmi2GetStatus", fmpy.fmi2.fmi2Status)
