@@ -553,6 +553,7 @@ def fit_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, seed:
     if on_flown:
         on_flown(flown)
     summary = _fit_summary(scenario, fmu, done, workers)
+    summary.update(_outliers(scenario, flown, done.per_experiment, "optimum"))
     if summary["status"] == "interrupted":
         summary.update(interrupted("the robust design" if done.robust else "the fit"))
         if done.robust:
@@ -634,24 +635,51 @@ def _cramer_rao(done) -> dict:
     return {"unavailable": reason}
 
 
+def _outliers(scenario: Scenario, flown: dict, per_experiment: dict, run: str) -> dict:
+    """result.json's outliers: each file reference's samples beyond OUTLIER_SIGMA at the design
+    flown as `run` (matching.experiments.outliers); {} without a file reference or a flight."""
+    from .matching.experiments import fitted_samples, outliers
+
+    found = {}
+    for e in scenario.experiments:
+        flight = flown.get(e.name, {}).get(run)
+        if isinstance(e.reference, FileReference) and flight is not None and len(flight.times):
+            samples = fitted_samples(e.reference, flight, per_experiment[e.name].design)
+            found[e.name] = outliers(e.reference, samples)
+    return {"outliers": found} if found else {}
+
+
 def _fit_quality(scenario: Scenario, per_experiment: dict, parameters: int) -> dict | None:
     """Chi-square per degree of freedom of a fit whose every reference states its noise: a file's
     channel sigmas, or objective.noise for every weighted channel of a component reference
     (each experiment's residual whitened as for its Cramer-Rao bounds, studies.fit.whitening,
     unweighted, summed; orchestrator.matching.fit_quality). None where a noise is not stated."""
+    from .matching.experiments import OUTLIER_SIGMA
     from .matching.fit_quality import fit_quality
+    from .matching.loss import plain_residual
     from .studies.fit import whitening
 
-    chi_square, samples = 0.0, 0
+    chi_square, samples, excluded, losses = 0.0, 0, 0, set()
     for name, evaluation in per_experiment.items():
         if not evaluation.ok or evaluation.residual is None:
             return None
         whiten, noise = whitening(scenario, name, evaluation)
         if any(source == "estimated" for _sigma, source in noise.values()):
             return None
-        chi_square += float(np.sum((whiten * evaluation.residual) ** 2))
-        samples += len(evaluation.residual)
-    return fit_quality(chi_square, samples, parameters)
+        whitened = whiten * evaluation.residual
+        reference = scenario.experiment_named(name).reference
+        if isinstance(reference, FileReference) and reference.loss.robust:
+            # a robust fit keeps its outliers in the data: judge it by the samples it fits
+            plain = plain_residual(reference.loss, whitened)
+            inside = np.abs(plain) <= OUTLIER_SIGMA
+            whitened, excluded = plain[inside], excluded + int(np.count_nonzero(~inside))
+            losses.add(f"{reference.loss.kind} ({reference.loss.scale:g} sigma)")
+        chi_square += float(np.sum(whitened ** 2))
+        samples += len(whitened)
+    quality = fit_quality(chi_square, samples, parameters)
+    if losses:
+        quality.update(loss=", ".join(sorted(losses)), outliers_excluded=excluded, outlier_sigma=OUTLIER_SIGMA)
+    return quality
 
 
 def experiment_scores(scenario: Scenario, per_experiment: dict) -> dict:
@@ -687,6 +715,7 @@ def simulate_experiments_job(scenario: Scenario, design: dict, out: OutputFolder
                "parameters": {k: design[k] for k in design if k in scenario.optimization.free or k in FREE_PARAMETERS},
                "reference": fit_references(scenario), "experiments": experiment_scores(scenario, per),
                "fit_quality": _fit_quality(scenario, per, 0) if total.ok else None,
+               **_outliers(scenario, flown, per, "candidate"),
                **fmu_record(fmu), "config_sha256": scenario.sha256, "config": str(scenario.source),
                "versions": versions()}
     if out is not None:

@@ -47,10 +47,12 @@ def fine_flight(fmu: Path, truth: dict = TRUTH):
 
 
 def main(seed: int = SEED, path: Path = OUTPUT, bias: dict | None = None, tag_delay_s: float = 0.0,
-         truth: dict | None = None) -> None:
+         truth: dict | None = None, wild: tuple[float, float, float] | None = None) -> list[tuple[int, str]]:
     """Write the telemetry of `seed` to `path` (the shipped file: the defaults). With sensor errors:
     bias (column -> constant added, in the column's unit) and tag_delay_s (every time tag late by
-    this much: the sample tagged t + delay was measured at t)."""
+    this much: the sample tagged t + delay was measured at t); wild = (fraction, low, high): that
+    fraction of the cells off by low..high sigma, either sign (their own seed). Returns the wild
+    cells as (file line, column)."""
     truth = truth or TRUTH
     flight = fine_flight(ensure_native_fmu().path, truth)
     rng = np.random.default_rng(seed)
@@ -71,6 +73,14 @@ def main(seed: int = SEED, path: Path = OUTPUT, bias: dict | None = None, tag_de
     for column, (output, _unit, factor, sigma) in COLUMNS.items():
         clean = np.interp(times, flight.times, flight.channel(output)) * factor
         data[column] = clean + bias.get(column, 0.0) + rng.normal(0.0, sigma, len(times))
+    wild_cells = []
+    if wild:
+        fraction, low, high = wild
+        pick = np.random.default_rng(seed + 1)
+        for column, (_output, _unit, _factor, sigma) in COLUMNS.items():
+            for k in np.flatnonzero(pick.random(len(times)) < fraction):
+                data[column][k] += pick.choice([-1.0, 1.0]) * pick.uniform(low, high) * sigma
+                wild_cells.append((k, column))
     missing = {(7, "q_dps"), (33, "u_mps"), (71, "r_dps")}
     for k, t in enumerate(times):
         cells = ["" if (k, c) in missing else f"{data[c][k]:.9g}" for c in COLUMNS]
@@ -78,6 +88,8 @@ def main(seed: int = SEED, path: Path = OUTPUT, bias: dict | None = None, tag_de
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(lines) + "\n")
     print(f"wrote {path} ({len(times)} samples)")
+    header = len(lines) - len(times)         # the file's lines before the first sample
+    return [(header + int(k) + 1, column) for k, column in wild_cells if (k, column) not in missing]
 
 
 if __name__ == "__main__":

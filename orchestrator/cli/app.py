@@ -317,6 +317,12 @@ def _fit(args, scenario, out, stop, close_bar) -> int:
             f"{o['jacobian']} differences)",
             f"{summary['iterations']} iterations, {summary['evaluations']} designs flown in every experiment, "
             f"{summary['wall_time_s']:.1f} s")
+        for name, found in summary.get("outliers", {}).items():
+            if found["count"]:
+                advice = ("; a robust loss (the reference's loss: soft_l1) down-weights them"
+                          if found["loss"] == "linear" else "")
+                say(f"experiment {name}: {found['count']} samples beyond {found['limit_sigma']:g} sigma "
+                    f"(result.json's outliers lists them; loss {found['loss']}{advice})")
         if "robust" in summary:
             say("", robust_report(summary["robust"]))
 

@@ -113,6 +113,24 @@ class SensorModel:
         return t.bounds if t.bounds else (t.value, t.value)
 
 
+LOSSES = ("linear", "huber", "soft_l1", "cauchy")
+"""A file reference's loss (orchestrator.matching.loss): linear is least squares."""
+LOSS_SCALE_RANGE = (0.1, 100.0)
+"""A robust loss's scale c, in sigma: below 0.1 every sample is an outlier; above 100 none is."""
+
+
+@dataclass(frozen=True)
+class Loss:
+    """The loss of a file reference's residual: kind (LOSSES) and scale c (sigma units)."""
+
+    kind: str = "linear"
+    scale: float = 3.0
+
+    @property
+    def robust(self) -> bool:
+        return self.kind != "linear"
+
+
 @dataclass(frozen=True)
 class FileReference:
     """Prescribed histories from a file: sample times (s) and values (SI, nan = gap) per channel."""
@@ -126,6 +144,7 @@ class FileReference:
     key: str = ""                   # the scenario key of the mapping (experiments[i].reference), for messages
     row_word: str = "line"          # what `lines` counts: a CSV file's lines, a columnar file's rows
     sensor: SensorModel = SensorModel()
+    loss: Loss = Loss()
 
     def mask(self) -> np.ndarray:
         """(n_samples, n_channels) True where a sample is used: finite and inside the window."""
@@ -154,7 +173,7 @@ class MatchExperiment:
 def parse_file_reference(read: Reader, spec: dict, where: str, base: Path, outputs: dict | None
                          ) -> FileReference | None:
     """A `reference: {file: ...}` mapping; outputs: the FMU's {name: FmuVariable} (None: unchecked)."""
-    read.unknown(spec, {"file", "group", "time", "channels", "window_s", "time_offset_s"}, where)
+    read.unknown(spec, {"file", "group", "time", "channels", "window_s", "time_offset_s", "loss"}, where)
     path = read.path(spec, "file", f"{where}.file", base)
     group = _group(read, spec, where, path)
     time = read.section(spec, "time", f"{where}.time")
@@ -167,6 +186,7 @@ def parse_file_reference(read: Reader, spec: dict, where: str, base: Path, outpu
         read.problem(f"{where}.channels", "needs at least one channel")
     channels = _channels(read, section, where, outputs, time_column)
     sensor = _sensor(read, spec, section, where, channels)
+    loss = _loss(read, spec.get("loss", "linear"), f"{where}.loss")
     window = _window(read, spec, where)
     if read.problems or not path.is_file():
         return None
@@ -177,7 +197,7 @@ def parse_file_reference(read: Reader, spec: dict, where: str, base: Path, outpu
             read.problem(f"{where}.file", f"{path}: {problem}")
         return None
     reference = FileReference(path, tuple(channels), table.times, table.values, window, table.lines, where,
-                              table.row_word, sensor)
+                              table.row_word, sensor, loss)
     _offset_problems(read, reference, where)
     for c, used in zip(channels, reference.mask().sum(axis=0), strict=True):
         if used < MIN_USED_SAMPLES:
@@ -340,6 +360,18 @@ def _term(read: Reader, given, name: str, key: str, factor: float, reach: tuple[
     if pair is not None:
         return SensorTerm(name, bounds=(values[0] * factor, values[1] * factor))
     return SensorTerm(name, value=values[0] * factor)
+
+
+def _loss(read: Reader, given, key: str) -> Loss:
+    """loss: a kind (LOSSES; scale 3 sigma), or {kind: ..., scale_sigma: c}."""
+    spec = {"kind": given} if isinstance(given, str) else given
+    if not isinstance(spec, dict):
+        read.problem(key, f"{shown(given)} must be one of {', '.join(LOSSES)} or {{kind: ..., scale_sigma: c}}")
+        return Loss()
+    read.unknown(spec, {"kind", "scale_sigma"}, key)
+    kind = read.string(spec, "kind", f"{key}.kind", "linear", choices=LOSSES)
+    scale = _ranged(read, spec, "scale_sigma", key, LOSS_SCALE_RANGE, Loss.scale, "in sigma")
+    return Loss(kind, scale)
 
 
 def _offset_problems(read: Reader, reference: FileReference, where: str) -> None:

@@ -29,6 +29,7 @@ from ..config.scenario import Scenario
 from ..fmi.master import FmuSession
 from .cases import Case, CaseEvaluator, CaseResult
 from .evaluation import Evaluation
+from .loss import robust_residual
 from .metrics import cost_of, epsilon_from_scales
 
 
@@ -102,6 +103,32 @@ FLIGHTS_KEPT = 32
 """Flights a file reference's evaluator keeps (a Jacobian's centre and its columns, twice over)."""
 
 
+OUTLIER_SIGMA = 5.0
+"""A sample whose residual exceeds this many sigma is listed as an outlier (Gaussian noise passes
+it once in 1.7 million samples)."""
+OUTLIERS_LISTED = 50
+
+
+def outliers(reference: FileReference, samples: np.ndarray, limit: float = OUTLIER_SIGMA) -> dict:
+    """result.json's outliers of one file reference at a design: the used samples whose residual
+    (fitted - measured) / sigma exceeds `limit` in size, largest first (at most OUTLIERS_LISTED),
+    each with its line, time, channel, residual and weight in the reference's loss."""
+    from .loss import weights
+
+    mask = reference.mask()
+    sigma = np.array([c.sigma for c in reference.channels])
+    scaled = np.where(mask, (samples - reference.values) / sigma[None, :], 0.0)
+    rows, columns = np.nonzero(np.abs(scaled) > limit)
+    order = np.argsort(-np.abs(scaled[rows, columns]), kind="stable")
+    listed = [{"line": int(reference.lines[k]) if reference.lines is not None else int(k) + 1,
+               "time_s": float(reference.times[k]), "channel": reference.channels[j].output,
+               "residual_sigma": float(scaled[k, j]),
+               "weight": float(weights(reference.loss, np.array([scaled[k, j]]))[0])}
+              for k, j in zip(rows[order][:OUTLIERS_LISTED], columns[order][:OUTLIERS_LISTED], strict=True)]
+    return {"limit_sigma": limit, "count": int(len(rows)), "loss": reference.loss.kind,
+            "loss_scale_sigma": reference.loss.scale, "listed": listed}
+
+
 class DataEvaluator:
     """The candidate flown from an experiment's start and scored against a file reference."""
 
@@ -155,6 +182,7 @@ class DataEvaluator:
             return Evaluation.failed(design, message or "the candidate stopped early")
         samples = fitted_samples(self.reference, trajectory, design)
         r, channels = sample_residual(self.reference, samples)
+        r = robust_residual(self.reference.loss, r)
         J, J_channels = cost_of(r, channels)
         epsilon, eps = sample_epsilon(self.reference, samples)
         return Evaluation(design, True, J, tuple(J_channels), epsilon, tuple(eps), "", r, channels)

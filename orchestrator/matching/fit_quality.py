@@ -40,10 +40,14 @@ def fit_quality(chi_square: float, samples: int, parameters: int) -> dict:
 
 
 def quality_line(quality: dict) -> str:
-    """The fit quality as one printed line."""
+    """The fit quality as one printed line (with a robust loss, its cost in place of chi-square)."""
+    name = "chi-square"
+    if quality.get("loss"):
+        name = (f"chi-square of the samples within {quality['outlier_sigma']:g} sigma ({quality['loss']} loss; "
+                f"{quality['outliers_excluded']} beyond)")
     if quality["per_degree_of_freedom"] is None:
-        return f"fit quality: chi-square {quality['chi_square']:.6g}; {quality['warning']}"
-    return (f"fit quality: chi-square {quality['chi_square']:.6g} over {quality['degrees_of_freedom']} degrees of "
+        return f"fit quality: {name} {quality['chi_square']:.6g}; {quality['warning']}"
+    return (f"fit quality: {name} {quality['chi_square']:.6g} over {quality['degrees_of_freedom']} degrees of "
             f"freedom ({quality['samples']} samples - {quality['parameters']} parameters): "
             f"{quality['per_degree_of_freedom']:.3g} per degree of freedom (noise of the stated sigma alone "
             f"gives 1 +- {quality['expected_spread']:.2g})")
