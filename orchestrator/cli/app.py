@@ -319,6 +319,12 @@ def _fit(args, scenario, out, stop, progress) -> int:
             f"{o['jacobian']} differences)",
             f"{summary['iterations']} iterations, {summary['evaluations']} designs flown in every experiment, "
             f"{summary['wall_time_s']:.1f} s")
+        for name, found in summary.get("outliers", {}).items():
+            if found["count"]:
+                advice = ("; a robust loss (the reference's loss: soft_l1) down-weights them"
+                          if found["loss"] == "linear" else "")
+                say(f"experiment {name}: {found['count']} samples beyond {found['limit_sigma']:g} sigma "
+                    f"(result.json's outliers lists them; loss {found['loss']}{advice})")
         if "robust" in summary:
             say("", robust_report(summary["robust"]))
 
@@ -376,7 +382,7 @@ def _ssp_exports(args, scenario, design: dict) -> list[tuple]:
                                           f"{scenario.source.name} ({', '.join(names)})"])
     chosen = [args.experiment] if args.experiment is not None else names
     several = len(chosen) > 1
-    return [(experiment_scenario(scenario, name), scenario.experiment_design(design, name),
+    return [(experiment_scenario(scenario, name), scenario.fmu_design(design, name),
              out.with_name(f"{out.stem}_{name}{out.suffix}") if several else out) for name in chosen]
 
 
