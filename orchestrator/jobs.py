@@ -622,7 +622,7 @@ def _cramer_rao(done) -> dict:
     info = done.information
     if info is not None:
         return {"bounds": info.crlb, "correlation": info.correlation, "noise": info.noise,
-                "trajectories": info.flights}
+                "trajectories": info.flights, **_fit_diagnostics(info)}
     if done.information_problem:
         reason = done.information_problem
     elif done.result.status == "interrupted":
@@ -632,6 +632,19 @@ def _cramer_rao(done) -> dict:
                       done.result.message)
         reason = f"no Cramer-Rao bounds: the fit's design could not be flown ({failed})"
     return {"unavailable": reason}
+
+
+def _fit_diagnostics(info) -> dict:
+    """cramer_rao's residual diagnostics (orchestrator.matching.diagnostics): the bounds corrected
+    for coloured residuals (None without a file reference: a component reference's noise is the
+    stated one, white), each experiment's channels' whiteness, the well-determined
+    combinations (orchestrator.matching.combinations) and the whiteness warnings."""
+    if info.diagnostics is None:
+        return {}
+    return {"corrected_bounds": info.corrected,
+            "residual_diagnostics": {name: {c: d.to_dict() for c, d in channels.items()}
+                                     for name, channels in info.diagnostics.items()},
+            "combinations": info.combinations, "warnings": list(info.warnings)}
 
 
 def _fit_quality(scenario: Scenario, per_experiment: dict, parameters: int) -> dict | None:

@@ -129,20 +129,48 @@ def experiment_lines(summary: dict) -> list[str]:
 
 def fit_table(summary: dict, value: str = "fit") -> str:
     """The fit over several experiments: each parameter, its Cramer-Rao bound from all the
-    experiments together and from each alone (inf or > its range: not determined there)."""
+    experiments together (and corrected for coloured residuals, where computed) and from each
+    alone (inf or > its range: not determined there); then the well-determined combinations and
+    any whiteness warning."""
     parameters = summary["parameters"]
-    bounds = (summary.get("cramer_rao") or {}).get("bounds") or {}
+    cramer_rao = summary.get("cramer_rao") or {}
+    bounds = cramer_rao.get("bounds") or {}
+    corrected = (cramer_rao.get("corrected_bounds") or {}).get("all")
     columns = ["all"] + [k for k in bounds if k != "all"]
-    head = f"{'parameter':18s} {value:>12s}" + "".join(f" {('CRLB ' + c)[:16]:>16s}" for c in columns)
+    head = f"{'parameter':18s} {value:>12s}" + "".join(f" {('CRLB ' + c)[:16]:>16s}" for c in columns[:1])
+    head += f" {'corrected all':>16s}" if corrected else ""
+    head += "".join(f" {('CRLB ' + c)[:16]:>16s}" for c in columns[1:])
     lines = [head]
     for name, value in parameters.items():
-        row = f"{name:18s} {value:12.6g}"
-        for c in columns:
-            b = bounds.get(c, {}).get(name, float("nan"))
-            row += f" {b:16.4g}"
-        lines.append(row)
+        cells = [bounds.get(c, {}).get(name, float("nan")) for c in columns]
+        if corrected:
+            cells.insert(1, corrected.get(name, float("nan")))
+        lines.append(f"{name:18s} {value:12.6g}" + "".join(f" {b:16.4g}" for b in cells))
+    if cramer_rao.get("combinations"):
+        lines += ["", *combination_lines(cramer_rao["combinations"])]
     lines += ["", *experiment_lines(summary)]
-    unavailable = (summary.get("cramer_rao") or {}).get("unavailable")
+    unavailable = cramer_rao.get("unavailable")
     if unavailable:
         lines += ["", f"warning: {unavailable}; the fit above stands, its uncertainty is unknown"]
+    lines += [f"warning: {w}" for w in cramer_rao.get("warnings") or []]
     return "\n".join(lines)
+
+
+def combination_lines(combinations: dict, directions: int = 2) -> list[str]:
+    """The named combinations' relative bounds (plain, corrected for colour) and the best
+    determined eigen-directions of F (result.json's cramer_rao.combinations; there also each
+    parameter alone, relative)."""
+    from ..matching.combinations import PARAMETER_ALONE, direction_text
+
+    named = [r for r in combinations["named"] if r["meaning"] != PARAMETER_ALONE]
+    corrected = all("corrected" in r for r in named)
+    lines = [f"{'determined (1 sigma)':22s} {'value':>12s} {'CRLB':>10s}"
+             + (f" {'corrected':>10s}" if corrected else "")]
+    for row in named:
+        lines.append(f"{row['name']:22s} {row['value']:12.6g} {100 * row['plain']['relative']:9.3g}%"
+                     + (f" {100 * row['corrected']['relative']:9.3g}%" if corrected else ""))
+    for d in combinations["directions"][:directions]:
+        form = f"= {d['matches']}, cos {d['cosine']:.3f}" if d["matches"] else \
+            f"closest {d['closest']}, cos {d['cosine']:.2f}"
+        lines.append(f"eigen-direction {direction_text(d)}: {d['bound']:.3g} of a bound range ({form})")
+    return lines

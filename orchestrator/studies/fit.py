@@ -15,6 +15,7 @@ for every experiment alone and for all together (F = sum_e F_e): a parameter
 one flight leaves undetermined has a bound far beyond its range there.
 """
 
+import math
 import time
 from dataclasses import dataclass
 
@@ -25,7 +26,9 @@ from rv6dof.frames import STATE_NAMES
 from ..config.experiments import FileReference
 from ..config.robustness import Robustness
 from ..config.scenario import Scenario
+from ..matching.combinations import eigen_directions, named_bounds
 from ..matching.design_space import DesignSpace
+from ..matching.diagnostics import BAND, coloured_middle, corrected_covariance
 from ..matching.evaluation import Evaluation
 from ..matching.experiments import ExperimentSet
 from ..matching.information import cramer_rao, fisher_information, noise_estimate
@@ -43,6 +46,10 @@ class Information:
     noise: dict         # experiment -> {channel: (sigma, "stated" | "estimated" | "file")}
     flights: int
     fisher: np.ndarray | None = None    # F of all the experiments, in the scaled parameters (bound range = 1)
+    corrected: dict | None = None       # as crlb: corrected for coloured residuals (matching.diagnostics)
+    diagnostics: dict | None = None     # experiment -> {channel: ChannelDiagnostics}
+    combinations: dict | None = None    # {"named": [...], "directions": [...]} (matching.combinations)
+    warnings: tuple = ()                # a channel whose residual is not white, with the likely causes
 
 
 def whitening(scenario: Scenario, name: str, evaluation: Evaluation) -> tuple[np.ndarray, dict]:
@@ -78,7 +85,7 @@ def information(scenario: Scenario, experiments: ExperimentSet, space: DesignSpa
     points = [z] + [p for pair in pairs for p in pair]
     each = experiments.each([space.to_design(p) for p in points])
     names = [e.name for e in scenario.experiments]
-    fisher, noise = {}, {}
+    fisher, noise, middle, diagnostics = {}, {}, {}, {}
     for name in names:
         failed = next((k for k in range(len(points)) if not each[k][name].ok), None)
         if failed is not None:
@@ -90,12 +97,79 @@ def information(scenario: Scenario, experiments: ExperimentSet, space: DesignSpa
         J = np.column_stack([slope(plus, each[1 + 2 * i][name].residual, minus, each[2 + 2 * i][name].residual)
                              for i, (plus, minus) in enumerate(pairs)])
         fisher[name] = fisher_information(B[:, None] * J)
+        middle[name], diagnostics[name] = coloured_middle(B[:, None] * J, B * each[0][name].residual,
+                                                          channel_labels(scenario, name, each[0][name]),
+                                                          output_rates(scenario, name, each[0][name]))
+        if not scenario.experiment_named(name).from_file:    # no data: the noise is the stated one, white
+            middle[name] = fisher[name]
     fisher["all"] = np.sum([fisher[name] for name in names], axis=0)
+    middle["all"] = np.sum([middle[name] for name in names], axis=0)
     bounds = {key: cramer_rao(F) for key, F in fisher.items()}    # an unseen parameter (another
     crlb = {key: dict(zip(space.free, b.si(space.span).tolist(), strict=True))   # experiment's own): inf
             for key, b in bounds.items()}
+    data = [e.name for e in scenario.experiments if e.from_file]
+    covariance = {key: corrected_covariance(F, middle[key]) for key, F in fisher.items() if key in data + ["all"]}
+    corrected = {key: {p: (math.inf if math.isinf(crlb[key][p]) else math.sqrt(max(c[i, i], 0.0)) * s)
+                       for i, (p, s) in enumerate(zip(space.free, space.span, strict=True))}
+                 for key, c in covariance.items()} if data else None
+    values = {k: float(v) for k, v in design.items()}
+    combinations = {"named": named_bounds(space.free, values, space.span,
+                                          {"plain": bounds["all"].covariance,
+                                           **({"corrected": covariance["all"]} if data else {})}),
+                    "directions": eigen_directions(fisher["all"], space.free, values, space.span)}
     return Information({"all": crlb.pop("all"), **crlb}, bounds["all"].correlation, noise,
-                       len(points) * len(names), fisher["all"])
+                       len(points) * len(names), fisher["all"],
+                       {"all": corrected.pop("all"), **corrected} if corrected else None,
+                       diagnostics, combinations, tuple(whiteness_warnings(diagnostics, data)))
+
+
+def channel_labels(scenario: Scenario, name: str, evaluation: Evaluation) -> np.ndarray:
+    """The channel of every element of the experiment's residual: a file reference's channel
+    (its output, and its column where two channels measure one output), a component
+    reference's state name; each channel's elements are in sample order (time-major residual)."""
+    experiment = scenario.experiment_named(name)
+    if isinstance(experiment.reference, FileReference):
+        channels = experiment.reference.channels
+        outputs = [c.output for c in channels]
+        labels = [c.output if outputs.count(c.output) == 1 else f"{c.output} ({c.column})" for c in channels]
+        _rows, columns = np.nonzero(experiment.reference.mask())
+        return np.array(labels, dtype=object)[columns]
+    assert evaluation.residual_channels is not None
+    return np.array([STATE_NAMES[k] for k in evaluation.residual_channels], dtype=object)
+
+
+def output_rates(scenario: Scenario, name: str, evaluation: Evaluation) -> np.ndarray | None:
+    """A file reference's fitted outputs' rates dy/dt / sigma (1/s) at its used samples, in the
+    residual's order (y = d + sigma r; np.gradient over each channel's own sample times, a gap
+    spanned); None for a component reference (its diagnostics fall back to the lag-1 value)."""
+    reference = scenario.experiment_named(name).reference
+    if not isinstance(reference, FileReference):
+        return None
+    r = np.asarray(evaluation.residual, dtype=float)
+    rows, columns = np.nonzero(reference.mask())
+    rate = np.zeros(len(r))
+    for j, channel in enumerate(reference.channels):
+        used = columns == j
+        if used.sum() >= 2:
+            rate[used] = np.gradient(r[used] + reference.values[rows[used], j] / channel.sigma,
+                                     reference.times[rows[used]])
+    return rate
+
+
+def whiteness_warnings(diagnostics: dict, data: list) -> list[str]:
+    """A warning per channel of a file reference (the experiments named in `data`) whose
+    residual is not white (Ljung-Box p < WHITE_P). A component reference's residual is model
+    error or nothing (a twin's), not noise: its diagnostics are reported, not warned of."""
+    warnings = []
+    for name in data:
+        for channel, found in diagnostics[name].items():
+            if found.white:
+                continue
+            warnings.append(f"experiment {name}, channel {channel}: the residual is not white (Ljung-Box Q "
+                            f"{found.ljung_box_q:.1f} over {found.lags} lags, p {found.ljung_box_p:.2g}; "
+                            f"{found.outside_band:.0%} of the lags outside +-{BAND:g}/sqrt(N)); likely "
+                            f"{'; or '.join(found.causes())}; the corrected bounds allow for its colour")
+    return warnings
 
 
 @dataclass(frozen=True)
