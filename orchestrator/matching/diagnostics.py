@@ -51,11 +51,27 @@ SHARE = 0.1
 may be listed, the larger share first; the lead's bias and time-offset parameters settle it)."""
 
 
+DIRECT_LAGS = 64
+"""Up to this many lags the sums are taken directly; beyond, through the FFT (O(N log N) for a
+long file whatever its colour)."""
+
+
+def _lagged_products(a: np.ndarray, b: np.ndarray, max_lag: int) -> np.ndarray:
+    """sum_i a_i b_{i+k} for k = 0..max_lag (a, b of one length N; 0 for k >= N)."""
+    n = len(a)
+    lags = min(max_lag, n - 1)
+    if lags <= DIRECT_LAGS:
+        out = [float(a[:n - k] @ b[k:]) for k in range(lags + 1)]
+    else:
+        size = 1 << (2 * n - 1).bit_length()
+        out = list(np.fft.irfft(np.conj(np.fft.rfft(a, size)) * np.fft.rfft(b, size), size)[:lags + 1])
+    return np.array(out + [0.0] * (max_lag - lags))
+
+
 def autocovariance(v, max_lag: int) -> np.ndarray:
     """gamma(0..max_lag) = (1/N) sum_i v_i v_{i+k} (mean not removed; module docstring)."""
     v = np.asarray(v, dtype=float)
-    n = len(v)
-    return np.array([float(v[:n - k] @ v[k:]) / n if k < n else 0.0 for k in range(max_lag + 1)])
+    return _lagged_products(v, v, max_lag) / len(v)
 
 
 def ljung_box_lags(n: int) -> int:
@@ -169,10 +185,20 @@ def lagged_information(G, gamma) -> np.ndarray:
     rows in sample order, gamma (K + 1) its autocovariance at lags 0..K."""
     G = np.asarray(G, dtype=float)
     gamma = np.asarray(gamma, dtype=float)
-    middle = gamma[0] * (G.T @ G)
-    for k in range(1, min(len(gamma), len(G))):
-        cross = G[:-k].T @ G[k:]
-        middle += gamma[k] * (cross + cross.T)
+    K = min(len(gamma), len(G)) - 1
+    if K <= DIRECT_LAGS:
+        middle = gamma[0] * (G.T @ G)
+        for k in range(1, K + 1):
+            cross = G[:-k].T @ G[k:]
+            middle += gamma[k] * (cross + cross.T)
+        return middle
+    p = G.shape[1]
+    middle = np.zeros((p, p))
+    for a in range(p):
+        for b in range(p):
+            c = _lagged_products(G[:, a], G[:, b], K)      # sum_i g_ia g_(i+k)b
+            middle[a, b] += gamma[0] * c[0] + gamma[1:K + 1] @ c[1:]
+            middle[b, a] += gamma[1:K + 1] @ c[1:]
     return middle
 
 
