@@ -13,6 +13,12 @@ objective.noise, or the residual RMS of the channel where none is stated.
 The Cramer-Rao bounds sd(z_i) >= sqrt((F^-1)_ii) (x bound range in SI) are given
 for every experiment alone and for all together (F = sum_e F_e): a parameter
 one flight leaves undetermined has a bound far beyond its range there.
+
+At the same fit, each channel's whitened residual is tested for whiteness and the bounds
+corrected for its colour (orchestrator.matching.diagnostics: Morelli and Klein), a file
+reference's channel that is not white is warned of with its likely causes, and the
+well-determined combinations of the parameters are given (orchestrator.matching.combinations);
+docs/matching.md, "Residual diagnostics" and "Well-determined combinations".
 """
 
 import math
@@ -108,10 +114,7 @@ def information(scenario: Scenario, experiments: ExperimentSet, space: DesignSpa
     crlb = {key: dict(zip(space.free, b.si(space.span).tolist(), strict=True))   # experiment's own): inf
             for key, b in bounds.items()}
     data = [e.name for e in scenario.experiments if e.from_file]
-    covariance = {key: corrected_covariance(F, middle[key]) for key, F in fisher.items() if key in data + ["all"]}
-    corrected = {key: {p: (math.inf if math.isinf(crlb[key][p]) else math.sqrt(max(c[i, i], 0.0)) * s)
-                       for i, (p, s) in enumerate(zip(space.free, space.span, strict=True))}
-                 for key, c in covariance.items()} if data else None
+    covariance, corrected = corrected_bounds(space, fisher, middle, crlb, data)
     values = {k: float(v) for k, v in design.items()}
     combinations = {"named": named_bounds(space.free, values, space.span,
                                           {"plain": bounds["all"].covariance,
@@ -121,6 +124,19 @@ def information(scenario: Scenario, experiments: ExperimentSet, space: DesignSpa
                        len(points) * len(names), fisher["all"],
                        {"all": corrected.pop("all"), **corrected} if corrected else None,
                        diagnostics, combinations, tuple(whiteness_warnings(diagnostics, data)))
+
+
+def corrected_bounds(space: DesignSpace, fisher: dict, middle: dict, crlb: dict, data: list
+                     ) -> tuple[dict, dict | None]:
+    """Morelli and Klein's covariance F^-1 middle F^-1 (scaled) of "all" and of each file
+    reference's experiment (named in `data`), and its bounds in SI as crlb's (inf where the
+    plain bound is); None without a file reference."""
+    covariance = {key: corrected_covariance(F, middle[key]) for key, F in fisher.items() if key in [*data, "all"]}
+    if not data:
+        return covariance, None
+    return covariance, {key: {p: math.inf if math.isinf(crlb[key][p]) else math.sqrt(max(c[i, i], 0.0)) * s
+                              for i, (p, s) in enumerate(zip(space.free, space.span, strict=True))}
+                        for key, c in covariance.items()}
 
 
 def channel_labels(scenario: Scenario, name: str, evaluation: Evaluation) -> np.ndarray:

@@ -92,3 +92,20 @@ def test_a_time_tag_offset_colours_the_residual_and_widens_the_corrected_bounds(
     for name, plain in cr["bounds"]["all"].items():
         assert 3.0 < cr["corrected_bounds"]["all"][name] / plain < 4.5
     assert out.count("warning: experiment flight, channel") == 2
+
+
+def test_a_component_reference_is_diagnosed_but_neither_corrected_nor_warned_of(tmp_path, capsys):
+    """three_entries.yaml: twins flown without noise, so the residual is rounding (J 1e-24), not
+    noise of the stated objective.noise: its whiteness is reported, the bounds stay the plain ones
+    (no corrected column, corrected_bounds null) and nothing is warned of; the combinations
+    come from F alone."""
+    scenario = ROOT / "models" / "scenarios" / "three_entries.yaml"
+    result, out = fit(scenario, tmp_path / "fit", capsys)
+    cr = result["cramer_rao"]
+    assert cr["corrected_bounds"] is None and cr["warnings"] == []
+    assert list(cr["residual_diagnostics"]) == ["entry_20", "entry_25", "entry_30"]
+    assert all(list(c) == ["u", "v", "w", "q", "r"] for c in cr["residual_diagnostics"].values())
+    named = {r["name"]: r for r in cr["combinations"]["named"]}
+    assert "corrected" not in named["C_A_scale/m"]
+    assert named["C_A_scale/m"]["plain"]["relative"] == pytest.approx(0.00254, rel=0.01)
+    assert "corrected all" not in out and "warning" not in out
