@@ -512,9 +512,11 @@ def named_start_problem(start) -> str | None:
 def fit_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, seed: int = 0,
             workers: int | None = None, start: str | dict | None = None, engine: str = "auto",
             scheduler: str | None = None, on_iteration=None, should_stop=None, on_result=None,
-            on_flown=None, robust: int = 0, robust_k: float = 0.0, robust_check: int | None = None) -> dict:
+            on_flown=None, robust: int = 0, robust_k: float = 0.0, robust_check: int | None = None,
+            profile: str | None = None) -> dict:
     """optimize for a scenario with experiments: the solver on the stacked residual, then the
-    Cramer-Rao bounds of every experiment alone and of all together; with robust = N, the robust
+    Cramer-Rao bounds of every experiment alone and of all together; with profile = NAME, that
+    parameter's profile-likelihood interval (studies.fit.profile); with robust = N, the robust
     design from the fit (studies.fit.robust_fit); result.json.
 
     should_stop(): polled between evaluations; true ends the fit with the best point so far
@@ -548,7 +550,8 @@ def fit_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, seed:
         runner = stack.enter_context(make_engine(optimize_engine_kind(engine, workers, scheduler), scenario, fmu,
                                                  workers=workers, scheduler=scheduler, evaluator=evaluator))
         request = RobustRequest(scenario.robustness_section(), robust, robust_k, robust_check) if robust else None
-        done = fit(scenario, runner, starts, on_iteration=on_iteration, should_stop=should_stop, robust=request)
+        done = fit(scenario, runner, starts, on_iteration=on_iteration, should_stop=should_stop, robust=request,
+                   profile_of=profile)
         flown = fit_flights(scenario, evaluator, done.result.best.design)
     if on_flown:
         on_flown(flown)
@@ -738,7 +741,13 @@ def _fit_summary(scenario: Scenario, fmu, done, workers) -> dict:
         "wall_time_s": done.wall_time_s, "workers": workers, **fmu_record(fmu),
         "config_sha256": scenario.sha256, "config": str(scenario.source), "versions": versions(),
         **({"robust": _robust_fit_summary(done.robust, free)} if done.robust else {}),
+        **_fit_profile(done),
     }
+
+
+def _fit_profile(done) -> dict:
+    """result.json's profile, when one was asked for (studies.fit.profile), or {unavailable: why}."""
+    return {} if done.profile is None else {"profile": done.profile}
 
 
 def _robust_fit_summary(robust, free) -> dict:

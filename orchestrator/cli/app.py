@@ -245,6 +245,9 @@ def cmd_optimize(args) -> int:
         check_robust(scenario, args.robust, args.robust_k, args.robust_check)
         if scenario.experiments and args.start:
             _check_fit_start(args.start, scenario)
+        if args.profile is not None and (not scenario.experiments or args.profile not in scenario.optimization.free):
+            raise InputError("command line", [f"--profile {args.profile}: must be a free parameter of a scenario "
+                                              f"with experiments ({', '.join(scenario.optimization.free)})"])
         out = OutputFolder(args.out, args.force, input_files(args, scenario))
         progress = _SlsqpProgress(scenario.optimization.max_iterations * (1 + args.multistart), args.quiet)
 
@@ -303,7 +306,7 @@ def _fit(args, scenario, out, stop, close_bar) -> int:
     from ..jobs import fit_job
     from ..matching.fit_quality import quality_line
     from ..report.identifiability import robust_report
-    from ..report.text import fit_table
+    from ..report.text import fit_table, profile_line
 
     def on_result(summary):
         close_bar()
@@ -317,6 +320,8 @@ def _fit(args, scenario, out, stop, close_bar) -> int:
             f"{o['jacobian']} differences)",
             f"{summary['iterations']} iterations, {summary['evaluations']} designs flown in every experiment, "
             f"{summary['wall_time_s']:.1f} s")
+        if summary.get("profile"):
+            say(profile_line(summary["profile"]))
         if "robust" in summary:
             say("", robust_report(summary["robust"]))
 
@@ -325,7 +330,7 @@ def _fit(args, scenario, out, stop, close_bar) -> int:
             summary = fit_job(scenario, out, multistart=args.multistart, seed=args.seed, workers=args.workers,
                               start=args.start, engine=args.engine, scheduler=args.scheduler,
                               should_stop=stop, on_result=on_result, robust=args.robust or 0,
-                              robust_k=args.robust_k, robust_check=args.robust_check)
+                              robust_k=args.robust_k, robust_check=args.robust_check, profile=args.profile)
     finally:
         close_bar()
     if "stopped_during" in summary:
@@ -438,6 +443,9 @@ def build_parser() -> argparse.ArgumentParser:
     optimize.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
                           help="with --engine dask: an existing Dask scheduler (default: a local cluster)")
     optimize.add_argument("--quiet", action="store_true", help="no progress bar")
+    optimize.add_argument("--profile", metavar="NAME", default=None,
+                          help="a fit against stated noise: also the profile-likelihood 95 %% interval of the "
+                               "free parameter NAME (refits on a grid over its bounds)")
     add_robust_arguments(optimize)
 
     export = commands.add_parser("export-ssp", help="the matching experiment as an SSP 1.0 archive",

@@ -174,3 +174,16 @@ def combination_lines(combinations: dict, directions: int = 2) -> list[str]:
             f"closest {d['closest']}, cos {d['cosine']:.2f}"
         lines.append(f"eigen-direction {direction_text(d)}: {d['bound']:.3g} of a bound range ({form})")
     return lines
+
+
+def profile_line(profile: dict) -> str:
+    """A fit's profile-likelihood interval (result.json's profile) as one line."""
+    if "unavailable" in profile:
+        return f"warning: {profile['unavailable']}"
+
+    def end(side: str) -> str:
+        return f"{profile[side]:.6g}" + (" (its bound: open)" if profile[f"{side}_open"] else "")
+
+    return (f"profile of {profile['parameter']}: 95 % interval [{end('lower')}, {end('upper')}] around "
+            f"{profile['value']:.6g} (chi-square within {profile['level']:.2f} of its minimum "
+            f"{profile['chi_square_min']:.6g}, the others refitted)")

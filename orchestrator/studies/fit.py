@@ -40,6 +40,7 @@ from ..matching.experiments import ExperimentSet
 from ..matching.information import cramer_rao, fisher_information, noise_estimate
 from ..matching.jacobian import difference_points, slope
 from ..matching.optimize import OptimizationResult, optimise, solver_options
+from ..matching.profile import CHI_SQUARE_95, interval, profile_grid
 from ..matching.residual import residual_roots, weighted_channels
 from ..matching.sensitivity import CENTRAL_STEP
 from .robust_design import RobustObjective, compare_designs
@@ -188,6 +189,88 @@ def whiteness_warnings(diagnostics: dict, data: list) -> list[str]:
     return warnings
 
 
+PROFILE_POINTS = 41
+"""Grid points of a profile over the parameter's bound range (and the fit's value)."""
+
+
+class ProfileUnavailable(ValueError):
+    """No profile for this fit (the noise is not stated everywhere, or a flight failed)."""
+
+
+def chi_square(scenario: Scenario, per_experiment: dict) -> float:
+    """sum_e |B_e r_e|^2: the cost against the stated noise (ProfileUnavailable where a channel's
+    sigma is the residual's own RMS, or a flight failed)."""
+    total = 0.0
+    for name, evaluation in per_experiment.items():
+        if not evaluation.ok or evaluation.residual is None:
+            raise ProfileUnavailable(f"experiment {name}: {evaluation.message}")
+        B, noise = whitening(scenario, name, evaluation)
+        if any(source == "estimated" for _sigma, source in noise.values()):
+            raise ProfileUnavailable(f"experiment {name} states no noise (objective.noise): its cost is no "
+                                     "chi-square")
+        total += float(np.sum((B * evaluation.residual) ** 2))
+    return total
+
+
+PROFILE_BISECTIONS = 12
+"""Each closed end is refined by this many bisections of its grid bracket (2^-12 of a grid step)."""
+
+
+def profile(scenario: Scenario, experiments: ExperimentSet, space: DesignSpace, design: dict, name: str,
+            points: int = PROFILE_POINTS) -> dict:
+    """The profile of `name` (orchestrator.matching.profile): fixed on a grid over its bounds,
+    the others refitted by the scenario's solver, each from its neighbour's optimum outward from
+    the fit; chi-square against the stated noise at each; each closed end of the 95 % interval
+    then bisected between its grid neighbours (PROFILE_BISECTIONS refits)."""
+    i = space.free.index(name)
+    keep = [j for j in range(len(space.free)) if j != i]
+    options = solver_options(scenario.optimization)
+    minimum = chi_square(scenario, experiments.each([design])[0])
+
+    def refit(value: float, start: dict) -> tuple[float, dict]:
+        """chi^2 - chi^2_min with `name` = value, and the refitted design (nan: not flown)."""
+        fixed = DesignSpace(tuple(space.free[j] for j in keep), space.lower[keep], space.upper_bounds[keep],
+                            space.constraints, {**space.fixed, name: value})
+        result = optimise(fixed, experiments, [("profile", {**start, name: value})], **options)
+        if not math.isfinite(result.best.J):
+            return math.nan, start
+        refitted = {**result.best.design, name: value}
+        return chi_square(scenario, experiments.each([refitted])[0]) - minimum, refitted
+
+    grid, centre = profile_grid(float(space.lower[i]), float(space.upper_bounds[i]), float(design[name]), points)
+    rise, fitted = np.full(len(grid), np.nan), [dict(design) for _ in grid]
+    rise[centre] = 0.0
+    for order in (range(centre - 1, -1, -1), range(centre + 1, len(grid))):
+        start = dict(design)
+        for k in order:
+            rise[k], fitted[k] = refit(float(grid[k]), start)
+            if not math.isfinite(rise[k]):
+                break                       # beyond: not flown (the rest of this side stays nan)
+            start = fitted[k]
+    coarse = interval(grid, rise, centre)
+    ends = {}
+    for side, step in (("lower", -1), ("upper", 1)):
+        if coarse[f"{side}_open"]:
+            continue
+        outer = int(np.searchsorted(grid, coarse[side]) - (1 if step < 0 else 0))   # first grid point outside
+        inner = outer - step
+        a, ra, b, rb, start = grid[inner], rise[inner], grid[outer], rise[outer], fitted[inner]
+        for _ in range(PROFILE_BISECTIONS):
+            middle = (a + b) / 2
+            rm, refitted = refit(float(middle), start)
+            if math.isfinite(rm) and rm <= CHI_SQUARE_95:
+                a, ra, start = middle, rm, refitted
+            else:
+                b, rb = middle, rm
+        ends[side] = float(a + (CHI_SQUARE_95 - ra) / (rb - ra) * (b - a)) if math.isfinite(rb) else float(a)
+    found = {**coarse, **ends}
+    if not (found["lower_open"] or found["upper_open"]):
+        found["half_width"] = (found["upper"] - found["lower"]) / 2
+    return {"parameter": name, "value": float(design[name]), "chi_square_min": minimum, **found,
+            "grid": grid.tolist(), "rise": rise.tolist(),
+            "others": {p: [d[p] for d in fitted] for p in space.free if p != name}}
+
+
 @dataclass(frozen=True)
 class RobustRequest:
     """--robust on a fit: the mean (+ k std) of the stacked cost over `samples` dispersed cases
@@ -216,6 +299,7 @@ class Fit:
     wall_time_s: float
     information_problem: str | None = None    # why there are no bounds (a neighbour's flight failed)
     robust: RobustFit | None = None
+    profile: dict | None = None         # the requested profile (profile()), or {"unavailable": why}
 
 
 class InformationUnavailable(RuntimeError):
@@ -223,9 +307,10 @@ class InformationUnavailable(RuntimeError):
 
 
 def fit(scenario: Scenario, engine, starts: list, *, on_iteration=None, should_stop=None,
-        robust: RobustRequest | None = None) -> Fit:
+        robust: RobustRequest | None = None, profile_of: str | None = None) -> Fit:
     """The solver over every experiment from `starts`, then the bounds at the best point; with
-    `robust`, the robust design from there (robust_fit)."""
+    `profile_of`, that parameter's profile there; with `robust`, the robust design from there
+    (robust_fit)."""
     started = time.perf_counter()
     space = DesignSpace.for_scenario(scenario)
     experiments = ExperimentSet(engine, scenario)
@@ -240,13 +325,23 @@ def fit(scenario: Scenario, engine, starts: list, *, on_iteration=None, should_s
             report = information(scenario, experiments, space, design)
         except (InformationUnavailable, np.linalg.LinAlgError) as error:   # the fit stands without them
             problem = f"no Cramer-Rao bounds: {error}"
+    profiled = None
+    if profile_of is not None:
+        profiled = {"unavailable": f"the fit ended {result.status}"}
+        if result.status != "interrupted" and all(e.ok for e in per.values()):
+            try:
+                if profile_of not in space.free:
+                    raise ProfileUnavailable(f"{profile_of} is not one of the free parameters {', '.join(space.free)}")
+                profiled = profile(scenario, experiments, space, design, profile_of)
+            except ProfileUnavailable as error:
+                profiled = {"unavailable": f"no profile of {profile_of}: {error}"}
     robust_run = None
     if robust is not None and result.status != "interrupted" and all(e.ok for e in per.values()) \
             and not (should_stop is not None and should_stop()):
         robust_run = robust_fit(scenario, experiments, space, result, per, robust, on_iteration, should_stop)
         per = experiments.each([robust_run.result.best.design])[0]
     return Fit(robust_run.result if robust_run else result, per, report, time.perf_counter() - started, problem,
-               robust_run)
+               robust_run, profiled)
 
 
 def robust_fit(scenario: Scenario, experiments: ExperimentSet, space: DesignSpace, nominal: OptimizationResult,
