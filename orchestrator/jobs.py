@@ -512,9 +512,11 @@ def named_start_problem(start) -> str | None:
 def fit_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, seed: int = 0,
             workers: int | None = None, start: str | dict | None = None, engine: str = "auto",
             scheduler: str | None = None, on_iteration=None, should_stop=None, on_result=None,
-            on_flown=None, robust: int = 0, robust_k: float = 0.0, robust_check: int | None = None) -> dict:
+            on_flown=None, robust: int = 0, robust_k: float = 0.0, robust_check: int | None = None,
+            profile: str | None = None) -> dict:
     """optimize for a scenario with experiments: the solver on the stacked residual, then the
-    Cramer-Rao bounds of every experiment alone and of all together; with robust = N, the robust
+    Cramer-Rao bounds of every experiment alone and of all together; with profile = NAME, that
+    parameter's profile-likelihood interval (studies.fit.profile); with robust = N, the robust
     design from the fit (studies.fit.robust_fit); result.json.
 
     should_stop(): polled between evaluations; true ends the fit with the best point so far
@@ -548,7 +550,8 @@ def fit_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, seed:
         runner = stack.enter_context(make_engine(optimize_engine_kind(engine, workers, scheduler), scenario, fmu,
                                                  workers=workers, scheduler=scheduler, evaluator=evaluator))
         request = RobustRequest(scenario.robustness_section(), robust, robust_k, robust_check) if robust else None
-        done = fit(scenario, runner, starts, on_iteration=on_iteration, should_stop=should_stop, robust=request)
+        done = fit(scenario, runner, starts, on_iteration=on_iteration, should_stop=should_stop, robust=request,
+                   profile_of=profile)
         flown = fit_flights(scenario, evaluator, done.result.best.design)
     if on_flown:
         on_flown(flown)
@@ -623,7 +626,7 @@ def _cramer_rao(done) -> dict:
     info = done.information
     if info is not None:
         return {"bounds": info.crlb, "correlation": info.correlation, "noise": info.noise,
-                "trajectories": info.flights}
+                "trajectories": info.flights, **_fit_diagnostics(info)}
     if done.information_problem:
         reason = done.information_problem
     elif done.result.status == "interrupted":
@@ -647,6 +650,19 @@ def _outliers(scenario: Scenario, flown: dict, per_experiment: dict, run: str) -
             samples = fitted_samples(e.reference, flight, per_experiment[e.name].design)
             found[e.name] = outliers(e.reference, samples)
     return {"outliers": found} if found else {}
+
+
+def _fit_diagnostics(info) -> dict:
+    """cramer_rao's residual diagnostics (orchestrator.matching.diagnostics): the bounds corrected
+    for coloured residuals (None without a file reference: a component reference's noise is the
+    stated one, white), each experiment's channels' whiteness, the well-determined
+    combinations (orchestrator.matching.combinations) and the whiteness warnings."""
+    if info.diagnostics is None:
+        return {}
+    return {"corrected_bounds": info.corrected,
+            "residual_diagnostics": {name: {c: d.to_dict() for c, d in channels.items()}
+                                     for name, channels in info.diagnostics.items()},
+            "combinations": info.combinations, "warnings": list(info.warnings)}
 
 
 def _fit_quality(scenario: Scenario, per_experiment: dict, parameters: int) -> dict | None:
@@ -754,7 +770,13 @@ def _fit_summary(scenario: Scenario, fmu, done, workers) -> dict:
         "wall_time_s": done.wall_time_s, "workers": workers, **fmu_record(fmu),
         "config_sha256": scenario.sha256, "config": str(scenario.source), "versions": versions(),
         **({"robust": _robust_fit_summary(done.robust, free)} if done.robust else {}),
+        **_fit_profile(done),
     }
+
+
+def _fit_profile(done) -> dict:
+    """result.json's profile, when one was asked for (studies.fit.profile), or {unavailable: why}."""
+    return {} if done.profile is None else {"profile": done.profile}
 
 
 def _robust_fit_summary(robust, free) -> dict:

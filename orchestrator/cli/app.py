@@ -247,6 +247,9 @@ def cmd_optimize(args) -> int:
         check_robust(scenario, args.robust, args.robust_k, args.robust_check)
         if scenario.experiments and args.start:
             _check_fit_start(args.start, scenario)
+        if args.profile is not None and (not scenario.experiments or args.profile not in scenario.optimization.free):
+            raise InputError("command line", [f"--profile {args.profile}: must be a free parameter of a scenario "
+                                              f"with experiments ({', '.join(scenario.optimization.free)})"])
         out = OutputFolder(args.out, args.force, input_files(args, scenario))
         progress = _OptimizeProgress(args, scenario)
 
@@ -305,7 +308,7 @@ def _fit(args, scenario, out, stop, progress) -> int:
     from ..jobs import fit_job
     from ..matching.fit_quality import quality_line
     from ..report.identifiability import robust_report
-    from ..report.text import fit_table
+    from ..report.text import fit_table, profile_line
 
     def on_result(summary):
         progress.close()
@@ -325,6 +328,8 @@ def _fit(args, scenario, out, stop, progress) -> int:
                           if found["loss"] == "linear" else "")
                 say(f"experiment {name}: {found['count']} samples beyond {found['limit_sigma']:g} sigma "
                     f"(result.json's outliers lists them; loss {found['loss']}{advice})")
+        if summary.get("profile"):
+            say(profile_line(summary["profile"]))
         if "robust" in summary:
             say("", robust_report(summary["robust"]))
 
@@ -334,7 +339,7 @@ def _fit(args, scenario, out, stop, progress) -> int:
                               start=args.start, engine=args.engine, scheduler=args.scheduler,
                               should_stop=stop, on_result=on_result, robust=args.robust or 0,
                               robust_k=args.robust_k, robust_check=args.robust_check,
-                              on_iteration=progress.on_iteration)
+                              on_iteration=progress.on_iteration, profile=args.profile)
     finally:
         progress.close()
     if "stopped_during" in summary:
@@ -446,6 +451,9 @@ def build_parser() -> argparse.ArgumentParser:
                                "(default): threads, or a pool when an FMU runs Python")
     optimize.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
                           help="with --engine dask: an existing Dask scheduler (default: a local cluster)")
+    optimize.add_argument("--profile", metavar="NAME", default=None,
+                          help="a fit against stated noise: also the profile-likelihood 95 %% interval of the "
+                               "free parameter NAME (refits on a grid over its bounds)")
     add_robust_arguments(optimize)
 
     export = commands.add_parser("export-ssp", help="the matching experiment as an SSP 1.0 archive",

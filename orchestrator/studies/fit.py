@@ -13,8 +13,15 @@ objective.noise, or the residual RMS of the channel where none is stated.
 The Cramer-Rao bounds sd(z_i) >= sqrt((F^-1)_ii) (x bound range in SI) are given
 for every experiment alone and for all together (F = sum_e F_e): a parameter
 one flight leaves undetermined has a bound far beyond its range there.
+
+At the same fit, each channel's whitened residual is tested for whiteness and the bounds
+corrected for its colour (orchestrator.matching.diagnostics: Morelli and Klein), a file
+reference's channel that is not white is warned of with its likely causes, and the
+well-determined combinations of the parameters are given (orchestrator.matching.combinations);
+docs/matching.md, "Residual diagnostics" and "Well-determined combinations".
 """
 
+import math
 import time
 from dataclasses import dataclass
 
@@ -25,12 +32,15 @@ from rv6dof.frames import STATE_NAMES
 from ..config.experiments import FileReference
 from ..config.robustness import Robustness
 from ..config.scenario import Scenario
+from ..matching.combinations import eigen_directions, named_bounds
 from ..matching.design_space import DesignSpace
+from ..matching.diagnostics import BAND, coloured_middle, corrected_covariance
 from ..matching.evaluation import Evaluation
 from ..matching.experiments import ExperimentSet
 from ..matching.information import cramer_rao, fisher_information, noise_estimate
 from ..matching.jacobian import difference_points, slope
 from ..matching.optimize import OptimizationResult, optimise, solver_options
+from ..matching.profile import CHI_SQUARE_95, interval, profile_grid
 from ..matching.residual import residual_roots, weighted_channels
 from ..matching.sensitivity import CENTRAL_STEP
 from .robust_design import RobustObjective, compare_designs
@@ -43,6 +53,10 @@ class Information:
     noise: dict         # experiment -> {channel: (sigma, "stated" | "estimated" | "file")}
     flights: int
     fisher: np.ndarray | None = None    # F of all the experiments, in the scaled parameters (bound range = 1)
+    corrected: dict | None = None       # as crlb: corrected for coloured residuals (matching.diagnostics)
+    diagnostics: dict | None = None     # experiment -> {channel: ChannelDiagnostics}
+    combinations: dict | None = None    # {"named": [...], "directions": [...]} (matching.combinations)
+    warnings: tuple = ()                # a channel whose residual is not white, with the likely causes
 
 
 def whitening(scenario: Scenario, name: str, evaluation: Evaluation) -> tuple[np.ndarray, dict]:
@@ -78,7 +92,7 @@ def information(scenario: Scenario, experiments: ExperimentSet, space: DesignSpa
     points = [z] + [p for pair in pairs for p in pair]
     each = experiments.each([space.to_design(p) for p in points])
     names = [e.name for e in scenario.experiments]
-    fisher, noise = {}, {}
+    fisher, noise, middle, diagnostics = {}, {}, {}, {}
     for name in names:
         failed = next((k for k in range(len(points)) if not each[k][name].ok), None)
         if failed is not None:
@@ -90,12 +104,171 @@ def information(scenario: Scenario, experiments: ExperimentSet, space: DesignSpa
         J = np.column_stack([slope(plus, each[1 + 2 * i][name].residual, minus, each[2 + 2 * i][name].residual)
                              for i, (plus, minus) in enumerate(pairs)])
         fisher[name] = fisher_information(B[:, None] * J)
+        middle[name], diagnostics[name] = coloured_middle(B[:, None] * J, B * each[0][name].residual,
+                                                          channel_labels(scenario, name, each[0][name]),
+                                                          output_rates(scenario, name, each[0][name]))
+        if not scenario.experiment_named(name).from_file:    # no data: the noise is the stated one, white
+            middle[name] = fisher[name]
     fisher["all"] = np.sum([fisher[name] for name in names], axis=0)
+    middle["all"] = np.sum([middle[name] for name in names], axis=0)
     bounds = {key: cramer_rao(F) for key, F in fisher.items()}    # an unseen parameter (another
     crlb = {key: dict(zip(space.free, b.si(space.span).tolist(), strict=True))   # experiment's own): inf
             for key, b in bounds.items()}
+    data = [e.name for e in scenario.experiments if e.from_file]
+    covariance, corrected = corrected_bounds(space, fisher, middle, crlb, data)
+    values = {k: float(v) for k, v in design.items()}
+    combinations = {"named": named_bounds(space.free, values, space.span,
+                                          {"plain": bounds["all"].covariance,
+                                           **({"corrected": covariance["all"]} if data else {})}),
+                    "directions": eigen_directions(fisher["all"], space.free, values, space.span)}
     return Information({"all": crlb.pop("all"), **crlb}, bounds["all"].correlation, noise,
-                       len(points) * len(names), fisher["all"])
+                       len(points) * len(names), fisher["all"],
+                       {"all": corrected.pop("all"), **corrected} if corrected else None,
+                       diagnostics, combinations, tuple(whiteness_warnings(diagnostics, data)))
+
+
+def corrected_bounds(space: DesignSpace, fisher: dict, middle: dict, crlb: dict, data: list
+                     ) -> tuple[dict, dict | None]:
+    """Morelli and Klein's covariance F^-1 middle F^-1 (scaled) of "all" and of each file
+    reference's experiment (named in `data`), and its bounds in SI as crlb's (inf where the
+    plain bound is); None without a file reference."""
+    covariance = {key: corrected_covariance(F, middle[key]) for key, F in fisher.items() if key in [*data, "all"]}
+    if not data:
+        return covariance, None
+    return covariance, {key: {p: math.inf if math.isinf(crlb[key][p]) else math.sqrt(max(c[i, i], 0.0)) * s
+                              for i, (p, s) in enumerate(zip(space.free, space.span, strict=True))}
+                        for key, c in covariance.items()}
+
+
+def channel_labels(scenario: Scenario, name: str, evaluation: Evaluation) -> np.ndarray:
+    """The channel of every element of the experiment's residual: a file reference's channel
+    (its output, and its column where two channels measure one output), a component
+    reference's state name; each channel's elements are in sample order (time-major residual)."""
+    experiment = scenario.experiment_named(name)
+    if isinstance(experiment.reference, FileReference):
+        channels = experiment.reference.channels
+        outputs = [c.output for c in channels]
+        labels = [c.output if outputs.count(c.output) == 1 else f"{c.output} ({c.column})" for c in channels]
+        _rows, columns = np.nonzero(experiment.reference.mask())
+        return np.array(labels, dtype=object)[columns]
+    assert evaluation.residual_channels is not None
+    return np.array([STATE_NAMES[k] for k in evaluation.residual_channels], dtype=object)
+
+
+def output_rates(scenario: Scenario, name: str, evaluation: Evaluation) -> np.ndarray | None:
+    """A file reference's fitted outputs' rates dy/dt / sigma (1/s) at its used samples, in the
+    residual's order (y = d + sigma r; np.gradient over each channel's own sample times, a gap
+    spanned); None for a component reference (its diagnostics fall back to the lag-1 value)."""
+    reference = scenario.experiment_named(name).reference
+    if not isinstance(reference, FileReference):
+        return None
+    r = np.asarray(evaluation.residual, dtype=float)
+    rows, columns = np.nonzero(reference.mask())
+    rate = np.zeros(len(r))
+    for j, channel in enumerate(reference.channels):
+        used = columns == j
+        if used.sum() >= 2:
+            rate[used] = np.gradient(r[used] + reference.values[rows[used], j] / channel.sigma,
+                                     reference.times[rows[used]])
+    return rate
+
+
+def whiteness_warnings(diagnostics: dict, data: list) -> list[str]:
+    """A warning per channel of a file reference (the experiments named in `data`) whose
+    residual is not white (Ljung-Box p < WHITE_P). A component reference's residual is model
+    error or nothing (a twin's), not noise: its diagnostics are reported, not warned of."""
+    warnings = []
+    for name in data:
+        for channel, found in diagnostics[name].items():
+            if found.white:
+                continue
+            warnings.append(f"experiment {name}, channel {channel}: the residual is not white (Ljung-Box Q "
+                            f"{found.ljung_box_q:.1f} over {found.lags} lags, p {found.ljung_box_p:.2g}; "
+                            f"{found.outside_band:.0%} of the lags outside +-{BAND:g}/sqrt(N)); likely "
+                            f"{'; or '.join(found.causes())}; the corrected bounds allow for its colour")
+    return warnings
+
+
+PROFILE_POINTS = 41
+"""Grid points of a profile over the parameter's bound range (and the fit's value)."""
+
+
+class ProfileUnavailable(ValueError):
+    """No profile for this fit (the noise is not stated everywhere, or a flight failed)."""
+
+
+def chi_square(scenario: Scenario, per_experiment: dict) -> float:
+    """sum_e |B_e r_e|^2: the cost against the stated noise (ProfileUnavailable where a channel's
+    sigma is the residual's own RMS, or a flight failed)."""
+    total = 0.0
+    for name, evaluation in per_experiment.items():
+        if not evaluation.ok or evaluation.residual is None:
+            raise ProfileUnavailable(f"experiment {name}: {evaluation.message}")
+        B, noise = whitening(scenario, name, evaluation)
+        if any(source == "estimated" for _sigma, source in noise.values()):
+            raise ProfileUnavailable(f"experiment {name} states no noise (objective.noise): its cost is no "
+                                     "chi-square")
+        total += float(np.sum((B * evaluation.residual) ** 2))
+    return total
+
+
+PROFILE_BISECTIONS = 12
+"""Each closed end is refined by this many bisections of its grid bracket (2^-12 of a grid step)."""
+
+
+def profile(scenario: Scenario, experiments: ExperimentSet, space: DesignSpace, design: dict, name: str,
+            points: int = PROFILE_POINTS) -> dict:
+    """The profile of `name` (orchestrator.matching.profile): fixed on a grid over its bounds,
+    the others refitted by the scenario's solver, each from its neighbour's optimum outward from
+    the fit; chi-square against the stated noise at each; each closed end of the 95 % interval
+    then bisected between its grid neighbours (PROFILE_BISECTIONS refits)."""
+    i = space.free.index(name)
+    keep = [j for j in range(len(space.free)) if j != i]
+    options = solver_options(scenario.optimization)
+    minimum = chi_square(scenario, experiments.each([design])[0])
+
+    def refit(value: float, start: dict) -> tuple[float, dict]:
+        """chi^2 - chi^2_min with `name` = value, and the refitted design (nan: not flown)."""
+        fixed = DesignSpace(tuple(space.free[j] for j in keep), space.lower[keep], space.upper_bounds[keep],
+                            space.constraints, {**space.fixed, name: value})
+        result = optimise(fixed, experiments, [("profile", {**start, name: value})], **options)
+        if not math.isfinite(result.best.J):
+            return math.nan, start
+        refitted = {**result.best.design, name: value}
+        return chi_square(scenario, experiments.each([refitted])[0]) - minimum, refitted
+
+    grid, centre = profile_grid(float(space.lower[i]), float(space.upper_bounds[i]), float(design[name]), points)
+    rise, fitted = np.full(len(grid), np.nan), [dict(design) for _ in grid]
+    rise[centre] = 0.0
+    for order in (range(centre - 1, -1, -1), range(centre + 1, len(grid))):
+        start = dict(design)
+        for k in order:
+            rise[k], fitted[k] = refit(float(grid[k]), start)
+            if not math.isfinite(rise[k]):
+                break                       # beyond: not flown (the rest of this side stays nan)
+            start = fitted[k]
+    coarse = interval(grid, rise, centre)
+    ends = {}
+    for side, step in (("lower", -1), ("upper", 1)):
+        if coarse[f"{side}_open"]:
+            continue
+        outer = int(np.searchsorted(grid, coarse[side]) - (1 if step < 0 else 0))   # first grid point outside
+        inner = outer - step
+        a, ra, b, rb, start = grid[inner], rise[inner], grid[outer], rise[outer], fitted[inner]
+        for _ in range(PROFILE_BISECTIONS):
+            middle = (a + b) / 2
+            rm, refitted = refit(float(middle), start)
+            if math.isfinite(rm) and rm <= CHI_SQUARE_95:
+                a, ra, start = middle, rm, refitted
+            else:
+                b, rb = middle, rm
+        ends[side] = float(a + (CHI_SQUARE_95 - ra) / (rb - ra) * (b - a)) if math.isfinite(rb) else float(a)
+    found = {**coarse, **ends}
+    if not (found["lower_open"] or found["upper_open"]):
+        found["half_width"] = (found["upper"] - found["lower"]) / 2
+    return {"parameter": name, "value": float(design[name]), "chi_square_min": minimum, **found,
+            "grid": grid.tolist(), "rise": rise.tolist(),
+            "others": {p: [d[p] for d in fitted] for p in space.free if p != name}}
 
 
 @dataclass(frozen=True)
@@ -126,6 +299,7 @@ class Fit:
     wall_time_s: float
     information_problem: str | None = None    # why there are no bounds (a neighbour's flight failed)
     robust: RobustFit | None = None
+    profile: dict | None = None         # the requested profile (profile()), or {"unavailable": why}
 
 
 class InformationUnavailable(RuntimeError):
@@ -133,9 +307,10 @@ class InformationUnavailable(RuntimeError):
 
 
 def fit(scenario: Scenario, engine, starts: list, *, on_iteration=None, should_stop=None,
-        robust: RobustRequest | None = None) -> Fit:
+        robust: RobustRequest | None = None, profile_of: str | None = None) -> Fit:
     """The solver over every experiment from `starts`, then the bounds at the best point; with
-    `robust`, the robust design from there (robust_fit)."""
+    `profile_of`, that parameter's profile there; with `robust`, the robust design from there
+    (robust_fit)."""
     started = time.perf_counter()
     space = DesignSpace.for_scenario(scenario)
     experiments = ExperimentSet(engine, scenario)
@@ -150,13 +325,23 @@ def fit(scenario: Scenario, engine, starts: list, *, on_iteration=None, should_s
             report = information(scenario, experiments, space, design)
         except (InformationUnavailable, np.linalg.LinAlgError) as error:   # the fit stands without them
             problem = f"no Cramer-Rao bounds: {error}"
+    profiled = None
+    if profile_of is not None:
+        profiled = {"unavailable": f"the fit ended {result.status}"}
+        if result.status != "interrupted" and all(e.ok for e in per.values()):
+            try:
+                if profile_of not in space.free:
+                    raise ProfileUnavailable(f"{profile_of} is not one of the free parameters {', '.join(space.free)}")
+                profiled = profile(scenario, experiments, space, design, profile_of)
+            except ProfileUnavailable as error:
+                profiled = {"unavailable": f"no profile of {profile_of}: {error}"}
     robust_run = None
     if robust is not None and result.status != "interrupted" and all(e.ok for e in per.values()) \
             and not (should_stop is not None and should_stop()):
         robust_run = robust_fit(scenario, experiments, space, result, per, robust, on_iteration, should_stop)
         per = experiments.each([robust_run.result.best.design])[0]
     return Fit(robust_run.result if robust_run else result, per, report, time.perf_counter() - started, problem,
-               robust_run)
+               robust_run, profiled)
 
 
 def robust_fit(scenario: Scenario, experiments: ExperimentSet, space: DesignSpace, nominal: OptimizationResult,
