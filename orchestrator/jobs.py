@@ -486,7 +486,7 @@ def identify_experiments_job(scenario: Scenario, design: dict, out: OutputFolder
             cramer_rao = {"bounds": info.crlb, "correlation": info.correlation, "noise": info.noise,
                           "trajectories": info.flights, "eigenvalues": eigenvalues.tolist(),
                           "condition_number": float(eigenvalues[-1] / eigenvalues[0]) if eigenvalues[0] > 0
-                          else math.inf}
+                          else math.inf, **_fit_diagnostics(info)}
         except (InformationUnavailable, np.linalg.LinAlgError) as error:
             status, message = "failed", f"no Cramer-Rao bounds: {error}"
             cramer_rao = {"unavailable": message}

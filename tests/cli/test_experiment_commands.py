@@ -103,12 +103,16 @@ def test_simulate_at_the_fit_scores_what_the_fit_scored(fitted, tmp_path):
 def test_identify_at_the_fit_gives_the_fits_bounds(fitted, tmp_path, capsys):
     out = tmp_path / "identified"
     assert _run("identify", TELEMETRY, "--result", fitted / "result.json", "-o", out) == 0
-    bounds = json.loads((out / "identifiability.json").read_text())["cramer_rao"]["bounds"]
-    fit = _result(fitted)["cramer_rao"]["bounds"]
+    identified = json.loads((out / "identifiability.json").read_text())["cramer_rao"]
+    bounds, fit = identified["bounds"], _result(fitted)["cramer_rao"]
     for experiment in ("all", "flight"):
-        for name, bound in fit[experiment].items():
+        for name, bound in fit["bounds"][experiment].items():
             assert bounds[experiment][name] == pytest.approx(bound, rel=1e-9), (experiment, name)
-    assert "CRLB flight" in capsys.readouterr().out
+    for name, bound in fit["corrected_bounds"]["all"].items():      # and the same diagnostics
+        assert identified["corrected_bounds"]["all"][name] == pytest.approx(bound, rel=1e-9), name
+    assert [r["name"] for r in identified["combinations"]["named"]] == [r["name"] for r in fit["combinations"]["named"]]
+    printed = capsys.readouterr().out
+    assert "CRLB flight" in printed and "I - m x_cm^2" in printed
     assert (out / "report.html").is_file()
 
 
