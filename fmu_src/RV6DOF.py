@@ -42,7 +42,6 @@ class RV6DOF(Fmi2Slave):
     author = "trajmatch developers"
     description = ("Six-DOF axisymmetric vehicle in the nonrolling frame: flat or round Earth or another body, "
                    "tabulated atmosphere (US 1976 default), tabulated aerodynamics, optional motor, fixed-step RK4")
-    version = "0.2.0"
     license = "MIT"
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=15.5, step_size=0.01)
 

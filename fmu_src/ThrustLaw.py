@@ -28,7 +28,6 @@ class ThrustLaw(Fmi2Slave):
     author = "trajmatch developers"
     description = ("Thrust augmentation law: thrust = clamp(mass a_ref - F_Ax_aero, 0, thrust_max), "
                    "matching the reference's axial specific force (drag compensation)")
-    version = "0.1.0"
     license = "MIT"
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=15.5, step_size=0.01)
 

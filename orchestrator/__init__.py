@@ -3,4 +3,5 @@
 Importing it sets nothing in the process: the BLAS threads are chosen around the work
 (orchestrator.blas)."""
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
+"""The one version: the distribution's (pyproject.toml reads it) and every FMU's modelDescription."""

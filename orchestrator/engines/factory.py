@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..config.scenario import Scenario
+from ..errors import InputError
 from ..matching.cases import CaseEvaluator
 from ..matching.experiments import case_evaluator
 from .base import Engine
@@ -69,10 +70,26 @@ def make_engine(kind: str, scenario: Scenario, fmu: Path, *, workers: int | None
 
         return ProcessPoolEngine(scenario, fmu, workers)
     if kind == "dask":
-        from .dask_cluster import DaskEngine
-
-        return DaskEngine(scenario, fmu, workers=workers, scheduler=scheduler)
+        return _dask_engine_class()(scenario, fmu, workers=workers, scheduler=scheduler)
     raise ValueError(f"engine kind {kind!r}: must be one of {', '.join(KINDS)}")
+
+
+DASK_EXTRA = "pip install 'trajmatch[dask]'"
+"""How to get the Dask engine: an optional extra (docs/install.md)."""
+
+
+def _dask_engine_class():
+    """DaskEngine; InputError (exit 2) naming the extra when Dask distributed is not installed."""
+    try:
+        from .dask_cluster import DaskEngine
+    except ModuleNotFoundError as error:
+        if (error.name or "").partition(".")[0] not in ("dask", "distributed"):
+            raise
+        raise InputError("environment", [
+            f"the Dask engine (--engine dask, --scheduler, or auto for a study whose FMU runs Python) needs "
+            f"Dask distributed, which is not installed ({error.name} is missing): {DASK_EXTRA}, or run on "
+            "threads or a process pool (--engine threads|pool)"]) from None
+    return DaskEngine
 
 
 def open_engine(choice: EngineChoice, scenario: Scenario, fmu: Path,

@@ -16,8 +16,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from xml.etree import ElementTree
 
+from .. import __version__
 from ..io.atomic import write_atomic
-from ..paths import ATMOSPHERE_TABLE, DEFAULT_AERO_DATABASE, PROJECT_ROOT, PYTHON_FMU, THRUST_LAW_FMU
+from ..paths import ATMOSPHERE_TABLE, DEFAULT_AERO_DATABASE, PACKAGE, PROJECT_ROOT, PYTHON_FMU, THRUST_LAW_FMU
 from .model_structure import fmi2_model_structure
 
 SLAVE_SCRIPT = PROJECT_ROOT / "fmu_src" / "RV6DOF.py"
@@ -26,6 +27,8 @@ DEFAULT_FMU = PYTHON_FMU
 THRUST_LAW_SCRIPT = PROJECT_ROOT / "fmu_src" / "ThrustLaw.py"
 DEFAULT_THRUST_LAW_FMU = THRUST_LAW_FMU
 BUILD_INFO = "resources/build_info.json"
+VERSION_FILE = PACKAGE / "__init__.py"
+"""Where the version every FMU's modelDescription states (__version__) is written: a build input."""
 
 # FMI 2.0 base-unit exponents of every unit the FMU uses.
 BASE_UNITS = {
@@ -51,7 +54,7 @@ MODEL_STRUCTURE = Path(__file__).resolve().with_name("model_structure.py")
 
 
 def _inputs(aero_database: Path) -> list[Path]:
-    files = [SLAVE_SCRIPT, Path(__file__).resolve(), MODEL_STRUCTURE, ATMOSPHERE_TABLE, aero_database]
+    files = [SLAVE_SCRIPT, Path(__file__).resolve(), MODEL_STRUCTURE, VERSION_FILE, ATMOSPHERE_TABLE, aero_database]
     files += sorted(p for p in PHYSICS_PACKAGE.rglob("*.py"))
     return files
 
@@ -117,8 +120,9 @@ def _pythonfmu_build(work: Path, aero_database: Path) -> Path:
 
 
 def _finish(raw: Path, out: Path, wanted: str, aero_database: Path | None, variables=None) -> None:
-    """Copy the raw FMU, adding units and the ModelStructure to modelDescription.xml (`variables`:
-    the slave's table, default the vehicle's rv6dof.interface.VARIABLES) and the build info."""
+    """Copy the raw FMU, adding units, the ModelStructure and the package's version to
+    modelDescription.xml (`variables`: the slave's table, default the vehicle's
+    rv6dof.interface.VARIABLES) and the build info."""
     if variables is None:
         from rv6dof.interface import VARIABLES
 
@@ -131,7 +135,7 @@ def _finish(raw: Path, out: Path, wanted: str, aero_database: Path | None, varia
             data = source.read(item.filename)
             if item.filename == "modelDescription.xml":
                 units = {v.name: v.unit for v in variables if v.kind == "Real"}
-                data = with_model_structure(add_units(data, units), variables)
+                data = with_model_structure(add_units(data, units, __version__), variables)
             target.writestr(item, data)
         target.writestr(BUILD_INFO, json.dumps(info, indent=2))
 
@@ -141,7 +145,8 @@ def thrust_law_source_hash() -> str:
     import pythonfmu
 
     digest = hashlib.sha256(f"pythonfmu {pythonfmu.__version__}\nThrustLaw\n".encode())
-    for path in [THRUST_LAW_SCRIPT, Path(__file__).resolve(), MODEL_STRUCTURE, *sorted(PHYSICS_PACKAGE.rglob("*.py"))]:
+    for path in [THRUST_LAW_SCRIPT, Path(__file__).resolve(), MODEL_STRUCTURE, VERSION_FILE,
+                 *sorted(PHYSICS_PACKAGE.rglob("*.py"))]:
         digest.update(_hash_name(path).encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()
@@ -177,15 +182,17 @@ def _install(finished: Path, dest: Path) -> None:
     write_atomic(dest, finished.read_bytes())
 
 
-def add_units(model_description: bytes, units: dict | None = None) -> bytes:
+def add_units(model_description: bytes, units: dict | None = None, version: str | None = None) -> bytes:
     """Declare UnitDefinitions and set the unit of every Real variable (units: name -> unit;
-    default the vehicle's, rv6dof.interface.UNITS)."""
+    default the vehicle's, rv6dof.interface.UNITS); set the model's version when given."""
     if units is None:
         from rv6dof.interface import UNITS
 
         units = UNITS
 
     root = ElementTree.parse(io.BytesIO(model_description)).getroot()
+    if version is not None:
+        root.set("version", version)
     definitions = ElementTree.Element("UnitDefinitions")
     for name in sorted(set(units.values())):
         unit = ElementTree.SubElement(definitions, "Unit", name=name)

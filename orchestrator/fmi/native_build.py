@@ -25,9 +25,10 @@ import uuid
 from pathlib import Path
 from xml.etree import ElementTree
 
+from .. import __version__
 from ..io.native_tables import aero_database_text, atmosphere_text
 from ..paths import ATMOSPHERE_TABLE, DEFAULT_AERO_DATABASE, NATIVE_FMU, PACKAGE, PROJECT_ROOT
-from .build import BASE_UNITS, PHYSICS_PACKAGE, SLAVE_SCRIPT
+from .build import BASE_UNITS, PHYSICS_PACKAGE, SLAVE_SCRIPT, VERSION_FILE
 from .model_structure import OUTPUT_INITIAL, fmi2_model_structure
 from .native_package import (
     NativeBuildError,
@@ -129,7 +130,8 @@ def interface_sources(guid: str, default_aero_file: str) -> dict[str, str]:
 
 
 def slave_attributes(script: Path = SLAVE_SCRIPT, class_name: str = "RV6DOF") -> dict:
-    """author, description, version, license and default experiment of a Python slave class."""
+    """author, description, license and default experiment of a Python slave class, and the
+    version: the package's (__version__), as every FMU's."""
     tree = ast.parse(script.read_text(encoding="utf-8"))
     found: dict[str, object] = {}
     for node in ast.walk(tree):
@@ -141,7 +143,7 @@ def slave_attributes(script: Path = SLAVE_SCRIPT, class_name: str = "RV6DOF") ->
                         found[key] = item.value.value
                     elif isinstance(item.value, ast.Call) and key == "default_experiment":
                         found[key] = {k.arg: ast.literal_eval(k.value) for k in item.value.keywords}
-    return found
+    return {**found, "version": __version__}
 
 
 def _real_text(value: float) -> str:
@@ -255,7 +257,7 @@ def native_inputs(aero_database: Path) -> list[Path]:
     files += [Path(__file__).resolve(), *(PACKAGE / "fmi" / f"{name}.py"
                                           for name in ("build", "model_structure", "native_package",
                                                        "toolchains")),
-              PACKAGE / "io" / "native_tables.py", SLAVE_SCRIPT,
+              PACKAGE / "io" / "native_tables.py", VERSION_FILE, SLAVE_SCRIPT,
               ATMOSPHERE_TABLE, Path(aero_database)]
     return files + [fmi_header_dir() / name for name in FMI_HEADERS]
 

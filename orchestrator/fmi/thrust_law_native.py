@@ -15,7 +15,7 @@ import uuid
 from pathlib import Path
 
 from ..paths import PROJECT_ROOT, THRUST_LAW_NATIVE_FMU
-from .build import THRUST_LAW_SCRIPT
+from .build import THRUST_LAW_SCRIPT, VERSION_FILE
 from .native_build import (
     FMI2_LAYER,
     FMI_HEADERS,
@@ -82,6 +82,7 @@ def _inputs() -> list[Path]:
     here = PROJECT_ROOT / "orchestrator" / "fmi"
     return [*MODEL_SOURCES, PROJECT_ROOT / "fmu_src" / "rv6dof" / "thrust_law.py",
             PROJECT_ROOT / "fmu_src" / "rv6dof" / "interface.py", THRUST_LAW_SCRIPT, Path(__file__).resolve(),
+            VERSION_FILE,
             *(here / f"{name}.py" for name in ("native_build", "model_structure", "native_package", "toolchains")),
             *(fmi_header_dir() / name for name in FMI_HEADERS)]
 

@@ -9,7 +9,8 @@ darwin64; None where FMI 2 has no name, as for arm64) and its FMI 3 name
 - x86_64-windows: Debian's gcc-mingw-w64-x86-64 (MinGW-w64, links msvcrt and
   KERNEL32 only; -static-libgcc so no libgcc DLL is needed);
 - x86_64-darwin, aarch64-darwin: PyPI's ziglang (`python -m ziglang cc -target
-  x86_64-macos.11.0`), whose clang carries the macOS SDK's headers and link stubs.
+  x86_64-macos.11.0`), whose clang carries the macOS SDK's headers and link stubs;
+  an optional extra (MACOS_EXTRA, docs/install.md): without it these are skipped.
 
 Every compiler gets -ffp-contract=off -fno-fast-math: no fused multiply-add, so
 each platform does the Python core's arithmetic operation for operation (aarch64
@@ -40,6 +41,10 @@ trajectory 6 % faster, 1.05 against 1.12 ms), the arithmetic unchanged (no contr
 fast math). Not for the macOS targets: zig links Mach-O without it ("LTO requires using LLD")."""
 MACOS_DEPLOYMENT = ".11.0"
 """The oldest macOS the dylibs load on (11, Big Sur: the first with arm64); zig's default is its newest SDK's."""
+
+
+MACOS_EXTRA = "pip install 'trajmatch[macos]'"
+"""How to get ziglang, the macOS targets' compiler (411 MB, so not a dependency of running)."""
 
 
 class ToolchainError(RuntimeError):
@@ -84,9 +89,9 @@ TARGETS = (
     Target("x86_64-linux", "linux64", ".so", ELF_FLAGS + LTO_FLAGS, "apt-get install gcc (or set CC)"),
     Target("x86_64-windows", "win64", ".dll", ("-s", "-static-libgcc", *LTO_FLAGS),
            "apt-get install gcc-mingw-w64-x86-64"),
-    Target("x86_64-darwin", "darwin64", ".dylib", ELF_FLAGS, "pip install ziglang"),
+    Target("x86_64-darwin", "darwin64", ".dylib", ELF_FLAGS, MACOS_EXTRA),
     Target("aarch64-linux", None, ".so", ELF_FLAGS + LTO_FLAGS, "apt-get install gcc-aarch64-linux-gnu"),
-    Target("aarch64-darwin", None, ".dylib", ELF_FLAGS, "pip install ziglang"),
+    Target("aarch64-darwin", None, ".dylib", ELF_FLAGS, MACOS_EXTRA),
 )
 TARGET_BY_NAME = {target.fmi3: target for target in TARGETS}
 HOST_TARGET = TARGET_BY_NAME["x86_64-linux"]
@@ -137,5 +142,5 @@ def compile_all(jobs: Sequence[tuple[Target, list[str], Path, Path]], workers: i
 
 
 def missing_text(missing: Sequence[Target], platform_name) -> str:
-    """'no darwin64 (pip install ziglang)'-style text for the targets left out."""
+    """'no darwin64 (pip install 'trajmatch[macos]', ...)'-style text for the targets left out."""
     return "; ".join(f"no {platform_name(t)} ({t.install}, or set {t.variable})" for t in missing)

@@ -24,7 +24,7 @@ from orchestrator.fmi.build import stored_hash, validate
 from orchestrator.fmi.native_build import ensure_native_fmu
 from orchestrator.fmi.native_build import source_hash as native_source_hash
 from orchestrator.fmi.native_package import platforms_of
-from orchestrator.fmi.toolchains import TARGET_BY_NAME, fmi2_targets
+from orchestrator.fmi.toolchains import MACOS_EXTRA, TARGET_BY_NAME, fmi2_targets
 from orchestrator.matching.evaluation import Evaluator
 from rv6dof.frames import STATE_NAMES
 from tests.conftest import EXAMPLE, in_ci
@@ -144,7 +144,7 @@ def _elf_exports(path):
 
 def check_dylib(path, cpu, linux_binary, imports=("exp", "log", "atan2", "cbrt")):
     """A macOS dylib of the right CPU, exporting exactly what the linux binary exports, linking only libSystem."""
-    found = read_macho(_require(path, "pip install ziglang"))
+    found = read_macho(_require(path, MACOS_EXTRA))
     assert (found.cpu, found.filetype) == (cpu, MH_DYLIB)
     assert found.exported - LINKER_SYMBOLS == _elf_exports(linux_binary)
     assert found.libraries == ["/usr/lib/libSystem.B.dylib"]
@@ -166,7 +166,7 @@ def test_a_missing_cross_compiler_leaves_its_platform_out_and_says_so(tmp_path, 
     assert result.rebuilt and result.platforms == ("linux64",)
     assert result.summary() == (
         "RV6DOF_native.fmu: binaries for linux64; no win64 (apt-get install gcc-mingw-w64-x86-64, or set "
-        "TRAJMATCH_CC_X86_64_WINDOWS); no darwin64 (pip install ziglang, or set TRAJMATCH_CC_X86_64_DARWIN)")
+        "TRAJMATCH_CC_X86_64_WINDOWS); no darwin64 (pip install 'trajmatch[macos]', or set TRAJMATCH_CC_X86_64_DARWIN)")
     assert platforms_of(result.path) == ("linux64",)
     assert validate(result.path) == []
     monkeypatch.undo()                      # the compilers back: the FMU is stale, the next build completes it
