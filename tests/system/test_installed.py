@@ -63,7 +63,7 @@ def test_the_wheel_states_the_one_version_the_license_and_no_extra_as_a_requirem
     assert {"fmpy>=0.3.32", "pythonfmu>=0.7.0"} <= set(requirements)
     unconditional = [r for r in requirements if "extra ==" not in r]
     assert not [r for r in unconditional if EXTRAS_ONLY.match(r)], unconditional
-    assert {"dask", "macos"} <= set(metadata.get_all("Provides-Extra"))
+    assert {"dask", "macos", "parquet", "hdf5"} <= set(metadata.get_all("Provides-Extra"))
 
 
 @pytest.mark.xfail(strict=True, reason="the wheel installs orchestrator/ and rv6dof/ as top-level packages; "
