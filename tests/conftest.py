@@ -16,6 +16,22 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
+
+
+def shipped_scenario(name: str, folder: Path, fmu: Path | None = None, replace: dict[str, str] | None = None) -> Path:
+    """models/scenarios/NAME copied into `folder` with absolute paths, flown by `fmu` (None: its own),
+    `replace` applied (each must be there)."""
+    models = ROOT / "models"
+    text = (models / "scenarios" / name).read_text()
+    text = text.replace("../vehicles/", f"{models}/vehicles/").replace("../telemetry/", f"{models}/telemetry/")
+    if fmu is not None:
+        text = re.sub(r"^  fmu: .*$", f"  fmu: {fmu}", text, count=1, flags=re.M)
+    for old, new in (replace or {}).items():
+        assert old in text, old
+        text = text.replace(old, new)
+    path = folder / name
+    path.write_text(text)
+    return path
 PROBE = ROOT / "tests" / "fmu" / "probe.py"
 
 

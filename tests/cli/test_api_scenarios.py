@@ -14,7 +14,6 @@ and its results are read only all the way down (issue "reliability round 4", ite
 import json
 import math
 import operator
-import re
 from collections.abc import Mapping
 from pathlib import Path
 from types import MappingProxyType
@@ -25,23 +24,13 @@ import pytest
 import trajmatch
 from orchestrator.cli import main
 from orchestrator.config.scenario import load_scenario
-from tests.conftest import ROOT
+from tests.conftest import ROOT, shipped_scenario
 
 MODELS = ROOT / "models"
 THREE_FREE = ("m", "x_cm", "Ixx", "I", "C_A_scale")
 
 
-def shipped(name: str, folder: Path, fmu: Path, replace: dict[str, str] | None = None) -> Path:
-    """models/scenarios/NAME with absolute paths, flown by `fmu`, `replace` applied (each must be there)."""
-    text = (MODELS / "scenarios" / name).read_text()
-    text = text.replace("../vehicles/", f"{MODELS}/vehicles/").replace("../telemetry/", f"{MODELS}/telemetry/")
-    text = re.sub(r"^  fmu: .*$", f"  fmu: {fmu}", text, count=1, flags=re.M)
-    for old, new in (replace or {}).items():
-        assert old in text, old
-        text = text.replace(old, new)
-    path = folder / name
-    path.write_text(text)
-    return path
+shipped = shipped_scenario
 
 
 @pytest.fixture(scope="module")

@@ -6,7 +6,6 @@ epsilon_channels nor reference, and no stopped_during)."""
 import json
 import math
 import os
-import re
 import signal
 import subprocess
 import sys
@@ -18,7 +17,7 @@ import pytest
 
 from orchestrator.cli import main
 from rv6dof.frames import STATE_NAMES
-from tests.conftest import ROOT
+from tests.conftest import ROOT, shipped_scenario
 
 SCHEMA = json.loads((ROOT / "docs" / "result.schema.json").read_text())
 MODELS = ROOT / "models"
@@ -26,17 +25,7 @@ TRAJMATCH = Path(sys.executable).with_name("trajmatch")
 TELEMETRY_CSV = str(MODELS / "telemetry" / "synthetic_flight.csv")
 
 
-def shipped(name: str, folder: Path, fmu: Path, replace: dict[str, str] | None = None) -> Path:
-    """models/scenarios/NAME with absolute paths, flown by `fmu`, `replace` applied (each must be there)."""
-    text = (MODELS / "scenarios" / name).read_text()
-    text = text.replace("../vehicles/", f"{MODELS}/vehicles/").replace("../telemetry/", f"{MODELS}/telemetry/")
-    text = re.sub(r"^  fmu: .*$", f"  fmu: {fmu}", text, count=1, flags=re.M)
-    for old, new in (replace or {}).items():
-        assert old in text, old
-        text = text.replace(old, new)
-    path = folder / name
-    path.write_text(text)
-    return path
+shipped = shipped_scenario
 
 
 def strict_load(path: Path) -> dict:

@@ -13,7 +13,7 @@ import pytest
 
 import trajmatch
 from orchestrator.report.notebook import number
-from tests.conftest import ROOT
+from tests.conftest import ROOT, shipped_scenario
 
 MODELS = ROOT / "models"
 TAGS = {"div", "style", "p", "strong", "code", "table", "caption", "thead", "tbody", "tr", "th", "td", "img", "a",
@@ -78,15 +78,7 @@ def parsed(result) -> Page:
 
 
 def shipped(name: str, folder: Path, replace: dict[str, str] | None = None) -> Path:
-    """models/scenarios/NAME with absolute paths (a copy in folder), `replace` applied."""
-    text = (MODELS / "scenarios" / name).read_text()
-    text = text.replace("../vehicles/", f"{MODELS}/vehicles/").replace("../telemetry/", f"{MODELS}/telemetry/")
-    for old, new in (replace or {}).items():
-        assert old in text, old
-        text = text.replace(old, new)
-    path = folder / name
-    path.write_text(text)
-    return path
+    return shipped_scenario(name, folder, replace=replace)
 
 
 @pytest.fixture(scope="module")
