@@ -524,8 +524,8 @@ def fit_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, seed:
     result.json is written is recorded there the same way, so its status and the exit
     code agree (as optimize_job does). on_flown(trajectories): told each experiment's reference
     and the fit's design flown (fit_flights: one more flight per experiment, only for it)."""
-    from .matching.experiments import case_evaluator
-    from .studies.fit import RobustRequest, fit
+    from .matching import noise
+    from .studies.fit import RobustRequest
 
     config = scenario.optimization
     first = start or config.start
@@ -534,29 +534,28 @@ def fit_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, seed:
         raise InputError(scenario.source.name, [f"start: {problem}"])
     fmu = scenario_fmu(scenario)
     workers = config.workers if workers is None else workers
-    with ExitStack() as stack:
-        evaluator = stack.enter_context(case_evaluator(scenario, fmu))
-        space = DesignSpace.for_scenario(scenario)
-        if first == "similarity":
-            name = scenario.experiments[0].name     # every reference is a component (start_problem)
-            single = scenario.for_experiment(name)
-            guess = guess_for(single, evaluator.evaluators[name], DesignSpace.for_scenario(single))
-            design = {**space.to_design(np.full(len(space.free), 0.5)), **guess.design}
-            design.update({k: scenario.free_value(k) for k in space.free if "@" in k})
-            starts = [("similarity", design)]
-        else:
-            starts = _starts(first, None, space, 0, seed)  # type: ignore[arg-type]
-        starts += [(f"spread {i + 1}", space.to_design(z)) for i, z in enumerate(space.spread_starts(multistart, seed))]
-        runner = stack.enter_context(make_engine(optimize_engine_kind(engine, workers, scheduler), scenario, fmu,
-                                                 workers=workers, scheduler=scheduler, evaluator=evaluator))
-        request = RobustRequest(scenario.robustness_section(), robust, robust_k, robust_check) if robust else None
-        done = fit(scenario, runner, starts, on_iteration=on_iteration, should_stop=should_stop, robust=request,
-                   profile_of=profile)
-        flown = fit_flights(scenario, evaluator, done.result.best.design)
+    options = {"engine": engine, "workers": workers, "scheduler": scheduler, "on_iteration": on_iteration,
+               "should_stop": should_stop}
+    request = RobustRequest(scenario.robustness_section(), robust, robust_k, robust_check) if robust else None
+    starts: list | tuple = (first, multistart, seed)
+    passes: list[dict] = []
+    while noise.estimating(scenario):       # the relaxation: fit, the sigmas from its residuals, again
+        done, flown = _fit_pass(scenario, fmu, starts, **options)
+        sigmas = _residual_sigmas(scenario, flown, done.per_experiment)
+        change = noise.largest_change(_sigmas(scenario), sigmas)
+        passes.append({"J": done.result.best.J, "sigmas": sigmas, "change": change,
+                       "evaluations": done.result.evaluations})
+        scenario = noise.with_sigmas(scenario, sigmas)
+        starts = [(f"noise pass {len(passes) + 1}", done.result.best.design)]
+        if change <= noise.TOLERANCE or len(passes) >= noise.MAX_PASSES or done.result.status == "interrupted":
+            break
+    done, flown = _fit_pass(scenario, fmu, starts, **options, robust=request, profile=profile)
     if on_flown:
         on_flown(flown)
     summary = _fit_summary(scenario, fmu, done, workers)
     summary.update(_outliers(scenario, flown, done.per_experiment, "optimum"))
+    if passes:
+        summary["noise_estimate"] = _noise_record(scenario, passes)
     if summary["status"] == "interrupted":
         summary.update(interrupted("the robust design" if done.robust else "the fit"))
         if done.robust:
@@ -569,6 +568,73 @@ def fit_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, seed:
     write_result(out.staging, summary)      # first: small, and the numbers whatever the files after it do
     _write_experiment_outputs(out, scenario, "optimize", summary, flown, done.per_experiment, "optimum")
     return summary
+
+
+def _fit_pass(scenario: Scenario, fmu, starts, *, engine: str, workers: int, scheduler: str | None,
+              on_iteration=None, should_stop=None, robust=None, profile: str | None = None):
+    """(Fit, flown) of one fit of the scenario (its engine made for it: its sigmas are in every
+    worker's evaluator). starts: a list of (label, design), or (first, multistart, seed) for the
+    scenario's named or given start and the spread starts."""
+    from .matching.experiments import case_evaluator
+    from .studies.fit import fit
+
+    with ExitStack() as stack:
+        evaluator = stack.enter_context(case_evaluator(scenario, fmu))
+        if isinstance(starts, tuple):
+            starts = _fit_starts(scenario, evaluator, *starts)
+        runner = stack.enter_context(make_engine(optimize_engine_kind(engine, workers, scheduler), scenario, fmu,
+                                                 workers=workers, scheduler=scheduler, evaluator=evaluator))
+        done = fit(scenario, runner, starts, on_iteration=on_iteration, should_stop=should_stop, robust=robust,
+                   profile_of=profile)
+        return done, fit_flights(scenario, evaluator, done.result.best.design)
+
+
+def _fit_starts(scenario: Scenario, evaluator, first, multistart: int, seed: int) -> list:
+    """A fit's starts: the similarity guess of the first experiment, the box centre or a given
+    design, then `multistart` spread starts."""
+    space = DesignSpace.for_scenario(scenario)
+    if first == "similarity":
+        name = scenario.experiments[0].name     # every reference is a component (start_problem)
+        single = scenario.for_experiment(name)
+        guess = guess_for(single, evaluator.evaluators[name], DesignSpace.for_scenario(single))
+        design = {**space.to_design(np.full(len(space.free), 0.5)), **guess.design}
+        design.update({k: scenario.free_value(k) for k in space.free if "@" in k})
+        starts = [("similarity", design)]
+    else:
+        starts = _starts(first, None, space, 0, seed)  # type: ignore[arg-type]
+    return starts + [(f"spread {i + 1}", space.to_design(z))
+                     for i, z in enumerate(space.spread_starts(multistart, seed))]
+
+
+def _sigmas(scenario: Scenario) -> dict:
+    """experiment -> its file reference's channel sigmas (SI)."""
+    return {e.name: tuple(c.sigma for c in e.reference.channels) for e in scenario.experiments
+            if isinstance(e.reference, FileReference)}
+
+
+def _residual_sigmas(scenario: Scenario, flown: dict, per_experiment: dict) -> dict:
+    """Each file reference's sigmas from the fit's residuals (matching.noise.residual_sigmas)."""
+    from .matching.experiments import fitted_samples
+    from .matching.noise import residual_sigmas
+
+    return {e.name: residual_sigmas(e.reference, fitted_samples(e.reference, flown[e.name]["optimum"],
+                                                                per_experiment[e.name].design))
+            for e in scenario.experiments if isinstance(e.reference, FileReference)}
+
+
+def _noise_record(scenario: Scenario, passes: list[dict]) -> dict:
+    """result.json's noise_estimate: each estimated channel's sigma (SI and its declared unit) and
+    each pass of the relaxation."""
+    from .io.telemetry import UNITS
+    from .matching.noise import TOLERANCE
+
+    estimated = {}
+    for e in scenario.experiments:
+        if isinstance(e.reference, FileReference):
+            estimated[e.name] = {c.output: {"sigma_si": c.sigma, "sigma": c.sigma / UNITS[c.unit][1], "unit": c.unit}
+                                 for c in e.reference.channels if c.estimated}
+    return {"sigmas": estimated, "passes": passes, "converged": passes[-1]["change"] <= TOLERANCE,
+            "method": "output-error relaxation: sigma_c^2 = mean of the squared residuals at each pass's fit"}
 
 
 EXPERIMENT_LABELS = {"measured": "measured", "optimum": "fit", "candidate": "candidate",

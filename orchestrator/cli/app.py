@@ -322,6 +322,13 @@ def _fit(args, scenario, out, stop, progress) -> int:
             f"{o['jacobian']} differences)",
             f"{summary['iterations']} iterations, {summary['evaluations']} designs flown in every experiment, "
             f"{summary['wall_time_s']:.1f} s")
+        record = summary.get("noise_estimate")
+        if record:
+            sigmas = "; ".join(f"{name}: " + ", ".join(f"{c} {v['sigma']:.4g} {v['unit']}" for c, v in channels.items())
+                               for name, channels in record["sigmas"].items())
+            say(f"noise estimated in {len(record['passes'])} passes"
+                f"{'' if record['converged'] else ' (not settled: the pass limit)'}: {sigmas} (no fit quality: "
+                "the noise comes from these residuals)")
         for name, found in summary.get("outliers", {}).items():
             if found["count"]:
                 advice = ("; a robust loss (the reference's loss: soft_l1) down-weights them"

@@ -24,6 +24,7 @@ SIGMA_RANGE and WEIGHT_RANGE keep r finite and well scaled; flight_problems hold
 every experiment to what the experiment: settings can fly.
 """
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from datetime import datetime
@@ -38,6 +39,8 @@ from ..limits import MAX_COMMUNICATION_STEPS
 from .parameters import FT
 from .reader import MISSING, Reader
 
+ESTIMATE = "estimate"
+"""A channel's sigma that the fit estimates (the output-error relaxation: docs/matching.md)."""
 SIGMA_RANGE = (1e-9, 1e9)
 """A channel's noise sigma, in its declared unit: 1/sigma^2 and the residual (y - d) / sigma stay
 finite and well scaled (a difference of 1e8 over sigma 1e-9, squared and summed over a 50 MB file,
@@ -58,6 +61,7 @@ class Channel:
     column: str
     unit: str
     sigma: float
+    estimated: bool = False     # sigma: estimate (the fit re-estimates it from its residuals)
 
 
 SENSOR_TERMS = ("bias", "scale")
@@ -198,6 +202,9 @@ def parse_file_reference(read: Reader, spec: dict, where: str, base: Path, outpu
         return None
     reference = FileReference(path, tuple(channels), table.times, table.values, window, table.lines, where,
                               table.row_word, sensor, loss)
+    reference = dataclasses.replace(reference, channels=tuple(
+        dataclasses.replace(c, sigma=first_noise_guess(reference, j)) if c.estimated else c
+        for j, c in enumerate(channels)))
     _offset_problems(read, reference, where)
     for c, used in zip(channels, reference.mask().sum(axis=0), strict=True):
         if used < MIN_USED_SAMPLES:
@@ -216,6 +223,16 @@ def _group(read: Reader, spec: dict, where: str, path: Path) -> str:
     if file_format(path) != "hdf5":
         read.problem(f"{where}.group", f"{shown(group)}: only an HDF5 file (.h5, .hdf5) has groups")
     return group
+
+
+def first_noise_guess(reference: FileReference, j: int) -> float:
+    """Where an estimated sigma starts (SI): the spread of the channel's successive differences over
+    sqrt 2 (its noise if the signal changed little between samples; the fit's relaxation then
+    takes over), within SIGMA_RANGE."""
+    used = reference.mask()[:, j]
+    values = reference.values[used, j]
+    guess = float(np.std(np.diff(values)) / math.sqrt(2.0)) if len(values) > 2 else 1.0
+    return min(max(guess if math.isfinite(guess) and guess > 0 else 1.0, SIGMA_RANGE[0]), SIGMA_RANGE[1])
 
 
 def _time_zero(read: Reader, time: dict, key: str, unit: str) -> float | str:
@@ -300,7 +317,9 @@ def _channels(read: Reader, section: dict, where: str, outputs: dict | None, tim
             continue
         read.unknown(entry, {"column", "unit", "sigma", *SENSOR_TERMS}, at)
         unit = read.string(entry, "unit", f"{at}.unit", choices=tuple(UNITS))
-        sigma = _ranged(read, entry, "sigma", at, SIGMA_RANGE, MISSING, f"in its unit, {unit}")
+        estimated = entry.get("sigma") == ESTIMATE
+        sigma = math.nan if estimated else _ranged(read, entry, "sigma", at, SIGMA_RANGE, MISSING,
+                                                    f"in its unit, {unit}, or {ESTIMATE}")
         column = read.string(entry, "column", f"{at}.column", output)
         if column and column == time_column:
             read.problem(f"{at}.column", f"{shown(column)} is the time column, not a channel's")
@@ -309,7 +328,7 @@ def _channels(read: Reader, section: dict, where: str, outputs: dict | None, tim
             read.problem(at, f"{shown(output)} is not an output of the FMU")
         elif variable is not None and unit in UNITS and UNITS[unit][0] != (variable.unit or "1"):
             read.problem(f"{at}.unit", f"{unit} does not convert to the output's unit {variable.unit}")
-        channels.append(Channel(output, column, unit, sigma * UNITS.get(unit, ("", 1.0))[1]))
+        channels.append(Channel(output, column, unit, sigma * UNITS.get(unit, ("", 1.0))[1], estimated))
     order = {name: i for i, name in enumerate(outputs or ())}
     # the FMU's output order, whatever the file's: the residual (and so the fit) cannot depend on it
     return sorted(channels, key=lambda c: (order.get(c.output, len(order)), c.output))

@@ -65,7 +65,8 @@ def whitening(scenario: Scenario, name: str, evaluation: Evaluation) -> tuple[np
     r, channels = evaluation.residual, evaluation.residual_channels
     assert r is not None and channels is not None
     if isinstance(experiment.reference, FileReference):
-        return np.ones(len(r)), {c.output: (c.sigma, "file") for c in experiment.reference.channels}
+        return np.ones(len(r)), {c.output: (c.sigma, "estimated" if c.estimated else "file")
+                                 for c in experiment.reference.channels}
     weights = np.asarray(scenario.objective.weights, dtype=float)
     used = weighted_channels(weights)
     grid = np.arange(len(r) // len(used)) * scenario.experiment.step     # the master grid (fmi.master)
