@@ -196,16 +196,19 @@ def test_grid_coordinate_and_hermite_equal_the_python_core(core):
 
 
 class _Atmosphere(ctypes.Structure):
+    """AtmosphereTable of fmu_src/native/atmosphere.h, field for field (the loader writes all of it)."""
     _fields_ = [("rows", ctypes.c_size_t), ("h0", ctypes.c_double), ("dh", ctypes.c_double),
-                ("top", ctypes.c_double), ("at_coef", ctypes.c_void_p), ("eom_coef", ctypes.c_void_p)]
+                ("top", ctypes.c_double), ("content", ctypes.c_ulonglong), ("at_coef", ctypes.c_void_p),
+                ("eom_coef", ctypes.c_void_p)]
 
 
 class _Aero(ctypes.Structure):
+    """AeroTable of fmu_src/native/aero_database.h, field for field (the loader writes all of it)."""
     _fields_ = [(name, ctypes.c_double) for name in (
         "area", "ref_length", "moment_station", "knudsen_length", "vehicle_length", "alpha0_deg",
         "dalpha_deg", "log_kn0", "dlog_kn")] + [("n_alpha", ctypes.c_size_t), ("n_kn", ctypes.c_size_t),
                                                  ("alpha_top", ctypes.c_double), ("kn_top", ctypes.c_double),
-                                                 ("nodes", ctypes.c_void_p)]
+                                                 ("content", ctypes.c_ulonglong), ("nodes", ctypes.c_void_p)]
 
 
 def _load(lib, allocator, loader, path, table):
@@ -213,6 +216,34 @@ def _load(lib, allocator, loader, path, table):
     status = getattr(lib, loader)(str(path).encode(), ctypes.byref(allocator), ctypes.byref(table),
                                   ctypes.byref(not_found), error, ctypes.c_size_t(1024))
     assert status == 0, error.value.decode()
+
+
+LAYOUTS = {"AtmosphereTable": ("atmosphere.h", "_Atmosphere"), "AeroTable": ("aero_database.h", "_Aero")}
+
+
+def test_the_ctypes_mirrors_have_the_c_layouts(native_sources, tmp_path):
+    """Each ctypes structure these tests hand to the C loaders has the C struct's size and field
+    offsets. Once `content` was added in C alone: the loaders wrote past the Python buffer, and the
+    test process crashed later in its garbage collector (PYTHONMALLOC=debug: bad trailing pad byte)."""
+    lines = ['#include <stdio.h>', '#include <stddef.h>', *(f'#include "{h}"' for h, _m in LAYOUTS.values()),
+             'int main(void) {']
+    for struct, (_header, mirror) in LAYOUTS.items():
+        lines.append(f'    printf("{struct} size %zu\\n", sizeof({struct}));')
+        for name, _type in globals()[mirror]._fields_:
+            lines.append(f'    printf("{struct} {name} %zu\\n", offsetof({struct}, {name}));')
+    source = tmp_path / "layouts.c"
+    source.write_text("\n".join([*lines, "    return 0;", "}"]) + "\n")
+    program = tmp_path / "layouts"
+    built = subprocess.run([compiler(), "-I", str(native_sources), str(source), "-o", str(program)],
+                           capture_output=True, text=True, timeout=120)
+    assert built.returncode == 0, built.stderr
+    printed = dict(line.rsplit(" ", 1) for line in subprocess.run(
+        [str(program)], capture_output=True, text=True, timeout=60, check=True).stdout.splitlines())
+    for struct, (_header, mirror) in LAYOUTS.items():
+        cls = globals()[mirror]
+        assert int(printed[f"{struct} size"]) == ctypes.sizeof(cls), struct
+        for name, _type in cls._fields_:
+            assert int(printed[f"{struct} {name}"]) == getattr(cls, name).offset, (struct, name)
 
 
 def test_atmosphere_lookups_equal_the_python_core(core):
