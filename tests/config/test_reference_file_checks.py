@@ -144,7 +144,7 @@ def test_a_sigma_outside_its_range_is_refused(tmp_path, native_fmu_path, sigma):
     path = copy(TEL, tmp_path, native_fmu_path, (r"(u: \{column: u_mps, unit: m/s, sigma: )0.5", rf"\g<1>{sigma}"))
     message = refused(path)
     assert (f"experiments[0].reference.channels.u.sigma: {float(sigma)!r} must be between 1e-09 and 1e+09 "
-            "(in its unit, m/s)") in message
+            "(in its unit, m/s, or estimate)") in message
 
 
 def test_sigmas_at_the_ends_of_the_range_are_accepted(tmp_path, native_fmu_path):
