@@ -452,13 +452,7 @@ def identify_job(scenario: Scenario, design: dict, out: OutputFolder | None = No
                              "cost": scenario.objective.weighting.cost},
                **fmu_record(fmu), "config_sha256": scenario.sha256, "config": str(scenario.source),
                "versions": versions(), "status": "complete"}
-    if should_stop is not None and should_stop():
-        summary.update(status="interrupted", message="a stop signal arrived; the report was completed first")
-    if out is not None:
-        out.write_json("identifiability.json", summary)
-        write_study_report(out.staging, command="identify", scenario=scenario.name, summary=summary,
-                           tables=identifiability_tables(summary), figure_names=(), run=out.path.name)
-    return summary
+    return _identified(scenario, summary, out, should_stop, identifiability_tables)
 
 
 def identify_experiments_job(scenario: Scenario, design: dict, out: OutputFolder | None = None,
@@ -493,12 +487,18 @@ def identify_experiments_job(scenario: Scenario, design: dict, out: OutputFolder
     summary = {"status": status, "message": message, "design": design, "parameters": values,
                "reference": fit_references(scenario), "cramer_rao": cramer_rao, **fmu_record(fmu),
                "config_sha256": scenario.sha256, "config": str(scenario.source), "versions": versions()}
+    return _identified(scenario, summary, out, should_stop, identify_tables)
+
+
+def _identified(scenario: Scenario, summary: dict, out: OutputFolder | None, should_stop, tables) -> dict:
+    """identify's ending, either kind: interrupted if a stop arrived meanwhile (the report was
+    completed first), then identifiability.json and report.html (tables(summary)) when `out`."""
     if should_stop is not None and should_stop():
         summary.update(status="interrupted", message="a stop signal arrived; the report was completed first")
     if out is not None:
         out.write_json("identifiability.json", summary)
         write_study_report(out.staging, command="identify", scenario=scenario.name, summary=summary,
-                           tables=identify_tables(summary), figure_names=(), run=out.path.name)
+                           tables=tables(summary), figure_names=(), run=out.path.name)
     return summary
 
 
