@@ -539,8 +539,10 @@ def fit_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, seed:
     request = RobustRequest(scenario.robustness_section(), robust, robust_k, robust_check) if robust else None
     starts: list | tuple = (first, multistart, seed)
     passes: list[dict] = []
+    sequential = None
     while noise.estimating(scenario):       # the relaxation: fit, the sigmas from its residuals, again
-        done, flown = _fit_pass(scenario, fmu, starts, **options)
+        done, flown, started = _fit_pass(scenario, fmu, starts, **options)
+        sequential = sequential or started
         sigmas = _residual_sigmas(scenario, flown, done.per_experiment)
         change = noise.largest_change(_sigmas(scenario), sigmas)
         passes.append({"J": done.result.best.J, "sigmas": sigmas, "change": change,
@@ -549,10 +551,13 @@ def fit_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, seed:
         starts = [(f"noise pass {len(passes) + 1}", done.result.best.design)]
         if change <= noise.TOLERANCE or len(passes) >= noise.MAX_PASSES or done.result.status == "interrupted":
             break
-    done, flown = _fit_pass(scenario, fmu, starts, **options, robust=request, profile=profile)
+    done, flown, started = _fit_pass(scenario, fmu, starts, **options, robust=request, profile=profile)
+    sequential = sequential or started
     if on_flown:
         on_flown(flown)
     summary = _fit_summary(scenario, fmu, done, workers)
+    if sequential is not None:
+        summary["sequential_start"] = sequential.record()
     summary.update(_outliers(scenario, flown, done.per_experiment, "optimum"))
     if passes:
         summary["noise_estimate"] = _noise_record(scenario, passes)
@@ -572,21 +577,29 @@ def fit_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, seed:
 
 def _fit_pass(scenario: Scenario, fmu, starts, *, engine: str, workers: int, scheduler: str | None,
               on_iteration=None, should_stop=None, robust=None, profile: str | None = None):
-    """(Fit, flown) of one fit of the scenario (its engine made for it: its sigmas are in every
-    worker's evaluator). starts: a list of (label, design), or (first, multistart, seed) for the
-    scenario's named or given start and the spread starts."""
+    """(Fit, flown, SequentialStart or None) of one fit of the scenario (its engine made for it: its
+    sigmas are in every worker's evaluator). starts: a list of (label, design), or (first,
+    multistart, seed) for the scenario's named or given start and the spread starts; the first of
+    these one experiment at a time first where studies.sequential applies."""
     from .matching.experiments import case_evaluator
     from .studies.fit import fit
+    from .studies.sequential import applies, sequential_start
 
+    sequential = None
     with ExitStack() as stack:
         evaluator = stack.enter_context(case_evaluator(scenario, fmu))
-        if isinstance(starts, tuple):
-            starts = _fit_starts(scenario, evaluator, *starts)
         runner = stack.enter_context(make_engine(optimize_engine_kind(engine, workers, scheduler), scenario, fmu,
                                                  workers=workers, scheduler=scheduler, evaluator=evaluator))
+        if isinstance(starts, tuple):
+            first = starts[0]
+            starts = _fit_starts(scenario, evaluator, *starts)
+            if applies(scenario, first):
+                sequential = sequential_start(scenario, runner, starts[0][1], on_iteration=on_iteration,
+                                              should_stop=should_stop)
+                starts = [(f"sequential from {starts[0][0]}", sequential.design), *starts[1:]]
         done = fit(scenario, runner, starts, on_iteration=on_iteration, should_stop=should_stop, robust=robust,
                    profile_of=profile)
-        return done, fit_flights(scenario, evaluator, done.result.best.design)
+        return done, fit_flights(scenario, evaluator, done.result.best.design), sequential
 
 
 def _fit_starts(scenario: Scenario, evaluator, first, multistart: int, seed: int) -> list:

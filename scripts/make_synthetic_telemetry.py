@@ -51,23 +51,23 @@ def fine_flight(fmu: Path, truth: dict = TRUTH, start: dict | None = None):
 
 def main(seed: int = SEED, path: Path = OUTPUT, bias: dict | None = None, tag_delay_s: float = 0.0,
          truth: dict | None = None, wild: tuple[float, float, float] | None = None,
-         start: dict | None = None) -> list[tuple[int, str]]:
+         start: dict | None = None, rate_hz: float = RATE_HZ) -> list[tuple[int, str]]:
     """Write the telemetry of `seed` to `path` (the shipped file: the defaults). With sensor errors:
     bias (column -> constant added, in the column's unit) and tag_delay_s (every time tag late by
     this much: the sample tagged t + delay was measured at t); wild = (fraction, low, high): that
     fraction of the cells off by low..high sigma, either sign (their own seed); start: another
-    entry (InitialState fields, SI). Returns the wild cells as (file line, column)."""
+    entry (InitialState fields, SI); rate_hz: the sampling rate. Returns the wild cells as (file line, column)."""
     truth = truth or TRUTH
     flight = fine_flight(ensure_native_fmu().path, truth, start)
     rng = np.random.default_rng(seed)
-    nominal = np.arange(0.0, DURATION_S + 1e-9, 1 / RATE_HZ)
+    nominal = np.arange(0.0, DURATION_S + 1e-9, 1 / rate_hz)
     times = np.clip(nominal + rng.uniform(-JITTER_S, JITTER_S, len(nominal)), 0.0, None)
     times = times[(times < GAP_S[0]) | (times > GAP_S[1])]
     bias = bias or {}
     lines = ["# SYNTHETIC TELEMETRY, not a measured flight: made by scripts/make_synthetic_telemetry.py",
              f"# truth: {', '.join(f'{k}={v}' for k, v in truth.items())} (lightweight vehicle, telemetry.yaml start"
              + (f" with {start}" if start else "") + ")",
-             f"# sampled at {RATE_HZ:g} Hz with jitter uniform +-{JITTER_S:g} s, "
+             f"# sampled at {rate_hz:g} Hz with jitter uniform +-{JITTER_S:g} s, "
              f"no samples in {GAP_S[0]:g}..{GAP_S[1]:g} s, three missing cells",
              f"# noise: Gaussian, seed {seed}; sigma "
              + ", ".join(f"{c} {s:g} {u}" for c, (_o, u, _f, s) in COLUMNS.items())]

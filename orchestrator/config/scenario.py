@@ -130,6 +130,8 @@ class Optimization:
     jacobian: str = "forward"       # the residual Jacobian: forward (n + 1 flights) or central (2 n + 1)
     optimality_tolerance: float = 1e-6   # "converged": omega <= this, or the gain left negligible (matching.optimality)
     chi_square_cost: bool = False   # every reference a file with stated sigma: the cost is a chi-square
+    sequential: bool | None = None  # several experiments fitted one at a time first (None: with box_centre;
+                                    # orchestrator.studies.sequential)
 
 
 @dataclass(frozen=True)
@@ -631,7 +633,7 @@ def _per_experiment(read: Reader, s: dict, free: list, bounds_section: dict, exp
 def _optimization(read: Reader, s: dict, fmu: Path, experiments: tuple = ()) -> Optimization:
     read.unknown(s, {"free", "bounds", "constraints", "method", "start", "max_iterations", "ftol", "per_experiment",
                      "finite_difference_step", "penalty", "workers", "static_margin_min", "flat_fallback",
-                     "jacobian", "optimality_tolerance"},
+                     "jacobian", "optimality_tolerance", "sequential"},
                 "optimization")
     free, defaults = _free_parameters(read, s.get("free", list(DESIGN_PARAMETERS)), fmu)
     bounds = {}
@@ -694,7 +696,8 @@ def _optimization(read: Reader, s: dict, fmu: Path, experiments: tuple = ()) -> 
         flat_fallback=read.boolean(s, "flat_fallback", "optimization.flat_fallback", True), defaults=defaults,
         jacobian=read.string(s, "jacobian", "optimization.jacobian", "forward", choices=("forward", "central")),
         optimality_tolerance=read.number(s, "optimality_tolerance", "optimization.optimality_tolerance", 1e-6,
-                                         gt=0, lt=1))
+                                         gt=0, lt=1),
+        sequential=read.boolean(s, "sequential", "optimization.sequential") if "sequential" in s else None)
 
 
 def with_sensor_terms(optimization: Optimization, experiments: tuple) -> Optimization:

@@ -60,3 +60,15 @@ def noise_estimate(errors) -> float:
     method's estimate at the fit, Maine & Iliff Ch. 5)."""
     errors = np.asarray(errors, dtype=float)
     return float(np.sqrt(np.mean(errors ** 2)))
+
+
+def d_criterion(fisher: np.ndarray) -> float:
+    """log det F, the D-optimal criterion (the confidence ellipsoid's volume shrinks as it grows:
+    Goodwin & Payne, Dynamic System Identification, 1977, Ch. 6); a direction below
+    PSEUDO_INVERSE_RCOND of the largest eigenvalue counts at that floor, so an experiment that
+    leaves a parameter undetermined ranks low but finite. -inf for F = 0."""
+    values = np.linalg.eigvalsh(np.asarray(fisher, dtype=float))
+    floor = max(float(values[-1]), 0.0) * PSEUDO_INVERSE_RCOND if len(values) else 0.0
+    if floor == 0.0:
+        return -math.inf
+    return float(np.sum(np.log(np.maximum(values, floor))))

@@ -196,6 +196,9 @@ def experiment_notes(summary: dict) -> list[str]:
     unavailable = (summary.get("cramer_rao") or {}).get("unavailable")
     if unavailable:
         notes.append(f"warning: {unavailable}; the fit stands, its uncertainty is unknown")
+    from .text import sequential_lines
+
+    notes += sequential_lines(summary)
     if summary.get("optimality"):
         o = summary["optimality"]
         notes.append(f"status {summary['status']}: {summary.get('message', '')} (optimality {o['measure']:.3g}, "

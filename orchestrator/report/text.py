@@ -127,6 +127,16 @@ def experiment_lines(summary: dict) -> list[str]:
             for n, e in summary.get("experiments", {}).items()]
 
 
+def sequential_lines(summary: dict) -> list[str]:
+    """The fits alone before the joint fit (result.json's sequential_start), none without them."""
+    record = summary.get("sequential_start")
+    if not record:
+        return []
+    alone = ", then ".join(f"{f['experiment']} ({f['status']}, J {f['J']:.6g})" for f in record["fits"])
+    return [f"started one experiment at a time, least informative first: {alone}; "
+            f"{record['trajectories']} trajectories before the joint fit"]
+
+
 def fit_table(summary: dict, value: str = "fit") -> str:
     """The fit over several experiments: each parameter, its Cramer-Rao bound from all the
     experiments together (and corrected for coloured residuals, where computed) and from each
@@ -148,7 +158,7 @@ def fit_table(summary: dict, value: str = "fit") -> str:
         lines.append(f"{name:18s} {value:12.6g}" + "".join(f" {b:16.4g}" for b in cells))
     if cramer_rao.get("combinations"):
         lines += ["", *combination_lines(cramer_rao["combinations"])]
-    lines += ["", *experiment_lines(summary)]
+    lines += ["", *experiment_lines(summary), *sequential_lines(summary)]
     unavailable = cramer_rao.get("unavailable")
     if unavailable:
         lines += ["", f"warning: {unavailable}; the fit above stands, its uncertainty is unknown"]

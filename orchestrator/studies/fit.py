@@ -85,29 +85,63 @@ def whitening(scenario: Scenario, name: str, evaluation: Evaluation) -> tuple[np
         return np.where(sigma > 0, 1.0 / (root * sigma), 0.0), noise
 
 
-def information(scenario: Scenario, experiments: ExperimentSet, space: DesignSpace, design: dict,
-                step: float = CENTRAL_STEP) -> Information:
-    """Central-difference Jacobians of every experiment at `design`; the bounds per experiment and all."""
+@dataclass(frozen=True)
+class Jacobians:
+    """Each experiment's whitened residual Jacobian B_e J_e at a design (scaled parameters),
+    its whitened residual B_e r_e there, and its noise (whitening)."""
+    whitened: dict      # experiment -> B_e J_e (n_e, n)
+    residuals: dict     # experiment -> B_e r_e at the design
+    noise: dict         # experiment -> {channel: (sigma, source)}
+    centre: dict        # experiment -> Evaluation at the design
+    flights: int        # designs flown x experiments
+
+    def fisher(self) -> dict:
+        """experiment -> F_e = (B_e J_e)^T (B_e J_e) (matching.information)."""
+        return {name: fisher_information(A) for name, A in self.whitened.items()}
+
+
+def jacobians(scenario: Scenario, experiments: ExperimentSet, space: DesignSpace, design: dict,
+              step: float = CENTRAL_STEP, scheme: str = "central") -> Jacobians:
+    """Every experiment's whitened residual Jacobian at `design` (matching.jacobian: central, 2 n + 1
+    designs, or forward, n + 1), each design flown in every experiment together;
+    InformationUnavailable names the first flight that failed."""
     z = space.to_scaled(design)
-    pairs = difference_points(z, step, "central")
+    pairs = difference_points(z, step, scheme)
     points = [z] + [p for pair in pairs for p in pair]
     each = experiments.each([space.to_design(p) for p in points])
     names = [e.name for e in scenario.experiments]
-    fisher, noise, middle, diagnostics = {}, {}, {}, {}
+    width = 1 + (scheme == "central")
+    whitened, residuals, noise = {}, {}, {}
     for name in names:
         failed = next((k for k in range(len(points)) if not each[k][name].ok), None)
         if failed is not None:
+            sign = "+-"[(failed - 1) % width] if scheme == "central" else "+"
             where = "the fit itself" if failed == 0 else \
-                f"{space.free[(failed - 1) // 2]} {'+-'[(failed - 1) % 2]} {step:g} of its bound range"
+                f"{space.free[(failed - 1) // width]} {sign} {step:g} of its bound range"
             raise InformationUnavailable(f"experiment {name}: the flight at {where} failed "
                                          f"({each[failed][name].message})")
         B, noise[name] = whitening(scenario, name, each[0][name])
-        J = np.column_stack([slope(plus, each[1 + 2 * i][name].residual, minus, each[2 + 2 * i][name].residual)
-                             for i, (plus, minus) in enumerate(pairs)])
-        fisher[name] = fisher_information(B[:, None] * J)
-        middle[name], diagnostics[name] = coloured_middle(B[:, None] * J, B * each[0][name].residual,
-                                                          channel_labels(scenario, name, each[0][name]),
-                                                          output_rates(scenario, name, each[0][name]))
+        columns = [slope(pair[0], each[1 + width * i][name].residual,
+                         pair[1] if scheme == "central" else z,
+                         each[2 + width * i][name].residual if scheme == "central" else each[0][name].residual)
+                   for i, pair in enumerate(pairs)]
+        whitened[name] = B[:, None] * np.column_stack(columns)
+        residuals[name] = B * each[0][name].residual
+    return Jacobians(whitened, residuals, noise, each[0], len(points) * len(names))
+
+
+def information(scenario: Scenario, experiments: ExperimentSet, space: DesignSpace, design: dict,
+                step: float = CENTRAL_STEP) -> Information:
+    """Central-difference Jacobians of every experiment at `design`; the bounds per experiment and all."""
+    found = jacobians(scenario, experiments, space, design, step)
+    names = [e.name for e in scenario.experiments]
+    fisher, noise = found.fisher(), found.noise
+    middle, diagnostics = {}, {}
+    for name in names:
+        centre = found.centre[name]
+        middle[name], diagnostics[name] = coloured_middle(found.whitened[name], found.residuals[name],
+                                                          channel_labels(scenario, name, centre),
+                                                          output_rates(scenario, name, centre))
         if not scenario.experiment_named(name).from_file:    # no data: the noise is the stated one, white
             middle[name] = fisher[name]
     fisher["all"] = np.sum([fisher[name] for name in names], axis=0)
@@ -123,7 +157,7 @@ def information(scenario: Scenario, experiments: ExperimentSet, space: DesignSpa
                                            **({"corrected": covariance["all"]} if data else {})}),
                     "directions": eigen_directions(fisher["all"], space.free, values, space.span)}
     return Information({"all": crlb.pop("all"), **crlb}, bounds["all"].correlation, noise,
-                       len(points) * len(names), fisher["all"],
+                       found.flights, fisher["all"],
                        {"all": corrected.pop("all"), **corrected} if corrected else None,
                        diagnostics, combinations, tuple(whiteness_warnings(diagnostics, data)))
 
