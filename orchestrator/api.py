@@ -26,9 +26,9 @@ from .progress import IterationProgress, PointProgress, Tracker, progress_proble
 EXAMPLE_SCENARIO = PROJECT_ROOT / "models" / "scenarios" / "example.yaml"
 """The worked example (README, "Worked example"), in a checkout or an installed package."""
 
-__all__ = ["EXAMPLE_SCENARIO", "IdentifiabilityResult", "InputError", "OptimisationResult", "RobustnessResult",
-           "RunError", "Scenario", "SimulationResult", "SurfaceResult", "identify", "load_scenario", "optimise",
-           "optimize", "robustness", "simulate", "surface"]
+__all__ = ["EXAMPLE_SCENARIO", "FlightRanking", "IdentifiabilityResult", "InputError", "OptimisationResult",
+           "RobustnessResult", "RunError", "Scenario", "SimulationResult", "SurfaceResult", "identify", "load_scenario",
+           "optimise", "optimize", "rank_flights", "robustness", "simulate", "surface"]
 
 
 def _frozen(value):
@@ -144,6 +144,25 @@ class IdentifiabilityResult:
         from .report.notebook import identifiability_html
 
         return identifiability_html(self)
+
+
+@dataclass(frozen=True)
+class FlightRanking:
+    """The scenario's candidate flights ranked by how much each shrinks the chosen parameters'
+    Cramer-Rao bounds (`rank_flights`)."""
+
+    parameters: tuple                # the chosen parameters
+    criterion: str                   # A or D
+    current: Mapping                 # parameter -> bound (SI) of the scenario's own experiments
+    ranked: tuple                    # flight name, best first
+    flights: Mapping                 # name -> its shrink, bounds (SI) and rank, or why it was not flown
+    summary: Mapping = field(repr=False)
+
+    def _repr_html_(self) -> str:
+        """Jupyter's display: orchestrator.report.notebook (every text escaped)."""
+        from .report.notebook import flight_ranking_html
+
+        return flight_ranking_html(self)
 
 
 @dataclass(frozen=True)
@@ -377,6 +396,28 @@ def identify(scenario, design: Mapping | None = None, *, out=None, force: bool =
     report = s["identifiability"]
     return IdentifiabilityResult(s["design"], report["free"], tuple(report["eigenvalues"]), report["condition_number"],
                                  report["crlb"], tuple(f["words"] for f in report["flat"]), s)
+
+
+@one_blas_thread()
+def rank_flights(scenario, design: Mapping | None = None, *, out=None, force: bool = False) -> FlightRanking:
+    """The scenario's flight_design: candidates ranked at `design` (docs/matching.md, "Experiment
+    design"); with `out`, flight_design.json and report.html. RunError when the scenario's own
+    bounds cannot be computed."""
+    from .jobs import rank_flights_job
+
+    scenario = _scenario(scenario)
+    full = _design(scenario, design)
+    if out is None:
+        s = rank_flights_job(scenario, full)
+    else:
+        with _out(out, force, scenario) as folder:
+            s = rank_flights_job(scenario, full, folder)
+    if s["status"] == "failed":
+        raise RunError(s["message"])
+    s = _frozen(s)
+    return FlightRanking(tuple(s["parameters"]), s["criterion"], s["current"]["bounds"],
+                         tuple(f["name"] for f in s["flights"] if "rank" in f),
+                         MappingProxyType({f["name"]: f for f in s["flights"]}), s)
 
 
 def _engine(workers: int | None, scheduler: str | None):

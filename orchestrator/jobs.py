@@ -502,6 +502,45 @@ def _identified(scenario: Scenario, summary: dict, out: OutputFolder | None, sho
     return summary
 
 
+def rank_flights_job(scenario: Scenario, design: dict, out: OutputFolder | None = None, should_stop=None) -> dict:
+    """The scenario's flight_design: candidate flights ranked at `design` by how much each would shrink
+    the chosen parameters' Cramer-Rao bounds (orchestrator.studies.flight_design); status "complete",
+    "failed" (the scenario's own bounds could not be computed: message) or "interrupted" as identify_job;
+    flight_design.json and report.html when `out`."""
+    from .matching.experiments import case_evaluator
+    from .report.text import flight_ranking_rows
+    from .studies.fit import InformationUnavailable
+    from .studies.flight_design import rank_flights, with_candidates
+
+    if scenario.flight_design is None:
+        raise InputError(scenario.source.name, ["flight_design: missing (the candidate flights to rank: "
+                                                "docs/matching.md, \"Experiment design\")"])
+    fmu = scenario_fmu(scenario)
+    everything = with_candidates(scenario)
+    status, message, ranking = "complete", "", {}
+    with ExitStack() as stack:
+        evaluator = stack.enter_context(case_evaluator(everything, fmu))
+        engine = stack.enter_context(make_engine("serial", everything, fmu, evaluator=evaluator))
+        try:
+            ranking = rank_flights(scenario, engine, design)
+        except (InformationUnavailable, np.linalg.LinAlgError) as error:
+            status, message = "failed", f"no ranking: the scenario's own bounds: {error}"
+    summary = {"status": status, "message": message, **ranking, "reference": fit_references(scenario.as_experiments()),
+               **fmu_record(fmu), "config_sha256": scenario.sha256, "config": str(scenario.source),
+               "versions": versions()}
+    if should_stop is not None and should_stop():
+        summary.update(status="interrupted", message="a stop signal arrived; the ranking was completed first")
+    if out is not None:
+        out.write_json("flight_design.json", summary)
+        header, rows = flight_ranking_rows(summary) if ranking else ([], [])
+        tables = [{"id": "flights", "caption": f"Candidate flights, {summary.get('criterion', '')}-optimal: "
+                   "the chosen parameters' Cramer-Rao bounds with each added", "header": header, "rows": rows}]
+        write_study_report(out.staging, command="rank-flights", scenario=scenario.name,
+                           summary={**summary, "notes": [message] if message else []},
+                           tables=tables if ranking else [], figure_names=(), run=out.path.name)
+    return summary
+
+
 def named_start_problem(start) -> str | None:
     """Why `start` is not None (the scenario's) or one of NAMED_STARTS, or None."""
     if start is None or (isinstance(start, str) and start in NAMED_STARTS):

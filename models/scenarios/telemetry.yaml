@@ -81,3 +81,16 @@ robustness:
     density_scale: {distribution: normal, sigma: 0.02, applies_to: candidate}
     C_N_scale: {distribution: normal, sigma: 0.01, applies_to: candidate}
   second_design: {x_cm: -0.20, Ixx: -0.05, I: -0.05}
+
+# Which flight to fly next (`trajmatch rank-flights`, docs/matching.md "Experiment design"): each
+# candidate repeats the flight above (its channels, sigmas and sample times) from its own entry,
+# ranked by how much it would shrink m's Cramer-Rao bound at the fit.
+flight_design:
+  parameters: [m]
+  criterion: A
+  flights:
+    - name: repeat            # the same flight again: every bound / sqrt 2
+    - name: spin
+      initial_state: {p_bar_rad_s: 4.0}
+  ranges:
+    flight_path_angle_deg: [-40, -20, 3]

@@ -30,6 +30,19 @@ def add_parser(commands) -> None:
                           "sensitivity trajectories here (atomically)")
     identify.add_argument("--force", action="store_true", help="replace an existing OUTDIR")
     identify.set_defaults(func=cmd_identify)
+    flights = commands.add_parser(
+        "rank-flights", help="rank the scenario's candidate flights (flight_design:) by how much each would "
+                             "shrink the Cramer-Rao bounds",
+        description="At --result's design (or the candidate's): the Fisher matrix of the scenario's experiments "
+                    "and of each candidate flight of its flight_design: section (2n + 1 trajectories each), and "
+                    "the candidates ranked by how much each, added, shrinks the chosen parameters' Cramer-Rao "
+                    "bounds (A- or D-optimal).")
+    add_scenario_argument(flights)
+    flights.add_argument("--result", metavar="result.json", help="the design to rank at (default: the candidate's)")
+    flights.add_argument("-o", "--out", metavar="OUTDIR", help="write flight_design.json and report.html here "
+                         "(atomically)")
+    flights.add_argument("--force", action="store_true", help="replace an existing OUTDIR")
+    flights.set_defaults(func=cmd_rank_flights)
 
 
 def add_robust_arguments(optimize) -> None:
@@ -88,6 +101,35 @@ def _identify_experiments(args, scenario, design: dict, stop) -> int:
     say(fit_table(summary, "value"))
     if args.out:
         say(f"wrote {args.out}")
+    if summary["status"] == "interrupted":
+        return stop.exit_code if stop.requested else EXIT_INTERRUPTED
+    return EXIT_OK if summary["status"] == "complete" else EXIT_FAILED
+
+
+def cmd_rank_flights(args) -> int:
+    """The ranking at a design; SIGINT/SIGTERM honoured when it is done, as identify's."""
+    from ..interrupt import stop_on_signals
+    from ..jobs import rank_flights_job
+    from ..report.text import flight_ranking_table
+
+    with stop_on_signals() as stop:
+        scenario = load_scenario_of(args)
+        design = design_from(args, scenario)
+        if args.out:
+            from ..io.output_folder import OutputFolder
+
+            with OutputFolder(args.out, args.force, input_files(args, scenario)) as out:
+                summary = rank_flights_job(scenario, design, out, should_stop=stop)
+        else:
+            summary = rank_flights_job(scenario, design, should_stop=stop)
+        if summary["status"] == "failed":
+            say(f"rank-flights: {summary['message']}")
+        else:
+            say(f"candidate flights like {summary['like']}, {summary['criterion']}-optimal for "
+                f"{', '.join(summary['parameters'])} ({summary['trajectories']} trajectories):",
+                flight_ranking_table(summary))
+        if args.out:
+            say(f"wrote {args.out}")
     if summary["status"] == "interrupted":
         return stop.exit_code if stop.requested else EXIT_INTERRUPTED
     return EXIT_OK if summary["status"] == "complete" else EXIT_FAILED

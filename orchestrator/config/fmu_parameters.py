@@ -85,6 +85,12 @@ def fmu_parameter_problems(scenario) -> list[tuple[str, str]]:
             for where, reason in _component_problems(flown, name, scenario.components[name], tables):
                 if (where, reason) not in found:
                     found[(f"experiments[{i}].{where}" if where in shared else where, reason)] = None
+    for flight in scenario.flight_design.flights if scenario.flight_design else ():
+        flown = dataclasses.replace(scenario, initial_state=flight.initial_state, environment=dict(flight.environment))
+        candidate = scenario.objective.candidate
+        for where, reason in _component_problems(flown, candidate, scenario.components[candidate], tables):
+            if (where, reason) not in found:
+                found[(f"flight_design: {flight.name}: {where}" if where in shared else where, reason)] = None
     return list(found)
 
 

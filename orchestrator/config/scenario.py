@@ -26,6 +26,7 @@ from .body import parse_body
 from .connections import connection_problems, fmu_variables, parse_connections
 from .design import design_name_problem
 from .experiments import FileReference, MatchExperiment, flight_problems, parse_file_reference, parse_weight
+from .flight_design import FlightDesign, parse_flight_design
 from .fmu_parameters import bound_problems, fmu_parameter_problems, shared_parameter_problem
 from .frozen import FrozenDict
 from .parameters import DESIGN_PARAMETERS, FREE_PARAMETERS, FT, mass_property_problems
@@ -151,6 +152,20 @@ class Scenario:
     connections: tuple = ()                   # Connection objects (orchestrator.config.connections)
     experiments: tuple = ()                   # MatchExperiment objects (orchestrator.config.experiments)
     inputs: tuple = ()                        # every file it reads (--force never replaces a folder holding one)
+    flight_design: FlightDesign | None = None  # candidate flights to rank (orchestrator.config.flight_design)
+
+    SINGLE = "experiment"
+    """The name of the one experiment of a scenario without experiments: (as_experiments)."""
+
+    def as_experiments(self) -> "Scenario":
+        """The scenario as a list of experiments: itself when it has experiments:, else its one
+        experiment named SINGLE (its start, environment and reference component, weight 1)."""
+        if self.experiments:
+            return self
+        one = MatchExperiment(self.SINGLE, self.initial_state, dict(self.environment), self.objective.reference, 1.0)
+        return dataclasses.replace(self, experiments=(one,),
+                                   objective=dataclasses.replace(self.objective, reference=""),
+                                   experiment=dataclasses.replace(self.experiment, stop_component=""))
 
     def experiment_named(self, name: str) -> MatchExperiment:
         return next(e for e in self.experiments if e.name == name)
@@ -263,7 +278,7 @@ def load_scenario(path) -> Scenario:
     base = path.parent
     read.unknown(data, {"scenario", "components", "connections", "initial_state", "environment",
                         "experiment", "objective", "similarity", "optimization", "robustness",
-                        "experiments"}, "")
+                        "experiments", "flight_design"}, "")
     head = read.section(data, "scenario", "scenario")
     read.unknown(head, {"name", "fmu", "description"}, "scenario")
     fmu = fmu_path(read.string(head, "fmu", "scenario.fmu", DEFAULT_FMU_KIND), base)
@@ -296,6 +311,18 @@ def load_scenario(path) -> Scenario:
         read.problem("objective", "normalise and output_error apply to component references; a file "
                      "reference is weighted by its channels' sigma")
     robustness = parse_robustness(read, data)
+
+    def conditions(where: str, state_over: dict, environment_over: dict) -> tuple:
+        inner = _ExperimentReader(read, where, {"initial_state": state_over, "environment": environment_over})
+        environment = _environment(inner, {**environment_section, **environment_over}, base)
+        return _initial_state(inner, {**state_section, **state_over}, environment["earth"]), environment
+
+    flight_design = parse_flight_design(read, data.get("flight_design"), experiments, optimization.free, conditions)
+    for flight in flight_design.flights if flight_design else ():
+        if experiment.stop_altitude_m >= flight.initial_state.altitude_m:
+            read.problem(f"flight_design: {flight.name}",
+                         f"starts at altitude_ft {flight.initial_state.altitude_m / FT:.6g}, not above "
+                         f"experiment.stop.altitude_below_ft ({experiment.stop_altitude_m / FT:.6g})")
     connections = parse_connections(read, data.get("connections"))
     _check_connections(read, connections, components, fmu, objective.reference)
     name = read.string(head, "name", "scenario.name", path.stem)
@@ -307,7 +334,8 @@ def load_scenario(path) -> Scenario:
                         components=components, initial_state=state, environment=environment,
                         experiment=experiment, objective=objective, optimization=optimization,
                         min_static_margin=margin, robustness=robustness, connections=connections,
-                        experiments=experiments, inputs=tuple(dict.fromkeys([*read.files, fmu])))
+                        experiments=experiments, inputs=tuple(dict.fromkeys([*read.files, fmu])),
+                        flight_design=flight_design)
     for where, reason in fmu_parameter_problems(scenario):   # the FMUs' own rules
         read.problem(where, reason)
     read.raise_if_any()

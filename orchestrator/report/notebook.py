@@ -186,6 +186,25 @@ def identifiability_html(result) -> str:
     return _wrap(parts)
 
 
+def flight_ranking_html(result) -> str:
+    """A FlightRanking: the chosen parameters' bounds now, then each candidate flight's with it
+    added and its shrink, best first; a flight not flown with why."""
+    s = result.summary
+    rows = [("now", "", *(number(result.current.get(p)) for p in result.parameters))]
+    for name, flight in result.flights.items():
+        if "rank" in flight:
+            rows.append((f"{flight['rank']}. {name}", number(flight["shrink"], "{:.3g}x"),
+                         *(number(flight["bounds"].get(p)) for p in result.parameters)))
+        else:
+            rows.append((name, "not flown", text(flight.get("unavailable", "")),
+                         *([""] * (len(result.parameters) - 1))))
+    parts = [_heading("FlightRanking", s.get("status", ""), s.get("message", "")),
+             facts((("criterion", f"{result.criterion}-optimal"), ("like", s.get("like", "")),
+                    ("trajectories", number(s.get("trajectories"))))),
+             table(("flight", "shrink", *(f"CRLB {label(p)}" for p in result.parameters)), rows)]
+    return _wrap(parts)
+
+
 def _relative(bound, value):
     if bound is None or not value:
         return None

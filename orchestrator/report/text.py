@@ -197,3 +197,28 @@ def profile_line(profile: dict) -> str:
     return (f"profile of {profile['parameter']}: 95 % interval [{end('lower')}, {end('upper')}] around "
             f"{profile['value']:.6g} (chi-square within {profile['level']:.2f} of its minimum "
             f"{profile['chi_square_min']:.6g}, the others refitted)")
+
+
+def flight_ranking_rows(summary: dict) -> tuple[list[str], list[list[str]]]:
+    """rank-flights' table: per candidate its rank, shrink and each chosen parameter's bound with it
+    (the scenario's own bounds first, as "now"), or why it was not flown."""
+    parameters = summary["parameters"]
+    header = ["rank", "flight", "shrink", *(f"CRLB {p}" for p in parameters)]
+    rows = [["", "now: " + ", ".join(summary["current"]["experiments"]), "",
+             *(f"{summary['current']['bounds'][p]:.4g}" for p in parameters)]]
+    for f in summary["flights"]:
+        if "unavailable" in f:
+            rows.append(["-", f["name"], "", f"not flown: {f['unavailable']}", *([""] * (len(parameters) - 1))])
+        else:
+            rows.append([str(f["rank"]), f["name"], f"{f['shrink']:.3g}x",
+                         *(f"{f['bounds'][p]:.4g}" for p in parameters)])
+    return header, rows
+
+
+def flight_ranking_table(summary: dict) -> str:
+    """flight_ranking_rows as fixed-width text."""
+    header, rows = flight_ranking_rows(summary)
+    widths = [max(len(str(r[i])) for r in [header, *rows]) for i in range(len(header))]
+    return "\n".join("  ".join(str(c).ljust(w) if i < 2 else str(c).rjust(w)
+                               for i, (c, w) in enumerate(zip(r, widths, strict=True))).rstrip()
+                     for r in [header, *rows])

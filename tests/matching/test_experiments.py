@@ -28,6 +28,7 @@ def variant(text: str, folder: Path, fmu: Path, *, free: str | None = None, wind
         text = re.sub(r"  free: \[[^\]]*\]", f"  free: [{free}]", text)
         text = re.sub(r"  constraints:.*?\n  method:", "  method:", text, flags=re.S)
         text = text.replace("    C_A_scale: [0.8, 1.2]\n", "")
+        text = text.split("\n# Which flight to fly next")[0] + "\n"   # its flight_design: ranks m
         text = text.replace("    vehicle: ../vehicles/lightweight.yaml\n", "    vehicle: ../vehicles/lightweight.yaml\n"
                             "    parameters: {m: 10.0}\n")
     if window:

@@ -201,3 +201,23 @@ def test_several_experiments_show_each_ones_bounds(work):
     row = next(r for r in rows if r[0] == "m (kg)")
     assert row[3:] == [number(fit.crlb["m"]), *(number(fit.experiments[n]["crlb"]["m"]) for n in names)]
     assert [r[0] for r in rows if r and r[0] in names] == names
+
+
+def test_a_flight_ranking_shows_each_flights_shrink_and_bounds(fit, work):
+    """The shipped telemetry's flight_design at the (HOSTILE-named) fit, with a candidate whose
+    name is markup too, and one that cannot fly (pitch -89.8 deg: the nonrolling frame's singularity)."""
+    scenario = shipped("telemetry.yaml", work, {"- name: flight": f"- name: '{HOSTILE}'",
+                                               "    - name: repeat ": "    - name: '<i>again</i>' ",
+                                               "    - name: spin\n": "    - name: low\n      initial_state: {"
+                                               "flight_path_angle_deg: -87.0, angle_of_attack_deg: -2.8}\n"
+                                               "    - name: spin\n"})
+    ranking = trajmatch.rank_flights(scenario, fit.parameters)
+    page = parsed(ranking)
+    rows = page.rows()
+    assert ["now", "", number(ranking.current["m"])] in rows
+    for name in ranking.ranked:
+        flight = ranking.flights[name]
+        assert [f"{flight['rank']}. {name}", number(flight["shrink"], "{:.3g}x"), number(flight["bounds"]["m"])] in rows
+    assert "<i>again</i>" in ranking.ranked
+    low = next(r for r in rows if r[0] == "low")
+    assert low[1] == "not flown" and "singularity" in low[2] and "low" not in ranking.ranked
