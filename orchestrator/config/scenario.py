@@ -310,6 +310,11 @@ def load_scenario(path) -> Scenario:
     if any(e.from_file for e in experiments) and not objective.weighting.is_raw:
         read.problem("objective", "normalise and output_error apply to component references; a file "
                      "reference is weighted by its channels' sigma")
+    elif experiments and not objective.weighting.is_raw:
+        # the fit over experiments weights each by the method's J (and objective.noise for its bounds)
+        read.problem("objective", f"normalise {shown(objective.weighting.normalise)} and cost "
+                     f"{shown(objective.weighting.cost)}: a scenario with experiments: is fitted with the method's "
+                     "raw weights (normalise: none, cost: weighted); state objective.noise for its bounds")
     robustness = parse_robustness(read, data)
 
     def conditions(where: str, state_over: dict, environment_over: dict) -> tuple:
