@@ -7,6 +7,8 @@ a gap (GAP_S: no samples) and a few missing cells; Gaussian noise of the stated
 sigma is added per channel, with a fixed seed. The file's header says all this.
 
     .venv/bin/python scripts/make_synthetic_telemetry.py
+    .venv/bin/python scripts/make_synthetic_telemetry.py --bias-q-dps 0.25 --tag-delay-s 0.02 \
+        --output models/telemetry/biased_late_flight.csv     # models/scenarios/sensor_errors.yaml's
 """
 
 import dataclasses
@@ -103,5 +105,8 @@ if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seed", type=int, default=SEED, help=f"the noise seed (default {SEED}, the shipped file's)")
     parser.add_argument("--output", type=Path, default=OUTPUT, help="the CSV to write (default: the shipped file)")
+    parser.add_argument("--bias-q-dps", type=float, default=0.0, help="a constant q gyro bias (deg/s)")
+    parser.add_argument("--tag-delay-s", type=float, default=0.0, help="every time tag late by this much (s)")
     options = parser.parse_args()
-    main(options.seed, options.output)
+    main(options.seed, options.output, bias={"q_dps": options.bias_q_dps} if options.bias_q_dps else None,
+         tag_delay_s=options.tag_delay_s)

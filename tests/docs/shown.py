@@ -41,6 +41,7 @@ WHOLE, EXCERPT, LAYOUT = "whole", "excerpt", "layout"
 
 EXAMPLE = "trajmatch optimize models/scenarios/example.yaml -o runs/example --force"
 TELEMETRY = "trajmatch optimize models/scenarios/telemetry.yaml -o runs/telemetry"
+SENSOR_ERRORS = "trajmatch optimize models/scenarios/sensor_errors.yaml -o runs/sensor_errors"
 THREE_ENTRIES = "trajmatch optimize models/scenarios/three_entries.yaml -o runs/three_entries"
 THRUST = "trajmatch optimize models/scenarios/thrust_augmented.yaml -o runs/thrust"
 MARS_ENTRY = "trajmatch optimize models/scenarios/mars_entry.yaml -o runs/mars_entry"
@@ -64,6 +65,7 @@ class Shown:
 SHOWN = (
     Shown("readme_table_3", "README.md", EXAMPLE, EXCERPT, TABLE_3, r"epsilon \(SMM\) "),
     Shown("readme_telemetry", "README.md", TELEMETRY, EXCERPT, r"parameter\s+fit\s", r"fit quality: "),
+    Shown("readme_sensor_errors", "README.md", SENSOR_ERRORS, EXCERPT, r"parameter\s+fit\s", r"fit quality: "),
     Shown("example", "docs/examples.md", EXAMPLE, EXCERPT, TABLE_3, WALL_TIME.pattern),
     Shown("telemetry", "docs/examples.md", TELEMETRY, WHOLE),
     Shown("three_entries", "docs/examples.md", THREE_ENTRIES, WHOLE),

@@ -53,8 +53,10 @@ def biased_late(tmp_path_factory, native_fmu_path):
 
 def test_the_terms_recover_a_gyro_bias_and_late_time_tags(biased_late, tmp_path):
     without = trajmatch.optimise(_scenario(tmp_path, biased_late, False), tmp_path / "without")
-    assert without.summary["fit_quality"]["per_degree_of_freedom"] > 5       # the warning's case
+    assert without.summary["fit_quality"]["per_degree_of_freedom"] > 8       # the warning's case (README)
     assert without.summary["fit_quality"]["warning"]
+    q_warning = next(w for w in without.summary["cramer_rao"]["warnings"] if "channel q:" in w)
+    assert "likely a sensor bias (residual mean -5.16 sigma" in q_warning      # as README.md quotes it
     fit = trajmatch.optimise(_scenario(tmp_path, biased_late, True), tmp_path / "with")
     assert str(fit.status) == "converged"
     quality = fit.summary["fit_quality"]
@@ -65,6 +67,12 @@ def test_the_terms_recover_a_gyro_bias_and_late_time_tags(biased_late, tmp_path)
     assert fit.crlb["time_offset@flight"] < 1e-3        # the offset to better than a millisecond
     worst_without = max(abs(without.parameters[k] - TRUTH[k]) / without.crlb[k] for k in ("x_cm", "Ixx"))
     assert worst_without > 3.0                          # what the terms remove
+
+
+def test_the_shipped_biased_late_file_is_this_data(biased_late):
+    """models/telemetry/biased_late_flight.csv (models/scenarios/sensor_errors.yaml's) is what the
+    generator writes for this bias and delay, byte for byte."""
+    assert (ROOT / "models" / "telemetry" / "biased_late_flight.csv").read_bytes() == biased_late.read_bytes()
 
 
 def test_simulate_at_the_fit_scores_what_the_fit_scored(biased_late, tmp_path):
