@@ -159,6 +159,22 @@ class _Objective:
     def cost(self, evaluation: Evaluation) -> float:
         return weighted_cost(evaluation, self.factors)
 
+    def refine_step(self) -> bool:
+        """A finer finite-difference step (fd_step / STEP_REFINEMENT, down to FINEST_STEP), its
+        Jacobians computed anew; False when it is the finest already. For a run that stalls with
+        gain left: where the residual curves on the scale of the step (a parameter determined to
+        less than the step), the difference quotient is not the local slope and the solver's
+        model points the wrong way."""
+        if self.fd_step <= FINEST_STEP:
+            return False
+        self.fd_step = max(self.fd_step / STEP_REFINEMENT, FINEST_STEP)
+        self.jacobians.clear()
+        return True
+
+    def refined(self, message: str, given: float) -> str:
+        """`message`, with the refined step when the run refined it."""
+        return message if self.fd_step == given else f"{message}; finite-difference step refined to {self.fd_step:g}"
+
     def scaled(self, evaluation: Evaluation) -> float:
         return self.cost(evaluation) / self.scale if evaluation.ok else self.penalty
 
@@ -315,14 +331,17 @@ def _run_slsqp(objective: _Objective, z0: np.ndarray, settings: Settings, record
             return RunStatus.FAILED, message, iterations
         best_cost, best_z, _ = objective.best
         if converged(objective.optimality(best_z), best_cost, settings.chi_square, settings.optimality_tolerance):
-            return RunStatus.CONVERGED, f"the convergence test passed after an SLSQP round ({message})", iterations
+            return RunStatus.CONVERGED, objective.refined(f"the convergence test passed after an SLSQP round "
+                                                          f"({message})", settings.fd_step), iterations
         if best_cost < start_cost * (1.0 - 1e-12):
             delta = min(1.0, max(2.0 * float(np.max(np.abs(best_z - z))), TRUST_FLOOR))
             z = best_z
             idle = 0
         else:
             delta, idle = delta / 4, idle + 1
-            if idle >= IDLE_ROUNDS:
+            if idle >= IDLE_ROUNDS and objective.refine_step():
+                z, delta, idle = best_z, TRUST_START, 0     # the model may be wrong, not the point optimal
+            elif idle >= IDLE_ROUNDS:
                 return RunStatus.STOPPED, f"no further decrease in {IDLE_ROUNDS} rounds from the best point " \
                                   f"(the local model no longer predicts the cost); SLSQP: {message}", iterations
 
@@ -340,6 +359,10 @@ def _run_plain_slsqp(objective: _Objective, z0: np.ndarray, settings: Settings, 
     return RunStatus.STOPPED, f"SLSQP: {result.message} (no residual, so no optimality measure)", int(result.nit)
 
 
+STEP_REFINEMENT = 100.0
+FINEST_STEP = 1e-7
+"""A stalled run's finest finite-difference step (a fraction of each bound range): the central
+difference's rounding error, about 1e-16 |r| / h, stays below 1e-8 |r| there."""
 TRUST_START = 0.25
 """The first round's trust box: a quarter of each bound range around the start."""
 IDLE_ROUNDS = 2
@@ -352,7 +375,10 @@ TRUST_FLOOR = 1e-6
 
 def _run_least_squares(objective: _Objective, z0: np.ndarray, settings: Settings, record, reference: float
                        ) -> tuple[str, str, int]:
-    """SciPy least_squares (TRF) on r / sqrt(reference) in the bound-mapped variables."""
+    """SciPy least_squares (TRF) on r / sqrt(reference) in the bound-mapped variables; when TRF ends
+    with gain left (the convergence test fails), again from the best point on a finer
+    finite-difference step (_Objective.refine_step), until the test passes, the step is the
+    finest or the budget (max_iterations residual evaluations) is spent."""
     space = objective.space
     try:
         mapping = bound_map(space)
@@ -377,19 +403,26 @@ def _run_least_squares(objective: _Objective, z0: np.ndarray, settings: Settings
         record(z)
         return (pair[1] @ mapping.M) / root
 
-    w0 = np.clip(mapping.to_w(z0), 0.0, 1.0)
-    residual(w0)
-    result = least_squares(residual, w0, jac=jacobian, bounds=(0.0, 1.0), method="trf",
-                           ftol=max(settings.ftol, 1e-15), xtol=1e-15, gtol=1e-15, x_scale=1.0,
-                           max_nfev=settings.max_iterations)
-    if objective.best is None:
-        return RunStatus.FAILED, str(result.message), int(result.njev or 0)
-    iterations = int(result.njev or 0)
-    if converged(objective.optimality(objective.best[1]), objective.best[0], settings.chi_square,
-                 settings.optimality_tolerance):
-        return RunStatus.CONVERGED, str(result.message), iterations
-    reason = "the iteration limit was reached" if result.status == 0 else "TRF stopped"
-    return RunStatus.STOPPED, f"{reason}: {result.message}", iterations
+    z, spent = np.asarray(z0, dtype=float), 0
+    while True:
+        w0 = np.clip(mapping.to_w(z), 0.0, 1.0)
+        residual(w0)
+        result = least_squares(residual, w0, jac=jacobian, bounds=(0.0, 1.0), method="trf",
+                               ftol=max(settings.ftol, 1e-15), xtol=1e-15, gtol=1e-15, x_scale=1.0,
+                               max_nfev=max(settings.max_iterations - spent, 1))
+        spent += int(result.nfev)
+        if objective.best is None:
+            return RunStatus.FAILED, str(result.message), spent
+        best_z = objective.best[1]
+        if converged(objective.optimality(best_z), objective.best[0], settings.chi_square,
+                     settings.optimality_tolerance):
+            return RunStatus.CONVERGED, objective.refined(str(result.message), settings.fd_step), spent
+        if result.status == 0 or spent >= settings.max_iterations:
+            return RunStatus.STOPPED, objective.refined(f"the iteration limit was reached: {result.message}",
+                                                        settings.fd_step), spent
+        if not objective.refine_step():
+            return RunStatus.STOPPED, objective.refined(f"TRF stopped: {result.message}", settings.fd_step), spent
+        z = best_z          # TRF ended with gain left: again from the best point, on the finer step
 
 
 def minimise_from(label: str, z0: np.ndarray, space: DesignSpace, engine, *, penalty: float,
