@@ -17,32 +17,31 @@ from .common import (
 
 
 def add_parser(commands) -> None:
-    identify = commands.add_parser(
-        "identify", help="identifiability of a design: sensitivities, Fisher information, "
-                         "Cramer-Rao bounds, flat directions",
-        description="At --result's design (or the candidate's): central-difference sensitivities of "
-                    "every weighted channel to every free parameter (2n + 1 trajectories), the Fisher "
-                    "information matrix, its eigenvalues and condition number, the correlations, "
-                    "Cramer-Rao bounds for objective.noise (or the residuals), and the flat directions.")
-    add_scenario_argument(identify)
-    identify.add_argument("--result", metavar="result.json", help="the design to analyse (default: the candidate's)")
-    identify.add_argument("-o", "--out", metavar="OUTDIR", help="write identifiability.json and the "
-                          "sensitivity trajectories here (atomically)")
-    identify.add_argument("--force", action="store_true", help="replace an existing OUTDIR")
-    identify.set_defaults(func=cmd_identify)
-    flights = commands.add_parser(
-        "rank-flights", help="rank the scenario's candidate flights (flight_design:) by how much each would "
-                             "shrink the Cramer-Rao bounds",
-        description="At --result's design (or the candidate's): the Fisher matrix of the scenario's experiments "
-                    "and of each candidate flight of its flight_design: section (2n + 1 trajectories each), and "
-                    "the candidates ranked by how much each, added, shrinks the chosen parameters' Cramer-Rao "
-                    "bounds (A- or D-optimal).")
-    add_scenario_argument(flights)
-    flights.add_argument("--result", metavar="result.json", help="the design to rank at (default: the candidate's)")
-    flights.add_argument("-o", "--out", metavar="OUTDIR", help="write flight_design.json and report.html here "
-                         "(atomically)")
-    flights.add_argument("--force", action="store_true", help="replace an existing OUTDIR")
-    flights.set_defaults(func=cmd_rank_flights)
+    _at_a_design(commands, "identify", cmd_identify,
+                 "identifiability of a design: sensitivities, Fisher information, Cramer-Rao bounds, flat directions",
+                 "At --result's design (or the candidate's): central-difference sensitivities of every weighted "
+                 "channel to every free parameter (2n + 1 trajectories), the Fisher information matrix, its "
+                 "eigenvalues and condition number, the correlations, Cramer-Rao bounds for objective.noise (or "
+                 "the residuals), and the flat directions.",
+                 "identifiability.json and the sensitivity trajectories")
+    _at_a_design(commands, "rank-flights", cmd_rank_flights,
+                 "rank the scenario's candidate flights (flight_design:) by how much each would shrink the "
+                 "Cramer-Rao bounds",
+                 "At --result's design (or the candidate's): the Fisher matrix of the scenario's experiments and "
+                 "of each candidate flight of its flight_design: section (2n + 1 trajectories each), and the "
+                 "candidates ranked by how much each, added, shrinks the chosen parameters' Cramer-Rao bounds "
+                 "(A- or D-optimal).",
+                 "flight_design.json and report.html")
+
+
+def _at_a_design(commands, name: str, func, help_text: str, description: str, written: str) -> None:
+    """A command that analyses one design: SCENARIO, --result, -o OUTDIR (`written` there), --force."""
+    command = commands.add_parser(name, help=help_text, description=description)
+    add_scenario_argument(command)
+    command.add_argument("--result", metavar="result.json", help="the design (default: the candidate's)")
+    command.add_argument("-o", "--out", metavar="OUTDIR", help=f"write {written} here (atomically)")
+    command.add_argument("--force", action="store_true", help="replace an existing OUTDIR")
+    command.set_defaults(func=func)
 
 
 def add_robust_arguments(optimize) -> None:
