@@ -34,18 +34,6 @@ from .identify import add_robust_arguments, optimize_reports
 
 log = logging.getLogger("trajmatch.cli.app")
 
-FIGURE_DATA = ("orchestrator.matching.residuals",)
-"""The module of the run figures' data (ChannelView), for the figure workers to import early."""
-
-
-def run_figures_ahead(scenario) -> tuple:
-    """The figure workers' preparation for a run of `scenario`: its figures made without
-    their data while the command computes (one channel panel pair per weighted channel)."""
-    from ..report.plots import prepare_run_figures
-
-    return ((prepare_run_figures, (sum(1 for w in scenario.objective.weights if w > 0),), {}),)
-
-
 def cmd_build(args) -> int:
     from ..fmi.build import ensure_fmu, ensure_thrust_law_fmu
     from ..fmi.loop_build import ensure_loop_library
@@ -113,9 +101,9 @@ def cmd_similarity(args) -> int:
 
 
 def cmd_simulate(args) -> int:
-    from ..report.drawing import Drawing
+    from ..report.drawing import Drawing, command_workers
 
-    with Drawing(preload=FIGURE_DATA) as drawing:      # it starts before the imports, the input and the job
+    with Drawing(command_workers()) as drawing:      # it starts before the imports, the input and the job
         from ..io.output_folder import OutputFolder
         from ..report.text import channel_table, design_table
 
@@ -124,7 +112,6 @@ def cmd_simulate(args) -> int:
         out = OutputFolder(args.out, args.force, input_files(args, scenario))
         if scenario.experiments:
             return _simulate_experiments(scenario, design, out, drawing)
-        drawing.prepare(run_figures_ahead(scenario))
         with out:
             from ..jobs import simulate_job
 
@@ -233,11 +220,11 @@ class _OptimizeProgress:
 
 def cmd_optimize(args) -> int:
     """Optimise; SIGINT/SIGTERM stop it between evaluations, the best point is written (exit 130/143)."""
-    from ..report.drawing import Drawing
+    from ..report.drawing import Drawing, command_workers
 
     check_options(workers=args.workers, multistart=args.multistart, seed=args.seed, robust=args.robust,
                   robust_k=args.robust_k, robust_check=args.robust_check)
-    with stop_on_signals() as stop, Drawing(preload=FIGURE_DATA) as drawing:    # it starts before the imports
+    with stop_on_signals() as stop, Drawing(command_workers()) as drawing:    # it starts before the imports
         from ..config.robustness import check_robust
         from ..io.output_folder import OutputFolder
 
@@ -260,7 +247,6 @@ def cmd_optimize(args) -> int:
         if scenario.experiments:
             drawing.close()             # the fits draw in this process
             return _fit(args, scenario, out, stop, progress)
-        drawing.prepare(run_figures_ahead(scenario))
         try:
             with out:
                 from ..jobs import optimize_job

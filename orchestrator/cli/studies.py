@@ -122,7 +122,7 @@ def _grid(text: str) -> tuple[int, int]:
 
 def cmd_surface(args) -> int:
     from ..config.design import parse_design_assignments, read_result_design
-    from ..report.drawing import Drawing
+    from ..report.drawing import Drawing, command_workers
     from ..studies.surface import plan_surface, surface_job
 
     grid = _grid(args.grid)
@@ -134,7 +134,7 @@ def cmd_surface(args) -> int:
                         fix=parse_design_assignments(args.fix, "--fix"), optimum=optimum, cut_points=args.cut_points)
     progress = _Progress(args, len(plan.points), f"surface {args.x} x {args.y}", "point")
     try:
-        with Drawing(preload=("orchestrator.studies.surface",), prepare=()) as drawing:    # start while the points fly
+        with Drawing(command_workers()) as drawing:    # it starts while the points fly
             summary = surface_job(scenario, plan, args.out, engine=engine, resume=args.resume, force=args.force,
                                   on_start=progress.on_start, on_point=progress.on_point, drawing=drawing)
     except KeyboardInterrupt:
@@ -166,7 +166,7 @@ def _surface_report(args, progress, summary: dict) -> int:
 
 def cmd_robustness(args) -> int:
     from ..config.design import read_result_design
-    from ..report.drawing import Drawing
+    from ..report.drawing import Drawing, command_workers
     from ..studies.robustness import robustness_job
 
     check_options(workers=args.workers, samples=args.samples, seed=args.seed)   # before the progress bar
@@ -177,7 +177,7 @@ def cmd_robustness(args) -> int:
     samples = robustness.samples if args.samples is None else args.samples
     progress = _Progress(args, samples + 2, "robustness", "point")
     try:
-        with Drawing(prepare=()) as drawing:      # its workers start while the samples are flown
+        with Drawing(command_workers()) as drawing:      # it starts while the samples are flown
             summary = robustness_job(scenario, robustness, design, args.out, samples=args.samples,
                                      seed=args.seed, engine=engine, resume=args.resume, force=args.force,
                                      on_start=progress.on_start, on_point=progress.on_point, drawing=drawing)

@@ -51,6 +51,37 @@ def fixed_grid(figure: "Figure", rows: int, columns: int, *, left: float, right:
                                hspace=row_gap / cell_height, wspace=column_gap / cell_width)
 
 
+POINTS_PER_COLUMN = 2
+"""Decimation: a line keeps at most this many points per pixel column of its panel (the
+lowest and the highest of the samples that column covers, in time order)."""
+
+
+def pixel_columns(axis) -> int:
+    """The pixel columns across `axis` (its width on the saved PNG)."""
+    figure = axis.get_figure()
+    return max(1, int(axis.get_position().width * figure.get_figwidth() * figure.dpi))
+
+
+def decimated(times, values, columns: int):
+    """(times, values) with at most POINTS_PER_COLUMN points per pixel column: the samples
+    cut into `columns` runs of consecutive samples (a uniform time grid: one column each),
+    each run keeping its lowest and highest value in time order. Every peak and trough, and
+    the first and last sample, survive: the line drawn is the same to the eye. Shorter
+    series, and those with NaN (a failed run), are returned as they are."""
+    import numpy as np
+
+    times, values = np.asarray(times), np.asarray(values)
+    n = len(values)
+    if n <= POINTS_PER_COLUMN * columns or np.isnan(values).any():
+        return times, values
+    edges = np.linspace(0, n, columns + 1).astype(int)
+    bins = np.repeat(np.arange(columns), np.diff(edges))
+    order = np.lexsort((values, bins))             # by bin, then value
+    lowest, highest = order[edges[:-1]], order[edges[1:] - 1]
+    keep = np.unique(np.concatenate(([0, n - 1], lowest, highest)))
+    return times[keep], values[keep]
+
+
 def figure_title(scenario: str, run: Path) -> str:
     """The first title line of every figure: the scenario's name and the run (its folder)."""
     return f"{scenario}  |  run {Path(run).name}"

@@ -9,11 +9,10 @@ imported by the functions (orchestrator.report.figure), not by this module.
 """
 
 import math
-from collections.abc import Callable
 from pathlib import Path
 from typing import NamedTuple
 
-from .figure import blank_figure, fixed_grid, new_figure, pretty_unit, save_figure
+from .figure import blank_figure, decimated, fixed_grid, new_figure, pixel_columns, pretty_unit, save_figure
 from .units import UNITS, j_unit
 
 STYLES: dict[str, dict] = {"target": dict(color="black", lw=2.0), "guess": dict(color="tab:orange", ls="--"),
@@ -34,44 +33,13 @@ def _share_text(view) -> str:
     return f"{view.name}: {100 * view.share:.3g} % of J, \N{GREEK SMALL LETTER EPSILON} = {view.epsilon:.3g}"
 
 
-PAIR_TICKS = (7, 6)
-"""Ticks (x, y) each panel of a pair gets when made (matplotlib makes them one by one as a
-draw needs them, and reuses those it has): what MaxNLocator(5) and (4) place on a run's
-panels; a draw that needs more makes them then."""
-HISTORY_TICKS = (12, 3, 16)
-"""The J history's x, y and minor y ticks (iterations, decades of J, log minor ticks)."""
-_MADE_AHEAD: dict[tuple, list] = {}
-"""Figures made by prepare_run_figures, without their data, by shape; each is used once."""
-
-
-def prepare_run_figures(channels: int) -> None:
-    """Make a run's figures ahead, without their data (what a figure worker does while the
-    command computes): the channel figure's `channels` panel pairs, the flight figure's
-    two and the J history's axes, each with its ticks. Their drawing later is the same."""
-    for shape in (("pairs", channels), ("pairs", 2), ("history",)):
-        _MADE_AHEAD.setdefault(shape, []).append(_SHAPES[shape[0]](*shape[1:]))
-
-
-def _made(shape: tuple):
-    """The figure made ahead for `shape`, else a new one."""
-    ready = _MADE_AHEAD.get(shape)
-    return ready.pop() if ready else _SHAPES[shape[0]](*shape[1:])
-
-
-def _with_ticks(axes, x: int, y: int, y_minor: int = 0) -> None:
-    for axis in axes:
-        axis.xaxis.get_major_ticks(x)
-        axis.yaxis.get_major_ticks(y)
-        if y_minor:
-            axis.yaxis.get_minor_ticks(y_minor)
-
-
 def _pairs_axes(count: int):
     """(figure, [(top, bottom), ...]): two columns of `count` (values, residual) panel pairs,
     styled, without data. Fixed margins (inches): the two title lines above, the legend
     below, room for the y tick labels and label left of each column and for a pair's x
-    labels and the next pair's title between rows."""
-    from matplotlib.ticker import MaxNLocator
+    labels and the next pair's title between rows. The time ticks are the bottom panel's
+    alone (the top one's would be hidden behind it: only their grid is drawn, _time_grid)."""
+    from matplotlib.ticker import MaxNLocator, NullLocator
 
     columns = 1 if count == 1 else 2
     rows = math.ceil(count / columns)
@@ -81,24 +49,39 @@ def _pairs_axes(count: int):
     pairs = []
     for k in range(count):
         grid = outer[k // columns, k % columns].subgridspec(2, 1, height_ratios=(2.2, 1), hspace=0.05)
-        top = figure.add_subplot(grid[0])
-        bottom = figure.add_subplot(grid[1], sharex=top)       # time shared
-        top.tick_params(labelbottom=False)
+        top, bottom = figure.add_subplot(grid[0]), figure.add_subplot(grid[1])
+        top.xaxis.set_major_locator(NullLocator())
+        top.grid(alpha=0.3, axis="y")
+        bottom.grid(alpha=0.3)
         for axis in (top, bottom):
-            axis.grid(alpha=0.3)
             axis.yaxis.set_major_locator(MaxNLocator(4))
         bottom.xaxis.set_major_locator(MaxNLocator(5))
-        _with_ticks((top, bottom), *PAIR_TICKS)
         pairs.append((top, bottom))
     return figure, pairs
 
 
+def _time_grid(top, bottom, start: float, end: float) -> None:
+    """Both panels on [start, end] s, and the bottom panel's time grid drawn on the top one
+    (one collection, where its own ticks would be as many lines and texts each)."""
+    from matplotlib.collections import LineCollection
+
+    for axis in (top, bottom):
+        axis.set_xlim(start, end)
+    ticks = [t for t in bottom.xaxis.get_major_locator().tick_values(start, end) if start <= t <= end]
+    top.add_collection(LineCollection([[(t, 0.0), (t, 1.0)] for t in ticks], transform=top.get_xaxis_transform(),
+                                      colors="#b0b0b0", linewidths=0.8, alpha=0.3, zorder=0.5),
+                       autolim=False)
+
+
 def _pair(top, bottom, view, unit: str, scale: float, labels: dict, title: str) -> None:
-    """The channel's values (top) and each run minus the reference (bottom)."""
-    for run, values in view.values.items():
-        top.plot(view.times[:len(values)], values * scale, label=labels.get(run, run), **STYLES.get(run, {}))
-    for run, values in view.residuals.items():
-        bottom.plot(view.times[:len(values)], values * scale, label=labels.get(run, run), **STYLES.get(run, {}))
+    """The channel's values (top) and each run minus the reference (bottom), decimated to
+    the panel's pixel columns (figure.decimated)."""
+    columns = pixel_columns(top)
+    for axis, lines in ((top, view.values), (bottom, view.residuals)):
+        for run, values in lines.items():
+            axis.plot(*decimated(view.times[:len(values)], values * scale, columns), label=labels.get(run, run),
+                      **STYLES.get(run, {}))
+    _time_grid(top, bottom, float(view.times[0]), float(view.times[-1]))
     bottom.axhline(0.0, color="black", lw=0.8)
     top.set_title(title, fontsize=9, y=1.0)      # a fixed y: no search for the panel's extent
     top.set_ylabel(f"{view.name} ({pretty_unit(unit)})")
@@ -108,7 +91,7 @@ def _pair(top, bottom, view, unit: str, scale: float, labels: dict, title: str) 
 
 def _pairs_figure(path: Path, views, units: dict, labels: dict, title: str, titles) -> Path:
     """A (values, residual) panel pair per view (_pairs_axes); one legend for the figure."""
-    figure, pairs = _made(("pairs", len(views)))
+    figure, pairs = _pairs_axes(len(views))
     for (top, bottom), view, panel_title in zip(pairs, views, titles, strict=True):
         unit, scale = units[view.name]
         _pair(top, bottom, view, unit, scale, labels, panel_title)
@@ -132,12 +115,15 @@ def samples_figure(path: Path, views, labels: dict[str, str], title: str, fitted
     """A file reference's channels (views: orchestrator.matching.residuals.sample_views): the
     measured samples used and the `fitted` run's history (top), the residual in sigma units
     with the 3 sigma lines (bottom)."""
-    figure, pairs = _made(("pairs", len(views)))
+    figure, pairs = _pairs_axes(len(views))
     line = STYLES.get(fitted, STYLES["optimum"])
     for (top, bottom), view in zip(pairs, views, strict=True):
-        top.plot(view.grid_times, view.grid_values, label=labels.get(fitted, fitted), **line)
+        top.plot(*decimated(view.grid_times, view.grid_values, pixel_columns(top)), label=labels.get(fitted, fitted),
+                 **line)
         top.plot(view.times, view.measured, ".", ms=2.5, color="black", label=labels.get("measured", "measured"))
         bottom.plot(view.times, view.residual, ".", ms=2.5, color=line.get("color", "tab:blue"))
+        _time_grid(top, bottom, float(min(view.grid_times[0], view.times[0])),
+                   float(max(view.grid_times[-1], view.times[-1])))
         bottom.axhline(0.0, color="black", lw=0.8)
         for level in (-3.0, 3.0):
             bottom.axhline(level, color="gray", lw=0.8, ls="--")
@@ -197,7 +183,7 @@ def history_points(history) -> list[HistoryPoint]:
 def history_figure(path: Path, history, weights, title: str) -> Path:
     """J (the method's, raw W) per SLSQP iteration of every start, log scale, integer ticks;
     history: HistoryPoints or IterationRecords."""
-    figure, axis = _made(("history",))
+    figure, axis = _history_axes()
     starts = list(dict.fromkeys(entry.start for entry in history))
     for start in starts:
         entries = [e for e in history if e.start == start]
@@ -223,9 +209,4 @@ def _history_axes():
     axis.set_yscale("log")
     axis.xaxis.set_major_locator(MaxNLocator(integer=True))
     axis.grid(alpha=0.3, which="both")
-    _with_ticks((axis,), *HISTORY_TICKS)
     return figure, axis
-
-
-_SHAPES: dict[str, Callable[..., tuple]] = {"pairs": _pairs_axes, "history": _history_axes}
-"""What makes each shape of figure (prepare_run_figures, _made)."""

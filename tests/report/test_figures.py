@@ -9,6 +9,7 @@ import pytest
 from orchestrator.matching.optimize import IterationRecord
 from orchestrator.matching.residuals import by_channel, flight_views, weighted_channel_views
 from orchestrator.report import plots, study_plots
+from orchestrator.report.figure import decimated, pixel_columns
 from orchestrator.report.units import j_unit
 from rv6dof.frames import STATE_NAMES
 
@@ -130,8 +131,9 @@ def test_a_failed_design_has_no_shares_and_keeps_the_channel_order():
 
 def _texts_clear_of_other_panels(figure) -> list[str]:
     """Everything drawn inside the figure, and each panel's labels clear of the other
-    panels (but the one it shares its time axis with) and of the title and legend: the
-    fixed margins must hold without a layout pass."""
+    panels (but the other of its pair, the value and residual panels of one channel: the
+    figure's axes in pairs) and of the title and legend: the fixed margins must hold
+    without a layout pass."""
     figure.canvas.draw()
     renderer = figure.canvas.get_renderer()
     inside, problems = figure.bbox, []
@@ -143,7 +145,7 @@ def _texts_clear_of_other_panels(figure) -> list[str]:
                 or drawn_box.y1 > inside.y1):
             problems.append(f"panel {k} ({axis.get_ylabel()}) reaches outside the figure")
         for m, other in enumerate(figure.axes):
-            if m != k and not axis.get_shared_x_axes().joined(axis, other) and \
+            if m not in (k, k ^ 1) and \
                     drawn_box.overlaps(other.get_window_extent(renderer)):
                 problems.append(f"panel {k} ({axis.get_ylabel()}) over panel {m} ({other.get_ylabel()})")
         if any(drawn_box.overlaps(box) for box in loose):
@@ -176,30 +178,38 @@ def test_the_J_history_keeps_its_labels_inside_without_a_layout_pass(drawn, tmp_
     assert _texts_clear_of_other_panels(drawn[0]) == []
 
 
-def test_figures_made_ahead_are_the_same_png_as_figures_made_when_drawn(tmp_path):
-    """prepare_run_figures (what a figure worker does while the command computes) makes the
-    axes and ticks first; the PNGs it gives are the same bytes as those made from nothing,
-    and each made-ahead figure is used once."""
-    times, runs = _runs()
-    runs["guess"] = runs["target"] + 0.5
-    J = np.trapezoid((runs["optimum"] - runs["target"]) ** 2, times, axis=0) * np.array(WEIGHTS)
-    views = weighted_channel_views(times, runs, WEIGHTS, J, np.zeros(11))
-    flight = flight_views(times, {run: {"altitude": -states[:, 2], "speed": np.abs(states[:, 5])}
-                                  for run, states in runs.items()})
-    history = plots.history_points([IterationRecord("similarity", k, J, {}, 5 * k, 0.1 * k)
-                                    for k, J in enumerate((1.0e6, 4.0e5, 3.9e5))])
-    labels = {"target": "target", "guess": "guess", "optimum": "optimum"}
+def test_a_long_line_is_decimated_to_its_panel_s_pixel_columns_keeping_every_peak():
+    """At most 2 points per pixel column (each column's lowest and highest, in time order):
+    the extremes, the first and last sample and a one-sample spike survive."""
+    times = np.arange(100_000) * 1e-3
+    values = np.sin(times)
+    values[54_321] = 7.0                                       # a spike one sample wide
+    kept_times, kept = decimated(times, values, 500)
+    assert len(kept) <= 2 * 500 and np.all(np.diff(kept_times) > 0)
+    assert kept.max() == 7.0 and kept.min() == values.min()
+    assert (kept_times[0], kept_times[-1]) == (times[0], times[-1])
+    assert set(kept_times) <= set(times)                        # samples, never made up
+    short = np.sin(times[:900])
+    assert decimated(times[:900], short, 500)[1] is short       # under 2 per column: as it is
+    short[3] = np.nan                                           # a failed run: as it is
+    assert len(decimated(times, np.r_[short, values[900:]], 500)[1]) == len(times)
 
-    def draw(folder):
-        folder.mkdir()
-        plots.channel_figure(folder / "channels.png", views, labels, TITLE, "optimum")
-        plots.flight_figure(folder / "flight.png", flight, labels, TITLE)
-        plots.history_figure(folder / "J_history.png", history, WEIGHTS, TITLE)
-        return {path.name: path.read_bytes() for path in folder.iterdir()}
 
-    fresh = draw(tmp_path / "fresh")
-    plots.prepare_run_figures(len(views))
-    assert all(plots._MADE_AHEAD[shape] for shape in (("pairs", 6), ("pairs", 2), ("history",)))
-    ahead = draw(tmp_path / "ahead")
-    assert not any(plots._MADE_AHEAD.values())           # each used, once
-    assert ahead == fresh
+def test_the_channel_figure_draws_long_runs_decimated_with_few_artists(drawn, tmp_path):
+    """A 30 s run at 1 kHz: each line at most 2 points per pixel column; no tick, hence no
+    text, on the value panels' time axes (their grid is one collection)."""
+    times = np.linspace(0.0, 30.0, 30_001)
+    target = np.column_stack([np.sin(times + k) for k in range(11)])
+    runs = {"target": target, "optimum": target * 1.01}
+    J = np.trapezoid((runs["optimum"] - target) ** 2, times, axis=0) * np.array(WEIGHTS)
+    views = weighted_channel_views(times, runs, WEIGHTS, by_channel(J), by_channel(np.full(11, 0.5)))
+    plots.channel_figure(tmp_path / "c.png", views, {}, TITLE, "optimum")
+    figure = drawn[0]
+    figure.canvas.draw()
+    columns = pixel_columns(figure.axes[0])
+    assert all(len(line.get_xdata()) <= 2 * columns for axis in figure.axes for line in axis.get_lines())
+    tops, bottoms = figure.axes[0::2], figure.axes[1::2]
+    assert all(len(axis.get_xticks()) == 0 for axis in tops) and all(len(axis.get_xticks()) for axis in bottoms)
+    assert all(axis.get_xlim() == (0.0, 30.0) for axis in figure.axes)
+    texts = sum(len(axis.get_xticklabels()) + len(axis.get_yticklabels()) for axis in figure.axes)
+    assert texts < 120                                          # 436 texts in all before
