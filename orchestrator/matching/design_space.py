@@ -106,7 +106,10 @@ class DesignSpace:
         return names
 
     def spread_starts(self, count: int, seed: int = 0) -> list[np.ndarray]:
-        """`count` feasible scaled points spread by a scrambled Sobol sequence."""
+        """`count` feasible scaled points spread by a scrambled Sobol sequence (none: no
+        import of scipy.stats, 0.4 s)."""
+        if count <= 0:
+            return []
         from scipy.stats import qmc
 
         sampler = qmc.Sobol(d=len(self.free), scramble=True, seed=seed)

@@ -28,8 +28,6 @@ the test, Delta, its scale and omega. Pure computation.
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import null_space
-from scipy.optimize import nnls
 
 OPTIMALITY_DEFINITION = ("s = Z (Z^T H Z)^+ Z^T rho: the Gauss-Newton step still to take on the face of the "
                          "binding constraints (rho: the KKT residual of the gradient 2 J_r^T r; H = 2 J_r^T J_r; "
@@ -86,7 +84,11 @@ def active_rows(z: np.ndarray, free: tuple, rows: list, tolerance: float = ACTIV
 
 def optimality(gradient, hessian, z, free: tuple, rows: list, tolerance: float = ACTIVE_TOLERANCE
                ) -> Optimality:
-    """omega at z for the cost's gradient and Gauss-Newton Hessian (rows: DesignSpace.linear_rows())."""
+    """omega at z for the cost's gradient and Gauss-Newton Hessian (rows: DesignSpace.linear_rows()).
+    SciPy is imported here: the module's definitions are read by commands that never solve."""
+    from scipy.linalg import null_space
+    from scipy.optimize import nnls
+
     g = np.asarray(gradient, dtype=float)
     H = np.asarray(hessian, dtype=float)
     n = len(g)

@@ -33,7 +33,6 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import least_squares, minimize
 
 from .bound_map import bound_map
 from .design_space import DesignSpace
@@ -261,6 +260,8 @@ def _slsqp_round(objective: _Objective, origin: np.ndarray, T: np.ndarray, box: 
     """One SLSQP run in u (z = origin + T u) inside the box (low, high) and the linear rows.
     SLSQP holds general constraints to its own tolerance only, so z is clipped into the box
     and moved back onto any linear row it crosses."""
+    from scipy.optimize import minimize  # here: commands that only fly never load scipy.optimize
+
     low, high = box
 
     def at(u):
@@ -330,6 +331,8 @@ def _run_slsqp(objective: _Objective, z0: np.ndarray, settings: Settings, record
 def _run_plain_slsqp(objective: _Objective, z0: np.ndarray, settings: Settings, record) -> tuple[str, str, int]:
     """One SLSQP run on the cost alone (an objective without a residual, e.g. the robust
     mean): no optimality measure, so its end is reported as "stopped" with SLSQP's reason."""
+    from scipy.optimize import minimize
+
     constraints = [{"type": "ineq", "fun": (lambda z, a=a, b=b: a @ z - b), "jac": (lambda z, a=a: a)}
                    for _name, a, b in objective.space.linear_rows()]
     result = minimize(objective.value, np.asarray(z0, dtype=float), jac=objective.gradient, method="SLSQP",
@@ -353,6 +356,8 @@ TRUST_FLOOR = 1e-6
 def _run_least_squares(objective: _Objective, z0: np.ndarray, settings: Settings, record, reference: float
                        ) -> tuple[str, str, int]:
     """SciPy least_squares (TRF) on r / sqrt(reference) in the bound-mapped variables."""
+    from scipy.optimize import least_squares
+
     space = objective.space
     try:
         mapping = bound_map(space)
