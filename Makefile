@@ -30,7 +30,7 @@ lint: $(STAMP)
 	$(BIN)/lint-imports
 
 benchmark: fmu
-	$(BIN)/python scripts/benchmark_fmu.py
+	$(BIN)/python -m scripts.benchmarks fmu
 
 clean:
 	rm -rf build/*.fmu build/trajmatch_stepper.so runs

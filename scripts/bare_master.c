@@ -1,4 +1,4 @@
-/* A bare C master, the yardstick of scripts/benchmark_loop.py: no Python in the process.
+/* A bare C master, the yardstick of scripts/benchmarks/loop.py: no Python in the process.
 
    Usage: bare_master LIBRARY RESOURCE_URI GUID STEPS REPEATS VR...
    Instantiates the FMU once (dlopen, RTLD_NOW), then REPEATS times: reset,

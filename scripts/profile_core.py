@@ -1,6 +1,6 @@
 """Profile the direct physics core on the benchmark trajectory (not a test).
 
-Flies the example trajectory of scripts/benchmark_fmu.py (400,000 -> 245,000 ft,
+Flies the example trajectory of scripts/benchmarks/fmu.py (400,000 -> 245,000 ft,
 0.01 s steps) with rv6dof.simulation.fly and prints the best time per step,
 the time per call of the hot functions on one mid-flight state, and the final
 state. --save FILE writes the final state as JSON; --compare FILE prints its

@@ -1,4 +1,4 @@
-"""The third-party FMI hosts as tests/fmi/ and scripts/benchmark_hosts.py run them.
+"""The third-party FMI hosts as tests/fmi/ and scripts/benchmarks/hosts.py run them.
 
 Every host runs in a subprocess, so a native crash cannot take the caller down:
 fmpy, the ecos Python API and libcosim through tests/fmi/drive.py in a fresh

@@ -52,7 +52,7 @@ def test_fit_quality_is_chi_square_over_its_degrees_of_freedom():
 
 
 def telemetry(tmp_path: Path, csv: Path, sigma_factor: float = 1.0) -> Path:
-    from benchmark_status import scenario_for
+    from scripts.benchmarks.studies import scenario_for
 
     return scenario_for(tmp_path, csv, sigma_factor)
 
