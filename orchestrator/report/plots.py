@@ -192,7 +192,7 @@ def history_figure(path: Path, history, weights, title: str) -> Path:
     axis.set_xlabel("SLSQP iteration")
     axis.set_ylabel(f"J ({pretty_unit(j_unit(weights, short=True))})")
     axis.set_title(f"{title}\n" + r"$J = \sum_i W_i \int (x_i - \tilde{x}_i)^2\,dt$"
-                   + f" in {pretty_unit(j_unit(weights))}", fontsize=9)
+                   + f" in {pretty_unit(j_unit(weights))}", fontsize=9, y=1.0)     # fixed: no search
     if starts:
         axis.legend(fontsize=8)
     return save_figure(figure, path)
