@@ -122,8 +122,9 @@ def samples_figure(path: Path, views, labels: dict[str, str], title: str, fitted
                  **line)
         top.plot(view.times, view.measured, ".", ms=2.5, color="black", label=labels.get("measured", "measured"))
         bottom.plot(view.times, view.residual, ".", ms=2.5, color=line.get("color", "tab:blue"))
-        _time_grid(top, bottom, float(min(view.grid_times[0], view.times[0])),
-                   float(max(view.grid_times[-1], view.times[-1])))
+        spanned = [t for t in (view.grid_times, view.times) if len(t)]
+        if spanned:
+            _time_grid(top, bottom, float(min(t[0] for t in spanned)), float(max(t[-1] for t in spanned)))
         bottom.axhline(0.0, color="black", lw=0.8)
         for level in (-3.0, 3.0):
             bottom.axhline(level, color="gray", lw=0.8, ls="--")
