@@ -15,7 +15,9 @@ written, and leaving the `Figures` block raises one FigureError naming every fig
 drawn and why. It is an OSError (a file that could not be written), so an output folder
 keeps what was written, result.json's numbers with it (orchestrator.io.output_folder). A
 worker that dies (killed, out of memory) costs time, not figures: what it was given is
-drawn in the command's process.
+drawn in the command's process; so does one that stalls (stopped, deadlocked): a figure
+not back STALLED_S after the job waits for it has its worker killed, so a wait for the
+figures always ends.
 """
 
 import os
@@ -29,6 +31,9 @@ from ..errors import InputError, shown
 
 INLINE_VARIABLE = "TRAJMATCH_DRAW"
 """TRAJMATCH_DRAW=inline (or 0): a command draws in its own process; 1: in a worker."""
+STALLED_S = 60.0
+"""A figure the job has waited for this long (one takes under 1 s) has a stalled worker
+(stopped, deadlocked): the worker is killed and what it was given drawn here."""
 WARM_MODULES = ("orchestrator.report.plots", "orchestrator.report.study_plots", "orchestrator.matching.residuals")
 """What the worker imports as it starts: the figure functions and their data's classes."""
 
@@ -81,11 +86,25 @@ class Drawing:
     """A command's figure worker (workers=1) or none (0, the default: each figure drawn
     when asked for, here). The worker starts at once and warms up (_warm_up)."""
 
-    def __init__(self, workers: int = 0, modules: tuple[str, ...] = WARM_MODULES):
+    def __init__(self, workers: int = 0, modules: tuple[str, ...] = WARM_MODULES, stalled_after: float = STALLED_S):
         self._pool: ProcessPoolExecutor | None = None
+        self.stalled_after = stalled_after
         if workers:
             self._pool = ProcessPoolExecutor(max_workers=1, mp_context=get_context("spawn"))
+            self._pid = self._pool.submit(os.getpid)
             self._pool.submit(_warm_up, modules)
+
+    def error_of(self, future: Future) -> BaseException | None:
+        """The figure's error (None: drawn), waiting at most stalled_after; a worker that has
+        not drawn it by then is killed (the future then says BrokenProcessPool)."""
+        try:
+            return future.exception(timeout=self.stalled_after)
+        except TimeoutError:
+            try:
+                os.kill(self._pid.result(timeout=0), signal.SIGKILL)
+            except (TimeoutError, OSError):     # never started, or gone already
+                pass
+            return future.exception()
 
     def submit(self, function, *args, **kwargs) -> Future:
         """function(*args, **kwargs) in the worker, or now, here, without one (or once it is lost)."""
@@ -136,7 +155,7 @@ class Figures:
         asked, self._asked = self._asked, []
         failures = []
         for future, function, args, kwargs in asked:
-            if isinstance(future.exception(), BrokenProcessPool):
+            if isinstance(self.drawing.error_of(future), BrokenProcessPool):
                 future = _run_here(function, args, kwargs)
             error = future.exception()
             if error is not None:

@@ -2,6 +2,7 @@
 
 import os
 import signal
+import time
 from pathlib import Path
 
 
@@ -27,3 +28,11 @@ def fail(path: Path, message: str) -> None:
 def sigint_ignored() -> bool:
     """Whether this process leaves Ctrl-C to its command (a worker does)."""
     return signal.getsignal(signal.SIGINT) == signal.SIG_IGN
+
+
+def stall_unless(pid: int, path: Path) -> int:
+    """Stall (sleep ten minutes) unless the calling process is `pid`; there, write `path`."""
+    if os.getpid() != pid:
+        time.sleep(600)
+    Path(path).write_text(f"written by {os.getpid()}")
+    return os.getpid()

@@ -4,6 +4,7 @@ worker; a figure that fails costs that figure only and is named; a lost worker c
 import json
 import multiprocessing
 import os
+import time
 
 import pytest
 
@@ -61,6 +62,19 @@ def test_a_killed_worker_costs_time_not_figures(tmp_path):
         figures.draw(drawing_tasks.write_text, tmp_path / "b.png", "after")
     assert (tmp_path / "a.png").read_text() == f"written by {os.getpid()}"
     assert (tmp_path / "b.png").read_text() == "after"
+
+
+def test_a_stalled_worker_is_killed_and_its_figures_drawn_here(tmp_path):
+    """The worker never answers: after stalled_after s of waiting it is killed, its figure
+    and the one queued behind it drawn here; the wait ends."""
+    began = time.monotonic()
+    with Drawing(workers=1, stalled_after=2.0) as drawing, Figures(drawing) as figures:
+        figures.draw(drawing_tasks.stall_unless, os.getpid(), tmp_path / "a.png")
+        figures.draw(drawing_tasks.write_text, tmp_path / "b.png", "queued behind")
+    assert time.monotonic() - began < 60
+    assert (tmp_path / "a.png").read_text() == f"written by {os.getpid()}"
+    assert (tmp_path / "b.png").read_text() == "queued behind"
+    assert not multiprocessing.active_children()
 
 
 def test_a_figure_that_fails_in_the_command_keeps_result_json_and_says_which(tmp_path, scenario_file,
