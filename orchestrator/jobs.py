@@ -15,14 +15,14 @@ import numpy as np
 from rv6dof.assembly import earth_of, with_defaults
 from rv6dof.frames import STATE_NAMES
 
+from .builds.package import fmu_sha256
+from .builds.prepare import prepare_fmu
 from .config.experiments import FileReference
 from .config.parameters import FREE_PARAMETERS
 from .config.scenario import NAMED_STARTS, LinearConstraint, Scenario, start_problem
 from .engines import make_engine
 from .errors import InputError, shown
-from .fmi.build import fmu_sha256
 from .fmi.master import Trajectory
-from .fmi.prepare import prepare_fmu
 from .io.output_folder import OutputFolder
 from .io.results import write_result
 from .io.trajectories import flight_columns, write_trajectories_csv

@@ -17,10 +17,13 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from orchestrator.fmi.native3_build import ensure_native3_fmu  # noqa: E402
-from orchestrator.fmi.native_build import ensure_native_fmu  # noqa: E402
-from orchestrator.fmi.thrust_law_native import ensure_native_thrust_law_fmu  # noqa: E402
-from orchestrator.fmi.toolchains import TARGETS, available, compile_target  # noqa: E402
+from orchestrator.builds.products import (  # noqa: E402
+    NATIVE3_VEHICLE,
+    NATIVE_THRUST_LAW,  # noqa: E402
+    NATIVE_VEHICLE,  # noqa: E402
+    ensure,
+)
+from orchestrator.builds.toolchains import TARGETS, available, compile_target  # noqa: E402
 
 
 def main() -> None:
@@ -32,9 +35,9 @@ def main() -> None:
         if args.cold_zig:
             os.environ["ZIG_GLOBAL_CACHE_DIR"] = str(folder / "zig-cache")
         start = time.perf_counter()
-        fmus = [ensure_native_fmu(folder / "RV6DOF_native.fmu", force=True),
-                ensure_native3_fmu(folder / "RV6DOF_native3.fmu", force=True),
-                ensure_native_thrust_law_fmu(folder / "ThrustLaw_native.fmu", force=True)]
+        fmus = [ensure(NATIVE_VEHICLE, folder / "RV6DOF_native.fmu", force=True),
+                ensure(NATIVE3_VEHICLE, folder / "RV6DOF_native3.fmu", force=True),
+                ensure(NATIVE_THRUST_LAW, folder / "ThrustLaw_native.fmu", force=True)]
         total = time.perf_counter() - start
         sources = folder / "sources"
         sources.mkdir()

@@ -17,7 +17,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave, fmi2Real, fmi2ValueReference
 from profile_core import FLOOR_M, STEP, benchmark_case  # the same trajectory as the core profile
 
-from orchestrator.fmi.build import ensure_fmu
+from orchestrator.builds.products import VEHICLE, ensure
 
 STATES = ("X", "Y", "Z", "psi", "theta", "u", "v", "w", "p_bar", "q", "r")
 
@@ -57,7 +57,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=7)
     args = parser.parse_args()
-    fmu = str(ensure_fmu().path)
+    fmu = str(ensure(VEHICLE).path)
     md = read_model_description(fmu)
     variables = {v.name: v for v in md.modelVariables}
     outputs = [v.name for v in md.modelVariables if v.causality == "output"]

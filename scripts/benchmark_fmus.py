@@ -16,9 +16,9 @@ import sys
 import time
 from pathlib import Path
 
+from orchestrator.builds.prepare import prepare_fmu
 from orchestrator.config.scenario import load_scenario
 from orchestrator.fmi.master import FmuSession
-from orchestrator.fmi.prepare import prepare_fmu
 from orchestrator.matching.evaluation import CANDIDATE_CHANNELS
 from orchestrator.paths import FMU_KINDS
 

@@ -25,7 +25,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from orchestrator.fmi.build import ensure_fmu  # noqa: E402
+from orchestrator.builds.products import VEHICLE, ensure  # noqa: E402
 from orchestrator.fmi.ssp import write_ssp  # noqa: E402
 from tests.fmi import hosts  # noqa: E402
 
@@ -73,7 +73,7 @@ def benchmark(repeats: int) -> list[tuple]:
     with tempfile.TemporaryDirectory(prefix="trajmatch_hosts_") as tmp:
         workdir = Path(tmp)
         fmu = workdir / "RV6DOF.fmu"
-        shutil.copyfile(ensure_fmu().path, fmu)
+        shutil.copyfile(ensure(VEHICLE).path, fmu)
         step, steps = hosts.example_steps(fmu)
         reference = hosts.fly("fmpy", fmu, TARGET, workdir)
         reference_ns = hosts.fly("fmpy", fmu, TARGET, workdir, time_grid="nanoseconds")

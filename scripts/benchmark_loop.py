@@ -32,9 +32,9 @@ from xml.etree import ElementTree
 
 import numpy as np
 
-from orchestrator.fmi.loop_build import ensure_loop_library
+from orchestrator.builds.products import NATIVE_VEHICLE, STEPPER, ensure
+from orchestrator.builds.toolchains import fmi_header_dir
 from orchestrator.fmi.master import FmuSession
-from orchestrator.fmi.native_build import ensure_native_fmu, fmi_header_dir
 from rv6dof.frames import STATE_NAMES
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -124,8 +124,8 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=200)
     parser.add_argument("--rounds", type=int, default=3)
     args = parser.parse_args()
-    fmu = ensure_native_fmu().path
-    ensure_loop_library()
+    fmu = ensure(NATIVE_VEHICLE).path
+    ensure(STEPPER)
     with FmuSession(fmu, ("probe",)) as session:
         vrs = [session.variables[n].valueReference for n in STATE_NAMES]
     rounds: dict[str, list[dict]] = {"bare C master": [], "master, C loop": []}

@@ -23,8 +23,7 @@ from pathlib import Path
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave, fmi2Real, fmi2ValueReference
 
-from orchestrator.fmi.build import ensure_fmu
-from orchestrator.fmi.native_build import ensure_native_fmu
+from orchestrator.builds.products import NATIVE_VEHICLE, VEHICLE, ensure
 
 STEP = 0.01
 FLOOR_M = 245_000 * 0.3048
@@ -159,7 +158,7 @@ def main() -> None:
     parser.add_argument("--python-cycles", type=int, default=100)
     parser.add_argument("--earth", choices=("flat", "spherical", "wgs84"), default="flat")
     args = parser.parse_args()
-    python_fmu, native_fmu = ensure_fmu().path, ensure_native_fmu().path
+    python_fmu, native_fmu = ensure(VEHICLE).path, ensure(NATIVE_VEHICLE).path
     native, python = Bench(native_fmu, "native", args.earth), Bench(python_fmu, "python", args.earth)
     results = {"native": timings(native, args.repeats), "python": timings(python, args.python_repeats)}
     native.free()

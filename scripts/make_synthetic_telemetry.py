@@ -14,9 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
+from orchestrator.builds.products import NATIVE_VEHICLE, ensure
 from orchestrator.config.scenario import load_scenario
 from orchestrator.fmi.master import FmuSession
-from orchestrator.fmi.native_build import ensure_native_fmu
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = ROOT / "models" / "scenarios" / "telemetry.yaml"
@@ -58,7 +58,7 @@ def main(seed: int = SEED, path: Path = OUTPUT, bias: dict | None = None, tag_de
     fraction of the cells off by low..high sigma, either sign (their own seed); start: another
     entry (InitialState fields, SI). Returns the wild cells as (file line, column)."""
     truth = truth or TRUTH
-    flight = fine_flight(ensure_native_fmu().path, truth, start)
+    flight = fine_flight(ensure(NATIVE_VEHICLE).path, truth, start)
     rng = np.random.default_rng(seed)
     nominal = np.arange(0.0, DURATION_S + 1e-9, 1 / RATE_HZ)
     times = np.clip(nominal + rng.uniform(-JITTER_S, JITTER_S, len(nominal)), 0.0, None)

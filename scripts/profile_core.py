@@ -18,7 +18,7 @@ import time
 import timeit
 from pathlib import Path
 
-from orchestrator.fmi.build import ATMOSPHERE_TABLE, DEFAULT_AERO_DATABASE
+from orchestrator.paths import ATMOSPHERE_TABLE, DEFAULT_AERO_DATABASE
 from rv6dof.assembly import assemble
 from rv6dof.dynamics import state_derivative
 from rv6dof.frames import STATE_NAMES

@@ -12,8 +12,8 @@ flies both again through the CLI's own path and compares every channel.
 
 from pathlib import Path
 
+from orchestrator.builds.products import VEHICLE, ensure
 from orchestrator.config.scenario import DESIGN_PARAMETERS, load_scenario
-from orchestrator.fmi.build import ensure_fmu
 from orchestrator.io.trajectories import write_trajectories_csv
 from orchestrator.matching.design_space import DesignSpace
 from orchestrator.matching.evaluation import Evaluator
@@ -25,7 +25,7 @@ REFERENCE = ROOT / "tests" / "reference" / "example_trajectories.csv"
 
 
 def main() -> None:
-    build = ensure_fmu()
+    build = ensure(VEHICLE)
     scenario = load_scenario(EXAMPLE)
     with Evaluator(scenario, build.path) as evaluator:
         guess = guess_for(scenario, evaluator, DesignSpace.for_scenario(scenario))

@@ -38,25 +38,26 @@ PROBE = ROOT / "tests" / "fmu" / "probe.py"
 @pytest.fixture(scope="session")
 def fmu_path() -> Path:
     """build/RV6DOF.fmu, rebuilt first if its sources changed."""
-    from orchestrator.fmi.build import ensure_fmu
+    from orchestrator.builds.products import VEHICLE, ensure
 
-    return ensure_fmu().path
+    return ensure(VEHICLE).path
 
 
 @pytest.fixture(scope="session")
 def native_fmu_path() -> Path:
     """build/RV6DOF_native.fmu, rebuilt first if its sources changed."""
-    from orchestrator.fmi.native_build import ensure_native_fmu
+    from orchestrator.builds.products import NATIVE_VEHICLE, ensure
 
-    return ensure_native_fmu().path
+    return ensure(NATIVE_VEHICLE).path
 
 
 @pytest.fixture(scope="session")
 def loop_library() -> Path:
     """build/trajmatch_stepper.so (the master's compiled loop), rebuilt first if its source changed."""
-    from orchestrator.fmi.loop_build import ensure_loop_library, load_loop_library
+    from orchestrator.builds.products import STEPPER, ensure
+    from orchestrator.fmi.loop import load_loop_library
 
-    path = ensure_loop_library().path
+    path = ensure(STEPPER).path
     assert load_loop_library() is not None, f"{path} does not load"
     return path
 

@@ -8,7 +8,6 @@ import argparse
 import logging
 import sys
 from pathlib import Path
-from typing import Any, Callable
 
 from ..config.parameters import FREE_PARAMETERS
 from ..errors import InputError, RunError, os_error_text
@@ -47,28 +46,18 @@ def run_figures_ahead(scenario) -> tuple:
 
 
 def cmd_build(args) -> int:
-    from ..fmi.build import ensure_fmu, ensure_thrust_law_fmu
-    from ..fmi.loop_build import ensure_loop_library
-    from ..fmi.native3_build import ensure_native3_fmu
-    from ..fmi.native_build import ensure_native_fmu
-    from ..fmi.native_package import NativeBuildResult
-    from ..fmi.thrust_law_native import ensure_native_thrust_law_fmu
+    from ..builds.products import NATIVE_VEHICLE, PRODUCTS, THRUST_LAW, VEHICLE, ensure
 
-    builds: tuple[Callable[[], Any], ...] = (         # in turn: each is printed when done
-        lambda: ensure_fmu(Path(args.output), force=args.force),
-        lambda: ensure_native_fmu(Path(args.native_output), force=args.force),
-        lambda: ensure_native3_fmu(force=args.force),
-        lambda: ensure_thrust_law_fmu(Path(args.thrust_law_output), force=args.force),
-        lambda: ensure_native_thrust_law_fmu(force=args.force),
-        lambda: ensure_loop_library(force=args.force))
-    progress = progress_tracker(args, "build", len(builds), "file")
+    destinations = {VEHICLE: Path(args.output), NATIVE_VEHICLE: Path(args.native_output),
+                    THRUST_LAW: Path(args.thrust_law_output)}
+    progress = progress_tracker(args, "build", len(PRODUCTS), "file")
     try:
-        for done, build in enumerate(builds, 1):
-            result = build()
+        for done, product in enumerate(PRODUCTS, 1):      # in turn: each is printed when done
+            result = ensure(product, destinations.get(product), force=args.force)
             say(f"{'built' if result.rebuilt else 'up to date'}: {result.path}")
-            if isinstance(result, NativeBuildResult):   # which platforms it holds, which are missing
+            if result.platforms:   # a native FMU: which platforms it holds, which are missing
                 say(f"  {result.summary()}")
-            progress.update(done, detail=f"{done}/{len(builds)} files, {result.path.name} "
+            progress.update(done, detail=f"{done}/{len(PRODUCTS)} files, {result.path.name} "
                                          f"{'built' if result.rebuilt else 'up to date'}")
     finally:
         progress.close()
@@ -238,7 +227,7 @@ def cmd_optimize(args) -> int:
     check_options(workers=args.workers, multistart=args.multistart, seed=args.seed, robust=args.robust,
                   robust_k=args.robust_k, robust_check=args.robust_check)
     with stop_on_signals() as stop, Drawing(preload=FIGURE_DATA) as drawing:    # it starts before the imports
-        from ..config.robustness import check_robust
+        from ..config.scenario import check_robust
         from ..io.output_folder import OutputFolder
 
         scenario = load_scenario_of(args)
@@ -510,11 +499,12 @@ def skip_final_collection() -> None:
 
 
 def _run(args) -> int:
-    from ..fmi.build import BuildError
-    from ..fmi.loop_build import environment_problems
+    from ..builds.loop import build_folder_problem
+    from ..builds.package import BuildError
+    from ..fmi.loop import loop_variable_problem
 
     try:
-        problems = environment_problems()
+        problems = [p for p in (loop_variable_problem(), build_folder_problem()) if p]
         if problems:
             raise InputError("environment", problems)
         return args.func(args)

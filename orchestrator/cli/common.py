@@ -118,9 +118,9 @@ def load_scenario_of(args):
     from dataclasses import replace
     from pathlib import Path
 
+    from ..builds.prepare import fmu_file_problem
     from ..config.scenario import load_scenario
     from ..errors import InputError
-    from ..fmi.prepare import fmu_file_problem
     from ..paths import FMU_KINDS, fmu_path
 
     scenario = load_scenario(args.scenario)

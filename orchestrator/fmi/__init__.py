@@ -1,2 +1,3 @@
-"""The FMU side: building the FMUs (pythonfmu; native FMI 2 and FMI 3 for every platform with a
-compiler), the fmpy co-simulation masters (FMI 2, FMI 3), SSP export, model descriptions."""
+"""Running FMUs: the fmpy co-simulation master (one session for FMI 2 and FMI 3), the stepping
+loop, systems of connected FMUs, SSP export, model descriptions. Building them is
+orchestrator.builds's."""

@@ -1,5 +1,11 @@
 """The fmpy co-simulation master: one extracted FMU, instances kept for the whole run.
 
+One session for FMI 2.0 and FMI 3.0 FMUs: FmuSession reads the FMU's version and
+makes its instances FmuInstance (FMI 2) or Fmu3Instance (FMI 3: the same life
+cycle, only the FMI calls differ: fmi3InstantiateCoSimulation with a
+per-instance log callback, fmi3EnterInitializationMode with the start time,
+fmi3DoStep with its four output arguments, fmi3GetFloat64).
+
 Per run of an instance: reset (which restores every default), set every
 parameter again, initialise, then doStep on the communication grid
 t_n = n * step with one getReal per step. Variables are looked up by name in
@@ -26,6 +32,7 @@ from fmpy.fmi2 import (
     fmi2Real,
     fmi2ValueReference,
 )
+from fmpy.fmi3 import FMU3Slave, fmi3Boolean, fmi3Float64
 from fmpy.logging import addLoggerProxy
 
 from rv6dof.frames import STATE_NAMES
@@ -224,7 +231,7 @@ class FmuInstance:
                      n_steps: int | None = None, stop_below: float | None = None,
                      max_steps: int = 10**7) -> RunOutcome:
         """`run` with a Python loop over `_loop_functions` (the FMU's own C functions, no
-        wrapper): for FMUs the compiled loop does not speak (FMI 3, master3.Fmu3Instance)."""
+        wrapper): for FMUs the compiled loop does not speak (FMI 3, Fmu3Instance)."""
         problem = self.initialise(parameters)
         width = len(names)
         vr_array = (fmi2ValueReference * width)(*[self.session.variables[n].valueReference for n in names])
@@ -277,6 +284,47 @@ class FmuInstance:
         self._slave.freeInstance()
 
 
+class Fmu3Instance(FmuInstance):
+    """One FMU3Slave, instantiated once and reset for every run; flown by the master's
+    Python loop over the FMI 3 calls (the compiled loop speaks FMI 2 only)."""
+
+    def _instantiate(self):
+        slave = FMU3Slave(guid=self.session.guid, unzipDirectory=self.session.unzipped,
+                          modelIdentifier=self.session.model_identifier, instanceName=self.name)
+        slave.instantiate(loggingOn=True, logMessage=self._on_log)
+        return slave
+
+    run = FmuInstance.run_own_loop
+
+    def _on_log(self, _environment, status, _category, message) -> None:
+        self.log.append((STATUS_NAMES[status], message.decode(errors="replace")))
+
+    def _enter_initialisation(self, typed: dict[str, dict]) -> int:
+        slave = self._slave
+        for vr, value in typed["Boolean"].items():
+            slave.setBoolean([vr], [value])
+        for vr, value in typed["String"].items():
+            slave.setString([vr], [value])
+        if typed["Real"]:
+            slave.setFloat64(list(typed["Real"]), list(typed["Real"].values()))
+        slave.enterInitializationMode(startTime=0.0)
+        return self._call(slave.fmi3ExitInitializationMode, slave.component)
+
+    def _loop_functions(self, vr_array, values):
+        component, width = self._slave.component, len(values)
+        do_step, get_float64 = self._raw("fmi3DoStep"), self._raw("fmi3GetFloat64")
+        event, terminate, early, reached = fmi3Boolean(), fmi3Boolean(), fmi3Boolean(), fmi3Float64()
+        outputs = (byref(event), byref(terminate), byref(early), byref(reached))
+
+        def step(t: float, h: float) -> int:
+            status = do_step(component, t, h, True, *outputs)
+            # a model that stops returns fmi3OK with terminateSimulation, its outputs those of the
+            # step's start: the end of the run, as FMI 2's fmi2Discard
+            return FMI_DISCARD if status == FMI_OK and terminate.value else status
+
+        return step, (lambda: get_float64(component, vr_array, width, values, width))
+
+
 class FmuSession:
     """An FMU extracted once, with named instances kept for the whole run."""
 
@@ -297,11 +345,7 @@ class FmuSession:
         self._environment = next(_ENVIRONMENTS)
         _SESSIONS[self._environment] = self
         self.callbacks = self._make_callbacks()
-        kind = FmuInstance
-        if description.fmiVersion.startswith("3"):
-            from .master3 import Fmu3Instance
-
-            kind = Fmu3Instance
+        kind = Fmu3Instance if description.fmiVersion.startswith("3") else FmuInstance
         self.instances = {name: kind(self, name) for name in instance_names}
         self._logs.update(self.instances)
 

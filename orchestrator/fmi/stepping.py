@@ -4,7 +4,7 @@ The master (orchestrator/fmi/master.py: one instance; orchestrator/fmi/system.py
 connected instances) describes a flight as ports (sets of Real variables read or
 written with one fmi2GetReal / fmi2SetReal), the connections' moves, the rows
 to record and a stop rule ("record r's column c at or below a value"). The
-plan is flown by the compiled loop (orchestrator/fmi/native_loop/stepper.c,
+plan is flown by the compiled loop (orchestrator/builds/native_loop/stepper.c,
 through ctypes, which releases the GIL for the whole flight) when
 build/trajmatch_stepper.so is current, else by `_fly_python`, the same
 algorithm call for call: both give the same numbers bit for bit
@@ -20,7 +20,7 @@ import numpy as np
 from fmpy.fmi2 import fmi2Boolean, fmi2Real, fmi2String, fmi2ValueReference
 
 from ..errors import RunError
-from .loop_build import load_loop_library, loop_variable_problem, wanted_loop
+from .loop import load_loop_library, loop_variable_problem, wanted_loop
 
 FMI_WARNING = 1
 DONE, STOPPED, FULL, FAILED, NO_RECORDING, BAD_PLAN = range(6)

@@ -11,9 +11,9 @@ from pathlib import Path
 
 from rv6dof.frames import STATE_NAMES
 
+from ..builds.package import fmu_sha256
 from ..config.scenario import Scenario
 from ..engines import EngineChoice, open_engine
-from ..fmi.build import fmu_sha256
 from ..io.run_folder import RunFolder
 from ..matching.cases import CaseResult
 from ..matching.experiments import ExperimentSet

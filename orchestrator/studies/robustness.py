@@ -23,13 +23,13 @@ import numpy as np
 
 from rv6dof.frames import STATE_NAMES
 
+from ..builds.prepare import prepare_fmu
 from ..config.parameters import DESIGN_PARAMETERS
 from ..config.robustness import KEYS, Robustness
 from ..config.scenario import Scenario
 from ..engines import DEFAULT_ENGINE, EngineChoice
 from ..errors import InputError
 from ..fmi.model_description import variable_names
-from ..fmi.prepare import prepare_fmu
 from ..io.atomic import write_atomic
 from ..io.run_folder import RunFolder
 from ..io.serialise import write_json

@@ -22,11 +22,11 @@ import numpy as np
 
 from rv6dof.vehicle import MassProperties, transfer_inertia
 
+from ..builds.prepare import prepare_fmu
 from ..config.parameters import DESIGN_PARAMETERS
 from ..config.scenario import Scenario
 from ..engines import DEFAULT_ENGINE, EngineChoice
 from ..errors import InputError
-from ..fmi.prepare import prepare_fmu
 from ..io.run_folder import RunFolder
 from ..io.serialise import write_json
 from ..limits import flag, option_problems

@@ -42,7 +42,7 @@ def test_a_long_loop_value_is_shortened(scenario_file, tmp_path):
 
 @pytest.mark.parametrize("value", ["", " Python ", "AUTO", "c"])
 def test_the_loop_value_is_read_as_before(monkeypatch, value):
-    from orchestrator.fmi.loop_build import loop_variable_problem
+    from orchestrator.fmi.loop import loop_variable_problem
 
     monkeypatch.setenv("TRAJMATCH_LOOP", value)
     assert loop_variable_problem() is None

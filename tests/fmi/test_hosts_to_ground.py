@@ -40,10 +40,10 @@ def vehicle(request, fmu, tmp_path_factory) -> Path:
     """A private copy of the pythonfmu FMU (tests/fmi/conftest.py's) or of the native one."""
     if request.param == "RV6DOF":
         return fmu
-    from orchestrator.fmi.native_build import ensure_native_fmu
+    from orchestrator.builds.products import NATIVE_VEHICLE, ensure
 
     copy = tmp_path_factory.mktemp("native_to_ground") / "RV6DOF_native.fmu"
-    shutil.copyfile(ensure_native_fmu().path, copy)
+    shutil.copyfile(ensure(NATIVE_VEHICLE).path, copy)
     return copy
 
 

@@ -17,9 +17,8 @@ from xml.etree import ElementTree
 import pytest
 from fmpy import read_model_description
 
-from orchestrator.fmi.build import ensure_thrust_law_fmu, validate
-from orchestrator.fmi.native3_build import ensure_native3_fmu
-from orchestrator.fmi.thrust_law_native import ensure_native_thrust_law_fmu
+from orchestrator.builds.package import validate
+from orchestrator.builds.products import NATIVE3_VEHICLE, NATIVE_THRUST_LAW, THRUST_LAW, ensure
 
 VEHICLE_FEEDTHROUGH = {"F_Ax", "thrust_applied", "axial_specific_force"}
 """The vehicle outputs that follow the input thrust within a communication point."""
@@ -29,8 +28,8 @@ LAW_INPUTS = {"a_ref", "F_Ax_aero", "mass"}
 @pytest.fixture(scope="module")
 def fmus(fmu_path, native_fmu_path):
     """Every FMU the project builds, by name."""
-    return {"RV6DOF": fmu_path, "RV6DOF_native": native_fmu_path, "RV6DOF_native3": ensure_native3_fmu().path,
-            "ThrustLaw": ensure_thrust_law_fmu().path, "ThrustLaw_native": ensure_native_thrust_law_fmu().path}
+    return {"RV6DOF": fmu_path, "RV6DOF_native": native_fmu_path, "RV6DOF_native3": ensure(NATIVE3_VEHICLE).path,
+            "ThrustLaw": ensure(THRUST_LAW).path, "ThrustLaw_native": ensure(NATIVE_THRUST_LAW).path}
 
 
 def _root(fmu):

@@ -26,9 +26,9 @@ def _without_python(workdir):
 
 @pytest.fixture(scope="module")
 def native_fmu(tmp_path_factory):
-    from orchestrator.fmi.native_build import ensure_native_fmu
+    from orchestrator.builds.products import NATIVE_VEHICLE, ensure
 
-    path = ensure_native_fmu().path
+    path = ensure(NATIVE_VEHICLE).path
     copy = tmp_path_factory.mktemp("native_fmu") / path.name
     shutil.copyfile(path, copy)
     return copy

@@ -14,16 +14,17 @@ import subprocess
 import sys
 from pathlib import Path
 
-from orchestrator.fmi.loop_build import LOOP_CFLAGS, LOOP_SOURCE, source_hash
-from orchestrator.fmi.native_build import compiler, fmi_header_dir
+from orchestrator.builds.loop import LOOP_CFLAGS, LOOP_SOURCE
+from orchestrator.builds.products import STEPPER, source_hash
+from orchestrator.builds.toolchains import fmi_header_dir, host_compiler
 
 SANITIZE = ("-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-fno-sanitize-recover=all", "-g")
 ROOT = Path(__file__).resolve().parents[2]
 RUNNER = '''
 import sys
 import pytest
-from orchestrator.fmi import loop_build, stepping
-library = loop_build.load_loop_library(sys.argv[1])
+from orchestrator.fmi import loop, stepping
+library = loop.load_loop_library(sys.argv[1])
 assert library is not None, "the sanitized loop library was refused"
 calls = [0]
 run = library.tm_run
@@ -39,13 +40,13 @@ sys.exit(code)
 
 
 def _runtime(name: str) -> str:
-    return subprocess.run([compiler(), f"-print-file-name={name}"], capture_output=True, text=True,
+    return subprocess.run([*host_compiler(), f"-print-file-name={name}"], capture_output=True, text=True,
                           check=True).stdout.strip()
 
 
 def test_the_stepping_tests_pass_with_the_loop_under_asan_and_ubsan(tmp_path):
     library = tmp_path / "trajmatch_stepper.so"
-    command = [compiler(), *LOOP_CFLAGS, *SANITIZE, f'-DTM_SOURCE_HASH="{source_hash()}"', "-shared",
+    command = [*host_compiler(), *LOOP_CFLAGS, *SANITIZE, f'-DTM_SOURCE_HASH="{source_hash(STEPPER)}"', "-shared",
                "-I", str(fmi_header_dir()), str(LOOP_SOURCE), "-o", str(library)]
     built = subprocess.run(command, capture_output=True, text=True, timeout=300)
     assert built.returncode == 0, built.stderr

@@ -9,10 +9,11 @@ import numpy as np
 import pytest
 from fmpy.fmi2 import fmi2Real, fmi2ValueReference
 
+from orchestrator.builds.loop import holds_hash
+from orchestrator.builds.products import STEPPER, ensure, source_hash
 from orchestrator.config.scenario import load_scenario
 from orchestrator.errors import RunError
 from orchestrator.fmi import stepping
-from orchestrator.fmi.loop_build import ensure_loop_library, holds_hash, source_hash
 from orchestrator.fmi.master import FmuSession, Trajectory
 from orchestrator.matching.evaluation import CANDIDATE_CHANNELS, TARGET_CHANNELS, Evaluator
 from tests.conftest import EXAMPLE, ROOT
@@ -197,9 +198,9 @@ def test_the_compiled_loop_releases_the_gil(native_fmu_path):
 
 def test_the_library_is_rebuilt_only_when_its_source_changes(tmp_path, monkeypatch):
     library = tmp_path / "stepper.so"
-    first = ensure_loop_library(library)
-    assert first.rebuilt and holds_hash(library, source_hash())
-    assert not ensure_loop_library(library).rebuilt
+    first = ensure(STEPPER, library)
+    assert first.rebuilt and holds_hash(library, source_hash(STEPPER))
+    assert not ensure(STEPPER, library).rebuilt
     assert not holds_hash(library, "0" * 64)
     monkeypatch.setenv("TRAJMATCH_LOOP", "fast")
     with pytest.raises(RunError, match="TRAJMATCH_LOOP = 'fast'"):

@@ -24,16 +24,16 @@ GROUND_S = 41.7
 
 @pytest.fixture(scope="module")
 def native3_fmu_path():
-    from orchestrator.fmi.native3_build import ensure_native3_fmu
+    from orchestrator.builds.products import NATIVE3_VEHICLE, ensure
 
-    return ensure_native3_fmu().path
+    return ensure(NATIVE3_VEHICLE).path
 
 
 @pytest.fixture(scope="module")
 def thrust_law_native_path():
-    from orchestrator.fmi.thrust_law_native import ensure_native_thrust_law_fmu
+    from orchestrator.builds.products import NATIVE_THRUST_LAW, ensure
 
-    return ensure_native_thrust_law_fmu().path
+    return ensure(NATIVE_THRUST_LAW).path
 
 
 TO_GROUND = ("import json, sys, fmpy\n"

@@ -7,7 +7,9 @@ import zipfile
 import numpy as np
 import pytest
 
-from orchestrator.fmi.build import ATMOSPHERE_TABLE, BASE_UNITS, DEFAULT_AERO_DATABASE, validate
+from orchestrator.builds.package import validate
+from orchestrator.builds.pythonfmu import BASE_UNITS
+from orchestrator.paths import ATMOSPHERE_TABLE, DEFAULT_AERO_DATABASE
 from rv6dof.assembly import assemble
 from rv6dof.frames import STATE_NAMES
 from rv6dof.interface import DEFAULTS

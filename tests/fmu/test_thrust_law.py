@@ -8,7 +8,9 @@ import zipfile
 
 import pytest
 
-from orchestrator.fmi.build import BASE_UNITS, ensure_thrust_law_fmu, validate
+from orchestrator.builds.package import validate
+from orchestrator.builds.products import THRUST_LAW, ensure
+from orchestrator.builds.pythonfmu import BASE_UNITS
 from rv6dof.thrust_law import input_problems, parameter_problems, thrust_command
 
 FMI_OK, FMI_DISCARD = 0, 2
@@ -24,7 +26,7 @@ CASES = [  # (a_ref m/s^2, F_Ax_aero N, mass kg, thrust_max N, expected N)
 
 @pytest.fixture(scope="module")
 def law_fmu():
-    return ensure_thrust_law_fmu().path
+    return ensure(THRUST_LAW).path
 
 
 ON_DEFAULTS = ("import json, sys, fmpy\n"
@@ -38,9 +40,9 @@ def test_a_host_runs_the_law_on_its_defaults_to_the_stop_time(which, law_fmu):
     """The default experiment, 0 to 15.5 s, to its end: thrust 0 throughout (no reference, the
     vehicle's default mass 149.96 kg). Before the fix the input mass started at 0, which the law
     refuses (mass must be > 0) at its first step, even in mode off: the run ended at 0 s."""
-    from orchestrator.fmi.thrust_law_native import ensure_native_thrust_law_fmu
+    from orchestrator.builds.products import NATIVE_THRUST_LAW, ensure
 
-    fmu = law_fmu if which == "python" else ensure_native_thrust_law_fmu().path
+    fmu = law_fmu if which == "python" else ensure(NATIVE_THRUST_LAW).path
     done = subprocess.run([sys.executable, "-c", ON_DEFAULTS, str(fmu)], capture_output=True, text=True,
                           timeout=300)
     assert done.returncode == 0, done.stderr[-3000:]

@@ -8,19 +8,19 @@ from xml.etree import ElementTree
 
 import pytest
 
-from orchestrator.fmi.build import ensure_thrust_law_fmu, validate
-from orchestrator.fmi.thrust_law_native import MODEL_IDENTIFIER, ensure_native_thrust_law_fmu
+from orchestrator.builds.package import validate
+from orchestrator.builds.products import NATIVE_THRUST_LAW, THRUST_LAW, ensure
 from orchestrator.paths import COMPONENT_FMUS
 
 
 @pytest.fixture(scope="module")
 def python_law():
-    return ensure_thrust_law_fmu().path
+    return ensure(THRUST_LAW).path
 
 
 @pytest.fixture(scope="module")
 def native_law():
-    return ensure_native_thrust_law_fmu().path
+    return ensure(NATIVE_THRUST_LAW).path
 
 
 def _variables(fmu):
@@ -35,13 +35,13 @@ def test_same_variables_as_the_pythonfmu_law_and_no_python_needed(python_law, na
     assert native_variables == python_variables
     for tag in ("UnitDefinitions", "DefaultExperiment", "ModelStructure"):
         assert ElementTree.tostring(native_root.find(tag)) == ElementTree.tostring(python_root.find(tag)), tag
-    assert native_root.find("CoSimulation").get("modelIdentifier") == MODEL_IDENTIFIER
+    assert native_root.find("CoSimulation").get("modelIdentifier") == NATIVE_THRUST_LAW.name
     assert native_root.find("CoSimulation").get("needsExecutionTool") == "false"
     assert validate(native_law) == []
     with zipfile.ZipFile(native_law) as archive:
         names = archive.namelist()
     assert not [n for n in names if n.endswith(".py")]
-    assert {f"binaries/linux64/{MODEL_IDENTIFIER}.so", "sources/thrust_law_model.c"} <= set(names)
+    assert {f"binaries/linux64/{NATIVE_THRUST_LAW.name}.so", "sources/thrust_law_model.c"} <= set(names)
 
 
 def test_the_native_law_is_the_default_thrust_law_component(native_law):

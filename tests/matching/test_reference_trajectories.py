@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from orchestrator.builds.products import VEHICLE, source_hash
 from orchestrator.cli import main
-from orchestrator.fmi.build import source_hash
 from orchestrator.io.trajectories import read_trajectories_csv
 from rv6dof.frames import STATE_NAMES
 
@@ -47,7 +47,7 @@ def test_example_flies_as_the_reference_through_the_cli(tmp_path, fmu_path, nati
     assert main(args) == 0
     times, flown = read_trajectories_csv(out / "trajectories.csv")
     ref_times, reference = read_trajectories_csv(REFERENCE)
-    stale = "" if _header()["fmu_source_hash"] == source_hash() else \
+    stale = "" if _header()["fmu_source_hash"] == source_hash(VEHICLE) else \
         " (the FMU sources changed since the reference was written)"
     assert len(times) == len(ref_times), f"grid length changed{stale}"
     np.testing.assert_array_equal(times, ref_times)

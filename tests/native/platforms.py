@@ -16,8 +16,7 @@ from pathlib import Path
 import numpy as np
 from fmpy import read_model_description
 
-from orchestrator.fmi.native_build import fmi_header_dir
-from orchestrator.fmi.toolchains import TARGET_BY_NAME
+from orchestrator.builds.toolchains import TARGET_BY_NAME, fmi_header_dir
 
 MASTER = Path(__file__).with_name("fly_master.c")
 QEMU_SYSROOT = "/usr/aarch64-linux-gnu"
@@ -32,7 +31,7 @@ class Platform:
     """A binaries/ folder and how to run a master for it here."""
 
     folder: str                # binaries/<folder>
-    target: str                # orchestrator.fmi.toolchains name
+    target: str                # orchestrator.builds.toolchains name
     runner: str                # native, wine or qemu
 
     @property

@@ -11,12 +11,11 @@ import numpy as np
 import pytest
 from fmpy import read_model_description, simulate_fmu
 
+from orchestrator.builds.native import time_value_reference
+from orchestrator.builds.package import platforms_of, validate
+from orchestrator.builds.products import NATIVE3_VEHICLE, ensure
+from orchestrator.builds.toolchains import TARGETS, fmi_header_dir
 from orchestrator.config.scenario import load_scenario
-from orchestrator.fmi.build import validate
-from orchestrator.fmi.native3_build import MODEL_IDENTIFIER, ensure_native3_fmu, time_value_reference
-from orchestrator.fmi.native_build import fmi_header_dir
-from orchestrator.fmi.native_package import platforms_of
-from orchestrator.fmi.toolchains import TARGETS
 from orchestrator.matching.evaluation import Evaluator
 from orchestrator.paths import FMU_KINDS
 from rv6dof.interface import OBSERVATION_OUTPUTS, STATE_OUTPUTS, VALUE_REFERENCES, VARIABLES
@@ -28,13 +27,13 @@ VARIABLES_BY_NAME = {v.name: v for v in VARIABLES}
 
 @pytest.fixture(scope="module")
 def native3_path():
-    return ensure_native3_fmu().path
+    return ensure(NATIVE3_VEHICLE).path
 
 
 def test_fmpy_validate_is_clean_and_the_variables_are_the_fmi2_twins(native3_path, native_fmu_path):
     assert validate(native3_path) == []
     fmi3, fmi2 = read_model_description(str(native3_path)), read_model_description(str(native_fmu_path))
-    assert fmi3.fmiVersion == "3.0" and fmi3.coSimulation.modelIdentifier == MODEL_IDENTIFIER
+    assert fmi3.fmiVersion == "3.0" and fmi3.coSimulation.modelIdentifier == NATIVE3_VEHICLE.name
     types = {"Real": "Float64", "Boolean": "Boolean", "String": "String"}
     expected = [(v.name, v.valueReference, types[v.type], v.causality,
                  v.variability if v.type == "Real" or v.causality == "parameter" else "discrete", v.unit)
@@ -77,7 +76,7 @@ def test_the_fmu_holds_a_binary_for_every_installed_compiler_and_its_build_descr
         packed = sorted(n.removeprefix("sources/") for n in archive.namelist()
                         if n.startswith("sources/") and n.endswith(".c"))
     listed = sorted(f.get("name") for f in build.iter("SourceFile"))
-    assert listed == packed and "fmi3_cosimulation.c" in listed and "fmi2_cosimulation.c" not in listed
+    assert listed == packed and "fmi3Functions.c" in listed and "fmi2Functions.c" not in listed
 
 
 def test_every_fmi3_function_is_exported_and_nothing_else(native3_path, tmp_path):
@@ -86,7 +85,7 @@ def test_every_fmi3_function_is_exported_and_nothing_else(native3_path, tmp_path
     assert len(declared) == 75
     with zipfile.ZipFile(native3_path) as archive:
         binary = tmp_path / "RV6DOF_native3.so"
-        binary.write_bytes(archive.read(f"binaries/x86_64-linux/{MODEL_IDENTIFIER}.so"))
+        binary.write_bytes(archive.read(f"binaries/x86_64-linux/{NATIVE3_VEHICLE.name}.so"))
     text = subprocess.run(["nm", "-D", "--defined-only", str(binary)], capture_output=True, text=True,
                           check=True).stdout
     assert {line.split()[-1] for line in text.splitlines() if line.split()[1] == "T"} == declared
@@ -132,7 +131,7 @@ def test_fmu_state_and_refusals_in_fmi3(native3_path):
     vr = {v.name: v.valueReference for v in description.modelVariables}
     messages = []
     slave = FMU3Slave(guid=description.guid, unzipDirectory=extract(str(native3_path)),
-                      modelIdentifier=MODEL_IDENTIFIER, instanceName="three")
+                      modelIdentifier=NATIVE3_VEHICLE.name, instanceName="three")
     slave.instantiate(loggingOn=True, logMessage=lambda _e, status, _c, text: messages.append((status, text.decode())))
     states = [vr[v.name] for v in STATE_OUTPUTS]
     slave.enterInitializationMode(startTime=0.0)
@@ -194,7 +193,7 @@ def test_fmi3_do_step_only_at_the_instances_time(native3_path):
     time_vr = next(v.valueReference for v in description.modelVariables if v.name == "time")
     messages = []
     slave = FMU3Slave(guid=description.guid, unzipDirectory=extract(str(native3_path)),
-                      modelIdentifier=MODEL_IDENTIFIER, instanceName="clock")
+                      modelIdentifier=NATIVE3_VEHICLE.name, instanceName="clock")
     slave.instantiate(logMessage=lambda _e, status, _c, text: messages.append((status, text.decode())))
     slave.enterInitializationMode(startTime=0.0)
     slave.exitInitializationMode()

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 from fmpy import extract, read_model_description
 
-from orchestrator.fmi.native3_build import MODEL_IDENTIFIER, ensure_native3_fmu
+from orchestrator.builds.products import NATIVE3_VEHICLE, ensure
 from tests.native.state_corruption import call as _status
 
 NATIVE = Path(__file__).resolve().parents[2] / "fmu_src" / "native"
@@ -24,7 +24,7 @@ def _cap(function: str) -> str:
 
 @pytest.fixture(scope="module")
 def native3_path() -> Path:
-    return ensure_native3_fmu().path
+    return ensure(NATIVE3_VEHICLE).path
 
 
 def _fmi3(path: Path, name: str, messages: list):
@@ -32,7 +32,7 @@ def _fmi3(path: Path, name: str, messages: list):
     from fmpy.fmi3 import FMU3Slave
 
     description = read_model_description(str(path))
-    slave = FMU3Slave(guid=description.guid, unzipDirectory=extract(str(path)), modelIdentifier=MODEL_IDENTIFIER,
+    slave = FMU3Slave(guid=description.guid, unzipDirectory=extract(str(path)), modelIdentifier=NATIVE3_VEHICLE.name,
                       instanceName=name)
     slave.instantiate(loggingOn=True, logMessage=lambda _e, status, _c, text: messages.append((status, text.decode())))
     return slave, {v.name: v.valueReference for v in description.modelVariables}
@@ -116,7 +116,7 @@ def test_no_message_of_the_shared_c_sources_names_an_fmi_function():
     messages comes from the layer (an argument), never from a string literal of theirs."""
     token = re.compile(r"/\*.*?\*/|//[^\n]*|'(?:[^'\\\n]|\\.)+'|(\"(?:[^\"\\\n]|\\.)*\")", re.S)
     shared = [p for p in sorted(NATIVE.rglob("*.[ch]"))
-              if p.name not in ("fmi2_cosimulation.c", "fmi3_cosimulation.c")]
+              if p.name not in ("fmi2Functions.c", "fmi3Functions.c")]
     assert len(shared) > 30
     literals = [(p.name, text) for p in shared for text in token.findall(p.read_text()) if text]
     assert len(literals) > 300   # string literals, found past comments and character literals
@@ -133,7 +133,7 @@ def test_event_mode_is_refused_at_instantiation_naming_why(native3_path):
     description = read_model_description(str(native3_path))
     messages: list = []
     slave = FMU3Slave(guid=description.guid, unzipDirectory=extract(str(native3_path)),
-                      modelIdentifier=MODEL_IDENTIFIER, instanceName="events")
+                      modelIdentifier=NATIVE3_VEHICLE.name, instanceName="events")
     with pytest.raises(Exception, match="Failed to instantiate FMU"):
         slave.instantiate(eventModeUsed=True,
                           logMessage=lambda _e, status, _c, text: messages.append((status, text.decode())))

@@ -16,9 +16,12 @@ from xml.etree import ElementTree
 
 import pytest
 
-from orchestrator.fmi.build import ATMOSPHERE_TABLE, DEFAULT_AERO_DATABASE, validate
-from orchestrator.fmi.native_build import CFLAGS, MODEL_IDENTIFIER, compile_library, compiler, ensure_native_fmu
+from orchestrator.builds.native import CFLAGS, compile_library
+from orchestrator.builds.package import validate
+from orchestrator.builds.products import NATIVE_VEHICLE, ensure
+from orchestrator.builds.toolchains import host_compiler
 from orchestrator.io.native_tables import atmosphere_text, convert_aero_database
+from orchestrator.paths import ATMOSPHERE_TABLE, DEFAULT_AERO_DATABASE
 from rv6dof import earth as python_earth
 from rv6dof import interpolation
 from rv6dof.aero_database import load_aero_database
@@ -44,12 +47,12 @@ def test_same_variables_as_the_python_fmu_and_own_capabilities(fmu_path, native_
     for tag in ("UnitDefinitions", "LogCategories", "DefaultExperiment", "ModelStructure"):
         assert ElementTree.tostring(native.find(tag)) == ElementTree.tostring(python.find(tag)), tag
     cs = native.find("CoSimulation")
-    assert cs.get("modelIdentifier") == MODEL_IDENTIFIER == native_fmu_path.stem
+    assert cs.get("modelIdentifier") == NATIVE_VEHICLE.name == native_fmu_path.stem
     assert (cs.get("needsExecutionTool"), cs.get("canGetAndSetFMUstate"), cs.get("canSerializeFMUstate"),
             cs.get("providesDirectionalDerivative")) == ("false", "true", "true", "false")
     with zipfile.ZipFile(native_fmu_path) as archive:
         packed = sorted(Path(n).name for n in archive.namelist() if n.startswith("sources/") and n.endswith(".c"))
-        assert f"binaries/linux64/{MODEL_IDENTIFIER}.so" in archive.namelist()
+        assert f"binaries/linux64/{NATIVE_VEHICLE.name}.so" in archive.namelist()
         assert {"resources/us1976.txt", "resources/example_sphere_cone.txt"} <= set(archive.namelist())
     assert [f.get("name") for f in cs.find("SourceFiles")] == packed
 
@@ -70,14 +73,14 @@ def test_fmpy_validate_and_fmutool_check_are_clean(native_fmu_path):
 
 def test_rebuild_only_when_sources_change(native_fmu_path):
     before = native_fmu_path.stat().st_mtime_ns
-    assert ensure_native_fmu(native_fmu_path).rebuilt is False
+    assert ensure(NATIVE_VEHICLE, native_fmu_path).rebuilt is False
     assert native_fmu_path.stat().st_mtime_ns == before
 
 
 def _binary(fmu, folder):
     with zipfile.ZipFile(fmu) as archive:
-        path = folder / f"{MODEL_IDENTIFIER}.so"
-        path.write_bytes(archive.read(f"binaries/linux64/{MODEL_IDENTIFIER}.so"))
+        path = folder / f"{NATIVE_VEHICLE.name}.so"
+        path.write_bytes(archive.read(f"binaries/linux64/{NATIVE_VEHICLE.name}.so"))
     return path
 
 
@@ -99,7 +102,7 @@ def test_binary_needs_only_libc_and_libm(native_fmu_path, tmp_path):
 
 def test_recompiled_sources_give_the_same_numbers(run_probe, native_fmu_path, native_sources, tmp_path):
     """The packed sources/ rebuilt with the system compiler fly the candidate identically."""
-    recompiled = tmp_path / f"{MODEL_IDENTIFIER}.fmu"
+    recompiled = tmp_path / f"{NATIVE_VEHICLE.name}.fmu"
     library = tmp_path / "recompiled.so"
     compile_library(native_sources, library)
     with zipfile.ZipFile(native_fmu_path) as source, zipfile.ZipFile(recompiled, "w") as target:
@@ -140,7 +143,7 @@ def core(native_sources, tmp_path_factory):
     files = [str(native_sources / f"{name}.c") for name in
              ("interpolation", "atmosphere", "aero_database", "table_file", "text", "earth")]
     flags = [f for f in CFLAGS if f != "-fvisibility=hidden"] + ["-DRV_EXPORT_INTERNALS"]
-    done = subprocess.run([compiler(), *flags, "-shared", "-I", str(native_sources), *files, "-o",
+    done = subprocess.run([*host_compiler(), *flags, "-shared", "-I", str(native_sources), *files, "-o",
                            str(library), "-lm"], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     lib = ctypes.CDLL(str(library))
@@ -234,7 +237,7 @@ def test_the_ctypes_mirrors_have_the_c_layouts(native_sources, tmp_path):
     source = tmp_path / "layouts.c"
     source.write_text("\n".join([*lines, "    return 0;", "}"]) + "\n")
     program = tmp_path / "layouts"
-    built = subprocess.run([compiler(), "-I", str(native_sources), str(source), "-o", str(program)],
+    built = subprocess.run([*host_compiler(), "-I", str(native_sources), str(source), "-o", str(program)],
                            capture_output=True, text=True, timeout=120)
     assert built.returncode == 0, built.stderr
     printed = dict(line.rsplit(" ", 1) for line in subprocess.run(

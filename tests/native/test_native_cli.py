@@ -5,8 +5,8 @@ import json
 
 from orchestrator import cli as main_cli
 from orchestrator.aero import cli
-from orchestrator.fmi.build import DEFAULT_AERO_DATABASE
 from orchestrator.io.native_tables import aero_database_text
+from orchestrator.paths import DEFAULT_AERO_DATABASE
 from rv6dof.aero_database import load_aero_database
 
 
@@ -43,12 +43,10 @@ def test_convert_refuses_a_bad_database_naming_every_problem(tmp_path, capsys):
 
 
 def test_build_builds_both_fmus(native_fmu_path, fmu_path, loop_library, capsys):
-    from orchestrator.fmi.native3_build import ensure_native3_fmu
-    from orchestrator.fmi.native_build import ensure_native_fmu
-    from orchestrator.fmi.thrust_law_native import ensure_native_thrust_law_fmu
+    from orchestrator.builds.products import NATIVE3_VEHICLE, NATIVE_THRUST_LAW, NATIVE_VEHICLE, ensure
 
-    native, native3, law_native = ensure_native_fmu(native_fmu_path), ensure_native3_fmu(), \
-        ensure_native_thrust_law_fmu()
+    native, native3, law_native = ensure(NATIVE_VEHICLE, native_fmu_path), ensure(NATIVE3_VEHICLE), \
+        ensure(NATIVE_THRUST_LAW)
     assert main_cli.main(["build"]) == 0
     lines = capsys.readouterr().out.splitlines()
     law = fmu_path.with_name("ThrustLaw.fmu")   # the thrust-law FMUs and the master's loop alongside

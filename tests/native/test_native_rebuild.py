@@ -20,10 +20,10 @@ from xml.etree import ElementTree
 import numpy as np
 import pytest
 
-from orchestrator.fmi.native_build import MODEL_IDENTIFIER
+from orchestrator.builds.products import NATIVE_VEHICLE
 from tests.conftest import in_ci
 
-BINARY = f"binaries/linux64/{MODEL_IDENTIFIER}.so"
+BINARY = f"binaries/linux64/{NATIVE_VEHICLE.name}.so"
 TARGET_STEPS, STEP = 1559, 0.01   # the example target: 400,000 ft down to 245,000 ft
 N_FMI2_FUNCTIONS = 44             # every fmi2* function of the FMI 2.0 headers
 
@@ -67,7 +67,7 @@ def test_source_files_list_every_packed_c_file(native_fmu_path):
         packed = sorted(Path(n).name for n in archive.namelist() if n.startswith("sources/") and n.endswith(".c"))
         root = ElementTree.fromstring(archive.read("modelDescription.xml"))
     listed = [f.get("name") for f in root.find("CoSimulation").find("SourceFiles")]
-    assert listed == packed and "fmi2_cosimulation.c" in listed and "interface_table.c" in listed
+    assert listed == packed and "fmi2Functions.c" in listed and "interface_table.c" in listed
 
 
 def test_shipped_binary_exports_only_fmi2_functions(native_fmu_path, tmp_path):
@@ -85,7 +85,7 @@ def test_plain_flags_rebuild_exports_only_fmi2_and_flies_the_same_numbers(run_pr
     assert done.returncode == 0, done.stderr
     names = exported_symbols(folder / BINARY)
     assert [n for n in names if not n.startswith("fmi2")] == [] and len(names) == N_FMI2_FUNCTIONS
-    assert _flight(run_probe, _repacked(folder, tmp_path / f"{MODEL_IDENTIFIER}.fmu")) == shipped_flight
+    assert _flight(run_probe, _repacked(folder, tmp_path / f"{NATIVE_VEHICLE.name}.fmu")) == shipped_flight
 
 
 def _cmake_or_skip() -> None:
@@ -117,7 +117,7 @@ def test_fmpy_build_platform_binary_flies_the_same_numbers(run_probe, native_fmu
     dynamic = subprocess.run(["readelf", "-d", str(folder / BINARY)], capture_output=True, text=True,
                              check=True).stdout
     assert ("libm.so.6" in dynamic) == (options is not None)
-    assert _flight(run_probe, _repacked(folder, tmp_path / f"{MODEL_IDENTIFIER}.fmu")) == shipped_flight
+    assert _flight(run_probe, _repacked(folder, tmp_path / f"{NATIVE_VEHICLE.name}.fmu")) == shipped_flight
 
 
 
@@ -137,9 +137,9 @@ def test_the_fmi3_twin_rebuilds_with_plain_flags_and_flies_the_same_numbers(tmp_
     """The FMI 3 twin packs every file it needs (the shared state envelope too)."""
     from fmpy import simulate_fmu
 
-    from orchestrator.fmi.native3_build import ensure_native3_fmu
+    from orchestrator.builds.products import NATIVE3_VEHICLE, ensure
 
-    fmu = ensure_native3_fmu().path
+    fmu = ensure(NATIVE3_VEHICLE).path
     rebuilt = _plain_rebuild(fmu, "binaries/x86_64-linux/RV6DOF_native3.so", tmp_path)
     options = dict(stop_time=3.0, step_size=0.01, output_interval=0.01)
     ours, theirs = simulate_fmu(str(fmu), **options), simulate_fmu(str(rebuilt), **options)
@@ -151,9 +151,9 @@ def test_the_fmi3_twin_rebuilds_with_plain_flags_and_flies_the_same_numbers(tmp_
 def test_the_native_thrust_law_rebuilds_with_plain_flags_and_flies_the_same_numbers(run_probe, tmp_path):
     """The thrust law packs the FMI 2 layer's files (the state envelope too); its generated
     table is hidden, so the plain build exports the fmi2* functions only."""
-    from orchestrator.fmi.thrust_law_native import ensure_native_thrust_law_fmu
+    from orchestrator.builds.products import NATIVE_THRUST_LAW, ensure
 
-    fmu = ensure_native_thrust_law_fmu().path
+    fmu = ensure(NATIVE_THRUST_LAW).path
     rebuilt = _plain_rebuild(fmu, "binaries/linux64/ThrustLaw_native.so", tmp_path)
     assert all(name.startswith("fmi2") for name in exported_symbols(
         tmp_path / "fmu" / "binaries" / "linux64" / "ThrustLaw_native.so"))

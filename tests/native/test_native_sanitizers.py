@@ -15,7 +15,8 @@ from xml.etree import ElementTree
 
 import pytest
 
-from orchestrator.fmi.native_build import CFLAGS, compile_library, compiler
+from orchestrator.builds.native import CFLAGS, compile_library
+from orchestrator.builds.toolchains import host_compiler
 
 MASTER = Path(__file__).with_name("master.c")
 SANITIZE = ("-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-fno-sanitize-recover=all", "-g")
@@ -28,7 +29,7 @@ def sanitized(native_fmu_path, native_sources, tmp_path_factory):
     library = work / "RV6DOF_native.so"
     compile_library(native_sources, library, extra=SANITIZE)
     master = work / "master"
-    command = [compiler(), *[f for f in CFLAGS if f not in ("-fPIC", "-fvisibility=hidden")], *SANITIZE,
+    command = [*host_compiler(), *[f for f in CFLAGS if f not in ("-fPIC", "-fvisibility=hidden")], *SANITIZE,
                "-I", str(native_sources), str(MASTER), "-o", str(master), "-ldl", "-lm"]
     done = subprocess.run(command, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr

@@ -15,8 +15,8 @@ from pathlib import Path
 
 import pytest
 
-from orchestrator.fmi.native3_build import ensure_native3_fmu
-from orchestrator.fmi.native_build import compiler
+from orchestrator.builds.products import NATIVE3_VEHICLE, ensure
+from orchestrator.builds.toolchains import host_compiler
 
 SCRIPT = Path(__file__).with_name("state_corruption.py")
 LAYOUT = r"""
@@ -48,9 +48,9 @@ def _layout(fmu: Path, work: Path) -> str:
     source = work / "state_layout.c"   # beside a copy of the sources: its includes are theirs
     source.write_text(LAYOUT)
     others = [str(p) for p in sorted(work.glob("*.c"))
-              if p.name not in ("slave.c", source.name) and not p.name.startswith(("fmi2_", "fmi3_"))]
+              if p.name not in ("slave.c", source.name, "cosimulation.c", "fmi2Functions.c", "fmi3Functions.c")]
     program = work / "layout"
-    done = subprocess.run([compiler(), "-std=c11", "-I", str(work), str(source), *others, "-o",
+    done = subprocess.run([*host_compiler(), "-std=c11", "-I", str(work), str(source), *others, "-o",
                            str(program), "-lm"], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     return subprocess.run([str(program)], capture_output=True, text=True, check=True, timeout=60).stdout
@@ -58,7 +58,7 @@ def _layout(fmu: Path, work: Path) -> str:
 
 @pytest.fixture(scope="module", params=sorted(LAYERS))
 def corruption(request, native_fmu_path, tmp_path_factory) -> dict:
-    fmu = native_fmu_path if request.param == "native" else ensure_native3_fmu().path
+    fmu = native_fmu_path if request.param == "native" else ensure(NATIVE3_VEHICLE).path
     layout = _layout(fmu, tmp_path_factory.mktemp(f"layout_{request.param}"))
     done = subprocess.run([sys.executable, str(SCRIPT), str(fmu), layout], capture_output=True,
                           text=True, timeout=300)

@@ -21,8 +21,7 @@ from pathlib import Path
 import pytest
 from fmpy import extract, read_model_description
 
-from orchestrator.fmi.native3_build import ensure_native3_fmu
-from orchestrator.fmi.thrust_law_native import ensure_native_thrust_law_fmu
+from orchestrator.builds.products import NATIVE3_VEHICLE, NATIVE_THRUST_LAW, ensure
 from tests.native.state_corruption import call as _status
 
 FMI_ERROR = 3   # fmi2Error and fmi3Error
@@ -125,7 +124,7 @@ LAYERS = {"native": Fmi2, "native3": Fmi3}
 
 @pytest.fixture(params=sorted(LAYERS))
 def layer(request, native_fmu_path):
-    fmu = native_fmu_path if request.param == "native" else ensure_native3_fmu().path
+    fmu = native_fmu_path if request.param == "native" else ensure(NATIVE3_VEHICLE).path
     return LAYERS[request.param], fmu
 
 
@@ -247,7 +246,7 @@ def test_a_state_into_a_copy_of_the_fmu_with_other_tables_names_both(layer, tmp_
 def test_a_state_of_the_thrust_law_into_the_vehicle_names_its_size(native_fmu_path):
     """Both FMI 2 FMUs share the layer (its magic and version): the size tells them apart."""
     messages: list = []
-    law = Fmi2(ensure_native_thrust_law_fmu().path, "law", messages)
+    law = Fmi2(ensure(NATIVE_THRUST_LAW).path, "law", messages)
     law.initialise()
     vehicle = Fmi2(native_fmu_path, "vehicle", messages)
     vehicle.initialise()
@@ -264,7 +263,7 @@ def test_a_state_of_the_thrust_law_into_the_vehicle_names_its_size(native_fmu_pa
 def test_a_state_of_the_other_fmi_layer_names_its_magic(native_fmu_path):
     messages: list = []
     two = _flown(Fmi2, native_fmu_path, "two", messages)
-    three = _flown(Fmi3, ensure_native3_fmu().path, "three", messages)
+    three = _flown(Fmi3, ensure(NATIVE3_VEHICLE).path, "three", messages)
     for source, target, magic, expected in ((two, three, 0x52563646, 0x52563633),
                                             (three, two, 0x52563633, 0x52563646)):
         messages.clear()

@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestrator.fmi.build import DEFAULT_AERO_DATABASE
 from orchestrator.io.native_tables import convert_aero_database, convert_atmosphere_table
+from orchestrator.paths import DEFAULT_AERO_DATABASE
 from rv6dof.aero_database import analytic_database
 from rv6dof.interface import OBSERVATION_OUTPUTS, STATE_OUTPUTS, VALUE_REFERENCES
 from tests.conftest import PROBE

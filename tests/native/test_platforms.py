@@ -19,12 +19,10 @@ import subprocess
 import numpy as np
 import pytest
 
+from orchestrator.builds.package import platforms_of, stored_hash, validate
+from orchestrator.builds.products import NATIVE_VEHICLE, ensure, source_hash
+from orchestrator.builds.toolchains import MACOS_EXTRA, TARGET_BY_NAME, fmi2_targets
 from orchestrator.config.scenario import load_scenario
-from orchestrator.fmi.build import stored_hash, validate
-from orchestrator.fmi.native_build import ensure_native_fmu
-from orchestrator.fmi.native_build import source_hash as native_source_hash
-from orchestrator.fmi.native_package import platforms_of
-from orchestrator.fmi.toolchains import MACOS_EXTRA, TARGET_BY_NAME, fmi2_targets
 from orchestrator.matching.evaluation import Evaluator
 from rv6dof.frames import STATE_NAMES
 from tests.conftest import EXAMPLE, in_ci
@@ -162,7 +160,7 @@ def test_a_missing_cross_compiler_leaves_its_platform_out_and_says_so(tmp_path, 
     tests/native/test_native_cli.py) names what is missing and how to get it."""
     for name in ("x86_64-windows", "x86_64-darwin"):
         monkeypatch.setenv(TARGET_BY_NAME[name].variable, "/nonexistent/cc")
-    result = ensure_native_fmu(tmp_path / "RV6DOF_native.fmu")
+    result = ensure(NATIVE_VEHICLE, tmp_path / "RV6DOF_native.fmu")
     assert result.rebuilt and result.platforms == ("linux64",)
     assert result.summary() == (
         "RV6DOF_native.fmu: binaries for linux64; no win64 (apt-get install gcc-mingw-w64-x86-64, or set "
@@ -170,16 +168,16 @@ def test_a_missing_cross_compiler_leaves_its_platform_out_and_says_so(tmp_path, 
     assert platforms_of(result.path) == ("linux64",)
     assert validate(result.path) == []
     monkeypatch.undo()                      # the compilers back: the FMU is stale, the next build completes it
-    assert stored_hash(result.path) == result.source_hash != native_source_hash()
+    assert stored_hash(result.path) == result.source_hash != source_hash(NATIVE_VEHICLE)
 
 
 # ---- FMI 3.0: build/RV6DOF_native3.fmu -------------------------------------------------
 
 @pytest.fixture(scope="module")
 def native3(tmp_path_factory):
-    from orchestrator.fmi.native3_build import ensure_native3_fmu
+    from orchestrator.builds.products import NATIVE3_VEHICLE, ensure
 
-    return platforms.UnpackedFmu.of(ensure_native3_fmu().path, tmp_path_factory.mktemp("native3"))
+    return platforms.UnpackedFmu.of(ensure(NATIVE3_VEHICLE).path, tmp_path_factory.mktemp("native3"))
 
 
 def test_x86_64_linux_fmi3_master_equals_the_orchestrator(native3, example_target, masters, wine_env):
@@ -215,9 +213,9 @@ def test_darwin_dylibs_are_macho_of_their_cpu_exporting_the_fmi3_functions(platf
 
 @pytest.fixture(scope="module")
 def law(tmp_path_factory):
-    from orchestrator.fmi.thrust_law_native import ensure_native_thrust_law_fmu
+    from orchestrator.builds.products import NATIVE_THRUST_LAW, ensure
 
-    return platforms.UnpackedFmu.of(ensure_native_thrust_law_fmu().path, tmp_path_factory.mktemp("law"))
+    return platforms.UnpackedFmu.of(ensure(NATIVE_THRUST_LAW).path, tmp_path_factory.mktemp("law"))
 
 
 def test_the_thrust_law_dll_under_wine_commands_the_linux64_thrust(law, masters, wine_env):

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from orchestrator.fmi.native3_build import ensure_native3_fmu
+from orchestrator.builds.products import NATIVE3_VEHICLE, ensure
 
 SCRIPT = Path(__file__).with_name("state_handover.py")
 SAVE_AT = 150   # state_handover.SAVE_AT: the communication point (of 0.1 s) of the state
@@ -32,7 +32,7 @@ def _run(fmu: Path, folder: Path, mode: str) -> dict:
 
 @pytest.fixture(scope="module", params=["native", "native3"])
 def handover(request, native_fmu_path, tmp_path_factory) -> dict:
-    fmu = native_fmu_path if request.param == "native" else ensure_native3_fmu().path
+    fmu = native_fmu_path if request.param == "native" else ensure(NATIVE3_VEHICLE).path
     folder = tmp_path_factory.mktemp(f"handover_{request.param}")
     flown = _run(fmu, folder, "fly")
     restored = _run(fmu, folder, "restore")

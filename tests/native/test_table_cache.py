@@ -17,8 +17,9 @@ from xml.etree import ElementTree
 import numpy as np
 import pytest
 
+from orchestrator.builds.native import CFLAGS
+from orchestrator.builds.toolchains import host_compiler
 from orchestrator.fmi.master import FmuSession
-from orchestrator.fmi.native_build import CFLAGS, compiler
 from orchestrator.io.native_tables import convert_aero_database
 from orchestrator.paths import DEFAULT_AERO_DATABASE
 from rv6dof.frames import STATE_NAMES
@@ -42,7 +43,7 @@ def unpacked(native_fmu_path, tmp_path_factory):
 def test_instances_on_threads_share_one_table_each_and_leave_none(sanitizer, native_sources, unpacked, tmp_path):
     program = tmp_path / "table_cache_threads"
     flags = [f for f in CFLAGS if f not in ("-fPIC", "-fvisibility=hidden")]
-    command = [compiler(), *flags, *SANITIZERS[sanitizer], "-I", str(native_sources),
+    command = [*host_compiler(), *flags, *SANITIZERS[sanitizer], "-I", str(native_sources),
                *sorted(str(p) for p in native_sources.glob("*.c")), str(PROGRAM), "-o", str(program),
                "-lm", "-lpthread"]
     done = subprocess.run(command, capture_output=True, text=True, timeout=600)

@@ -12,7 +12,7 @@ import sys
 
 import pytest
 
-from orchestrator.fmi.native_package import platforms_of
+from orchestrator.builds.package import platforms_of
 from tests.conftest import ROOT
 
 NOT_INSTALLED = """import sys

@@ -5,15 +5,13 @@ import pytest
 from fmpy import read_model_description
 
 from orchestrator import __version__
-from orchestrator.fmi.build import ensure_thrust_law_fmu
-from orchestrator.fmi.native3_build import ensure_native3_fmu
-from orchestrator.fmi.thrust_law_native import ensure_native_thrust_law_fmu
+from orchestrator.builds.products import NATIVE3_VEHICLE, NATIVE_THRUST_LAW, THRUST_LAW, ensure
 
 
 @pytest.fixture(scope="module")
 def fmus(fmu_path, native_fmu_path):
-    return [fmu_path, native_fmu_path, ensure_native3_fmu().path, ensure_thrust_law_fmu().path,
-            ensure_native_thrust_law_fmu().path]
+    return [fmu_path, native_fmu_path, ensure(NATIVE3_VEHICLE).path, ensure(THRUST_LAW).path,
+            ensure(NATIVE_THRUST_LAW).path]
 
 
 def test_every_fmu_states_the_package_version(fmus):

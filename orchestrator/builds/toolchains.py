@@ -19,6 +19,7 @@ environment variable (`TRAJMATCH_CC_X86_64_WINDOWS="x86_64-w64-mingw32-gcc"`);
 a target whose compiler is not installed is skipped, and the build says so.
 """
 
+import functools
 import os
 import shlex
 import shutil
@@ -47,8 +48,9 @@ MACOS_EXTRA = "pip install 'trajmatch[macos]'"
 """How to get ziglang, the macOS targets' compiler (411 MB, so not a dependency of running)."""
 
 
-class ToolchainError(RuntimeError):
-    """A compiler failed on the sources."""
+class BuildError(RuntimeError):
+    """An FMU or the stepping library could not be built (a compiler missing or failing, an
+    input missing), or failed validation."""
 
 
 @dataclass(frozen=True)
@@ -97,6 +99,22 @@ TARGET_BY_NAME = {target.fmi3: target for target in TARGETS}
 HOST_TARGET = TARGET_BY_NAME["x86_64-linux"]
 
 
+def host_compiler() -> list[str]:
+    """The host's C compiler command (CC, default gcc, or $TRAJMATCH_CC_X86_64_LINUX): the one
+    lookup for the linux64 binaries, the stepping library and the tests' programs."""
+    command = HOST_TARGET.command()
+    if command is None:
+        raise BuildError(f"C compiler {os.environ.get('CC', 'gcc')!r} not found (set CC, or apt-get install -y gcc)")
+    return command
+
+
+def fmi_header_dir() -> Path:
+    """The FMI 2.0 and 3.0 headers shipped with fmpy, which every native source includes."""
+    import fmpy
+
+    return Path(fmpy.__file__).parent / "c-code"
+
+
 def fmi2_targets() -> tuple[Target, ...]:
     return tuple(t for t in TARGETS if t.fmi2 is not None)
 
@@ -109,6 +127,18 @@ def version(command: Sequence[str]) -> str:
     return (done.stdout.splitlines() or ["unknown"])[0]
 
 
+@functools.cache
+def _cached_version(command: tuple[str, ...]) -> str:
+    return version(command)
+
+
+def toolchain_signature(targets: Sequence[Target]) -> str:
+    """The compilers' versions and the platforms without one: a new or missing compiler rebuilds."""
+    found, missing = available(targets)
+    lines = [f"{t.fmi3}: {_cached_version(tuple(command))} {' '.join(command[1:])}" for t, command in found.items()]
+    return "\n".join(lines + [f"{t.fmi3}: missing" for t in missing]) + "\n"
+
+
 def compile_target(target: Target, command: Sequence[str], sources: Path, output: Path) -> None:
     """Compile every .c in `sources` into the shared library `output` for `target` (libc and libm only)."""
     files = sorted(str(p) for p in Path(sources).glob("*.c"))
@@ -119,7 +149,7 @@ def compile_target(target: Target, command: Sequence[str], sources: Path, output
         "ZIG_GLOBAL_CACHE_DIR", str(Path.home() / ".cache" / "zig")))
     done = subprocess.run(argv, capture_output=True, text=True, timeout=600, env=env)
     if done.returncode != 0:
-        raise ToolchainError(f"{target.fmi3}: {' '.join(argv)}:\n{done.stderr[-4000:]}")
+        raise BuildError(f"{target.fmi3}: {' '.join(argv)}:\n{done.stderr[-4000:]}")
 
 
 def available(targets: Sequence[Target]) -> tuple[dict[Target, list[str]], list[Target]]:

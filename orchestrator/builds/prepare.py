@@ -5,10 +5,7 @@ from pathlib import Path
 from fmpy import read_model_description
 
 from ..errors import InputError
-from ..paths import NATIVE3_FMU, NATIVE_FMU, PYTHON_FMU
-from .build import ensure_fmu
-from .native3_build import ensure_native3_fmu
-from .native_build import ensure_native_fmu
+from .products import BY_PATH, ensure
 
 
 def prepare_fmu(fmu: Path, source: str) -> Path:
@@ -17,12 +14,9 @@ def prepare_fmu(fmu: Path, source: str) -> Path:
     source: the scenario file's name, for the error when the file is missing.
     """
     resolved = Path(fmu).resolve()
-    if resolved == NATIVE_FMU.resolve():
-        return ensure_native_fmu().path
-    if resolved == NATIVE3_FMU.resolve():
-        return ensure_native3_fmu().path
-    if resolved == PYTHON_FMU.resolve():
-        return ensure_fmu().path
+    product = BY_PATH.get(resolved)
+    if product is not None and product.vehicle:   # the vehicle FMUs a scenario names
+        return ensure(product).path
     problem = fmu_file_problem(resolved)
     if problem:
         raise InputError(source, [f"scenario.fmu: {fmu}: {problem}"])
