@@ -301,8 +301,7 @@ def optimise(scenario, out, *, force: bool = False, multistart: int = 0, seed: i
     not flights). progress: None or False (default) nothing; True a bar on standard error (plain
     lines when it is not a terminal); a function: called with each ProgressEvent (an iteration:
     done the iterations so far, of every start; a step of the single-experiment plan)."""
-    from .config.robustness import check_robust
-    from .config.scenario import start_problem
+    from .config.scenario import check_robust, start_problem
     from .jobs import fit_job, named_start_problem, optimize_job
 
     _check("optimise", workers=workers, multistart=multistart, seed=seed)

@@ -26,15 +26,11 @@ are orchestrator.studies.sampling's.
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
-from ..errors import InputError, shown
-from ..limits import MAX_SAMPLES, MAX_SEED, flag, option_problems
+from ..errors import shown
+from ..limits import MAX_SAMPLES, MAX_SEED
 from .parameters import DESIGN_PARAMETERS, FT
 from .reader import Reader
-
-if TYPE_CHECKING:
-    from .scenario import Scenario
 
 # key -> (kind, what it sets, factor from the key's unit to SI, allowed applies_to)
 KEYS = {
@@ -140,17 +136,3 @@ def _dispersion(read: Reader, key: str, spec) -> Dispersion | None:
     applies_to = read.string(spec, "applies_to", f"{where}.applies_to", allowed[0], choices=allowed)
     return Dispersion(key, distribution, spread,
                       read.boolean(spec, "relative", f"{where}.relative", False), applies_to)
-
-
-def check_robust(scenario: "Scenario", robust: int | None, k: float, check: int | None) -> None:
-    """InputError (exit 2) for --robust or --robust-check outside 1 ... MAX_SAMPLES, --robust-k
-    not finite or outside 0 ... MAX_ROBUST_K (orchestrator.limits), or no robustness block."""
-    problems = option_problems({"robust_k": k, "robust": robust, "robust_check": check}, flag)
-    if problems:
-        raise InputError("command line", problems)
-    if robust is None:
-        return
-    if scenario.robustness is None:
-        raise InputError(scenario.source.name, [f"robustness: missing: --robust {robust} draws its cases "
-                                                "from the scenario's robustness: dispersions"])
-    scenario.robustness_section()       # what the robust design cannot disperse

@@ -20,7 +20,7 @@ from rv6dof.initial_state import initial_state
 
 from ..errors import SHOWN_CHARACTERS, InputError, shown
 from ..io.input_file import resolved_or_refused
-from ..limits import MAX_CONSTRAINTS, MAX_ITERATIONS, steps_problem
+from ..limits import MAX_CONSTRAINTS, MAX_ITERATIONS, flag, option_problems, steps_problem
 from ..paths import COMPONENT_FMUS, DEFAULT_FMU_KIND, fmu_path
 from .body import parse_body
 from .connections import connection_problems, fmu_variables, parse_connections
@@ -728,3 +728,17 @@ def _start(read: Reader, start, free: list, bounds: dict) -> str | dict:
     elif start not in NAMED_STARTS:
         read.problem("optimization.start", f"{shown(start)} must be similarity, box_centre or a mapping")
     return start
+
+
+def check_robust(scenario: Scenario, robust: int | None, k: float, check: int | None) -> None:
+    """InputError (exit 2) for --robust or --robust-check outside 1 ... MAX_SAMPLES, --robust-k
+    not finite or outside 0 ... MAX_ROBUST_K (orchestrator.limits), or no robustness block."""
+    problems = option_problems({"robust_k": k, "robust": robust, "robust_check": check}, flag)
+    if problems:
+        raise InputError("command line", problems)
+    if robust is None:
+        return
+    if scenario.robustness is None:
+        raise InputError(scenario.source.name, [f"robustness: missing: --robust {robust} draws its cases "
+                                                "from the scenario's robustness: dispersions"])
+    scenario.robustness_section()       # what the robust design cannot disperse
