@@ -1,4 +1,4 @@
-/* The doStep arguments every FMI layer accepts (fmi2_cosimulation.c, fmi3/fmi3_cosimulation.c),
+/* The doStep arguments the co-simulation layer accepts for FMI 2 and FMI 3 (cosimulation.c),
    the Python slaves' rule (fmu_src/rv6dof/communication.py): a communication step size in
    (0, 1e9] s, and a communication point at the instance's time (the start time, then where
    the last step ended) to 1e-9 of it (at least 1e-9 s), with |t| <= 1e12 s. */

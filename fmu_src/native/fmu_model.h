@@ -1,7 +1,7 @@
-/* The contract between the generic co-simulation layers (fmi2_cosimulation.c,
-   fmi3/fmi3_cosimulation.c) and one model (slave.c, thrust_law/thrust_law_model.c):
-   the layers know nothing of the vehicle, the model knows nothing of FMI. Where a
-   model message names the FMI function the host called, the layer passes its name. */
+/* The contract between the generic co-simulation layer (cosimulation.c, for FMI 2 and
+   FMI 3) and one model (rv6dof/slave.c, thrust_law/thrust_law_model.c): the layer
+   knows nothing of the vehicle, the model knows nothing of FMI. Where a model message
+   names the FMI function the host called, the layer passes its name. */
 #ifndef RV_FMU_MODEL_H
 #define RV_FMU_MODEL_H
 

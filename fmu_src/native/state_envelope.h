@@ -1,5 +1,5 @@
-/* The envelope of an FMU state, one definition for every FMI layer (fmi2_cosimulation.c,
-   fmi3/fmi3_cosimulation.c): a header (the layer's magic and version, the state's
+/* The envelope of an FMU state, one definition for both FMI versions (cosimulation.c,
+   each with its own magic): a header (the version's magic and format, the state's
    size, the layer's phase and time, a checksum) followed by the model's dynamic part
    (fmu_model_state_save). The checksum is FNV-1a 64 over the header, with its
    checksum field 0, and the model's part: any single changed byte alters it. A state

@@ -1,6 +1,6 @@
 """The doStep arguments the project's FMUs accept, one rule for the Python slaves
 (fmu_src/RV6DOF.py, fmu_src/ThrustLaw.py); the native FMI layers
-(fmu_src/native/fmi2_cosimulation.c) check the same, in the same words.
+(fmu_src/native/cosimulation.c) check the same, in the same words.
 
 A communication step size in (0, 1e9] s, and a communication point at the
 instance's time (the start time, then where the last step ended) to 1e-9 of it
