@@ -64,6 +64,15 @@ struct fmu_instance {
    From an FMI function, FMU_REFUSED names it. */
 int fmu_refused(void *component, const char *function, int allowed);
 #define FMU_REFUSED(component, allowed) fmu_refused((component), __func__, (allowed))
+/* An FMI function the FMU does not support (its first parameter `component`): refused with a
+   logged message, `error` returned; `unused` voids the other parameters. */
+#define FMU_UNSUPPORTED(type, error, name, parameters, unused)                                               \
+    type name parameters                                                                                     \
+    {                                                                                                        \
+        unused;                                                                                              \
+        FMU_REFUSED(component, FMU_NOT_SUPPORTED);                                                           \
+        return error;                                                                                        \
+    }
 
 /* An error message (printf format) to the host, always. */
 void fmu_log_error(const fmu_instance *c, const char *format, ...);

@@ -12,6 +12,8 @@
 #include "cosimulation.h"
 #include "fmi2Functions.h"
 
+#define UNSUPPORTED2(name, parameters, unused) FMU_UNSUPPORTED(fmi2Status, fmi2Error, name, parameters, unused)
+
 static fmi2Status status2(fmu_status status)
 {
     switch (status) {
@@ -222,32 +224,21 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component component, const fmi2Byte seria
     return status2(fmu_deserialize_state(component, __func__, serializedState, size, FMUstate));
 }
 
-fmi2Status fmi2GetDirectionalDerivative(fmi2Component component, const fmi2ValueReference vUnknown_ref[],
-                                        size_t nUnknown, const fmi2ValueReference vKnown_ref[], size_t nKnown,
-                                        const fmi2Real dvKnown[], fmi2Real dvUnknown[])
-{
-    (void)vUnknown_ref; (void)nUnknown; (void)vKnown_ref; (void)nKnown; (void)dvKnown; (void)dvUnknown;
-    FMU_REFUSED(component, FMU_NOT_SUPPORTED);
-    return fmi2Error;
-}
+UNSUPPORTED2(fmi2GetDirectionalDerivative,
+             (fmi2Component component, const fmi2ValueReference vUnknown_ref[], size_t nUnknown,
+              const fmi2ValueReference vKnown_ref[], size_t nKnown, const fmi2Real dvKnown[], fmi2Real dvUnknown[]),
+             (void)vUnknown_ref; (void)nUnknown; (void)vKnown_ref; (void)nKnown; (void)dvKnown; (void)dvUnknown)
 
 /* ---- co-simulation ------------------------------------------------------------ */
 
-fmi2Status fmi2SetRealInputDerivatives(fmi2Component component, const fmi2ValueReference vr[], size_t nvr,
-                                       const fmi2Integer order[], const fmi2Real value[])
-{
-    (void)vr; (void)nvr; (void)order; (void)value;
-    FMU_REFUSED(component, FMU_NOT_SUPPORTED);
-    return fmi2Error;
-}
-
-fmi2Status fmi2GetRealOutputDerivatives(fmi2Component component, const fmi2ValueReference vr[], size_t nvr,
-                                        const fmi2Integer order[], fmi2Real value[])
-{
-    (void)vr; (void)nvr; (void)order; (void)value;
-    FMU_REFUSED(component, FMU_NOT_SUPPORTED);
-    return fmi2Error;
-}
+UNSUPPORTED2(fmi2SetRealInputDerivatives,
+             (fmi2Component component, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer order[],
+              const fmi2Real value[]),
+             (void)vr; (void)nvr; (void)order; (void)value)
+UNSUPPORTED2(fmi2GetRealOutputDerivatives,
+             (fmi2Component component, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer order[],
+              fmi2Real value[]),
+             (void)vr; (void)nvr; (void)order; (void)value)
 
 /* A refused step is fmi2Discard, as the Python slave's (whose doStep cannot return fmi2Error);
    so is a stop of the model. */
@@ -262,11 +253,7 @@ fmi2Status fmi2DoStep(fmi2Component component, fmi2Real currentCommunicationPoin
     return done == FMU_MODEL_OK ? fmi2OK : fmi2Error;
 }
 
-fmi2Status fmi2CancelStep(fmi2Component component)
-{
-    FMU_REFUSED(component, FMU_NOT_SUPPORTED);
-    return fmi2Error;
-}
+UNSUPPORTED2(fmi2CancelStep, (fmi2Component component), (void)0)
 
 /* ---- status (FMI 2.0.5, 4.2.3) ------------------------------------------------ */
 
@@ -357,14 +344,6 @@ fmi2Status fmi2GetStringStatus(fmi2Component component, const fmi2StatusKind s, 
 }
 
 /* ---- model exchange (not supported) -------------------------------------------- */
-
-#define UNSUPPORTED2(name, parameters, unused)                                                               \
-    fmi2Status name parameters                                                                               \
-    {                                                                                                        \
-        unused;                                                                                              \
-        FMU_REFUSED(component, FMU_NOT_SUPPORTED);                                                           \
-        return fmi2Error;                                                                                    \
-    }
 
 UNSUPPORTED2(fmi2EnterEventMode, (fmi2Component component), (void)0)
 UNSUPPORTED2(fmi2NewDiscreteStates, (fmi2Component component, fmi2EventInfo *eventInfo), (void)eventInfo)

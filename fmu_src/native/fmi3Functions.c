@@ -307,13 +307,7 @@ fmi3Status fmi3DoStep(fmi3Instance component, fmi3Float64 currentCommunicationPo
 /* ---- not supported: model exchange, scheduled execution, event and configuration modes,
    clocks, derivatives ------------------------------------------------------------------ */
 
-#define UNSUPPORTED3(name, parameters, unused)                                                               \
-    fmi3Status name parameters                                                                               \
-    {                                                                                                        \
-        unused;                                                                                              \
-        FMU_REFUSED(component, FMU_NOT_SUPPORTED);                                                           \
-        return fmi3Error;                                                                                    \
-    }
+#define UNSUPPORTED3(name, parameters, unused) FMU_UNSUPPORTED(fmi3Status, fmi3Error, name, parameters, unused)
 
 UNSUPPORTED3(fmi3EnterEventMode, (fmi3Instance component), (void)0)
 UNSUPPORTED3(fmi3GetNumberOfVariableDependencies,
