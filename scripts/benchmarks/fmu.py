@@ -112,7 +112,7 @@ def set_earth(slave, earth_vr: int, site_vrs: tuple[int, int], earth: str) -> No
 
 def fly_direct() -> float:
     """Seconds of the example through rv6dof.simulation.fly (flat Earth)."""
-    from orchestrator.fmi.build import ATMOSPHERE_TABLE, DEFAULT_AERO_DATABASE
+    from orchestrator.paths import ATMOSPHERE_TABLE, DEFAULT_AERO_DATABASE
     from rv6dof.assembly import assemble
     from rv6dof.simulation import fly
 
@@ -163,10 +163,9 @@ def memory_growth(fmu: Path, cycles: int, earth: str) -> tuple[int | None, int |
 
 
 def run(bench, args) -> None:
-    from orchestrator.fmi.build import ensure_fmu
-    from orchestrator.fmi.native_build import ensure_native_fmu
+    from orchestrator.builds.products import NATIVE_VEHICLE, VEHICLE, ensure
 
-    python_fmu, native_fmu = ensure_fmu().path, ensure_native_fmu().path
+    python_fmu, native_fmu = ensure(VEHICLE).path, ensure(NATIVE_VEHICLE).path
     native = Instance(native_fmu, "native", args.earth)
     python = Instance(python_fmu, "python", args.earth)
     states = Instance(python_fmu, "states", args.earth, list(STATES))
@@ -204,10 +203,8 @@ def builds(bench, cold_zig: bool) -> None:
     import tempfile
     import zipfile
 
-    from orchestrator.fmi.native3_build import ensure_native3_fmu
-    from orchestrator.fmi.native_build import ensure_native_fmu
-    from orchestrator.fmi.thrust_law_native import ensure_native_thrust_law_fmu
-    from orchestrator.fmi.toolchains import TARGETS, available, compile_target
+    from orchestrator.builds.products import NATIVE3_VEHICLE, NATIVE_THRUST_LAW, NATIVE_VEHICLE, ensure
+    from orchestrator.builds.toolchains import TARGETS, available, compile_target
 
     with tempfile.TemporaryDirectory(prefix="trajmatch_build_bench_") as work:
         folder = Path(work)
@@ -216,9 +213,9 @@ def builds(bench, cold_zig: bool) -> None:
         fmus = []
 
         def build_all():
-            fmus[:] = [ensure_native_fmu(folder / "RV6DOF_native.fmu", force=True),
-                       ensure_native3_fmu(folder / "RV6DOF_native3.fmu", force=True),
-                       ensure_native_thrust_law_fmu(folder / "ThrustLaw_native.fmu", force=True)]
+            fmus[:] = [ensure(NATIVE_VEHICLE, folder / "RV6DOF_native.fmu", force=True),
+                       ensure(NATIVE3_VEHICLE, folder / "RV6DOF_native3.fmu", force=True),
+                       ensure(NATIVE_THRUST_LAW, folder / "ThrustLaw_native.fmu", force=True)]
 
         bench.time("the three native FMUs from scratch", build_all, repeats=1)
         sources = folder / "sources"

@@ -39,14 +39,14 @@ def _ecos_cli_seconds(hosts, ecos, ssp: Path, name: str, stop: float, step: floa
 def run(bench, args) -> None:
     import numpy as np
 
-    from orchestrator.fmi.build import ensure_fmu
+    from orchestrator.builds.products import VEHICLE, ensure
     from orchestrator.fmi.ssp import write_ssp
     from tests.fmi import hosts
 
     with tempfile.TemporaryDirectory(prefix="trajmatch_hosts_") as tmp:
         workdir = Path(tmp)
         fmu = workdir / "RV6DOF.fmu"
-        shutil.copyfile(ensure_fmu().path, fmu)
+        shutil.copyfile(ensure(VEHICLE).path, fmu)
         step, steps = hosts.example_steps(fmu)
         reference = hosts.fly("fmpy", fmu, TARGET, workdir)
         reference_ns = hosts.fly("fmpy", fmu, TARGET, workdir, time_grid="nanoseconds")

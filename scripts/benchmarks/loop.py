@@ -43,7 +43,7 @@ class BareMaster:
         import zipfile
         from xml.etree import ElementTree
 
-        from orchestrator.fmi.native_build import fmi_header_dir
+        from orchestrator.builds.toolchains import fmi_header_dir
 
         with zipfile.ZipFile(fmu) as archive:
             archive.extractall(work / "fmu")
@@ -148,14 +148,12 @@ def two_threads(fmu: Path, flights: int) -> tuple[float, float]:
 def run(bench, args) -> None:
     import tempfile
 
-    from orchestrator.fmi.build import ensure_fmu
-    from orchestrator.fmi.loop_build import ensure_loop_library
+    from orchestrator.builds.products import NATIVE_VEHICLE, STEPPER, VEHICLE, ensure
     from orchestrator.fmi.master import FmuSession
-    from orchestrator.fmi.native_build import ensure_native_fmu
     from rv6dof.frames import STATE_NAMES
 
-    fmu = ensure_native_fmu().path
-    ensure_loop_library()
+    fmu = ensure(NATIVE_VEHICLE).path
+    ensure(STEPPER)
     with FmuSession(fmu, ("probe",)) as session:
         vrs = [session.variables[n].valueReference for n in STATE_NAMES]
     flights = args.flights
@@ -165,7 +163,7 @@ def run(bench, args) -> None:
         cases = {"bare C master": lambda: bare.fly(flights), "master, C loop": lambda: compiled.fly(flights),
                  "master, Python loop": lambda: python.fly(max(flights // 10, 5))}
         if args.python_flights:
-            python_fmu = Master(ensure_fmu().path, "c")
+            python_fmu = Master(ensure(VEHICLE).path, "c")
             cases["master, python FMU"] = lambda: python_fmu.fly(args.python_flights)
         bench.note(f"example at the FMU defaults: {STEPS} steps, 11 states per step; per trajectory, medians of "
                    f"{flights}")
