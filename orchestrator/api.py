@@ -15,13 +15,13 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .blas import one_blas_thread
 from .config.scenario import Scenario
 from .config.scenario import load_scenario as _load_scenario
 from .errors import InputError, RunError, shown
 from .limits import option_problems
 from .paths import PROJECT_ROOT
 from .progress import IterationProgress, PointProgress, Tracker, progress_problem, sink_for
+from .runtime.blas import one_blas_thread
 
 EXAMPLE_SCENARIO = PROJECT_ROOT / "models" / "scenarios" / "example.yaml"
 """The worked example (README, "Worked example"), in a checkout or an installed package."""

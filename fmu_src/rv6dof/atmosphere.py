@@ -75,6 +75,12 @@ class AtmosphereTable:
     values are clamped to the nearest edge (the FMU stops below 0 m itself).
     """
 
+    altitude_m: tuple[float, ...]           # the columns, set from the constructor's (SI)
+    density_kg_m3: tuple[float, ...]
+    temperature_K: tuple[float, ...]
+    speed_of_sound_m_s: tuple[float, ...]
+    mean_free_path_m: tuple[float, ...]
+
     __slots__ = (
         "altitude_m",
         "density_kg_m3",

@@ -1,6 +1,6 @@
 """The `trajmatch` command line: argparse, progress bars, printing, exit codes."""
 
-from ..blas import one_blas_thread, one_blas_thread_process
+from ..runtime.blas import one_blas_thread, one_blas_thread_process
 from . import app
 from .app import build_parser
 
@@ -8,7 +8,7 @@ __all__ = ["build_parser", "main"]
 
 
 def main(argv=None) -> int:
-    """`trajmatch` (app.main), its work on one BLAS thread (orchestrator.blas). The console
+    """`trajmatch` (app.main), its work on one BLAS thread (orchestrator.runtime.blas). The console
     command (argv None) owns its process: the variables, set before numpy loads, hold it and
     every worker it starts. Called with argv from Python, one_blas_thread holds the work and
     leaves the caller's process as it was."""

@@ -11,8 +11,8 @@ from pathlib import Path
 
 from ..config.parameters import FREE_PARAMETERS
 from ..errors import InputError, RunError, os_error_text
-from ..interrupt import ignore_stop_signals, stop_on_signals
 from ..paths import PYTHON_FMU as DEFAULT_FMU
+from ..runtime.interrupt import ignore_stop_signals, stop_on_signals
 from .common import (
     EXIT_BAD_INPUT,
     EXIT_FAILED,

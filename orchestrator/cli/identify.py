@@ -57,9 +57,9 @@ def add_robust_arguments(optimize) -> None:
 def cmd_identify(args) -> int:
     """The report at a design. Its 2 n + 1 flights are few: SIGINT/SIGTERM are recorded
     (never raised inside an FMU) and honoured when they are done (exit 130/143)."""
-    from ..interrupt import stop_on_signals
     from ..jobs import identify_job
     from ..report.identifiability import identifiability_report
+    from ..runtime.interrupt import stop_on_signals
 
     with stop_on_signals() as stop:
         scenario = load_scenario_of(args)
@@ -107,9 +107,9 @@ def _identify_experiments(args, scenario, design: dict, stop) -> int:
 
 def cmd_rank_flights(args) -> int:
     """The ranking at a design; SIGINT/SIGTERM honoured when it is done, as identify's."""
-    from ..interrupt import stop_on_signals
     from ..jobs import rank_flights_job
     from ..report.text import flight_ranking_table
+    from ..runtime.interrupt import stop_on_signals
 
     with stop_on_signals() as stop:
         scenario = load_scenario_of(args)

@@ -9,7 +9,7 @@ orchestrator.studies.
 
 from typing import TYPE_CHECKING
 
-from ..interrupt import stop_on_signals
+from ..runtime.interrupt import stop_on_signals
 from .common import (
     EXIT_FAILED,
     EXIT_INTERRUPTED,

@@ -41,9 +41,9 @@ from distributed.diagnostics.plugin import WorkerPlugin
 
 from ..config.scenario import Scenario
 from ..errors import RunError
-from ..interrupt import ignore_interrupts, signals_blocked
 from ..matching.cases import Case, CaseEvaluator, CaseResult
 from ..matching.experiments import case_evaluator
+from ..runtime.interrupt import ignore_interrupts, signals_blocked
 from .base import Engine
 
 # The local cluster's own housekeeping, quieter: on 2 cores every per cent of a

@@ -3,11 +3,11 @@
 import multiprocessing
 import os
 
-from ..blas import one_blas_thread_process
 from ..config.scenario import Scenario
-from ..interrupt import ignore_interrupts, signals_blocked
 from ..matching.cases import CaseResult
 from ..matching.experiments import case_evaluator
+from ..runtime.blas import one_blas_thread_process
+from ..runtime.interrupt import ignore_interrupts, signals_blocked
 from .base import Engine
 
 _WORKER: dict = {}      # this worker process's CaseEvaluator, built once by _init_worker

@@ -1,5 +1,5 @@
 """Run in a fresh interpreter by test_blas_threads.py: the example optimisation (similarity
-start, one worker) under orchestrator.blas.one_blas_thread, as the API runs its work, printed
+start, one worker) under orchestrator.runtime.blas.one_blas_thread, as the API runs its work, printed
 as JSON with every number's repr, the BLAS variables seen, and each BLAS library's thread
 count before, during and after the work. numpy is imported first, as a user's program would:
 its BLAS has started with the machine's default by the time trajmatch is imported."""
@@ -14,7 +14,6 @@ import threadpoolctl
 
 # isort: split
 
-from orchestrator.blas import BLAS_THREAD_VARIABLES, one_blas_thread
 from orchestrator.config.scenario import load_scenario
 from orchestrator.engines import make_engine
 from orchestrator.jobs import scenario_fmu
@@ -22,6 +21,7 @@ from orchestrator.matching.cases import CaseEvaluator
 from orchestrator.matching.design_space import DesignSpace
 from orchestrator.matching.optimize import optimise, solver_options
 from orchestrator.matching.similarity import guess_for
+from orchestrator.runtime.blas import BLAS_THREAD_VARIABLES, one_blas_thread
 
 
 def threads() -> dict[str, int]:

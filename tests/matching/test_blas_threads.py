@@ -1,5 +1,5 @@
 """One BLAS thread for trajmatch's work, none of it left in the caller's process
-(orchestrator.blas), tested in fresh interpreters whose environment sets no BLAS variable:
+(orchestrator.runtime.blas), tested in fresh interpreters whose environment sets no BLAS variable:
 importing changes nothing, the example optimisation no longer depends on how many threads
 OpenBLAS would start (on a machine with two or more cores, SLSQP took 96 evaluations with
 OpenBLAS's default and 86 with one; 84 against 85 today), and the caller's thread counts are
@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 from threadpoolctl import threadpool_info, threadpool_limits
 
-from orchestrator.blas import BLAS_THREAD_VARIABLES, one_blas_thread, one_blas_thread_process
+from orchestrator.runtime.blas import BLAS_THREAD_VARIABLES, one_blas_thread, one_blas_thread_process
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLE = ROOT / "models" / "scenarios" / "example.yaml"
@@ -46,7 +46,7 @@ THREADS = ("import json, os, sys; from pathlib import Path; import threadpoolctl
 
 def test_importing_trajmatch_changes_nothing_in_the_process():
     code = THREADS + ("import numpy; before, environment = threads(), dict(os.environ)\n"
-                      "import trajmatch, orchestrator, orchestrator.cli, orchestrator.blas\n"
+                      "import trajmatch, orchestrator, orchestrator.cli, orchestrator.runtime.blas\n"
                       "print(json.dumps([before, threads(), environment == dict(os.environ)]))")
     before, after, same_environment = json.loads(_python(["-c", code]))
     assert before and after == before and same_environment

@@ -1,0 +1,1 @@
+"""The process around the work: one BLAS thread (blas), stop signals honoured between flights (interrupt)."""
