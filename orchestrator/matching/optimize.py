@@ -95,7 +95,8 @@ class OptimizationResult:
 
 @dataclass(frozen=True)
 class Settings:
-    """How one run minimises (optimization.* keys)."""
+    """How one run minimises (optimization.* keys): built once from the section (of) and passed
+    whole; dataclasses.replace for a run that differs (a profile's, a test's)."""
 
     penalty: float
     ftol: float
@@ -106,12 +107,16 @@ class Settings:
     optimality_tolerance: float = OPTIMALITY_TOLERANCE
     chi_square: bool = False        # the cost is a chi-square (orchestrator.matching.optimality)
 
+    def __post_init__(self):
+        if self.method not in METHODS or self.jacobian not in JACOBIANS:
+            raise ValueError(f"method {self.method!r} (one of {METHODS}), jacobian {self.jacobian!r} "
+                             f"(one of {JACOBIANS})")
 
-def solver_options(config) -> dict:
-    """optimise()'s solver keywords from an Optimization section (orchestrator.config.scenario)."""
-    return {"penalty": config.penalty, "ftol": config.ftol, "max_iterations": config.max_iterations,
-            "fd_step": config.finite_difference_step, "method": config.method, "jacobian": config.jacobian,
-            "optimality_tolerance": config.optimality_tolerance, "chi_square": config.chi_square_cost}
+    @classmethod
+    def of(cls, config) -> "Settings":
+        """From an Optimization section (orchestrator.config.scenario)."""
+        return cls(config.penalty, config.ftol, config.max_iterations, config.finite_difference_step,
+                   config.method, config.jacobian, config.optimality_tolerance, config.chi_square_cost)
 
 
 class StopRequested(Exception):
@@ -430,20 +435,16 @@ def _run_least_squares(objective: _Objective, z0: np.ndarray, settings: Settings
         z = best_z          # TRF ended with gain left: again from the best point, on the finer step
 
 
-def minimise_from(label: str, z0: np.ndarray, space: DesignSpace, engine, *, penalty: float,
-                  ftol: float, max_iterations: int, fd_step: float, history: list,
+def minimise_from(label: str, z0: np.ndarray, space: DesignSpace, engine, settings: Settings, *, history: list,
                   on_iteration=None, started: float | None = None, should_stop=never_stop,
-                  factors=None, method: str = "SLSQP", jacobian: str = "forward",
-                  optimality_tolerance: float = OPTIMALITY_TOLERANCE, chi_square: bool = False) -> LocalOptimum:
-    """One run from scaled start z0; appends IterationRecords to `history`.
+                  factors=None) -> LocalOptimum:
+    """One run from scaled start z0 under `settings`; appends IterationRecords to `history`.
 
     The start is always evaluated, so even a run stopped at once has a best point.
     """
-    settings = Settings(penalty, ftol, max_iterations, fd_step, method, jacobian, optimality_tolerance, chi_square)
-    if method not in METHODS or jacobian not in JACOBIANS:
-        raise ValueError(f"method {method!r} (one of {METHODS}), jacobian {jacobian!r} (one of {JACOBIANS})")
     started = time.perf_counter() if started is None else started
-    objective = _Objective(space, engine, penalty, fd_step, should_stop, factors, jacobian)
+    objective = _Objective(space, engine, settings.penalty, settings.fd_step, should_stop, factors,
+                           settings.jacobian)
     z0 = np.asarray(z0, dtype=float)
     start_eval = objective._evaluate([z0], stoppable=False)[0]
     reference = objective.cost(start_eval) if start_eval.ok and objective.cost(start_eval) > 0 else 1.0
@@ -462,7 +463,7 @@ def minimise_from(label: str, z0: np.ndarray, space: DesignSpace, engine, *, pen
     record(z0)
     omega = gain = float("nan")
     try:
-        run = _run_least_squares if method == "least_squares" else _run_slsqp
+        run = _run_least_squares if settings.method == "least_squares" else _run_slsqp
         status, message, _n = run(objective, z0, settings, record, reference)
     except StopRequested:
         status, message = RunStatus.INTERRUPTED, "interrupted (stop signal); best point so far"
@@ -479,33 +480,28 @@ def minimise_from(label: str, z0: np.ndarray, space: DesignSpace, engine, *, pen
                 omega, gain = final.measure, final.predicted_decrease
             except StopRequested:
                 status, message = RunStatus.INTERRUPTED, "interrupted (stop signal); best point so far"
-    gain_tolerance, scale, scale_name = gain_scale(objective.cost(best_eval), chi_square)
+    gain_tolerance, scale, scale_name = gain_scale(objective.cost(best_eval), settings.chi_square)
     if status in (RunStatus.CONVERGED, RunStatus.STOPPED):
-        unit = " chi-square" if chi_square else ""
+        unit = " chi-square" if settings.chi_square else ""
         message = (f"{message} (gain left {gain:.3g}{unit}, tolerance {gain_tolerance * scale:.3g}{unit}; "
-                   f"optimality {omega:.3g}, tolerance {optimality_tolerance:g})")
+                   f"optimality {omega:.3g}, tolerance {settings.optimality_tolerance:g})")
     return LocalOptimum(label, space.to_design(z0), space.to_design(best_z), best_eval.J,
                         start_eval.J, status, message, max(iterations[0] - 1, 0), objective.count,
                         space.active(best_z), objective.cost(best_eval), tuple(best_eval.J_channels),
-                        omega, optimality_tolerance, method, gain, gain_tolerance, scale_name)
+                        omega, settings.optimality_tolerance, settings.method, gain, gain_tolerance, scale_name)
 
 
-def optimise(space: DesignSpace, engine, starts: list[tuple[str, dict]], *, penalty: float,
-             ftol: float, max_iterations: int, fd_step: float, on_iteration=None,
-             should_stop=never_stop, factors=None, method: str = "SLSQP", jacobian: str = "forward",
-             optimality_tolerance: float = OPTIMALITY_TOLERANCE, chi_square: bool = False) -> OptimizationResult:
-    """The chosen solver from each start in turn; the best local optimum wins. Stops early
-    when `should_stop()` turns true."""
+def optimise(space: DesignSpace, engine, starts: list[tuple[str, dict]], settings: Settings, *, on_iteration=None,
+             should_stop=never_stop, factors=None) -> OptimizationResult:
+    """The chosen solver (settings) from each start in turn; the best local optimum wins. Stops
+    early when `should_stop()` turns true."""
     started = time.perf_counter()
     history: list[IterationRecord] = []
     optima: list[LocalOptimum] = []
     for label, design in starts:
-        optimum = minimise_from(label, space.to_scaled(design), space, engine, penalty=penalty,
-                                ftol=ftol, max_iterations=max_iterations, fd_step=fd_step,
-                                history=history, on_iteration=on_iteration, started=started,
-                                should_stop=should_stop, factors=factors, method=method,
-                                jacobian=jacobian, optimality_tolerance=optimality_tolerance,
-                                chi_square=chi_square)
+        optimum = minimise_from(label, space.to_scaled(design), space, engine, settings, history=history,
+                                on_iteration=on_iteration, started=started, should_stop=should_stop,
+                                factors=factors)
         optima.append(optimum)
         if optimum.status == RunStatus.INTERRUPTED:
             break

@@ -39,7 +39,7 @@ from ..matching.evaluation import Evaluation
 from ..matching.experiments import ExperimentSet
 from ..matching.information import cramer_rao, fisher_information, noise_estimate
 from ..matching.jacobian import difference_points, slope
-from ..matching.optimize import OptimizationResult, optimise, solver_options
+from ..matching.optimize import OptimizationResult, Settings, optimise
 from ..matching.profile import CHI_SQUARE_95, interval, profile_grid
 from ..matching.residual import residual_roots, weighted_channels
 from ..matching.sensitivity import CENTRAL_STEP
@@ -259,14 +259,14 @@ def profile(scenario: Scenario, experiments: ExperimentSet, space: DesignSpace, 
     then bisected between its grid neighbours (PROFILE_BISECTIONS refits)."""
     i = space.free.index(name)
     keep = [j for j in range(len(space.free)) if j != i]
-    options = solver_options(scenario.optimization)
+    settings = Settings.of(scenario.optimization)
     minimum = chi_square(scenario, experiments.each([design])[0])
 
     def refit(value: float, start: dict) -> tuple[float, dict]:
         """chi^2 - chi^2_min with `name` = value, and the refitted design (nan: not flown)."""
         fixed = DesignSpace(tuple(space.free[j] for j in keep), space.lower[keep], space.upper_bounds[keep],
                             space.constraints, {**space.fixed, name: value})
-        result = optimise(fixed, experiments, [("profile", {**start, name: value})], **options)
+        result = optimise(fixed, experiments, [("profile", {**start, name: value})], settings)
         if not math.isfinite(result.best.J):
             return math.nan, start
         refitted = {**result.best.design, name: value}
@@ -350,8 +350,8 @@ def fit(scenario: Scenario, engine, starts: list, *, on_iteration=None, should_s
     space = DesignSpace.for_scenario(scenario)
     experiments = ExperimentSet(engine, scenario)
     options = {} if should_stop is None else {"should_stop": should_stop}
-    result = optimise(space, experiments, starts, **solver_options(scenario.optimization),
-                      on_iteration=on_iteration, **options)
+    result = optimise(space, experiments, starts, Settings.of(scenario.optimization), on_iteration=on_iteration,
+                      **options)
     design = result.best.design
     per = experiments.each([design])[0]
     report, problem = None, None
@@ -387,7 +387,7 @@ def robust_fit(scenario: Scenario, experiments: ExperimentSet, space: DesignSpac
     robustness = robust.robustness
     objective = RobustObjective(experiments, scenario, robustness, robust.samples, robustness.seed, robust.k)
     options = {} if should_stop is None else {"should_stop": should_stop}
-    result = optimise(space, objective, [("robust", nominal.best.design)], **solver_options(scenario.optimization),
+    result = optimise(space, objective, [("robust", nominal.best.design)], Settings.of(scenario.optimization),
                       on_iteration=on_iteration, **options)
     check = robust.check or robustness.samples
     comparison = None

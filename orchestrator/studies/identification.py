@@ -18,7 +18,7 @@ from ..errors import RunError
 from ..matching.design_space import DesignSpace
 from ..matching.evaluation import Evaluation, Evaluator
 from ..matching.identifiability import Identifiability, analyse
-from ..matching.optimize import OptimizationResult, never_stop, optimise, solver_options
+from ..matching.optimize import OptimizationResult, Settings, never_stop, optimise
 from ..matching.sensitivity import CENTRAL_STEP, Sensitivity, sensitivity_at
 from ..matching.similarity import SimilarityGuess
 from ..matching.weighting import weighted_cost
@@ -84,8 +84,8 @@ def fall_back(report: Report, space: DesignSpace, engine, guess: SimilarityGuess
     if not rest:
         evaluation = engine.map([design])[0]
         return Fallback(True, moved, None, design, cost_before, weighted_cost(evaluation, factors), reduced)
-    result = optimise(reduced, engine, [("flat fallback", design)], **solver_options(config),
-                      factors=factors, should_stop=should_stop or never_stop)
+    result = optimise(reduced, engine, [("flat fallback", design)], Settings.of(config), factors=factors,
+                      should_stop=should_stop or never_stop)
     return Fallback(True, moved, result, dict(result.best.design), cost_before, result.best.cost, reduced)
 
 

@@ -35,7 +35,7 @@ from ..config.scenario import Scenario
 from ..matching.design_space import DesignSpace
 from ..matching.experiments import ExperimentSet
 from ..matching.information import d_criterion
-from ..matching.optimize import optimise, solver_options
+from ..matching.optimize import Settings, optimise
 from ..matching.status import RunStatus
 from .fit import InformationUnavailable, jacobians
 
@@ -107,7 +107,7 @@ def sequential_start(scenario: Scenario, engine, design: dict, *, on_iteration=N
     for name in order:
         single = alone(scenario, name)
         result = optimise(DesignSpace.for_scenario(single), ExperimentSet(engine, single),
-                          [(f"{name} alone", current)], **solver_options(single.optimization),
+                          [(f"{name} alone", current)], Settings.of(single.optimization),
                           on_iteration=on_iteration, **options)
         trajectories += result.evaluations
         fits.append({"experiment": name, "status": result.status, "J": result.best.J,

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..config.scenario import Scenario
 from ..matching.design_space import DesignSpace
-from ..matching.optimize import OptimizationResult, never_stop, optimise, solver_options
+from ..matching.optimize import OptimizationResult, Settings, never_stop, optimise
 from ..matching.weighting import Pass, normalise_factors, output_error_passes
 from .robust_design import RobustObjective
 
@@ -39,7 +39,7 @@ def run_weighted(scenario: Scenario, target_states: np.ndarray, duration: float,
     def run(factors, run_starts) -> OptimizationResult:
         if robust is not None:
             robust.factors = factors
-        return optimise(space, engine, run_starts, **solver_options(config), on_iteration=on_iteration,
+        return optimise(space, engine, run_starts, Settings.of(config), on_iteration=on_iteration,
                         factors=None if robust is not None else factors,
                         should_stop=should_stop or never_stop)
 

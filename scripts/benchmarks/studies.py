@@ -94,7 +94,7 @@ def optimize(bench, args) -> None:
     from orchestrator.jobs import scenario_fmu
     from orchestrator.matching.cases import CaseEvaluator
     from orchestrator.matching.design_space import DesignSpace
-    from orchestrator.matching.optimize import optimise, solver_options
+    from orchestrator.matching.optimize import Settings, optimise
     from orchestrator.matching.similarity import guess_for
 
     scenario = load_scenario(EXAMPLE)
@@ -114,7 +114,7 @@ def optimize(bench, args) -> None:
 
                 def solve(kind, engine, label=label, design=design, results=results, busy=busy):
                     clock.spans.clear()
-                    results[kind] = optimise(space, engine, [(label, design)], **solver_options(scenario.optimization))
+                    results[kind] = optimise(space, engine, [(label, design)], Settings.of(scenario.optimization))
                     busy.setdefault(kind, []).append((clock.busy(), sum(b - a for a, b in clock.spans)))
 
                 bench.compare({f"{label}: {kind} x{1 if kind == 'serial' else args.workers}":

@@ -19,7 +19,7 @@ from orchestrator.engines import make_engine
 from orchestrator.jobs import scenario_fmu
 from orchestrator.matching.cases import CaseEvaluator
 from orchestrator.matching.design_space import DesignSpace
-from orchestrator.matching.optimize import optimise, solver_options
+from orchestrator.matching.optimize import Settings, optimise
 from orchestrator.matching.similarity import guess_for
 from orchestrator.runtime.blas import BLAS_THREAD_VARIABLES, one_blas_thread
 
@@ -38,7 +38,7 @@ with one_blas_thread():
     with CaseEvaluator(scenario, fmu) as evaluator:
         guess = guess_for(scenario, evaluator, space)
         engine = make_engine("serial", scenario, fmu, workers=1, evaluator=evaluator)
-        result = optimise(space, engine, [("similarity", guess.design)], **solver_options(scenario.optimization))
+        result = optimise(space, engine, [("similarity", guess.design)], Settings.of(scenario.optimization))
     during_end = threads()
 print(json.dumps({"J": repr(result.best.J), "evaluations": result.evaluations,
                   "design": {k: repr(v) for k, v in result.best.design.items()},

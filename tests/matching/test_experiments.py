@@ -13,7 +13,7 @@ from orchestrator.config.scenario import load_scenario
 from orchestrator.engines.serial import SerialEngine
 from orchestrator.matching.design_space import DesignSpace
 from orchestrator.matching.experiments import ExperimentSet, case_evaluator
-from orchestrator.matching.optimize import optimise, solver_options
+from orchestrator.matching.optimize import Settings, optimise
 from orchestrator.studies.fit import information
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -43,7 +43,8 @@ def variant(text: str, folder: Path, fmu: Path, *, free: str | None = None, wind
 def fit(scenario, evaluator, start: dict, **options):
     space = DesignSpace.for_scenario(scenario)
     experiments = ExperimentSet(SerialEngine(evaluator), scenario)
-    result = optimise(space, experiments, [("start", start)], **{**solver_options(scenario.optimization), **options})
+    settings = dataclasses.replace(Settings.of(scenario.optimization), **options)
+    result = optimise(space, experiments, [("start", start)], settings)
     return space, experiments, result
 
 

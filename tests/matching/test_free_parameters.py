@@ -13,7 +13,7 @@ from orchestrator.engines.serial import SerialEngine
 from orchestrator.errors import InputError
 from orchestrator.matching.cases import CaseEvaluator
 from orchestrator.matching.design_space import DesignSpace
-from orchestrator.matching.optimize import optimise, solver_options
+from orchestrator.matching.optimize import Settings, optimise
 from orchestrator.matching.similarity import guess_for
 
 TRUTH = {"m": 10.0, "x_cm": -0.05, "Ixx": 0.62, "I": 5.2, "C_A_scale": 1.05}
@@ -37,8 +37,8 @@ def test_an_aero_scale_is_estimated_with_the_mass_properties(scenario_file, tmp_
         space = DesignSpace.for_scenario(scenario)
         guess = guess_for(scenario, evaluator, space)
         assert guess.design["C_A_scale"] == 1.0
-        options = {**solver_options(scenario.optimization), "method": "least_squares", "max_iterations": 100}
-        result = optimise(space, SerialEngine(evaluator), [("similarity", guess.design)], **options)
+        settings = dataclasses.replace(Settings.of(scenario.optimization), method="least_squares", max_iterations=100)
+        result = optimise(space, SerialEngine(evaluator), [("similarity", guess.design)], settings)
     error = np.abs(space.to_scaled(result.best.design) - space.to_scaled(TRUTH))
     assert result.status == "converged", result.best.message
     assert error.max() <= 1e-5

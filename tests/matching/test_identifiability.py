@@ -10,15 +10,15 @@ from orchestrator.config.scenario import load_scenario
 from orchestrator.engines.serial import SerialEngine
 from orchestrator.matching.cases import CaseEvaluator
 from orchestrator.matching.design_space import DesignSpace
-from orchestrator.matching.optimize import optimise
+from orchestrator.matching.optimize import Settings, optimise
 from orchestrator.matching.similarity import guess_for
 from orchestrator.studies.identification import fall_back, identify
 
 from .synthetic import NOISE, TRUE, write_synthetic
 
-FIT = dict(penalty=1e3, ftol=1e-16, max_iterations=60, fd_step=1e-7)
+FIT = Settings(penalty=1e3, ftol=1e-16, max_iterations=60, fd_step=1e-7)
 """Recovery: forward differences of 1e-7 (their bias, ~h/2 = 5e-8 in z, is below the 1e-6 asked)."""
-REFIT = dict(penalty=1e3, ftol=1e-9, max_iterations=60, fd_step=1e-6)
+REFIT = Settings(penalty=1e3, ftol=1e-9, max_iterations=60, fd_step=1e-6)
 """Noisy refits: J ~ 3.5 at the truth drops by ~n dt = 0.08 at the fit; ftol 1e-9 of it, and the
 gradient bias h/2 = 5e-7, are far below the bounds (7e-6 and 1e-4 in z)."""
 REFITS = 100
@@ -35,7 +35,7 @@ def test_a_target_flown_with_a_known_design_is_recovered(synthetic):
     scenario, evaluator, space = synthetic
     truth = space.to_scaled(TRUE)
     start = space.to_design(truth + np.array([0.02, -0.02]))
-    result = optimise(space, SerialEngine(evaluator), [("near", start)], **FIT)
+    result = optimise(space, SerialEngine(evaluator), [("near", start)], FIT)
     assert result.status == "converged"
     np.testing.assert_allclose(space.to_scaled(result.best.design), truth, rtol=0, atol=1e-6)
 
@@ -63,7 +63,7 @@ def test_cramer_rao_bounds_match_a_monte_carlo_of_refits(synthetic):
     try:
         for _ in range(REFITS):
             evaluator.target_states = clean + rng.standard_normal(clean.shape) * sigma
-            result = optimise(space, SerialEngine(evaluator), [("truth", TRUE)], **REFIT)
+            result = optimise(space, SerialEngine(evaluator), [("truth", TRUE)], REFIT)
             assert result.status == "converged"
             estimates.append(space.to_scaled(result.best.design))
     finally:

@@ -9,7 +9,7 @@ from orchestrator.config.scenario import load_scenario
 from orchestrator.engines.serial import SerialEngine
 from orchestrator.matching.cases import CaseEvaluator
 from orchestrator.matching.design_space import DesignSpace
-from orchestrator.matching.optimize import _Objective, optimise
+from orchestrator.matching.optimize import Settings, _Objective, optimise
 from orchestrator.matching.similarity import similarity_guess
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -95,8 +95,8 @@ def test_similarity_guess_clips_to_bounds_and_honours_the_margin(scenario, evalu
 
 def test_slsqp_reduces_J_from_the_guess_and_keeps_I_within_its_mass_bounds(evaluator, space, guess, scenario):
     result = optimise(space, SerialEngine(evaluator), [("similarity", guess.design)],
-                      penalty=1e3, ftol=1e-6, max_iterations=6,
-                      fd_step=scenario.optimization.finite_difference_step)
+                      Settings(penalty=1e3, ftol=1e-6, max_iterations=6,
+                               fd_step=scenario.optimization.finite_difference_step))
     best = result.best
     assert best.J < 0.6 * evaluator.evaluate(guess.design).J
     for entry in result.history:

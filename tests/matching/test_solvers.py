@@ -18,7 +18,7 @@ from orchestrator.matching.bound_map import bound_map
 from orchestrator.matching.cases import CaseEvaluator
 from orchestrator.matching.design_space import DesignSpace
 from orchestrator.matching.optimality import RELATIVE_GAIN, optimality
-from orchestrator.matching.optimize import _Objective, optimise, solver_options
+from orchestrator.matching.optimize import Settings, _Objective, optimise
 from orchestrator.matching.residual import residual_vector, with_factors
 from orchestrator.matching.similarity import guess_for
 from orchestrator.matching.weighting import weighted_cost
@@ -48,8 +48,8 @@ def known(request, scenario, native_fmu_path):
 @pytest.mark.parametrize("method", ["SLSQP", "least_squares"])
 def test_known_designs_are_recovered_from_the_similarity_start(known, method):
     name, case, evaluator, space, guess = known
-    options = {**solver_options(case.optimization), "method": method, "max_iterations": 100}
-    result = optimise(space, SerialEngine(evaluator), [("similarity", guess.design)], **options)
+    options = dataclasses.replace(Settings.of(case.optimization), method=method, max_iterations=100)
+    result = optimise(space, SerialEngine(evaluator), [("similarity", guess.design)], options)
     best = result.best
     error = np.abs(space.to_scaled(best.design) - space.to_scaled(KNOWN[name]))
     assert result.status == "converged", (name, best.message)
@@ -69,8 +69,8 @@ def example(scenario, native_fmu_path):
 @pytest.mark.parametrize("method", ["SLSQP", "least_squares"])
 def test_the_example_reaches_its_least_squares_optimum(example, method):
     scenario, evaluator, space, guess = example
-    options = {**solver_options(scenario.optimization), "method": method}
-    result = optimise(space, SerialEngine(evaluator), [("similarity", guess.design)], **options)
+    options = dataclasses.replace(Settings.of(scenario.optimization), method=method)
+    result = optimise(space, SerialEngine(evaluator), [("similarity", guess.design)], options)
     assert result.best.J <= EXAMPLE_J_GOAL
     assert result.evaluations <= 100
     assert result.status == "converged"           # the gain left is negligible on J's own scale
@@ -82,8 +82,8 @@ def test_the_example_reaches_its_least_squares_optimum(example, method):
 
 def test_a_run_cut_short_is_stopped_not_converged(example):
     scenario, evaluator, space, guess = example
-    options = {**solver_options(scenario.optimization), "max_iterations": 2}
-    result = optimise(space, SerialEngine(evaluator), [("similarity", guess.design)], **options)
+    options = dataclasses.replace(Settings.of(scenario.optimization), max_iterations=2)
+    result = optimise(space, SerialEngine(evaluator), [("similarity", guess.design)], options)
     assert result.status == "stopped"
     assert result.best.optimality > scenario.optimization.optimality_tolerance
     assert "iteration limit" in result.best.message

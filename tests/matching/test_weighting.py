@@ -10,7 +10,7 @@ from orchestrator.engines.serial import SerialEngine
 from orchestrator.fmi.master import Trajectory
 from orchestrator.matching.cases import CaseEvaluator
 from orchestrator.matching.design_space import DesignSpace
-from orchestrator.matching.optimize import optimise, solver_options
+from orchestrator.matching.optimize import Settings, optimise
 from orchestrator.matching.weighting import normalise_factors, weighted_cost
 from orchestrator.studies.weighted_run import run_weighted
 
@@ -55,7 +55,7 @@ def test_weighting_none_reproduces_the_methods_J_exactly(tmp_path, fmu_path):
         assert factors is None
         evaluation = evaluator.evaluate(START)
         assert weighted_cost(evaluation, factors) == evaluation.J
-        plain = optimise(space, SerialEngine(evaluator), [("s", START)], **solver_options(scenario.optimization))
+        plain = optimise(space, SerialEngine(evaluator), [("s", START)], Settings.of(scenario.optimization))
         times = evaluator.target.times
         weighted = run_weighted(scenario, evaluator.target_states, times[-1] - times[0],
                                 SerialEngine(evaluator), space, [("s", START)])

@@ -8,7 +8,7 @@ from orchestrator.engines.pool import ProcessPoolEngine
 from orchestrator.engines.serial import SerialEngine
 from orchestrator.matching.cases import CaseEvaluator
 from orchestrator.matching.design_space import DesignSpace
-from orchestrator.matching.optimize import optimise
+from orchestrator.matching.optimize import Settings, optimise
 from orchestrator.studies.robust_design import RobustObjective
 from tests.matching.synthetic import TRUE, write_synthetic
 
@@ -30,7 +30,8 @@ def test_robust_objective_keeps_each_samples_draws_across_iterations(tmp_path, f
         assert len({tuple(sorted(c.start.items())) for c in a}) == N      # the samples differ
         first = objective.map([OTHER])[0]
         space = DesignSpace.for_scenario(scenario)
-        optimise(space, objective, [("robust", OTHER)], penalty=1e3, ftol=1e-6, max_iterations=2, fd_step=1e-4)
+        optimise(space, objective, [("robust", OTHER)],
+                 Settings(penalty=1e3, ftol=1e-6, max_iterations=2, fd_step=1e-4))
         again = objective.map([OTHER])[0]
     assert again.J == first.J and first.ok
     assert all(set(used) == set(range(N)) and len(used) % N == 0 for used in objective.indices_used)
