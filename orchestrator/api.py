@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 from numbers import Real
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any, Mapping
+from typing import Mapping
 
 import numpy as np
 
@@ -321,7 +321,7 @@ def optimise(scenario, out, *, force: bool = False, multistart: int = 0, seed: i
     lines when it is not a terminal); a function: called with each ProgressEvent (an iteration:
     done the iterations so far, of every start; a step of the single-experiment plan)."""
     from .config.scenario import check_robust, start_problem
-    from .jobs import fit_job, named_start_problem, optimize_job
+    from .jobs import Listeners, RunRequest, fit_job, named_start_problem, optimize_job
 
     _check("optimise", workers=workers, multistart=multistart, seed=seed)
     tracker = _tracker("optimise", progress, None, "it")
@@ -341,15 +341,14 @@ def optimise(scenario, out, *, force: bool = False, multistart: int = 0, seed: i
     config = scenario.optimization
     tracker.total = config.max_iterations * (1 + multistart + (1 if robust else 0))
     iterations = IterationProgress(tracker, config.method, config.max_iterations)
-    told: dict[str, Any] = {"on_iteration": iterations.on_iteration}
-    if not scenario.experiments:        # a fit tells no steps
-        told["on_step"] = iterations.on_step
     flown: dict = {}
+    listeners = Listeners(on_iteration=iterations.on_iteration, on_flown=flown.update,
+                          on_step=None if scenario.experiments else iterations.on_step)    # a fit tells no steps
+    request = RunRequest(multistart=multistart, seed=seed, workers=workers, start=start, robust=robust or 0,
+                         robust_k=robust_k, robust_check=robust_check)
     try:
         with _out(out, force, scenario) as folder:
-            s = job(scenario, folder, multistart=multistart, seed=seed, workers=workers, start=start,
-                    on_flown=flown.update, robust=robust or 0, robust_k=robust_k, robust_check=robust_check,
-                    **told)
+            s = job(scenario, folder, request, listeners)
     finally:
         tracker.close()
     return _optimisation_result(_frozen(s), folder.path, _tables(flown))

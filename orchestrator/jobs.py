@@ -6,6 +6,7 @@ through callbacks.
 
 import math
 import platform
+from collections.abc import Callable
 from contextlib import ExitStack
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -284,12 +285,42 @@ def _ssp_connections(scenario: Scenario) -> list[tuple[str, str, str, str]]:
     return [(c.source, c.output, c.destination, c.input) for c in ordered]
 
 
-def optimize_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, seed: int = 0,
-                 workers: int | None = None, start: str | dict | None = None,
-                 engine: str = "auto", scheduler: str | None = None,
-                 on_iteration=None, on_guess=None, on_result=None, should_stop=None, robust: int = 0,
-                 robust_k: float = 0.0, robust_check: int | None = None, on_step=None,
-                 drawing: Drawing | None = None, on_flown=None) -> dict:
+@dataclass(frozen=True)
+class RunRequest:
+    """What `optimize` is asked beyond its scenario (the CLI's options, the API's keywords), one
+    object for both kinds of scenario; None: the scenario's optimization section decides."""
+
+    multistart: int = 0
+    seed: int = 0
+    workers: int | None = None          # None: optimization.workers
+    start: str | dict | None = None     # a named start or a design; None: optimization.start
+    engine: str = "auto"
+    scheduler: str | None = None
+    robust: int = 0                     # N dispersed cases of the robust design (0: none)
+    robust_k: float = 0.0
+    robust_check: int | None = None
+    profile: str | None = None          # a fit's profile-likelihood parameter
+
+    def workers_of(self, scenario: Scenario) -> int:
+        return scenario.optimization.workers if self.workers is None else self.workers
+
+
+@dataclass(frozen=True)
+class Listeners:
+    """Who is told as a run goes (None: nobody): each iteration, the similarity guess, each step of
+    the plan, the summary before any file is written, the flown trajectories; should_stop() is
+    polled between evaluations."""
+
+    on_iteration: Callable | None = None
+    on_guess: Callable | None = None
+    on_step: Callable | None = None
+    on_result: Callable | None = None
+    on_flown: Callable | None = None
+    should_stop: Callable | None = None
+
+
+def optimize_job(scenario: Scenario, out: OutputFolder, request: RunRequest = RunRequest(),
+                 listeners: Listeners = Listeners(), drawing: Drawing | None = None) -> dict:
     """Similarity guess, then SLSQP (optionally from more spread starts) under the scenario's
     weighting; the identifiability report and flat fallback; with robust = N, the robust design
     from the nominal optimum. Write every output.
@@ -305,45 +336,45 @@ def optimize_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, 
     """
     fmu = scenario_fmu(scenario)
     config = scenario.optimization
-    workers = config.workers if workers is None else workers
+    workers = request.workers_of(scenario)
     with ExitStack() as stack:
         evaluator = stack.enter_context(CaseEvaluator(scenario, fmu))
         space = DesignSpace.for_scenario(scenario)
         guess = guess_for(scenario, evaluator, space)
         space = _with_static_margin(space, config.static_margin_min, guess)
-        if on_guess:
-            on_guess(guess)
-        starts = _starts(start or config.start, guess, space, multistart, seed)
-        runner = stack.enter_context(make_engine(optimize_engine_kind(engine, workers, scheduler),
-                                                 scenario, fmu, workers=workers, scheduler=scheduler,
+        if listeners.on_guess:
+            listeners.on_guess(guess)
+        starts = _starts(request.start or config.start, guess, space, request.multistart, request.seed)
+        runner = stack.enter_context(make_engine(optimize_engine_kind(request.engine, workers, request.scheduler),
+                                                 scenario, fmu, workers=workers, scheduler=request.scheduler,
                                                  evaluator=evaluator))
-        plan = design_plan(scenario, evaluator, runner, space, starts, guess, on_iteration=on_iteration,
-                           robust=robust, robust_k=robust_k, robust_check=robust_check,
-                           should_stop=should_stop, on_step=on_step)
+        plan = design_plan(scenario, evaluator, runner, space, starts, guess, on_iteration=listeners.on_iteration,
+                           robust=request.robust, robust_k=request.robust_k, robust_check=request.robust_check,
+                           should_stop=listeners.should_stop, on_step=listeners.on_step)
         result = plan.result
-        designs = {"guess": guess.design, **({"nominal": plan.nominal_design} if robust else {}),
+        designs = {"guess": guess.design, **({"nominal": plan.nominal_design} if request.robust else {}),
                    "optimum": plan.design}
         flown = dict(plan.flown)
         study = _thrust_flights(evaluator, "optimum", plan.design, flown)
         flights = _with_motor_off(_fly(evaluator, designs, flown), study)
-    if on_flown:
-        on_flown({SINGLE_EXPERIMENT: flights.flown})
+    if listeners.on_flown:
+        listeners.on_flown({SINGLE_EXPERIMENT: flights.flown})
     summary = _optimize_summary(scenario, fmu, result, guess, flights.scores, workers)
     summary.update(plan_summary(plan, scenario, guess))
     summary.update(_motor_summary(study))
-    if on_result:
-        on_result(summary)
+    if listeners.on_result:
+        listeners.on_result(summary)
     write_result(out.staging, summary)       # first: small, and the numbers whatever the files after it do
     with Figures(drawing) as figures:
         flights.write(out, {"target": "full weight (target)", "guess": "similarity guess",
-                            "nominal": "nominal optimum", "optimum": "robust optimum" if robust else "optimum",
+                            "nominal": "nominal optimum", "optimum": "robust optimum" if request.robust else "optimum",
                             "no_thrust": "optimum, motor off"}, scenario, "optimum", figures)
         figures.draw(history_figure, out.file(HISTORY_FILE), history_points(result.history), scenario.objective.weights,
                      _title(scenario, out))
         _draw_motor(out, study, flights.times, _title(scenario, out), figures)
         if plan.stage is not None:
             _write_sensitivity(out, evaluator.target.times, plan.stage.report.sensitivity)
-    if should_stop is not None and should_stop() and summary["status"] != "interrupted":
+    if listeners.should_stop is not None and listeners.should_stop() and summary["status"] != "interrupted":
         summary.update(interrupted("writing the outputs", "every step had finished: "
                                    f"{summary['status']} ({summary['message']})"))
         write_result(out.staging, summary)
@@ -548,11 +579,8 @@ def named_start_problem(start) -> str | None:
     return f"{shown(start)}: must be {' or '.join(NAMED_STARTS)}"
 
 
-def fit_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, seed: int = 0,
-            workers: int | None = None, start: str | dict | None = None, engine: str = "auto",
-            scheduler: str | None = None, on_iteration=None, should_stop=None, on_result=None,
-            on_flown=None, robust: int = 0, robust_k: float = 0.0, robust_check: int | None = None,
-            profile: str | None = None) -> dict:
+def fit_job(scenario: Scenario, out: OutputFolder, request: RunRequest = RunRequest(),
+            listeners: Listeners = Listeners()) -> dict:
     """optimize for a scenario with experiments: the solver on the stacked residual, then the
     Cramer-Rao bounds of every experiment alone and of all together; with profile = NAME, that
     parameter's profile-likelihood interval (studies.fit.profile); with robust = N, the robust
@@ -567,20 +595,19 @@ def fit_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, seed:
     from .studies.fit import RobustRequest
 
     config = scenario.optimization
-    first = start or config.start
+    first = request.start or config.start
     problem = start_problem(first, scenario.experiments)
     if problem:
         raise InputError(scenario.source.name, [f"start: {problem}"])
     fmu = scenario_fmu(scenario)
-    workers = config.workers if workers is None else workers
-    options = {"engine": engine, "workers": workers, "scheduler": scheduler, "on_iteration": on_iteration,
-               "should_stop": should_stop}
-    request = RobustRequest(scenario.robustness_section(), robust, robust_k, robust_check) if robust else None
-    starts: list | tuple = (first, multistart, seed)
+    workers = request.workers_of(scenario)
+    robust = RobustRequest(scenario.robustness_section(), request.robust, request.robust_k,
+                           request.robust_check) if request.robust else None
+    starts: list | tuple = (first, request.multistart, request.seed)
     passes: list[dict] = []
     sequential = None
     while noise.estimating(scenario):       # the relaxation: fit, the sigmas from its residuals, again
-        done, flown, started = _fit_pass(scenario, fmu, starts, **options)
+        done, flown, started = _fit_pass(scenario, fmu, starts, request, listeners)
         sequential = sequential or started
         sigmas = _residual_sigmas(scenario, flown, done.per_experiment)
         change = noise.largest_change(_sigmas(scenario), sigmas)
@@ -590,10 +617,11 @@ def fit_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, seed:
         starts = [(f"noise pass {len(passes) + 1}", done.result.best.design)]
         if change <= noise.TOLERANCE or len(passes) >= noise.MAX_PASSES or done.result.status == "interrupted":
             break
-    done, flown, started = _fit_pass(scenario, fmu, starts, **options, robust=request, profile=profile)
+    done, flown, started = _fit_pass(scenario, fmu, starts, request, listeners, robust=robust,
+                                     profile=request.profile)
     sequential = sequential or started
-    if on_flown:
-        on_flown(flown)
+    if listeners.on_flown:
+        listeners.on_flown(flown)
     summary = _fit_summary(scenario, fmu, done, workers)
     if sequential is not None:
         summary["sequential_start"] = sequential.record()
@@ -604,22 +632,23 @@ def fit_job(scenario: Scenario, out: OutputFolder, *, multistart: int = 0, seed:
         summary.update(interrupted("the robust design" if done.robust else "the fit"))
         if done.robust:
             summary["robust"]["status"] = RunStatus.INTERRUPTED
-    elif should_stop is not None and should_stop():
+    elif listeners.should_stop is not None and listeners.should_stop():
         summary.update(interrupted("the Cramer-Rao bounds", "every step had finished: "
                                    f"{summary['status']} ({summary['message']})"))
-    if on_result:
-        on_result(summary)
+    if listeners.on_result:
+        listeners.on_result(summary)
     write_result(out.staging, summary)      # first: small, and the numbers whatever the files after it do
     _write_experiment_outputs(out, scenario, "optimize", summary, flown, done.per_experiment, "optimum")
     return summary
 
 
-def _fit_pass(scenario: Scenario, fmu, starts, *, engine: str, workers: int, scheduler: str | None,
-              on_iteration=None, should_stop=None, robust=None, profile: str | None = None):
+def _fit_pass(scenario: Scenario, fmu, starts, request: RunRequest, listeners: Listeners, robust=None,
+              profile: str | None = None):
     """(Fit, flown, SequentialStart or None) of one fit of the scenario (its engine made for it: its
     sigmas are in every worker's evaluator). starts: a list of (label, design), or (first,
     multistart, seed) for the scenario's named or given start and the spread starts; the first of
-    these one experiment at a time first where studies.sequential applies."""
+    these one experiment at a time first where studies.sequential applies. robust: the robust design
+    after it (studies.fit.RobustRequest); profile: that parameter's profile at the fit."""
     from .matching.experiments import case_evaluator
     from .studies.fit import fit
     from .studies.sequential import applies, sequential_start
@@ -627,17 +656,19 @@ def _fit_pass(scenario: Scenario, fmu, starts, *, engine: str, workers: int, sch
     sequential = None
     with ExitStack() as stack:
         evaluator = stack.enter_context(case_evaluator(scenario, fmu))
-        runner = stack.enter_context(make_engine(optimize_engine_kind(engine, workers, scheduler), scenario, fmu,
-                                                 workers=workers, scheduler=scheduler, evaluator=evaluator))
+        workers = request.workers_of(scenario)
+        runner = stack.enter_context(make_engine(optimize_engine_kind(request.engine, workers, request.scheduler),
+                                                 scenario, fmu, workers=workers, scheduler=request.scheduler,
+                                                 evaluator=evaluator))
         if isinstance(starts, tuple):
             first = starts[0]
             starts = _fit_starts(scenario, evaluator, *starts)
             if applies(scenario, first):
-                sequential = sequential_start(scenario, runner, starts[0][1], on_iteration=on_iteration,
-                                              should_stop=should_stop)
+                sequential = sequential_start(scenario, runner, starts[0][1], on_iteration=listeners.on_iteration,
+                                              should_stop=listeners.should_stop)
                 starts = [(f"sequential from {starts[0][0]}", sequential.design), *starts[1:]]
-        done = fit(scenario, runner, starts, on_iteration=on_iteration, should_stop=should_stop, robust=robust,
-                   profile_of=profile)
+        done = fit(scenario, runner, starts, on_iteration=listeners.on_iteration, should_stop=listeners.should_stop,
+                   robust=robust, profile_of=profile)
         return done, fit_flights(scenario, evaluator, done.result.best.design), sequential
 
 

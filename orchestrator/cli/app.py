@@ -238,14 +238,11 @@ def cmd_optimize(args) -> int:
             return _fit(args, scenario, out, stop, progress)
         try:
             with out:
-                from ..jobs import optimize_job
+                from ..jobs import Listeners, optimize_job
 
-                summary = optimize_job(scenario, out, multistart=args.multistart, seed=args.seed,
-                                       workers=args.workers, start=args.start, engine=args.engine,
-                                       scheduler=args.scheduler, on_iteration=progress.on_iteration,
-                                       on_guess=progress.on_guess, on_result=on_result, should_stop=stop,
-                                       robust=args.robust or 0, robust_k=args.robust_k,
-                                       robust_check=args.robust_check, on_step=progress.on_step,
+                summary = optimize_job(scenario, out, run_request(args),
+                                       Listeners(on_iteration=progress.on_iteration, on_guess=progress.on_guess,
+                                                 on_step=progress.on_step, on_result=on_result, should_stop=stop),
                                        drawing=drawing)
         finally:
             progress.close()
@@ -255,6 +252,15 @@ def cmd_optimize(args) -> int:
     return outcome_code(summary["status"], stop)
 
 
+
+
+def run_request(args):
+    """optimize's options as the jobs take them (orchestrator.jobs.RunRequest)."""
+    from ..jobs import RunRequest
+
+    return RunRequest(multistart=args.multistart, seed=args.seed, workers=args.workers, start=args.start,
+                      engine=args.engine, scheduler=args.scheduler, robust=args.robust or 0,
+                      robust_k=args.robust_k, robust_check=args.robust_check, profile=args.profile)
 
 
 def outcome_code(status: str, stop) -> int:
@@ -280,7 +286,7 @@ def _check_fit_start(start: str, scenario) -> None:
 
 def _fit(args, scenario, out, stop, progress) -> int:
     """optimize for a scenario with experiments: (orchestrator.jobs.fit_job)."""
-    from ..jobs import fit_job
+    from ..jobs import Listeners, fit_job
     from ..matching.fit_quality import quality_line
     from ..report.identifiability import robust_report
     from ..report.text import fit_table, profile_line
@@ -317,11 +323,8 @@ def _fit(args, scenario, out, stop, progress) -> int:
 
     try:
         with out:
-            summary = fit_job(scenario, out, multistart=args.multistart, seed=args.seed, workers=args.workers,
-                              start=args.start, engine=args.engine, scheduler=args.scheduler,
-                              should_stop=stop, on_result=on_result, robust=args.robust or 0,
-                              robust_k=args.robust_k, robust_check=args.robust_check,
-                              on_iteration=progress.on_iteration, profile=args.profile)
+            summary = fit_job(scenario, out, run_request(args),
+                              Listeners(on_iteration=progress.on_iteration, on_result=on_result, should_stop=stop))
     finally:
         progress.close()
     if "stopped_during" in summary:

@@ -82,7 +82,7 @@ def inside() -> dict:
 
     with OutputFolder(OUT, True, [str(EXAMPLE)]) as out:
         began, began_cpu = time.perf_counter(), time.process_time()
-        jobs.optimize_job(scenario, out, on_result=on_result)
+        jobs.optimize_job(scenario, out, listeners=jobs.Listeners(on_result=on_result))
     marks["job up to the printed result"] = results["printed"]
     marks["job up to the printed result cpu"] = results["printed_cpu"]
     marks["total in process"] = time.perf_counter() - started

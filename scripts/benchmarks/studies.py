@@ -140,7 +140,7 @@ def robust(bench, args) -> None:
 
     from orchestrator.config.scenario import load_scenario
     from orchestrator.io.output_folder import OutputFolder
-    from orchestrator.jobs import optimize_job
+    from orchestrator.jobs import RunRequest, optimize_job
     from orchestrator.report.identifiability import robust_report
 
     scenario = load_scenario(EXAMPLE)
@@ -150,8 +150,8 @@ def robust(bench, args) -> None:
 
     def whole():
         with tempfile.TemporaryDirectory() as tmp, OutputFolder(Path(tmp) / "robust") as out:
-            summaries.append(optimize_job(scenario, out, workers=args.workers, robust=args.samples,
-                                          robust_k=args.k, robust_check=args.check))
+            summaries.append(optimize_job(scenario, out, RunRequest(workers=args.workers, robust=args.samples,
+                                                                    robust_k=args.k, robust_check=args.check)))
 
     bench.time(f"optimize --robust {args.samples} on {args.workers} processes (nominal, report, fallback, robust, "
                "comparison)", whole, repeats=1)
