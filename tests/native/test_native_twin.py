@@ -251,18 +251,30 @@ BAD = [case for case in BAD_PARAMETERS if case[0].get("aero_database") not in FI
 ]
 
 
-def test_every_bad_parameter_gives_the_same_statuses_and_messages(run_probe, native_fmu_path):
-    cases = {f"bad{k}": parameters for k, (parameters, _) in enumerate(BAD)}
+def _flown_alike(run_probe, native_fmu_path, bad) -> list:
+    """Each (parameters, expected message) of `bad` flown 3 steps in both FMUs, which must give the
+    same statuses, outputs and error messages: (parameters, expected, init status, step statuses,
+    error messages) per case."""
+    cases = {f"bad{k}": parameters for k, (parameters, _) in enumerate(bad)}
     python = run_probe(_program(cases, steps=3))
     native = run_probe(_program(cases, steps=3), fmu=native_fmu_path)
-    for k, (name, parameters) in enumerate(cases.items()):
-        init_p, statuses_p, outputs_p = _runs(python, cases)[name]
-        init_n, statuses_n, outputs_n = _runs(native, cases)[name]
-        assert (init_n, statuses_n) == (init_p, statuses_p) == (FMI_OK, [FMI_DISCARD]), parameters
+    python_runs, native_runs = _runs(python, cases), _runs(native, cases)
+    flown = []
+    for (name, parameters), (_, expected) in zip(cases.items(), bad, strict=True):
+        init_p, statuses_p, outputs_p = python_runs[name]
+        init_n, statuses_n, outputs_n = native_runs[name]
+        assert (init_n, statuses_n) == (init_p, statuses_p), parameters
         np.testing.assert_array_equal(outputs_n, outputs_p)
         errors = _errors(native, name)
         assert errors == _errors(python, name), parameters
-        assert any(BAD[k][1] in message for message in errors), errors
+        flown.append((parameters, expected, init_n, statuses_n, errors))
+    return flown
+
+
+def test_every_bad_parameter_gives_the_same_statuses_and_messages(run_probe, native_fmu_path):
+    for parameters, expected, init, statuses, errors in _flown_alike(run_probe, native_fmu_path, BAD):
+        assert (init, statuses) == (FMI_OK, [FMI_DISCARD]), parameters
+        assert any(expected in message for message in errors), errors
         assert any("refusing to step at t = 0.0 s" in message for message in errors)
 
 
@@ -434,23 +446,15 @@ def test_every_bad_propulsion_parameter_gives_the_same_statuses_and_messages(run
         ({"propellant_mass": 1e-300, "specific_impulse": 200.0, "propellant_station": 0.91}, None),   # the nose
         ({**MOTOR, "m": -1.0}, "parameter m = -1.0 must be >= 1e-06 kg"),   # limits first, then the motor's
     ]
-    cases = {f"bad{k}": parameters for k, (parameters, _) in enumerate(bad)}
-    python = run_probe(_program(cases, steps=3))
-    native = run_probe(_program(cases, steps=3), fmu=native_fmu_path)
-    for k, (name, parameters) in enumerate(cases.items()):
-        init_p, statuses_p, outputs_p = _runs(python, cases)[name]
-        init_n, statuses_n, outputs_n = _runs(native, cases)[name]
-        expected = bad[k][1]
-        assert (init_n, statuses_n) == (init_p, statuses_p) == (
-            FMI_OK, [FMI_DISCARD] if expected else [FMI_OK] * 3), parameters
-        np.testing.assert_array_equal(outputs_n, outputs_p)
-        errors = _errors(native, name)
-        assert errors == _errors(python, name), parameters
+    flown = _flown_alike(run_probe, native_fmu_path, bad)
+    for parameters, expected, init, statuses, errors in flown:
+        assert (init, statuses) == (FMI_OK, [FMI_DISCARD] if expected else [FMI_OK] * 3), parameters
         if expected:
             assert any(expected in message for message in errors), errors
             assert any("refusing to step at t = 0.0 s" in message for message in errors)
+    two_at_once = flown[len(BAD_PROPULSION_PARAMETERS)][-1]
     assert any("propellant_station = 5.0 m is outside the body: it must lie between the base (-0.72" in e
-               for e in _errors(native, f"bad{len(BAD_PROPULSION_PARAMETERS)}"))
+               for e in two_at_once)
 
 
 # ---- doStep arguments and the substep cap (issue 17, items 6 and 8) ----------------------------
