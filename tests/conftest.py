@@ -33,6 +33,20 @@ def shipped_scenario(name: str, folder: Path, fmu: Path | None = None, replace: 
     path.write_text(text)
     return path
 PROBE = ROOT / "tests" / "fmu" / "probe.py"
+SIMULATE = ("import json, sys, fmpy\n"
+            "r = fmpy.simulate_fmu(sys.argv[1], **json.loads(sys.argv[2]))\n"
+            "print(json.dumps({name: r[name].tolist() for name in r.dtype.names}))")
+
+
+def simulated_in_fresh_interpreter(fmu: Path, **options) -> dict:
+    """fmpy.simulate_fmu(fmu, **options) in a fresh interpreter (a pythonfmu FMU must not meet this
+    process's rv6dof): {column: array} of its result, time included."""
+    import numpy as np
+
+    done = subprocess.run([sys.executable, "-c", SIMULATE, str(fmu), json.dumps(options)], capture_output=True,
+                          text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-3000:]
+    return {name: np.array(values) for name, values in json.loads(done.stdout.splitlines()[-1]).items()}
 
 
 @pytest.fixture(scope="session")

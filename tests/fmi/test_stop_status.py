@@ -7,10 +7,6 @@ asks for these, returns the trajectory to the ground for every FMU, the pythonfm
 Before the fix the native FMUs answered fmi2Error ("not supported") and fmpy raised.
 """
 
-import json
-import subprocess
-import sys
-
 import fmpy
 import numpy as np
 import pytest
@@ -18,39 +14,17 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave, fmi2Discard, fmi2DoStepStatus, fmi2LastSuccessfulTime, fmi2OK, fmi2Terminated
 from fmpy.fmi3 import FMU3Slave
 
+from orchestrator.builds.products import NATIVE3_VEHICLE, NATIVE_THRUST_LAW, ensure
+from tests.conftest import simulated_in_fresh_interpreter
+
 GROUND_S = 41.7
 """The last communication point (0.1 s grid) before the default entry reaches the ground."""
 
 
-@pytest.fixture(scope="module")
-def native3_fmu_path():
-    from orchestrator.builds.products import NATIVE3_VEHICLE, ensure
-
-    return ensure(NATIVE3_VEHICLE).path
-
-
-@pytest.fixture(scope="module")
-def thrust_law_native_path():
-    from orchestrator.builds.products import NATIVE_THRUST_LAW, ensure
-
-    return ensure(NATIVE_THRUST_LAW).path
-
-
-TO_GROUND = ("import json, sys, fmpy\n"
-             "r = fmpy.simulate_fmu(sys.argv[1], stop_time=400.0, output_interval=0.1, output=['Z', 'u', 'q'])\n"
-             "print(json.dumps({name: r[name].tolist() for name in r.dtype.names}))")
-"""fmpy's simulate_fmu in a fresh interpreter: the pythonfmu FMU must not meet this process's rv6dof."""
-
-
-def _to_ground(path) -> dict:
-    done = subprocess.run([sys.executable, "-c", TO_GROUND, str(path)], capture_output=True, text=True,
-                          timeout=300)
-    assert done.returncode == 0, done.stderr[-3000:]
-    return {name: np.array(values) for name, values in json.loads(done.stdout.splitlines()[-1]).items()}
-
-
-def test_fmpy_flies_each_fmu_to_the_ground_and_keeps_the_trajectory(fmu_path, native_fmu_path, native3_fmu_path):
-    python, native, native3 = (_to_ground(p) for p in (fmu_path, native_fmu_path, native3_fmu_path))
+def test_fmpy_flies_each_fmu_to_the_ground_and_keeps_the_trajectory(fmu_path, native_fmu_path):
+    python, native, native3 = (simulated_in_fresh_interpreter(p, stop_time=400.0, output_interval=0.1,
+                                                              output=["Z", "u", "q"])
+                               for p in (fmu_path, native_fmu_path, ensure(NATIVE3_VEHICLE).path))
     assert python["time"][-1] == pytest.approx(GROUND_S, abs=1e-9)
     assert native["time"][-1] == pytest.approx(GROUND_S, abs=1e-9)      # fmi2LastSuccessfulTime
     assert len(native["time"]) == len(python["time"]) == len(native3["time"]) == 419
@@ -60,12 +34,19 @@ def test_fmpy_flies_each_fmu_to_the_ground_and_keeps_the_trajectory(fmu_path, na
     assert -native["Z"][-1] > 0.0      # the outputs are those of the last good state, above the ground
 
 
+def _instantiated(slave_class, path, tmp_path):
+    """An FMU2Slave or FMU3Slave of the FMU at `path` (extracted into tmp_path), instantiated; its
+    model description."""
+    description = read_model_description(str(path))
+    slave = slave_class(guid=description.guid, unzipDirectory=extract(str(path), str(tmp_path)),
+                        modelIdentifier=description.coSimulation.modelIdentifier, instanceName="probe")
+    slave.instantiate()
+    return slave, description
+
+
 def _fmi2_slave(path, tmp_path, inputs=None):
     """An initialised FMU2Slave, its Real `inputs` ({name: value}) set."""
-    description = read_model_description(str(path))
-    slave = FMU2Slave(guid=description.guid, unzipDirectory=extract(str(path), str(tmp_path)),
-                      modelIdentifier=description.coSimulation.modelIdentifier, instanceName="probe")
-    slave.instantiate()
+    slave, description = _instantiated(FMU2Slave, path, tmp_path)
     slave.setupExperiment(startTime=0.0)
     slave.enterInitializationMode()
     vr = {v.name: v.valueReference for v in description.modelVariables}
@@ -98,11 +79,11 @@ def _step_to_discard(slave, step=0.1, limit=10_000):
 
 
 @pytest.mark.parametrize("which", ["vehicle", "thrust_law"])
-def test_fmi2_status_after_a_discarded_step(which, native_fmu_path, thrust_law_native_path, tmp_path):
+def test_fmi2_status_after_a_discarded_step(which, native_fmu_path, tmp_path):
     """fmi2Terminated false while the steps go on, true after the discard; fmi2LastSuccessfulTime the
     discarded step's start; the asynchronous statuses fmi2Discard ("cannot be retrieved"), not Error.
     The thrust law is given mass 0, which it refuses at its first step."""
-    slave = _fmi2_slave(native_fmu_path if which == "vehicle" else thrust_law_native_path, tmp_path,
+    slave = _fmi2_slave(native_fmu_path if which == "vehicle" else ensure(NATIVE_THRUST_LAW).path, tmp_path,
                         {} if which == "vehicle" else {"mass": 0.0})
     boolean = _raw(slave, "fmi2GetBooleanStatus", fmpy.fmi2.fmi2Boolean)
     real = _raw(slave, "fmi2GetRealStatus", fmpy.fmi2.fmi2Real)
@@ -121,11 +102,8 @@ def test_fmi2_status_after_a_discarded_step(which, native_fmu_path, thrust_law_n
     slave.freeInstance()
 
 
-def test_fmi3_stop_is_ok_with_terminate_simulation(native3_fmu_path, tmp_path):
-    description = read_model_description(str(native3_fmu_path))
-    slave = FMU3Slave(guid=description.guid, unzipDirectory=extract(str(native3_fmu_path), str(tmp_path)),
-                      modelIdentifier=description.coSimulation.modelIdentifier, instanceName="probe")
-    slave.instantiate()
+def test_fmi3_stop_is_ok_with_terminate_simulation(tmp_path):
+    slave, _ = _instantiated(FMU3Slave, ensure(NATIVE3_VEHICLE).path, tmp_path)
     slave.enterInitializationMode(startTime=0.0)
     slave.exitInitializationMode()
     step, t = 0.1, 0.0

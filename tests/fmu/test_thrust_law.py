@@ -1,17 +1,15 @@
 """The thrust law (rv6dof.thrust_law) and build/ThrustLaw.fmu through fmpy in a fresh
 interpreter: the closed form, saturation, mode off, bad parameters and inputs refused."""
 
-import json
-import subprocess
-import sys
 import zipfile
 
 import pytest
 
 from orchestrator.builds.package import validate
-from orchestrator.builds.products import THRUST_LAW, ensure
+from orchestrator.builds.products import NATIVE_THRUST_LAW, THRUST_LAW, ensure
 from orchestrator.builds.pythonfmu import BASE_UNITS
 from rv6dof.thrust_law import input_problems, parameter_problems, thrust_command
+from tests.conftest import simulated_in_fresh_interpreter
 
 FMI_OK, FMI_DISCARD = 0, 2
 # The light vehicle decelerates more than the reference: m a_ref - F_Ax_aero > 0.
@@ -29,24 +27,13 @@ def law_fmu():
     return ensure(THRUST_LAW).path
 
 
-ON_DEFAULTS = ("import json, sys, fmpy\n"
-               "r = fmpy.simulate_fmu(sys.argv[1], output_interval=0.1)\n"
-               "print(json.dumps({'time': r['time'].tolist(), 'thrust': r['thrust'].tolist()}))")
-"""fmpy's simulate_fmu on the FMU's defaults (no input, no parameter), in a fresh interpreter."""
-
-
 @pytest.mark.parametrize("which", ["python", "native"])
 def test_a_host_runs_the_law_on_its_defaults_to_the_stop_time(which, law_fmu):
     """The default experiment, 0 to 15.5 s, to its end: thrust 0 throughout (no reference, the
     vehicle's default mass 149.96 kg). Before the fix the input mass started at 0, which the law
     refuses (mass must be > 0) at its first step, even in mode off: the run ended at 0 s."""
-    from orchestrator.builds.products import NATIVE_THRUST_LAW, ensure
-
     fmu = law_fmu if which == "python" else ensure(NATIVE_THRUST_LAW).path
-    done = subprocess.run([sys.executable, "-c", ON_DEFAULTS, str(fmu)], capture_output=True, text=True,
-                          timeout=300)
-    assert done.returncode == 0, done.stderr[-3000:]
-    result = json.loads(done.stdout.splitlines()[-1])
+    result = simulated_in_fresh_interpreter(fmu, output_interval=0.1)     # the FMU's defaults: no input
     assert len(result["time"]) == 156 and result["time"][-1] == pytest.approx(15.5, abs=1e-9)
     assert set(result["thrust"]) == {0.0}
 
