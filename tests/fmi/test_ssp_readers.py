@@ -21,8 +21,7 @@ from orchestrator.fmi.ssp import fmu_outputs
 from orchestrator.matching.evaluation import Evaluator
 from rv6dof.frames import STATE_NAMES
 from tests.conftest import EXAMPLE
-from tests.fmi import hosts
-from tests.system.test_three_fmu_system import DESIGN, THRUST
+from tests.fmi import hosts, thrust_ssp
 
 DESIGN_ARGUMENTS = ["--set=x_cm=-0.05", "--set=Ixx=0.7", "--set=I=6.2"]
 
@@ -78,8 +77,7 @@ def test_fmpy_ssp_returns_every_components_outputs_as_the_master_flies_them(nati
 @pytest.mark.hosts
 def test_the_thrust_ssp_runs_in_ecos_exactly_as_export_ssp_prints_without_python(ecos_cli, tmp_path, capsys):
     archive = tmp_path / "thrust.ssp"
-    assert main(["export-ssp", str(THRUST), "-o", str(archive),
-                 "--set", ",".join(f"{k}={v}" for k, v in DESIGN.items())]) == 0
+    thrust_ssp.export(archive)
     (hint,) = [line for line in capsys.readouterr().out.splitlines() if line.startswith("run it: ")]
     command = hint.removeprefix("run it: ")
     with zipfile.ZipFile(archive) as zipped:
@@ -95,10 +93,7 @@ def test_the_thrust_ssp_runs_in_ecos_exactly_as_export_ssp_prints_without_python
                           cwd=str(tmp_path))
     assert done.returncode == 0 and "[error]" not in done.stdout and "[warning]" not in done.stdout, \
         done.stdout[-3000:] + done.stderr[-3000:]
-    scenario = load_scenario(THRUST)
-    with Evaluator(scenario) as evaluator:
-        flight = evaluator.fly_system(DESIGN)
-        n, target = evaluator.n_steps, evaluator.target
+    _, flight, n, target = thrust_ssp.flown_by_the_master()
     assert flight.ok
     _, columns = hosts.read_ecos_csv(tmp_path / f"{archive.stem}.csv")
     expected = {"target": target.states, "candidate": flight.trajectories["candidate"].states}
@@ -121,18 +116,10 @@ late, where the project's master and ecos pass them in dependency order): 1.5e-3
 def test_libcosim_flies_the_native_thrust_ssp(tmp_path):
     """libcosim (in a Python host here, but loading only native FMUs) flies the exported system."""
     archive = tmp_path / "thrust.ssp"
-    assert main(["export-ssp", str(THRUST), "-o", str(archive),
-                 "--set", ",".join(f"{k}={v}" for k, v in DESIGN.items())]) == 0
-    scenario = load_scenario(THRUST)
-    with Evaluator(scenario) as evaluator:
-        flight = evaluator.fly_system(DESIGN)
-        n, target = evaluator.n_steps, evaluator.target.states
-    outputs = {"target": list(STATE_NAMES), "candidate": list(STATE_NAMES), "motor": ["thrust"]}
-    result = hosts.run_drive({"host": "libcosim-ssp", "ssp": str(archive), "parameter_set": "trajmatch",
-                              "components": dict.fromkeys(outputs, {}), "step_size": scenario.experiment.step,
-                              "steps": n, "outputs": list(STATE_NAMES), "outputs_by_component": outputs},
-                             tmp_path)
-    expected = {"target": target, "candidate": flight.trajectories["candidate"].states,
+    thrust_ssp.export(archive)
+    scenario, flight, n, target = thrust_ssp.flown_by_the_master()
+    result = thrust_ssp.drive("libcosim-ssp", archive, scenario, n, tmp_path)
+    expected = {"target": target.states, "candidate": flight.trajectories["candidate"].states,
                 "motor": flight.trajectories["motor"].values}
     for component, values in expected.items():
         flown = np.array(result["outputs"][component])        # libcosim's rows start after step 1

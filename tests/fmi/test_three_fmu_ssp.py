@@ -3,12 +3,7 @@
 import numpy as np
 import pytest
 
-from orchestrator.cli import main
-from orchestrator.config.scenario import load_scenario
-from orchestrator.matching.evaluation import Evaluator
-from rv6dof.frames import STATE_NAMES
-from tests.fmi import hosts
-from tests.system.test_three_fmu_system import DESIGN, THRUST
+from tests.fmi import thrust_ssp
 
 TOLERANCE = 1e-9
 
@@ -16,18 +11,10 @@ TOLERANCE = 1e-9
 @pytest.mark.hosts
 def test_ecos_flies_the_exported_three_fmu_system_like_the_fmpy_master(ecos_api, tmp_path):
     archive = tmp_path / "thrust.ssp"
-    assert main(["export-ssp", str(THRUST), "-o", str(archive),
-                 "--set", ",".join(f"{k}={v}" for k, v in DESIGN.items())]) == 0
-    scenario = load_scenario(THRUST)
-    with Evaluator(scenario) as evaluator:
-        flight = evaluator.fly_system(DESIGN)
-        n, target = evaluator.n_steps, evaluator.target
+    thrust_ssp.export(archive)
+    scenario, flight, n, target = thrust_ssp.flown_by_the_master()
     assert flight.ok
-    outputs = {"target": list(STATE_NAMES), "candidate": list(STATE_NAMES), "motor": ["thrust"]}
-    result = hosts.run_drive({"host": "ecos-ssp", "ssp": str(archive), "parameter_set": "trajmatch",
-                              "components": dict.fromkeys(outputs, {}), "step_size": scenario.experiment.step,
-                              "steps": n, "outputs": list(STATE_NAMES), "outputs_by_component": outputs},
-                             tmp_path)
+    result = thrust_ssp.drive("ecos-ssp", archive, scenario, n, tmp_path)
     expected = {"target": target.states, "candidate": flight.trajectories["candidate"].states,
                 "motor": flight.trajectories["motor"].values}
     for component, values in expected.items():
