@@ -17,6 +17,8 @@ from pathlib import Path
 
 import pytest
 
+from tests.process_group import assert_group_ended
+
 TRAJMATCH = Path(sys.executable).with_name("trajmatch")
 OUTPUTS = ("result.json", "trajectories.csv", "J_history.png", "channels.png")
 
@@ -66,22 +68,11 @@ class Run:
 
     def finish(self, timeout: float = 120.0) -> int:
         code = self.process.wait(timeout)
-        deadline = time.monotonic() + 10
-        while _group_alive(self.process.pid):
-            assert time.monotonic() < deadline, "processes of the run are left behind"
-            time.sleep(0.05)
+        assert_group_ended(self.process.pid)
         return code
 
     def read(self) -> str:
         return f"stdout:\n{self.stdout.read_text()}\nstderr:\n{self.stderr.read_text()[-3000:]}"
-
-
-def _group_alive(pgid: int) -> bool:
-    try:
-        os.killpg(pgid, 0)
-    except ProcessLookupError:
-        return False
-    return True
 
 
 def _assert_stopped_cleanly(run: Run, code: int, expected: int) -> dict:

@@ -18,6 +18,7 @@ import pytest
 from orchestrator.cli import main
 from rv6dof.frames import STATE_NAMES
 from tests.conftest import ROOT, shipped_scenario
+from tests.process_group import assert_group_ended
 
 SCHEMA = json.loads((ROOT / "docs" / "result.schema.json").read_text())
 MODELS = ROOT / "models"
@@ -140,14 +141,6 @@ def test_a_stop_once_the_fit_is_done_is_recorded_as_during_its_bounds(tmp_path, 
     assert set(result["cramer_rao"]["bounds"]) == {"all", "flight"} and summary["status"] == "interrupted"
 
 
-def _group_alive(pgid: int) -> bool:
-    try:
-        os.killpg(pgid, 0)
-    except ProcessLookupError:
-        return False
-    return True
-
-
 def test_ctrl_c_during_a_fit_is_recorded_with_the_step(tmp_path, native_fmu_path):
     """`trajmatch optimize` on the telemetry fit (the pythonfmu FMU: about 6 s) in its own
     session, SIGINT to its process group while the fit runs: exit 130, the best point so far
@@ -167,10 +160,7 @@ def test_ctrl_c_during_a_fit_is_recorded_with_the_step(tmp_path, native_fmu_path
     assert process.poll() is None, f"finished before the signal: {said()}"
     os.killpg(process.pid, signal.SIGINT)
     assert process.wait(120) == 130, said()
-    deadline = time.monotonic() + 10
-    while _group_alive(process.pid):
-        assert time.monotonic() < deadline, "processes of the run are left behind"
-        time.sleep(0.05)
+    assert_group_ended(process.pid)
     assert "Traceback" not in said()
     assert not list(tmp_path.glob(".fit.*")), "a staging folder was left behind"
     result = strict_load(out / "result.json")
