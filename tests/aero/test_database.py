@@ -22,6 +22,7 @@ from orchestrator.aero.database import (
 )
 from orchestrator.aero.geometry import MeshSpec, TableSpec, load_geometry
 from rv6dof.aero_database import load_aero_database
+from tests.aero.problems import assert_names_every_problem, refusal
 
 REPO = Path(__file__).resolve().parents[2]
 GEOMETRY = REPO / "models" / "aero" / "example_geometry.yaml"
@@ -127,9 +128,7 @@ def test_write_and_load_round_trip(tmp_path):
 
 
 def _problems(data):
-    with pytest.raises(AeroInputError) as info:
-        check_database(data, "db.json")
-    return str(info.value)
+    return refusal(check_database, data, "db.json")
 
 
 def test_malformed_database_names_every_field(shipped):
@@ -142,8 +141,7 @@ def test_malformed_database_names_every_field(shipped):
     bad["coefficients"]["C_N"][2][0] = 0.1
     bad["coefficients"]["C_lp"][7][9] = 0.2
     bad["coefficients"]["C_X"] = []
-    msg = _problems(bad)
-    for expected in (
+    assert_names_every_problem(_problems(bad), (
         "db.json: format: 'other' must be 'trajmatch-aero'",
         "db.json: reference.length_m: -1 must be a number > 0",
         "db.json: coefficients.C_mq: missing",
@@ -152,9 +150,7 @@ def test_malformed_database_names_every_field(shipped):
         "db.json: coefficients.C_N[2][0]: 0.1 must be 0 at alpha_total 0 deg",
         "db.json: coefficients.C_lp[7][9]: 0.2 must be <= 0",
         "db.json: coefficients.C_X: unknown coefficient",
-    ):
-        assert expected in msg
-    assert "\n" not in msg
+    ))
 
 
 def test_malformed_axes(shipped):
@@ -170,13 +166,8 @@ def test_malformed_axes(shipped):
     assert "coefficients.C_A: has 61 rows, expected 60" in _problems(bad)
 
 
-def test_unreadable_database_files(tmp_path):
-    broken = tmp_path / "broken.json"
-    broken.write_text('{"format": "trajmatch-aero",\n  "version": }', encoding="utf-8")
-    with pytest.raises(AeroInputError, match=r"broken\.json: line 2: invalid JSON"):
-        load_database_checked(broken)
-    with pytest.raises(AeroInputError, match=r"missing\.json: cannot read"):
-        load_database_checked(tmp_path / "missing.json")
+def test_a_database_that_is_no_object_is_refused():
+    """(A file that cannot be read or parsed: tests/aero/test_errors.py.)"""
     with pytest.raises(AeroInputError, match="top level: expected a JSON object"):
         check_database([], "list.json")
 

@@ -11,7 +11,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from orchestrator.aero.geometry import AeroInputError, cone_half_angle, load_geometry, parse_geometry
+from orchestrator.aero.geometry import cone_half_angle, load_geometry, parse_geometry
+from tests.aero.problems import assert_names_every_problem, refusal
 
 REPO = Path(__file__).resolve().parents[2]
 EXAMPLE = REPO / "models" / "aero" / "example_geometry.yaml"
@@ -54,9 +55,7 @@ def test_example_settings(raw):
 
 
 def _message(data, source="example.yaml"):
-    with pytest.raises(AeroInputError) as info:
-        parse_geometry(data, source)
-    return str(info.value)
+    return refusal(parse_geometry, data, source)
 
 
 def test_bad_value_names_file_key_and_value(raw):
@@ -75,8 +74,7 @@ def test_all_problems_reported_at_once(raw):
     data["mesh"]["cone_rings"] = 2.5                 # not an integer
     del data["reference"]["knudsen_length_m"]
     data["flow"]["wall_temp"] = 300                  # typo
-    msg = _message(data)
-    for expected in (
+    assert_names_every_problem(_message(data), (
         "example.yaml: geometry.nose_radius_m: 0.3 must be < geometry.base_radius_m (0.25)",
         "example.yaml: flow.accommodation_normal: 1.5 must be in [0, 1]",
         "example.yaml: flow.wall_temperature_K: 'hot' must be a number",
@@ -85,9 +83,7 @@ def test_all_problems_reported_at_once(raw):
         "example.yaml: mesh.cone_rings: 2.5 must be an integer",
         "example.yaml: reference.knudsen_length_m: missing",
         "example.yaml: flow.wall_temp: unknown key",
-    ):
-        assert expected in msg
-    assert "\n" not in msg
+    ))
 
 
 def test_table_must_reach_both_bridge_limits(raw):
@@ -115,12 +111,3 @@ def test_missing_section_and_not_a_mapping():
     assert "mesh: missing section" in _message({"name": "x", "geometry": {}})
     assert "top level: expected a mapping" in _message([1, 2])
 
-
-def test_file_errors_name_the_file(tmp_path):
-    bad = tmp_path / "broken.yaml"
-    bad.write_text("geometry: [1, 2\n", encoding="utf-8")
-    with pytest.raises(AeroInputError, match=r"broken\.yaml: line \d+: invalid YAML"):
-        load_geometry(bad)
-    with pytest.raises(AeroInputError, match=r"absent\.yaml: cannot read"):
-        load_geometry(tmp_path / "absent.yaml")
-    assert issubclass(AeroInputError, ValueError)
