@@ -11,7 +11,6 @@
    when a step does not return OK. Compiles for Linux (dlopen) and for Windows
    (LoadLibrary, MinGW-w64); used by tests/native/test_platforms.py under wine
    and qemu-user. */
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -29,6 +28,7 @@ static void *symbol(library_handle library, const char *name) { return dlsym(lib
 #endif
 
 #include "fmi2Functions.h"
+#include "fmi2_logger.h"
 #include "fmi3Functions.h"
 
 enum { MAX_OUTPUTS = 256, MAX_PARAMETERS = 256 };
@@ -39,17 +39,7 @@ typedef struct {
     const char *value;
 } parameter;
 
-static void logger2(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
-                    fmi2String message, ...)
-{
-    (void)env; (void)category;
-    char text[4096];
-    va_list arguments;
-    va_start(arguments, message);
-    vsnprintf(text, sizeof text, message, arguments);
-    va_end(arguments);
-    fprintf(stderr, "[%s] %d %s\n", name, (int)status, text);
-}
+static void on_message(fmi2Status status, const char *text) { (void)status; (void)text; }
 
 static void logger3(fmi3InstanceEnvironment env, fmi3Status status, fmi3String category, fmi3String message)
 {

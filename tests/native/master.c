@@ -9,12 +9,12 @@
    interface_table.h. Built with the sanitizers by test_native_sanitizers.py. */
 #include <dlfcn.h>
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "fmi2Functions.h"
+#include "fmi2_logger.h"
 #include "interface_table.h"
 
 #define STEPS 1500
@@ -26,21 +26,13 @@
 static int errors_logged = 0, burnouts_logged = 0;
 static char last_error[4096];
 
-static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
-                   fmi2String message, ...)
+static void on_message(fmi2Status status, const char *text)
 {
-    (void)env; (void)category;
-    char text[4096];
-    va_list arguments;
-    va_start(arguments, message);
-    vsnprintf(text, sizeof text, message, arguments);
-    va_end(arguments);
     if (status == fmi2Error) {
         errors_logged++;
         snprintf(last_error, sizeof last_error, "%s", text);
     }
     if (status == fmi2OK && strstr(text, "propellant burnt out at t = ") != NULL) burnouts_logged++;
-    fprintf(stderr, "[%s] %d %s\n", name, (int)status, text);
 }
 
 #define LOAD(name) name##TYPE *name = (name##TYPE *)dlsym(library, #name); \
@@ -60,7 +52,7 @@ int main(int argc, char **argv)
     LOAD(fmi2GetDerivatives) LOAD(fmi2GetVersion) LOAD(fmi2SetString) LOAD(fmi2GetString)
     LOAD(fmi2SetDebugLogging)
 
-    fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
+    fmi2CallbackFunctions callbacks = {logger2, calloc, free, NULL, NULL};
     fmi2Component c = fmi2Instantiate("master", fmi2CoSimulation, argv[3], argv[2], &callbacks, fmi2False, fmi2False);
     CHECK(c != NULL, "instantiate");
     CHECK(fmi2Instantiate("wrong", fmi2CoSimulation, "{not-the-guid}", argv[2], &callbacks, fmi2False,
