@@ -1,4 +1,4 @@
-"""`trajmatch aero generate` and `trajmatch aero plot` (argparse front end).
+"""`trajmatch aero generate`, `aero plot` and `aero convert` (argparse front end).
 
 The main CLI calls `add_parser(subparsers)` and dispatches `args.func(args)`;
 each command returns 0 on success and 2 on bad input, with a one-line
@@ -90,32 +90,32 @@ def run_convert(args: argparse.Namespace) -> int:
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
-    """Register `aero generate` and `aero plot` on an argparse subparsers object."""
+    """Register `aero generate`, `aero plot` and `aero convert` on an argparse subparsers object."""
     aero = subparsers.add_parser(
         "aero", help="sphere-cone aerodynamic database (generate, plot, convert)",
         description="Aerodynamic database for sphere-cones across free-molecular, "
                     "transitional and continuum flow (docs/aero_database.md).")
     commands = aero.add_subparsers(dest="aero_command", metavar="{generate,plot,convert}", required=True)
 
-    gen = commands.add_parser("generate", help="geometry YAML -> database JSON",
-                              description="Compute a trajmatch-aero database from a geometry file.")
-    gen.add_argument("geometry", metavar="GEOMETRY.yaml", help="geometry and flow settings")
-    gen.add_argument("-o", "--output", required=True, metavar="DATABASE.json")
-    gen.set_defaults(func=run_generate)
-
-    plot = commands.add_parser("plot", help="database JSON -> PNG against altitude",
-                               description="Plot C_A(0), C_N slope, x_cp, C_mq, C_lp against "
-                                           "altitude over 245,000-400,000 ft.")
-    plot.add_argument("database", metavar="DATABASE.json")
-    plot.add_argument("-o", "--output", required=True, metavar="PNG")
+    _command(commands, "generate", run_generate, "geometry YAML -> database JSON",
+             "Compute a trajmatch-aero database from a geometry file.",
+             ("geometry", "GEOMETRY.yaml", "geometry and flow settings"), "DATABASE.json")
+    plot = _command(commands, "plot", run_plot, "database JSON -> PNG against altitude",
+                    "Plot C_A(0), C_N slope, x_cp, C_mq, C_lp against altitude over 245,000-400,000 ft.",
+                    ("database", "DATABASE.json", None), "PNG")
     plot.add_argument("--atmosphere", type=Path, default=DEFAULT_ATMOSPHERE, metavar="CSV",
                       help="US 1976 atmosphere table (default: models/atmosphere/us1976.csv)")
-    plot.set_defaults(func=run_plot)
-
-    convert = commands.add_parser("convert", help="database JSON -> the text form the native FMU reads",
-                                  description="Check a database and write it for RV6DOF_native.fmu "
-                                              "(docs/native_fmu.md, 'Resources').")
-    convert.add_argument("database", metavar="DATABASE.json")
-    convert.add_argument("-o", "--output", required=True, metavar="DATABASE.txt")
-    convert.set_defaults(func=run_convert)
+    _command(commands, "convert", run_convert, "database JSON -> the text form the native FMU reads",
+             "Check a database and write it for RV6DOF_native.fmu (docs/native_fmu.md, 'Resources').",
+             ("database", "DATABASE.json", None), "DATABASE.txt")
     return aero
+
+
+def _command(commands, name: str, func, summary: str, description: str, source: tuple[str, str, str | None],
+             output: str) -> argparse.ArgumentParser:
+    """One aero command: its input file (name, metavar, help) and -o OUTPUT, run by func."""
+    parser = commands.add_parser(name, help=summary, description=description)
+    parser.add_argument(source[0], metavar=source[1], help=source[2])
+    parser.add_argument("-o", "--output", required=True, metavar=output)
+    parser.set_defaults(func=func)
+    return parser
