@@ -249,10 +249,15 @@ def cmd_optimize(args) -> int:
                                        drawing=drawing)
         finally:
             progress.close()
-        if "stopped_during" in summary:
-            say(f"interrupted during {summary['stopped_during']}: result.json records it")
-        say(f"wrote {out.path}")
+        _say_written(summary, out)
     return outcome_code(summary["status"], stop)
+
+
+def _say_written(summary: dict, out) -> None:
+    """The end of a run on standard output: where a stop signal interrupted it, and its folder."""
+    if "stopped_during" in summary:
+        say(f"interrupted during {summary['stopped_during']}: result.json records it")
+    say(f"wrote {out.path}")
 
 
 
@@ -324,9 +329,7 @@ def _fit(args, scenario, out, stop, progress) -> int:
                               on_iteration=progress.on_iteration, profile=args.profile)
     finally:
         progress.close()
-    if "stopped_during" in summary:
-        say(f"interrupted during {summary['stopped_during']}: result.json records it")
-    say(f"wrote {out.path}")
+    _say_written(summary, out)
     return outcome_code(summary["status"], stop)
 
 
