@@ -55,6 +55,8 @@ class Ratio:
 
 @dataclass(frozen=True)
 class Rule:
+    """The value a rule of thumb gave one design parameter (SI), and why ("fixed ..." when not free)."""
+
     parameter: str
     value: float
     reason: str
@@ -62,6 +64,10 @@ class Rule:
 
 @dataclass(frozen=True)
 class SimilarityGuess:
+    """The rules of thumb's design (SI), each rule, the similarity ratios it reaches along the
+    reference, and what the x_cm rule read: x_cp at the reference's last sample (m from o), that
+    sample's altitude (m) and the vehicle's length (m)."""
+
     design: dict
     rules: tuple[Rule, ...]
     ratios: tuple[Ratio, ...]

@@ -26,6 +26,9 @@ from ..matching.weighting import weighted_cost
 
 @dataclass(frozen=True)
 class Report:
+    """identify()'s answer: the flights' sensitivities, the identifiability found in them, and the
+    design (SI) they were flown around."""
+
     sensitivity: Sensitivity
     identifiability: Identifiability
     design: dict
