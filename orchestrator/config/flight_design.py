@@ -84,12 +84,7 @@ def _listed(read: Reader, entries, conditions) -> list[CandidateFlight]:
         read.problem("flight_design.flights", f"{shown(entries)} must be a list of flights")
         return []
     flights = []
-    for i, spec in enumerate(entries):
-        where = f"flight_design.flights[{i}]"
-        if not isinstance(spec, dict):
-            read.problem(where, f"{shown(spec)} must be a mapping")
-            continue
-        read.unknown(spec, {"name", "initial_state", "environment"}, where)
+    for _, where, spec in read.mappings(entries, "flight_design.flights", {"name", "initial_state", "environment"}):
         name = read.string(spec, "name", f"{where}.name")
         if not name or "@" in name:
             read.problem(f"{where}.name", f"{shown(name)} must be a name without '@'")

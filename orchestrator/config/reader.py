@@ -4,6 +4,7 @@ Used by orchestrator.config; nothing here knows the scenario's meaning.
 """
 
 import math
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -123,6 +124,17 @@ class Reader:
                 name = key if isinstance(key, str) and len(key) <= SHOWN_CHARACTERS else shown(key)
                 where = f"{path}.{name}" if path else name
                 self.problem(where, f"unknown key (allowed: {', '.join(sorted(allowed))})")
+
+    def mappings(self, entries: Iterable, path: str, allowed) -> Iterator[tuple[int, str, dict]]:
+        """(index, key path `path[i]`, entry) of each mapping in the list `entries`, its unknown keys
+        reported; an entry that is no mapping is reported and passed over."""
+        for i, entry in enumerate(entries):
+            where = f"{path}[{i}]"
+            if not isinstance(entry, dict):
+                self.problem(where, f"{shown(entry)} must be a mapping")
+                continue
+            self.unknown(entry, allowed, where)
+            yield i, where, entry
 
     def number(self, data, key: str, path: str, default=MISSING, *, gt=None, ge=None,
                le=None, lt=None) -> Any:

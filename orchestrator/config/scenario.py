@@ -355,12 +355,8 @@ def _experiments(read: Reader, entries, components: dict, base: Path, fmu: Path,
         return ()
     variables = fmu_variables(fmu)
     found: list[MatchExperiment] = []
-    for i, spec in enumerate(entries):
-        where = f"experiments[{i}]"
-        if not isinstance(spec, dict):
-            read.problem(where, f"{shown(spec)} must be a mapping")
-            continue
-        read.unknown(spec, {"name", "initial_state", "environment", "reference", "weight"}, where)
+    for _, where, spec in read.mappings(entries, "experiments",
+                                        {"name", "initial_state", "environment", "reference", "weight"}):
         name = read.string(spec, "name", f"{where}.name")
         if not name or "@" in name or name in {e.name for e in found}:
             read.problem(f"{where}.name", f"{shown(name)} must be a unique name without '@'")
@@ -696,12 +692,7 @@ def _optimization(read: Reader, s: dict, fmu: Path, experiments: tuple = ()) -> 
         read.problem("optimization.constraints", f"{len(specs):,} constraints, more than the limit of "
                      f"{MAX_CONSTRAINTS:,}")
         specs = []
-    for i, spec in enumerate(specs):
-        where = f"optimization.constraints[{i}]"
-        if not isinstance(spec, dict):
-            read.problem(where, f"{shown(spec)} must be a mapping")
-            continue
-        read.unknown(spec, {"name", "linear", "lower", "upper"}, where)
+    for i, where, spec in read.mappings(specs, "optimization.constraints", {"name", "linear", "lower", "upper"}):
         linear = read.section(spec, "linear", f"{where}.linear")
         for key in linear:
             if key not in free:
