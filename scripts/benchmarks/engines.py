@@ -27,7 +27,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from .harness import EXAMPLE, TRAJMATCH, command_cpu
+from .harness import EXAMPLE, TRAJMATCH, command_cpu, in_threads
 
 REPEATS = 1
 
@@ -102,7 +102,6 @@ class Study:
 def flight_ceiling(scenario, fmu, flights: int = 300) -> float:
     """Speed-up of 2 threads each flying `flights` candidate flights (no engine, no rows
     written) over one thread flying them: what the machine allows two threads at most."""
-    import threading
 
     from orchestrator.matching.cases import CaseEvaluator
 
@@ -117,13 +116,7 @@ def flight_ceiling(scenario, fmu, flights: int = 300) -> float:
         began = time.perf_counter()
         fly_all(evaluators[0])
         one = time.perf_counter() - began
-        threads = [threading.Thread(target=fly_all, args=(e,)) for e in evaluators]
-        began = time.perf_counter()
-        for thread in threads:
-            thread.start()
-        for thread in threads:
-            thread.join()
-        return 2 * one / (time.perf_counter() - began)
+        return 2 * one / in_threads(fly_all, evaluators)
     finally:
         for evaluator in evaluators:
             evaluator.close()

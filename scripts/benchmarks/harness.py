@@ -183,6 +183,19 @@ def _table_line(row: Row, width: int) -> str:
             f"{row.unit:6s} {_ratio(row):>7s}  {row.note}").rstrip()
 
 
+def in_threads(work: Callable, items: list) -> float:
+    """Wall seconds of work(item) run in one thread per item, all started together."""
+    import threading
+
+    threads = [threading.Thread(target=work, args=(item,)) for item in items]
+    began = time.perf_counter()
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    return time.perf_counter() - began
+
+
 def run_command(argv: list[str], env: dict | None = None, cwd: Path = ROOT) -> None:
     """Run a command to its end (output discarded; a failure stops the suite with its stderr)."""
     import subprocess

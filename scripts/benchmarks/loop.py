@@ -24,7 +24,7 @@ import subprocess
 import time
 from pathlib import Path
 
-from .harness import ROOT
+from .harness import ROOT, in_threads
 
 REPEATS = 3
 BARE_MASTER = ROOT / "scripts" / "bare_master.c"
@@ -102,7 +102,6 @@ class Master:
 def two_threads(fmu: Path, flights: int) -> tuple[float, float]:
     """(wall s, s both threads were inside the compiled loop at once) of two threads, each
     with its own session, flying `flights` trajectories each."""
-    import threading
 
     from orchestrator.fmi.master import FmuSession
     from orchestrator.fmi.stepping import load_loop_library
@@ -126,13 +125,7 @@ def two_threads(fmu: Path, flights: int) -> tuple[float, float]:
             for _ in range(flights):
                 session.instances["a"].run({}, STATE_NAMES, STEP, n_steps=STEPS)
 
-        threads = [threading.Thread(target=work, args=(s,)) for s in sessions]
-        started = time.perf_counter()
-        for thread in threads:
-            thread.start()
-        for thread in threads:
-            thread.join()
-        wall = time.perf_counter() - started
+        wall = in_threads(work, sessions)
     finally:
         library.tm_run = run
         for session in sessions:
