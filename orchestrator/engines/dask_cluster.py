@@ -15,8 +15,10 @@ and no task carries them. Each worker process extracts the FMU once and keeps
 one CaseEvaluator (its own instances, reset between runs) per (FMU sha256,
 scenario sha256), built on its first task and closed when the plugin goes.
 
-Cases travel in small batches (a task flies up to MAX_BATCH of them), so the
-scheduler's per-task cost is shared. Tasks are pure (a case's result depends
+Cases travel in chunks sized to about TARGET_TASK_S of flights each
+(orchestrator.engines.base.ChunkSizer), so the scheduler's per-task cost is
+shared, and come back lean (no residual vectors) when the caller asks: a study's
+rows need only the scores. Tasks are pure (a case's result depends
 only on the case and the package), so Dask may run one again elsewhere: a
 task whose worker died is rescheduled by the scheduler, one that raised is
 retried `retries` times; a case that still has no result comes back as a
@@ -31,6 +33,7 @@ import pickle
 import shutil
 import tempfile
 import threading
+import time
 import uuid
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -44,7 +47,7 @@ from ..errors import RunError
 from ..interrupt import ignore_interrupts, signals_blocked
 from ..matching.cases import Case, CaseEvaluator, CaseResult
 from ..matching.experiments import case_evaluator
-from .base import Engine
+from .base import ChunkSizer, Engine, count_of, lean, window_for
 
 # The local cluster's own housekeeping, quieter: on 2 cores every per cent of a
 # core it takes is a per cent of the run. The workers' statistical profiler
@@ -144,21 +147,23 @@ class PackagePlugin(WorkerPlugin):
         with entry.lock:
             return function(self._evaluator(entry))
 
-    def evaluate(self, cases: list[Case]) -> list[CaseResult]:
-        """The cases' results in order; a case that raises becomes an "error" result."""
+    def evaluate(self, cases: list[Case], lean_results: bool = False) -> tuple[float, list[CaseResult]]:
+        """(seconds, the cases' results in order); a case that raises becomes an "error" result."""
         entry = _EVALUATORS[self.package.key]
         results = []
         with entry.lock:
+            started = time.perf_counter()
             for case in cases:
                 try:
-                    results.append(self._evaluator(entry).evaluate_case(case))
+                    result = self._evaluator(entry).evaluate_case(case)
+                    results.append(lean(result) if lean_results else result)
                 except Exception as error:
                     results.append(CaseResult.failure(
                         case.design, f"worker error: {type(error).__name__}: {error}", status="error"))
                     if entry.evaluator is not None:     # its instances may be mid-run: rebuild
                         entry.evaluator.close()
                         entry.evaluator = None
-        return results
+            return time.perf_counter() - started, results
 
     def _evaluator(self, entry: _Entry) -> CaseEvaluator:
         if entry.evaluator is None:
@@ -204,14 +209,15 @@ def _plugin(name: str) -> PackagePlugin:
     return plugin
 
 
-def run_cases(package_name: str, cases: list[Case]) -> list[CaseResult]:
-    """Task: evaluate a batch of cases, in order, on this worker process's evaluator.
+def run_cases(package_name: str, cases: list[Case], lean_results: bool = False) -> tuple[float, list[CaseResult]]:
+    """Task: evaluate a chunk of cases, in order, on this worker process's evaluator; (the
+    seconds it took, the results), lean ones (no residual vectors) with lean_results.
 
     A case that raises (a bug, not a failed flight) becomes an "error" result
     without costing the batch's other cases; the evaluator, whose instances
     may be left mid-run, is then rebuilt for the next case.
     """
-    return _plugin(package_name).evaluate(cases)
+    return _plugin(package_name).evaluate(cases, lean_results)
 
 
 def probe(package_name: str) -> dict:
@@ -221,9 +227,6 @@ def probe(package_name: str) -> dict:
 
 
 # -- the client side ----------------------------------------------------------
-
-MAX_BATCH = 8       # cases per task: ~0.5 s of flights, a few ms of scheduling
-
 
 class DaskEngine(Engine):
     """Cases on a Dask cluster, streamed back as they complete."""
@@ -258,7 +261,7 @@ class DaskEngine(Engine):
             self.client.register_plugin(PackagePlugin(self.package), name=self.name)
             self.workers = max(1, sum(w["nthreads"] for w in
                                       self.client.scheduler_info(n_workers=-1)["workers"].values()))
-            self.window = window or max(16, 4 * self.workers)
+            self.window = window or window_for(self.workers)
             self.client.submit(probe, self.name, pure=False).result()
         except BaseException:
             self.close()
@@ -272,45 +275,47 @@ class DaskEngine(Engine):
         """Worker address -> process id."""
         return self.client.run(os.getpid)
 
-    def stream(self, items, batch: int | None = None):
+    def stream(self, items, batch: int | None = None, *, lean: bool = False, count: int | None = None):
         """(key, Case) pairs in, (key, CaseResult) pairs out as they complete.
 
-        Cases go to the workers in tasks of `batch` (default: up to MAX_BATCH,
-        fewer when there are few cases per worker), so the scheduler's cost is
-        shared by several flights; at most `window` tasks are in flight, so a
-        long run keeps little in the client's and the scheduler's memory.
-        Stopping early cancels the rest.
+        Cases go to the workers in chunks (ChunkSizer: about TARGET_TASK_S of flights each;
+        `batch`: that many), so the scheduler's cost is shared by many flights; at most
+        `window` chunks are in flight, so a long run keeps little in the client's and the
+        scheduler's memory. Stopping early cancels the rest.
         """
-        if batch is None:
-            count = len(items) if hasattr(items, "__len__") else 0
-            batch = max(1, min(MAX_BATCH, count // (4 * self.workers)))
+        sizer = ChunkSizer(self.workers, count if count is not None else count_of(items), batch)
         items = iter(items)
         pending: dict = {}
         finished = as_completed(loop=self.client.loop, with_results=True, raise_errors=False)
 
-        def submit(count: int) -> None:
-            for _ in range(count):
-                chunk = list(itertools.islice(items, batch))
-                if not chunk:
-                    return
-                future = self.client.submit(run_cases, self.name, [case for _key, case in chunk],
-                                            key=f"{self.name}-{next(self._tasks)}", retries=self.retries,
-                                            pure=False)
-                pending[future] = chunk
-                finished.add(future)
+        def submit() -> bool:
+            chunk = list(itertools.islice(items, sizer.next()))
+            if not chunk:
+                return False
+            sizer.sent(len(chunk))
+            future = self.client.submit(run_cases, self.name, [case for _key, case in chunk], lean,
+                                        key=f"{self.name}-{next(self._tasks)}", retries=self.retries,
+                                        pure=False)
+            pending[future] = chunk
+            finished.add(future)
+            return True
 
-        submit(self.window)
+        while len(pending) < self.window and submit():
+            pass
         try:
             while pending:
                 future, value = next(finished)
                 chunk = pending.pop(future)
-                if future.status == "error" or not isinstance(value, list):
-                    value = [CaseResult.failure(case.design, f"worker error after {self.retries} "
-                                                f"retries: {type(value).__name__}: {value}",
-                                                status="error") for _key, case in chunk]
+                if future.status == "error" or not isinstance(value, tuple):
+                    value = (0.0, [CaseResult.failure(case.design, f"worker error after {self.retries} "
+                                                      f"retries: {type(value).__name__}: {value}",
+                                                      status="error") for _key, case in chunk])
                 future.release()
-                submit(1)
-                for (key, _case), result in zip(chunk, value, strict=False):
+                seconds, results = value
+                if seconds:
+                    sizer.observe(len(chunk), seconds)
+                submit()
+                for (key, _case), result in zip(chunk, results, strict=False):
                     yield key, result
         finally:
             if pending:

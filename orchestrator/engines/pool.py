@@ -1,14 +1,17 @@
 """A local pool of worker processes, each owning one CaseEvaluator (its own FMU instances)."""
 
+import itertools
 import multiprocessing
 import os
+import time
+from collections import deque
 
 from ..blas import one_blas_thread_process
 from ..config.scenario import Scenario
 from ..interrupt import ignore_interrupts, signals_blocked
 from ..matching.cases import CaseResult
 from ..matching.experiments import case_evaluator
-from .base import Engine
+from .base import ChunkSizer, Engine, count_of, lean, window_for
 
 _WORKER: dict = {}      # this worker process's CaseEvaluator, built once by _init_worker
 
@@ -21,17 +24,20 @@ def _init_worker(scenario: Scenario, fmu_path) -> None:
     _WORKER["evaluator"] = case_evaluator(scenario, fmu_path)
 
 
-def _evaluate_case(item: tuple) -> tuple:
-    key, case = item
-    return key, _WORKER["evaluator"].evaluate_case(case)
+def _evaluate_chunk(cases: list, lean_results: bool) -> tuple[float, list[CaseResult]]:
+    """A task: the chunk's cases in order on this process's evaluator; (its seconds, results)."""
+    started = time.perf_counter()
+    results = [_WORKER["evaluator"].evaluate_case(case) for case in cases]
+    return time.perf_counter() - started, [lean(r) for r in results] if lean_results else results
 
 
 class ProcessPoolEngine(Engine):
     """Cases spread over `workers` fresh interpreters (spawn: no shared FMU state), in order."""
 
-    def __init__(self, scenario: Scenario, fmu_path, workers: int | None = None):
+    def __init__(self, scenario: Scenario, fmu_path, workers: int | None = None, window: int | None = None):
         context = multiprocessing.get_context("spawn")
         self.workers = workers or os.cpu_count() or 1
+        self.window = window or window_for(self.workers)
         with signals_blocked():
             self._pool = context.Pool(self.workers, initializer=_init_worker,
                                       initargs=(scenario, fmu_path))
@@ -39,14 +45,30 @@ class ProcessPoolEngine(Engine):
     def describe(self) -> str:
         return f"process pool ({self.workers} workers)"
 
-    def stream(self, items, batch: int | None = None):
-        """In order; `batch` consecutive cases go to one worker together (default 1)."""
-        results: list[tuple[object, CaseResult]] = self._pool.map(
-            _evaluate_case, [(key, case) for key, case in items], chunksize=batch or 1)
-        yield from results
+    def stream(self, items, batch: int | None = None, *, lean: bool = False, count: int | None = None):
+        """In order, as the chunks come back (ChunkSizer; `batch`: cases per chunk), at most
+        `window` chunks in flight."""
+        sizer = ChunkSizer(self.workers, count if count is not None else count_of(items), batch)
+        pending: deque = deque()
+        items = iter(items)
+
+        def submit() -> bool:
+            chunk = list(itertools.islice(items, sizer.next()))
+            if chunk:
+                sizer.sent(len(chunk))
+                pending.append(([key for key, _case in chunk], self._pool.apply_async(
+                    _evaluate_chunk, ([case for _key, case in chunk], lean))))
+            return bool(chunk)
+
+        while len(pending) < self.window and submit():
+            pass
+        while pending:
+            keys, future = pending.popleft()
+            seconds, results = future.get()
+            sizer.observe(len(keys), seconds)
+            submit()
+            yield from zip(keys, results, strict=True)
 
     def close(self) -> None:
         self._pool.terminate()
         self._pool.join()
-
-

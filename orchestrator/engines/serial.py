@@ -2,6 +2,7 @@
 
 from ..matching.cases import CaseEvaluator
 from .base import Engine
+from .base import lean as _lean
 
 
 class SerialEngine(Engine):
@@ -18,12 +19,14 @@ class SerialEngine(Engine):
     def describe(self) -> str:
         return "serial (this process)"
 
-    def stream(self, items):
-        """In order; the evaluator is left under the scenario's own conditions (its creator may
-        go on calling evaluate(), which scores against the current target)."""
+    def stream(self, items, batch: int | None = None, *, lean: bool = False, count: int | None = None):
+        """In order (batch and count change nothing here); the evaluator is left under the
+        scenario's own conditions (its creator may go on calling evaluate(), which scores
+        against the current target)."""
         try:
             for key, case in items:
-                yield key, self.evaluator.evaluate_case(case)
+                result = self.evaluator.evaluate_case(case)
+                yield key, _lean(result) if lean else result
         finally:
             self.evaluator.use_nominal()
 

@@ -14,28 +14,26 @@ GIL, so threads do not overlap: use processes for it.
 import itertools
 import os
 import queue
+import time
 from collections import deque
 from concurrent.futures import Future, ThreadPoolExecutor
 
 from ..config.scenario import Scenario
 from ..matching.cases import CaseEvaluator, CaseResult
 from ..matching.experiments import case_evaluator
-from .base import Engine
-
-MAX_BATCH = 8
-"""Cases per task at most (a task's results come back together)."""
+from .base import ChunkSizer, Engine, count_of, lean, window_for
 
 
 class ThreadEngine(Engine):
     """Cases on `workers` threads (default one per core), results in order.
 
-    At most `window` tasks are queued ahead of the one being returned, so a long
+    At most `window` chunks are queued ahead of the one being returned, so a long
     run holds little; stopping the stream early drops the queued ones.
     """
 
     def __init__(self, scenario: Scenario, fmu_path, workers: int | None = None, window: int | None = None):
         self.workers = workers or os.cpu_count() or 1
-        self.window = window or 4 * self.workers
+        self.window = window or window_for(self.workers)
         self._evaluators: list[CaseEvaluator] = []
         self._idle: queue.SimpleQueue[CaseEvaluator] = queue.SimpleQueue()
         try:
@@ -51,11 +49,13 @@ class ThreadEngine(Engine):
     def describe(self) -> str:
         return f"threads ({self.workers} in this process)"
 
-    def _evaluate(self, cases: list) -> list[CaseResult]:
-        """A task: consecutive cases, in order, on one idle evaluator."""
+    def _evaluate(self, cases: list, lean_results: bool) -> tuple[float, list[CaseResult]]:
+        """A task: consecutive cases, in order, on one idle evaluator; (its seconds, results)."""
         evaluator = self._idle.get()
+        started = time.perf_counter()
         try:
-            return [self._one(evaluator, case) for case in cases]
+            results = [self._one(evaluator, case) for case in cases]
+            return time.perf_counter() - started, [lean(r) for r in results] if lean_results else results
         finally:
             self._idle.put(evaluator)
 
@@ -67,26 +67,31 @@ class ThreadEngine(Engine):
             return CaseResult.failure(case.design, f"thread error: {type(error).__name__}: {error}",
                                       status="error")
 
-    def stream(self, items, batch: int | None = None):
-        """In order. `batch` consecutive cases make one task of one thread (default: up to
-        MAX_BATCH, fewer when there are few cases per thread): fewer hand-overs between the
-        threads, and cases that share a target (a robust design's designs of one sample)
-        fly it on one evaluator."""
-        if batch is None:
-            count = len(items) if hasattr(items, "__len__") else 0
-            batch = max(1, min(MAX_BATCH, count // (4 * self.workers)))
+    def stream(self, items, batch: int | None = None, *, lean: bool = False, count: int | None = None):
+        """In order. Consecutive cases make one chunk of one thread (ChunkSizer; `batch`: that
+        many): fewer hand-overs between the threads, and cases that share a target (a robust
+        design's designs of one sample) fly it on one evaluator."""
+        sizer = ChunkSizer(self.workers, count if count is not None else count_of(items), batch)
         pending: deque[tuple[list, Future]] = deque()
         items = iter(items)
+
+        def submit() -> bool:
+            chunk = list(itertools.islice(items, sizer.next()))
+            if chunk:
+                sizer.sent(len(chunk))
+                pending.append(([key for key, _case in chunk],
+                                self._executor.submit(self._evaluate, [case for _key, case in chunk], lean)))
+            return bool(chunk)
+
         try:
-            while chunk := list(itertools.islice(items, batch)):
-                keys = [key for key, _case in chunk]
-                pending.append((keys, self._executor.submit(self._evaluate, [case for _key, case in chunk])))
-                if len(pending) >= self.window:
-                    keys, future = pending.popleft()
-                    yield from zip(keys, future.result(), strict=True)
+            while len(pending) < self.window and submit():
+                pass
             while pending:
                 keys, future = pending.popleft()
-                yield from zip(keys, future.result(), strict=True)
+                seconds, results = future.result()
+                sizer.observe(len(keys), seconds)
+                submit()
+                yield from zip(keys, results, strict=True)
         finally:
             for _keys, future in pending:
                 future.cancel()

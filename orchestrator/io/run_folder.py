@@ -14,6 +14,11 @@ and tables derived at the end are each replaced atomically (temp file + rename).
 On resume the folder's run.json must equal the new run's parameters; rows
 without an index line (cut short) and rows of status "error" (the engine
 lost them) are dropped, so exactly the missing points are computed again.
+Nothing of the rows is kept here: resume reads points.csv and index.txt side
+by side, a line at a time (the index lists the keys in the order of the rows),
+hands each row it keeps to the caller's `on_row` (a study's streamed statistics,
+its record of what is done), and then cuts both files after the last row kept,
+or, when a row in the middle is dropped, rewrites them as it reads.
 
 The folder carries trajmatch's marker (orchestrator.io.replace_guard), which lists every
 file handed out by `file()`: `--force` replaces it only while it holds nothing else. While
@@ -27,6 +32,7 @@ import io
 import json
 import os
 import shutil
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -58,15 +64,18 @@ class RunFolder:
     parameters: what defines the run (compared on resume). info: written beside
     them, not compared (paths, versions). columns: the CSV header; its first
     column is the point's key. inputs: the run's input files (with force, a folder
-    holding one is never replaced; orchestrator.io.replace_guard).
+    holding one is never replaced; orchestrator.io.replace_guard). on_row: called on
+    resume with each row kept (column -> text), in the folder's order. kept: how many.
     """
 
     def __init__(self, path, parameters: dict, columns: list[str], *, resume: bool = False,
-                 force: bool = False, info: dict | None = None, inputs=()):
+                 force: bool = False, info: dict | None = None, inputs=(),
+                 on_row: Callable[[dict], None] | None = None):
         self.path = resolved_or_refused(path)
         self.columns = list(columns)
         self.parameters = plain(parameters)
-        self.done: dict[str, dict] = {}
+        self.kept = 0
+        self._on_row = on_row
         self._points = None
         self._index = None
         self._lock: int | None = None
@@ -128,25 +137,72 @@ class RunFolder:
                 + "; ".join(f"{k}: folder {old.get(k)!r}, now {self.parameters.get(k)!r}" for k in keys)])
 
     def _recover(self) -> None:
-        """Keep the rows that are complete, indexed and not engine errors; rewrite both files."""
-        index_text = (self.path / INDEX_FILE).read_text() if (self.path / INDEX_FILE).is_file() else ""
-        indexed = {line for line in index_text.split("\n")[:-1] if line}   # a cut last line is dropped
-        text = (self.path / POINTS_FILE).read_text() if (self.path / POINTS_FILE).is_file() else ""
-        lines = text.split("\n")
-        header = next(csv.reader([lines[0]])) if lines and lines[0] else []
-        if header and header != self.columns:
-            raise InputError(self.path / POINTS_FILE, ["columns differ from this run's; cannot resume"])
-        for line in lines[1:-1]:                                        # the last piece is unterminated
-            row = next(csv.reader([line]), None)
-            if not row or len(row) != len(self.columns):
-                continue
-            values = dict(zip(self.columns, row, strict=False))
-            key = values[self.columns[0]]
-            if key in indexed and values.get("status") != "error":
-                self.done[key] = values
-        write_atomic(self.path / POINTS_FILE, _csv_line(self.columns) + "".join(
-            _csv_line([row[c] for c in self.columns]) for row in self.done.values()))
-        write_atomic(self.path / INDEX_FILE, "".join(f"{key}\n" for key in self.done))
+        """Keep the rows that are complete, indexed and not engine errors (see the module's
+        docstring): both files read a line at a time, never held."""
+        points, index = self.path / POINTS_FILE, self.path / INDEX_FILE
+        if not points.is_file():
+            write_atomic(points, _csv_line(self.columns))
+            write_atomic(index, "")
+            return
+        if not index.is_file():
+            index.write_text("")
+        temps = (points.with_suffix(".csv.tmp"), index.with_suffix(".txt.tmp"))
+        rewrite: list = []                  # the temp files' handles, once a row is dropped
+        ends = [0, 0]                       # bytes of each file up to the last row kept
+        try:
+            with open(points, "rb") as rows, open(index, "rb") as keys:
+                ends[0] = self._header_length(points, rows.readline())
+                for line, key_line, row in self._lines(rows if ends[0] else iter(()), keys):
+                    if row is None and not rewrite:      # dropped: copy what was kept, then go on
+                        rewrite += [open(temps[0], "wb"), open(temps[1], "wb")]
+                        for source, target, end in zip((points, index), rewrite, ends, strict=True):
+                            with open(source, "rb") as handle:
+                                target.write(handle.read(end))
+                    if row is None:
+                        continue
+                    self.kept += 1
+                    if rewrite:
+                        rewrite[0].write(line)
+                        rewrite[1].write(key_line)
+                    else:
+                        ends[0] += len(line)
+                        ends[1] += len(key_line)
+                    if self._on_row is not None:
+                        self._on_row(dict(zip(self.columns, row, strict=True)))
+        finally:
+            for handle in rewrite:
+                handle.close()
+        if rewrite:
+            os.replace(temps[0], points)
+            os.replace(temps[1], index)
+        elif ends[0] == 0:
+            write_atomic(points, _csv_line(self.columns))
+            write_atomic(index, "")
+        else:
+            os.truncate(points, ends[0])
+            os.truncate(index, ends[1])
+
+    def _header_length(self, points: Path, header: bytes) -> int:
+        """Bytes of points.csv's header line (0 when it is cut); InputError if its columns differ."""
+        if not header.endswith(b"\n"):
+            return 0
+        if next(csv.reader([header.decode()])) != self.columns:
+            raise InputError(points, ["columns differ from this run's; cannot resume"])
+        return len(header)
+
+    def _lines(self, rows, keys):
+        """(row line, index line, cells or None when dropped) side by side, up to the first row
+        cut short or never indexed."""
+        columns = self.columns
+        status_at = columns.index("status") if "status" in columns else None
+        for line in rows:
+            key_line = keys.readline()
+            if not (line.endswith(b"\n") and key_line.endswith(b"\n")):
+                return
+            row = next(csv.reader([line.decode()]), None)
+            good = (row is not None and len(row) == len(columns) and row[0] == key_line[:-1].decode()
+                    and (status_at is None or row[status_at] != "error"))
+            yield line, key_line, row if good else None
 
     def __enter__(self):
         self._points = open(self.path / POINTS_FILE, "a", newline="")
@@ -164,7 +220,6 @@ class RunFolder:
         self._points.flush()
         self._index.write(f"{key}\n")
         self._index.flush()
-        self.done[key] = dict(zip(self.columns, cells, strict=True))
 
     def __exit__(self, *_exc):
         try:

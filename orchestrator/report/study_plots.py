@@ -8,6 +8,7 @@ their titles, labels and legend) instead of the constrained layout, which costs 
 pass of its own per figure.
 """
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -124,7 +125,20 @@ def histogram_figure(path: Path, values: np.ndarray, xlabel: str, *, marks: dict
     return save_figure(figure, path)
 
 
+@dataclass(frozen=True)
+class Binned:
+    """A histogram made elsewhere (orchestrator.studies.statistics: fixed log10 bins), drawn
+    as it is: counts per bin, the bins' edges, the values counted and the samples of the run."""
+
+    counts: np.ndarray
+    edges: np.ndarray
+    n: int
+    samples: int
+
+
 def _sample_text(values) -> str:
+    if isinstance(values, Binned):
+        return f"{values.n} successful samples of {values.samples}"
     finite = int(np.isfinite(np.asarray(values, dtype=float)).sum())
     return f"{finite} successful samples of {len(values)}"
 
@@ -153,7 +167,7 @@ def channel_histograms_figure(path: Path, channels: dict, *, tolerance: float,
     if handles:
         figure.legend(handles, labels, loc="lower center", ncol=len(handles), fontsize=8,
                       bbox_to_anchor=(0.5, 0.0))
-    first: np.ndarray = next(iter(channels.values()), np.empty(0))
+    first = next(iter(channels.values()), np.empty(0))
     figure.suptitle(f"{title}\nSMM epsilon per weighted channel; {_sample_text(first)}".strip(), fontsize=10)
     _fixed_margins(figure, left=0.6, right=0.35, top=0.75, bottom=0.85, rows=rows, columns=columns,
                    wgap=0.65, hgap=0.8)
@@ -162,14 +176,24 @@ def channel_histograms_figure(path: Path, channels: dict, *, tolerance: float,
 
 def _histogram(axis, values, log: bool, bins: int, include=()) -> None:
     """Bins over the data; on a log axis when all positive and spread; x range also covers `include`."""
-    values = np.asarray(values, dtype=float)
-    values = values[np.isfinite(values)]
-    if values.size == 0:
-        axis.text(0.5, 0.5, "no successful samples", ha="center", transform=axis.transAxes)
-        return
-    low, high = values.min(), values.max()
-    logarithmic = log and low > 0 and high > low
-    counts, edges = np.histogram(values, bins=np.geomspace(low, high, bins + 1) if logarithmic else bins)
+    if isinstance(values, Binned):
+        if values.counts.size == 0:
+            axis.text(0.5, 0.5, "no successful samples", ha="center", transform=axis.transAxes)
+            return
+        merge = -(-values.counts.size // bins)          # about `bins` bins over the populated range
+        counts = np.add.reduceat(values.counts, np.arange(0, values.counts.size, merge))
+        edges = np.append(values.edges[:-1:merge], values.edges[-1])
+        low, high = edges[0], edges[-1]
+        logarithmic = log
+    else:
+        values = np.asarray(values, dtype=float)
+        values = values[np.isfinite(values)]
+        if values.size == 0:
+            axis.text(0.5, 0.5, "no successful samples", ha="center", transform=axis.transAxes)
+            return
+        low, high = values.min(), values.max()
+        logarithmic = log and low > 0 and high > low
+        counts, edges = np.histogram(values, bins=np.geomspace(low, high, bins + 1) if logarithmic else bins)
     axis.stairs(counts, edges, fill=True, color="tab:blue", alpha=0.8)   # one artist, not a bar per bin
     if logarithmic:
         axis.set_xscale("log")

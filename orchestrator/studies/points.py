@@ -4,8 +4,10 @@ Computing only: progress goes through callbacks, nothing prints.
 """
 
 import hashlib
+import itertools
 import json
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -64,29 +66,50 @@ class RunCounts:
     errors: int = 0
 
 
-def run_points(folder: RunFolder, engine_choice: EngineChoice, scenario: Scenario, fmu: Path,
-               points: list, on_start=None, on_point=None) -> RunCounts:
-    """Compute the points of `points` ((key, Case, row) triples) that the folder lacks.
+EXPERIMENT_BLOCK = 4096
+"""Cases handed to ExperimentSet.stream at once (it takes a list: each case flown in every
+experiment, then stacked); the run's memory holds this many, whatever its length."""
 
-    Each finished point's row (row + its scores) is appended to the folder at
-    once. on_start(engine, counts) before the first point; on_point(key,
-    CaseResult, counts) after each. No engine starts when nothing is missing.
+
+def run_points(folder: RunFolder, engine_choice: EngineChoice, scenario: Scenario, fmu: Path,
+               points: Iterable, counts: RunCounts, on_start=None, on_point=None, on_row=None) -> RunCounts:
+    """Compute `points`, (key, Case, row) triples the folder lacks, read as the engine takes them.
+
+    Each finished point's row (row + its scores) is appended to the folder at once and then
+    handed to on_row(row). on_start(engine, counts) before the first point; on_point(key,
+    CaseResult, counts) after each. No engine starts when there is no point. Memory: the
+    rows of the chunks in flight (orchestrator.engines.base.window_for), never the run's.
     """
-    missing = [(key, case, row) for key, case, row in points if key not in folder.done]
-    counts = RunCounts(total=len(points), already=len(points) - len(missing))
-    if not missing:
+    points = iter(points)
+    first = next(points, None)
+    if first is None:
         return counts
-    rows = {key: row for key, _case, row in missing}
+    rows: dict = {}
+
+    def items(chunk):
+        for key, case, row in chunk:
+            rows[key] = row
+            yield key, case
+
     with open_engine(engine_choice, scenario, fmu) as engine:
         if on_start:
             on_start(engine, counts)
-        items = [(key, case) for key, case, _row in missing]
-        stream = (ExperimentSet(engine, scenario) if scenario.experiments else engine).stream(items)
+        left = counts.total - counts.already
+        everything = itertools.chain([first], points)
+        if scenario.experiments:
+            stream = itertools.chain.from_iterable(
+                ExperimentSet(engine, scenario).stream(list(items(block)))
+                for block in iter(lambda: list(itertools.islice(everything, EXPERIMENT_BLOCK)), []))
+        else:
+            stream = engine.stream(items(everything), lean=True, count=left)
         for key, result in stream:
-            folder.append({**rows[key], **score_row(result)})
+            row = {**rows.pop(key), **score_row(result)}
+            folder.append(row)
             counts.computed += 1
             counts.failed += result.status == "failed"
             counts.errors += result.status == "error"
+            if on_row:
+                on_row(row)
             if on_point:
                 on_point(key, result, counts)
     return counts

@@ -14,8 +14,15 @@ Statistics over the samples: J and SMM epsilon (overall and per channel), and
 the probability that epsilon stays at or under objective.epsilon_tolerance. A
 failed sample counts as not under the tolerance; the number failed is stated.
 The probability's 95 % interval is Wilson's score interval.
+
+At scale (docs/scale.md): samples are made as the engine takes them (sample i is a
+function of (seed, i), orchestrator.studies.sampling), rows go to the run folder as
+they arrive, and the statistics are streamed (orchestrator.studies.statistics): the
+driver holds one byte per sample (which are done) and a bounded tally,
+never the rows. --resume rebuilds the tally from the folder a row at a time.
 """
 
+import itertools
 import math
 import time
 
@@ -37,7 +44,7 @@ from ..limits import flag, option_problems
 from ..matching.cases import Case
 from .points import SCORE_COLUMNS, RunCounts, identity, number, run_info, run_points
 from .sampling import degenerate, nominal_si, sample, second_design, variates_of
-from .statistics import probability_under, statistics
+from .statistics import StreamedStatistics, probability, sample_keys
 
 
 def columns(robustness: Robustness) -> list[str]:
@@ -54,22 +61,104 @@ def check_fmu_parameters(robustness: Robustness, fmu, source: str = "robustness"
         raise InputError(source, problems)
 
 
-def plan_points(robustness: Robustness, scenario: Scenario, design: dict, samples: int, seed: int) -> list:
-    """(key, Case, row) for the nominal design, the second design and every sample."""
+SAMPLE_BLOCK = 1024
+"""Samples drawn together (their variates in one vectorised call, orchestrator.studies.draws)."""
+
+
+def nominal_points(robustness: Robustness, scenario: Scenario, design: dict) -> list:
+    """(key, Case, row) of the nominal design and of the second design."""
     nominal_values = {d.key: nominal_si(d, scenario, design) / d.to_si
                       for d in robustness.dispersions if d.kind != "design"}
     second = second_design(robustness, design)
-    points = [("nominal", Case(design=dict(design)),
-               {"key": "nominal", "kind": "nominal", "index": -1, **design, **nominal_values}),
-              ("second", Case(design=second),
-               {"key": "second", "kind": "second_design", "index": -1, **second, **nominal_values})]
-    drawn = variates_of(robustness, range(samples), seed)
-    for i in range(samples):
-        s = sample(robustness, scenario, design, i, seed, drawn[i])
-        values = {k: v for k, v in s.values.items() if KEYS[k][0] != "design"}
-        points.append((f"sample/{i}", s.case,
-                       {"key": f"sample/{i}", "kind": "sample", "index": i, **s.case.design, **values}))
-    return points
+    return [("nominal", Case(design=dict(design)),
+             {"key": "nominal", "kind": "nominal", "index": -1, **design, **nominal_values}),
+            ("second", Case(design=second),
+             {"key": "second", "kind": "second_design", "index": -1, **second, **nominal_values})]
+
+
+def sample_points(robustness: Robustness, scenario: Scenario, design: dict, indices, seed: int):
+    """(key, Case, row) of each sample of `indices` (ascending), made SAMPLE_BLOCK at a time
+    as they are asked for: a generator, so nothing is made ahead of the engine."""
+    indices = iter(indices)
+    while block := list(itertools.islice(indices, SAMPLE_BLOCK)):
+        drawn = variates_of(robustness, block, seed)
+        for i, u in zip(block, drawn, strict=True):
+            s = sample(robustness, scenario, design, i, seed, u)
+            values = {k: v for k, v in s.values.items() if KEYS[k][0] != "design"}
+            yield (f"sample/{i}", s.case,
+                   {"key": f"sample/{i}", "kind": "sample", "index": i, **s.case.design, **values})
+
+
+def plan_points(robustness: Robustness, scenario: Scenario, design: dict, samples: int, seed: int) -> list:
+    """(key, Case, row) for the nominal design, the second design and every sample (a list:
+    for small runs and tests; robustness_job makes them lazily)."""
+    return nominal_points(robustness, scenario, design) + list(
+        sample_points(robustness, scenario, design, range(samples), seed))
+
+
+class Tally:
+    """What the summary needs of the rows, streamed: status counts, the first failures, the
+    nominal and second rows, and the statistics of J, epsilon and epsilon per channel with
+    the counts under the tolerance (orchestrator.studies.statistics). Memory: one byte per
+    sample (done or not) and bounded buffers, never the rows."""
+
+    BLOCK = 4096        # rows buffered before the statistics take them (vectorised)
+    FAILURES = 50       # failures listed in the summary
+
+    def __init__(self, samples: int, tolerance: float):
+        self.samples, self.tolerance = samples, tolerance
+        self.done = np.zeros(samples, dtype=bool)
+        self.status = {"ok": 0, "failed": 0, "error": 0}
+        self.special: dict = {}             # "nominal", "second" -> row
+        self.failures: list = []
+        self.J, self.epsilon = StreamedStatistics(), StreamedStatistics()
+        self.channels = {n: StreamedStatistics() for n in STATE_NAMES}
+        self.under = {"epsilon": 0, **{n: 0 for n in STATE_NAMES}}
+        self._buffer: list = []
+
+    def add(self, row: dict) -> None:
+        """One row (a folder's, column -> text, or a fresh one with numbers)."""
+        key, status = str(row["key"]), row["status"]
+        if status != "ok" and len(self.failures) < self.FAILURES:
+            self.failures.append({"key": key, "message": row["message"]})
+        if not key.startswith("sample/"):
+            self.special[key] = row
+            return
+        i = int(key[7:])
+        if status == "error":
+            self.status["error"] += 1
+            return
+        if not 0 <= i < self.samples or self.done[i]:
+            return
+        self.done[i] = True
+        self.status[status] = self.status.get(status, 0) + 1
+        if status == "ok":
+            self._buffer.append((i, number(row["J"]), number(row["epsilon"]),
+                                 *(number(row[f"epsilon_{n}"]) for n in STATE_NAMES)))
+            if len(self._buffer) >= self.BLOCK:
+                self.flush()
+
+    def flush(self) -> None:
+        if not self._buffer:
+            return
+        block = np.array(self._buffer, dtype=float)
+        self._buffer = []
+        keys = sample_keys(block[:, 0].astype(np.int64))
+        self.J.add(block[:, 1], keys)
+        self.epsilon.add(block[:, 2], keys)
+        self.under["epsilon"] += int(np.sum(block[:, 2] <= self.tolerance))
+        for k, name in enumerate(STATE_NAMES):
+            self.channels[name].add(block[:, 3 + k], keys)
+            self.under[name] += int(np.sum(block[:, 3 + k] <= self.tolerance))
+
+    def missing(self):
+        """The indices of the samples not done, ascending (a generator)."""
+        for start in range(0, self.samples, 1 << 16):
+            yield from (start + np.flatnonzero(~self.done[start:start + (1 << 16)])).tolist()
+
+    @property
+    def scored(self) -> int:
+        return self.status["ok"] + self.status["failed"]
 
 
 def robustness_job(scenario: Scenario, robustness: Robustness, design: dict, outdir, *,
@@ -90,16 +179,22 @@ def robustness_job(scenario: Scenario, robustness: Robustness, design: dict, out
                   "samples": samples, "seed": seed,
                   "dispersions": [vars(d) for d in robustness.dispersions],
                   "second_design": robustness.second_design}
+    tally = Tally(samples, scenario.objective.epsilon_tolerance)
     folder = RunFolder(outdir, parameters, columns(robustness), resume=resume, force=force,
-                       inputs=scenario.inputs,
+                       inputs=scenario.inputs, on_row=tally.add,
                        info={"scenario": str(scenario.source), "fmu": str(fmu)})
-    points = plan_points(robustness, scenario, design, samples, seed)
+    already = int(tally.done.sum()) + len(tally.special)
+    points = itertools.chain(
+        (p for p in nominal_points(robustness, scenario, design) if p[0] not in tally.special),
+        sample_points(robustness, scenario, design, tally.missing(), seed))
+    counts = RunCounts(total=samples + 2, already=already)
     with folder:                      # the folder stays locked until its outputs are written
-        counts = run_points(folder, engine, scenario, fmu, points, on_start, on_point)
-        summary = summarise(scenario, robustness, design, folder.done, samples, counts)
+        run_points(folder, engine, scenario, fmu, points, counts, on_start, on_point, on_row=tally.add)
+        tally.flush()
+        summary = summarise(scenario, robustness, design, tally, counts)
         summary.update({"seed": seed, "notes": degenerate(robustness, scenario, design),
                         "wall_time_s": time.perf_counter() - started, **run_info(scenario, folder, engine)})
-        write_robustness_outputs(folder, scenario, folder.done, samples, summary, drawing)
+        write_robustness_outputs(folder, scenario, tally, summary, drawing)
     return summary
 
 
@@ -112,91 +207,78 @@ def _scores(row: dict | None) -> dict:
             "design": {k: number(row[k]) for k in DESIGN_PARAMETERS}}
 
 
-def sample_arrays(rows: dict, samples: int) -> dict:
-    """J, epsilon and epsilon per channel of samples 0..samples-1 (nan unless status ok)."""
-    J, eps = np.full(samples, np.nan), np.full(samples, np.nan)
-    channels = np.full((samples, len(STATE_NAMES)), np.nan)
-    status = []
-    for i in range(samples):
-        row = rows.get(f"sample/{i}")
-        status.append(row["status"] if row else "missing")
-        if row and row["status"] == "ok":
-            J[i], eps[i] = number(row["J"]), number(row["epsilon"])
-            channels[i] = [number(row[f"epsilon_{n}"]) for n in STATE_NAMES]
-    return {"J": J, "epsilon": eps, "channels": channels, "status": status}
-
-
-def summarise(scenario: Scenario, robustness: Robustness, design: dict, rows: dict, samples: int,
+def summarise(scenario: Scenario, robustness: Robustness, design: dict, tally: Tally,
               counts: RunCounts) -> dict:
     tolerance = scenario.objective.epsilon_tolerance
     weighted = [n for n, w in zip(STATE_NAMES, scenario.objective.weights, strict=False) if w > 0]
-    arrays = sample_arrays(rows, samples)
-    status = arrays["status"]
-    scored = sum(s in ("ok", "failed") for s in status)
-    nominal, second = _scores(rows.get("nominal")), _scores(rows.get("second"))
-    done = all(s in ("ok", "failed") for s in status) and "missing" not in (nominal["status"],
-                                                                           second["status"])
-    per_channel = {}
-    for k, name in enumerate(STATE_NAMES):
-        per_channel[name] = {**statistics(arrays["channels"][:, k]), "weighted": name in weighted,
-                             **probability_under(arrays["channels"][:, k], tolerance, scored)}
+    scored = tally.scored
+    nominal, second = _scores(tally.special.get("nominal")), _scores(tally.special.get("second"))
+    errors = tally.status["error"]
+    missing = tally.samples - scored - errors
+    done = missing == 0 and errors == 0 and "missing" not in (nominal["status"], second["status"])
+    per_channel = {name: {**tally.channels[name].summary(), "weighted": name in weighted,
+                          **probability(tally.under[name], scored)} for name in STATE_NAMES}
     comparison = {}
     if nominal["status"] == "ok" and second["status"] == "ok":
         comparison = {"J_ratio": second["J"] / nominal["J"] if nominal["J"] else math.nan,
                       "epsilon_difference": second["epsilon"] - nominal["epsilon"]}
     return {
         "status": "complete" if done else "incomplete",
-        "samples": samples, "ok": status.count("ok"), "failed": status.count("failed"),
-        "errors": status.count("error"), "missing": status.count("missing"),
+        "samples": tally.samples, "ok": tally.status["ok"], "failed": tally.status["failed"],
+        "errors": errors, "missing": missing,
         "computed_now": counts.computed, "already_done": counts.already,
         "epsilon_tolerance": tolerance, "weighted_channels": weighted,
         "nominal": nominal, "second_design": {**second, "moves": robustness.second_design, **comparison},
-        "J": statistics(arrays["J"]),
-        "epsilon": {**statistics(arrays["epsilon"]),
-                    **probability_under(arrays["epsilon"], tolerance, scored)},
+        "J": tally.J.summary(),
+        "epsilon": {**tally.epsilon.summary(), **probability(tally.under["epsilon"], scored)},
         "epsilon_channels": per_channel,
+        "histograms": {"J": tally.J.histogram.to_dict(), "epsilon": tally.epsilon.histogram.to_dict(),
+                       **{f"epsilon_{n}": tally.channels[n].histogram.to_dict() for n in weighted}},
         "dispersions": [{**vars(d), "kind": d.kind} for d in robustness.dispersions],
         "design": design,
-        "failures": [{"key": k, "message": r["message"]} for k, r in rows.items()
-                     if r["status"] != "ok"][:50],
+        "failures": tally.failures,
     }
 
 
-def write_robustness_outputs(folder: RunFolder, scenario: Scenario, rows: dict, samples: int,
-                             summary: dict, drawing=None) -> None:
+def write_robustness_outputs(folder: RunFolder, scenario: Scenario, tally: Tally, summary: dict,
+                             drawing=None) -> None:
     from ..report.drawing import Figures
     from ..report.figure import figure_title
     from ..report.html import robustness_tables, write_study_report
-    from ..report.study_plots import channel_histograms_figure, histogram_figure
+    from ..report.study_plots import Binned, channel_histograms_figure, histogram_figure
     from ..report.units import j_unit
 
-    arrays = sample_arrays(rows, samples)
+    def binned(stats: StreamedStatistics) -> Binned:
+        counts, edges = stats.histogram.populated()
+        return Binned(counts, edges, stats.n, tally.samples)
+
     tolerance = summary["epsilon_tolerance"]
     nominal, second = summary["nominal"], summary["second_design"]
     title = figure_title(scenario.name, folder.path)
     with Figures(drawing) as figures:   # the statistics and robustness.json while they are drawn
-        figures.draw(histogram_figure, folder.file("J_histogram.png"), arrays["J"],
+        figures.draw(histogram_figure, folder.file("J_histogram.png"), binned(tally.J),
                      f"J of each sample ({j_unit(scenario.objective.weights, short=True)}, log scale)",
                      log=True, marks={"nominal": nominal.get("J", math.nan),
                                       "second design": second.get("J", math.nan)}, title=title)
-        figures.draw(histogram_figure, folder.file("epsilon_histogram.png"), arrays["epsilon"],
-                     "SMM epsilon of each sample (max over weighted channels, fraction)", tolerance=tolerance,
+        figures.draw(histogram_figure, folder.file("epsilon_histogram.png"), binned(tally.epsilon),
+                     "SMM epsilon of each sample (max over weighted channels, fraction, log scale)",
+                     tolerance=tolerance, log=True,
                      marks={"nominal": nominal.get("epsilon", math.nan),
                             "second design": second.get("epsilon", math.nan)}, title=title)
         weighted = summary["weighted_channels"]
         figures.draw(
             channel_histograms_figure, folder.file("epsilon_channels_histogram.png"),
-            {n: arrays["channels"][:, STATE_NAMES.index(n)] for n in weighted}, tolerance=tolerance,
+            {n: binned(tally.channels[n]) for n in weighted}, tolerance=tolerance,
             marks={n: {"nominal": nominal.get("epsilon_channels", {}).get(n, math.nan),
                        "second design": second.get("epsilon_channels", {}).get(n, math.nan)}
                    for n in weighted}, title=title)
         lines = ["quantity,n,mean,std,min,p05,p50,p95,max,probability_under_tolerance\n"]
         entries = [("J", summary["J"], None), ("epsilon", summary["epsilon"], summary["epsilon"])]
         entries += [(f"epsilon_{n}", s, s) for n, s in summary["epsilon_channels"].items()]
-        for name, stats, probability in entries:
+        for name, stats, under in entries:
             cells = [name, str(stats.get("n", 0))] + [repr(stats[k]) if k in stats else ""
                                                       for k in ("mean", "std", "min", "p05", "p50", "p95", "max")]
-            cells.append(repr(probability["probability"]) if probability else "")
+            cells.append(repr(under["probability"]) if under else "")
             lines.append(",".join(cells) + "\n")
         write_atomic(folder.file("statistics.csv"), "".join(lines))
         write_json(folder.file("robustness.json"), summary)

@@ -11,7 +11,11 @@ Two cuts are flown point by point (not interpolated from the grid):
 The cuts exist only when the axes are Ixx and I.
 
 Points stream to OUTDIR/points.csv as they finish (orchestrator.io.run_folder);
-the plots and surface.json are made from the folder's rows at the end.
+the plots and surface.json are made at the end from a tally kept as they arrive
+(SurfaceTally: counts, the best feasible point, the first failures and the grid
+for the plot, at most PLOT_POINTS a side), never from all the rows. The grid's
+points are made as the engine takes them (SurfacePlan.points is lazy), so a grid
+of 1e7 points holds one byte a point (which are done) in the driver.
 """
 
 import math
@@ -47,6 +51,23 @@ class SurfacePoint:
     feasible: bool = True
 
 
+class PlanPoints:
+    """The plan's points, made when iterated: the grid row by row (j outer, i inner), then
+    the cuts. len() without making them."""
+
+    def __init__(self, plan: "SurfacePlan"):
+        self.plan = plan
+
+    def __len__(self) -> int:
+        return len(self.plan.x_values) * len(self.plan.y_values) + len(self.plan.cuts)
+
+    def __iter__(self):
+        plan = self.plan
+        for j in range(len(plan.y_values)):
+            yield from (plan.grid_point(i, j) for i in range(len(plan.x_values)))
+        yield from plan.cuts
+
+
 @dataclass(frozen=True)
 class SurfacePlan:
     """Everything that defines a surface run (and is compared on --resume)."""
@@ -60,13 +81,24 @@ class SurfacePlan:
     ratio: float | None = None              # Ixx / (I - m x_cm^2) of the ratio cut
     ratio_source: str = ""                  # optimum | reference
     cut_points: int = 0
-    points: tuple[SurfacePoint, ...] = ()
+    cuts: tuple[SurfacePoint, ...] = ()
     notes: tuple[str, ...] = ()
+    space: DesignSpace | None = field(default=None, hash=False, compare=False, repr=False)
 
     def parameters(self) -> dict:
         return {"x": self.x, "y": self.y, "x_values": list(self.x_values),
                 "y_values": list(self.y_values), "slice": self.slice, "optimum": self.optimum,
                 "ratio": self.ratio, "ratio_source": self.ratio_source, "cut_points": self.cut_points}
+
+    def grid_point(self, i: int, j: int) -> SurfacePoint:
+        design = {**self.slice, self.x: self.x_values[i], self.y: self.y_values[j]}
+        feasible = self.space.feasible(self.space.to_scaled(design)) if self.space is not None else True
+        return SurfacePoint(f"grid/{i}/{j}", "grid", i, j, design, feasible)
+
+    @property
+    def points(self) -> PlanPoints:
+        """Every point: the grid's, made as they are read, then the cuts'."""
+        return PlanPoints(self)
 
 
 def _check_request(space: DesignSpace, x: str, y: str, fix: dict, cut_points: int | None) -> None:
@@ -146,14 +178,12 @@ def plan_surface(scenario: Scenario, *, x: str = "Ixx", y: str = "I", grid=(41, 
     def point(key, kind, i, j, design):
         return SurfacePoint(key, kind, i, j, design, space.feasible(space.to_scaled(design)))
 
-    points = [point(f"grid/{i}/{j}", "grid", i, j, {**slice_, x: xv, y: yv})
-              for j, yv in enumerate(y_values) for i, xv in enumerate(x_values)]
+    cut: list = []
     notes: list[str] = []
     ratio: float | None = None
     source = ""
     if cut_points and {x, y} == {"Ixx", "I"}:
         cut, notes, ratio, source = _cuts(scenario, space, slice_, optimum, cut_points, point)
-        points += cut
     elif cut_points:
         notes.append("cuts need --x Ixx --y I (or the reverse); none flown")
     if optimum and any(not math.isclose(optimum[k], v, rel_tol=1e-9, abs_tol=1e-12)
@@ -162,7 +192,7 @@ def plan_surface(scenario: Scenario, *, x: str = "Ixx", y: str = "I", grid=(41, 
                      + ", ".join(f"{k} = {optimum[k]:.4g}" for k in slice_) + "): marked at its "
                      f"({x}, {y}) only")
     return SurfacePlan(x, y, x_values, y_values, slice_, dict(optimum) if optimum else None,
-                       ratio, source, cut_points if ratio is not None else 0, tuple(points), tuple(notes))
+                       ratio, source, cut_points if ratio is not None else 0, tuple(cut), tuple(notes), space)
 
 
 def _cut_ratio(scenario: Scenario, optimum: dict | None) -> tuple[float, str]:
@@ -191,17 +221,24 @@ def surface_job(scenario: Scenario, plan: SurfacePlan, outdir, *, engine: Engine
     started = time.perf_counter()
     fmu = prepare_fmu(scenario.fmu, scenario.source.name)
     parameters = {"command": "surface", **identity(scenario, fmu), **plan.parameters()}
+    tally = SurfaceTally(plan)
     folder = RunFolder(outdir, parameters, COLUMNS, resume=resume, force=force, inputs=scenario.inputs,
-                       info={"scenario": str(scenario.source), "fmu": str(fmu)})
-    points = [(p.key, Case(design=p.design),
+                       on_row=tally.add, info={"scenario": str(scenario.source), "fmu": str(fmu)})
+    points = ((p.key, Case(design=p.design),
                {"key": p.key, "kind": p.kind, "i": p.i, "j": p.j, **p.design, "feasible": p.feasible})
-              for p in plan.points]
+              for p in tally.missing())
+    counts = RunCounts(total=len(plan.points), already=tally.done)
     with folder:                      # the folder stays locked until its outputs are written
-        counts = run_points(folder, engine, scenario, fmu, points, on_start, on_point)
-        summary = summarise_surface(plan, folder.done, counts, time.perf_counter() - started)
+        run_points(folder, engine, scenario, fmu, points, counts, on_start, on_point, on_row=tally.add)
+        summary = summarise_surface(plan, tally, counts, time.perf_counter() - started)
         summary.update(run_info(scenario, folder, engine))
-        write_surface_outputs(folder, plan, scenario, folder.done, summary, drawing)
+        write_surface_outputs(folder, plan, scenario, tally, summary, drawing)
     return summary
+
+
+PLOT_POINTS = 512
+"""Most grid points a side of the plotted surface: a larger grid is drawn every k-th point
+(the rows keep every point; the eye and the PNG's pixels cannot tell more)."""
 
 
 @dataclass
@@ -216,26 +253,93 @@ class SurfaceArrays:
     cuts: dict              # kind -> {"Ixx": array, "I": array, "J": array, "feasible": array}
 
 
-def surface_arrays(plan: SurfacePlan, rows: dict) -> SurfaceArrays:
-    nx, ny = len(plan.x_values), len(plan.y_values)
-    J = np.full((ny, nx), np.nan)
-    failed = np.zeros((ny, nx), bool)
-    feasible = np.ones((ny, nx), bool)
-    cuts: dict[str, dict[str, list]] = {}
-    for p in plan.points:
-        row = rows.get(p.key)
-        value = number(row["J"]) if row and row["status"] == "ok" else math.nan
-        if p.kind == "grid":
-            J[p.j, p.i] = value
-            failed[p.j, p.i] = bool(row and row["status"] != "ok")
-            feasible[p.j, p.i] = p.feasible
+class SurfaceTally:
+    """What the summary and the plots need of the rows, kept as they arrive: one byte per
+    grid point (done or not), the plotted grid (every stride-th point, at most PLOT_POINTS
+    a side), the cuts' J, status counts, the best feasible grid point and the first failures."""
+
+    FAILURES = 50
+
+    def __init__(self, plan: SurfacePlan):
+        self.plan = plan
+        nx, ny = len(plan.x_values), len(plan.y_values)
+        self.stride = (-(-nx // PLOT_POINTS), -(-ny // PLOT_POINTS))
+        shape = (-(-ny // self.stride[1]), -(-nx // self.stride[0]))
+        self.grid_done = np.zeros((ny, nx), dtype=bool)
+        self.J = np.full(shape, np.nan)
+        self.failed = np.zeros(shape, bool)
+        self.feasible = np.ones(shape, bool)
+        self.cut_J = {kind: np.full(sum(p.kind == kind for p in plan.cuts), np.nan) for kind in ("ratio", "I_max")}
+        self.cut_done = {kind: np.zeros(len(v), bool) for kind, v in self.cut_J.items()}
+        self.status = {"ok": 0, "failed": 0, "error": 0}
+        self.best: tuple[float, int, int] | None = None
+        self.failures: list = []
+
+    @property
+    def done(self) -> int:
+        return int(self.grid_done.sum()) + sum(int(d.sum()) for d in self.cut_done.values())
+
+    def add(self, row: dict) -> None:
+        """One row (a folder's, column -> text, or a fresh one)."""
+        kind, status = row["kind"], row["status"]
+        i, j = int(row["i"]), int(row["j"])
+        if status == "error":
+            self.status["error"] += 1
         else:
-            cut = cuts.setdefault(p.kind, {"Ixx": [], "I": [], "J": [], "feasible": []})
-            for name, v in (("Ixx", p.design["Ixx"]), ("I", p.design["I"]), ("J", value),
-                            ("feasible", p.feasible)):
-                cut[name].append(v)
-    arrays = {kind: {k: np.array(v) for k, v in cut.items()} for kind, cut in cuts.items()}
-    return SurfaceArrays(np.array(plan.x_values), np.array(plan.y_values), J, failed, feasible, arrays)
+            done = self.grid_done if kind == "grid" else self.cut_done[kind]
+            at = (j, i) if kind == "grid" else i
+            if done[at]:
+                return
+            done[at] = True
+            self.status[status] = self.status.get(status, 0) + 1
+        if status != "ok" and len(self.failures) < self.FAILURES:
+            point = self.plan.grid_point(i, j) if kind == "grid" else self.plan.cuts[self._cut_at(kind, i)]
+            self.failures.append({"key": row["key"], "design": point.design, "message": row["message"]})
+        if status == "error":
+            return
+        value = number(row["J"]) if status == "ok" else math.nan
+        if kind != "grid":
+            self.cut_J[kind][i] = value
+            return
+        feasible = row["feasible"] in (True, "true")
+        if feasible and status == "ok" and (self.best is None or value < self.best[0]):
+            self.best = (value, i, j)
+        sx, sy = self.stride
+        if i % sx == 0 and j % sy == 0:
+            self.J[j // sy, i // sx] = value
+            self.failed[j // sy, i // sx] = status != "ok"
+            self.feasible[j // sy, i // sx] = feasible
+
+    def _cut_at(self, kind: str, k: int) -> int:
+        return next(n for n, p in enumerate(self.plan.cuts) if p.kind == kind and p.i == k)
+
+    def missing(self):
+        """The points not done, in the plan's order (a generator)."""
+        plan = self.plan
+        for j in range(len(plan.y_values)):
+            for i in np.flatnonzero(~self.grid_done[j]).tolist():
+                yield plan.grid_point(i, j)
+        yield from (p for p in plan.cuts if not self.cut_done[p.kind][p.i])
+
+    def arrays(self) -> SurfaceArrays:
+        plan, (sx, sy) = self.plan, self.stride
+        cuts = {}
+        for kind, values in self.cut_J.items():
+            points = [p for p in plan.cuts if p.kind == kind]
+            if points:
+                cuts[kind] = {"Ixx": np.array([p.design["Ixx"] for p in points]),
+                              "I": np.array([p.design["I"] for p in points]), "J": values.copy(),
+                              "feasible": np.array([p.feasible for p in points])}
+        return SurfaceArrays(np.array(plan.x_values[::sx]), np.array(plan.y_values[::sy]), self.J,
+                             self.failed, self.feasible, cuts)
+
+
+def surface_arrays(plan: SurfacePlan, rows: dict) -> SurfaceArrays:
+    """The arrays of a plan's rows (key -> row): for a folder read whole (read_points)."""
+    tally = SurfaceTally(plan)
+    for row in rows.values():
+        tally.add(row)
+    return tally.arrays()
 
 
 def constraint_lines(scenario: Scenario, plan: SurfacePlan) -> list[tuple[str, np.ndarray, np.ndarray]]:
@@ -260,31 +364,28 @@ def constraint_lines(scenario: Scenario, plan: SurfacePlan) -> list[tuple[str, n
     return lines
 
 
-def summarise_surface(plan: SurfacePlan, rows: dict, counts: RunCounts, wall_time_s: float) -> dict:
-    def score(p):
-        row = rows.get(p.key)
-        return number(row["J"]) if row and row["status"] == "ok" else math.inf
-
-    statuses = [rows[p.key]["status"] if p.key in rows else "missing" for p in plan.points]
-    feasible_grid = [p for p in plan.points if p.kind == "grid" and p.feasible and score(p) < math.inf]
-    best = min(feasible_grid, key=score) if feasible_grid else None
-    failures = [{"key": p.key, "design": p.design, "message": rows[p.key]["message"]}
-                for p in plan.points if p.key in rows and rows[p.key]["status"] != "ok"]
+def summarise_surface(plan: SurfacePlan, tally: SurfaceTally, counts: RunCounts, wall_time_s: float) -> dict:
+    best = None
+    if tally.best is not None:
+        value, i, j = tally.best
+        point = plan.grid_point(i, j)
+        best = {"key": point.key, "design": point.design, "J": value}
+    total = len(plan.points)
+    scored = tally.status["ok"] + tally.status["failed"]
     return {
-        "status": "complete" if all(s in ("ok", "failed") for s in statuses) else "incomplete",
-        "points": len(plan.points), "ok": statuses.count("ok"), "failed": statuses.count("failed"),
-        "errors": statuses.count("error"), "missing": statuses.count("missing"),
+        "status": "complete" if scored == total else "incomplete",
+        "points": total, "ok": tally.status["ok"], "failed": tally.status["failed"],
+        "errors": tally.status["error"], "missing": total - scored - tally.status["error"],
         "computed_now": counts.computed, "already_done": counts.already,
         "x": plan.x, "y": plan.y, "grid": [len(plan.x_values), len(plan.y_values)],
         "slice": plan.slice, "optimum": plan.optimum, "ratio": plan.ratio,
         "ratio_source": plan.ratio_source, "cut_points": plan.cut_points,
-        "best_feasible_grid_point": ({"key": best.key, "design": best.design, "J": score(best)}
-                                     if best else None),
-        "failures": failures[:50], "notes": list(plan.notes), "wall_time_s": wall_time_s,
+        "best_feasible_grid_point": best, "plotted_stride": list(tally.stride),
+        "failures": tally.failures, "notes": list(plan.notes), "wall_time_s": wall_time_s,
     }
 
 
-def write_surface_outputs(folder: RunFolder, plan: SurfacePlan, scenario: Scenario, rows: dict,
+def write_surface_outputs(folder: RunFolder, plan: SurfacePlan, scenario: Scenario, tally: SurfaceTally,
                           summary: dict, drawing=None) -> None:
     from ..report.drawing import Figures
     from ..report.figure import figure_title
@@ -292,7 +393,7 @@ def write_surface_outputs(folder: RunFolder, plan: SurfacePlan, scenario: Scenar
     from ..report.study_plots import cut_figure, surface_figure
     from ..report.units import j_unit
 
-    arrays = surface_arrays(plan, rows)
+    arrays = tally.arrays()
     labels = {"title": figure_title(scenario.name, folder.path),
               "j_unit": j_unit(scenario.objective.weights, short=True)}
     with Figures(drawing) as figures:

@@ -30,7 +30,7 @@ def test_an_existing_folder_needs_resume_or_force(tmp_path):
     with pytest.raises(InputError, match="--resume to continue its run or --force"):
         RunFolder(tmp_path / "run", PARAMETERS, COLUMNS)
     folder = RunFolder(tmp_path / "run", PARAMETERS, COLUMNS, force=True)
-    assert folder.done == {} and read_points(folder.path) == {}
+    assert folder.kept == 0 and read_points(folder.path) == {}
 
 
 def test_force_does_not_delete_a_folder_that_is_not_a_run(tmp_path):
@@ -50,9 +50,10 @@ def test_resume_keeps_complete_indexed_rows_only(tmp_path):
         handle.write("e,0.")                                  # and a cut row
     with open(path / INDEX_FILE, "a") as handle:
         handle.write("f")                                     # a cut index line
-    folder = RunFolder(path, PARAMETERS, COLUMNS, resume=True)
-    assert set(folder.done) == {"a", "b", "c"}
-    assert folder.done["a"]["message"] == "a,b c"
+    rows = []
+    folder = RunFolder(path, PARAMETERS, COLUMNS, resume=True, on_row=rows.append)
+    assert [r["key"] for r in rows] == ["a", "b", "c"] and folder.kept == 3
+    assert rows[0]["message"] == "a,b c"
     assert set(read_points(path)) == {"a", "b", "c"}
     assert (path / INDEX_FILE).read_text() == "a\nb\nc\n"
 
@@ -60,7 +61,28 @@ def test_resume_keeps_complete_indexed_rows_only(tmp_path):
 def test_resume_drops_engine_errors_to_compute_them_again(tmp_path):
     path = tmp_path / "run"
     fill(path, ["a", "b"], status="error")
-    assert RunFolder(path, PARAMETERS, COLUMNS, resume=True).done == {}
+    assert RunFolder(path, PARAMETERS, COLUMNS, resume=True).kept == 0
+    assert read_points(path) == {} and (path / INDEX_FILE).read_text() == ""
+
+
+def test_resume_drops_an_error_in_the_middle_and_keeps_what_follows(tmp_path):
+    """The files are rewritten as they are read once a row is dropped: the rows after it stay,
+    in order, each with its index line."""
+    path = tmp_path / "run"
+    with RunFolder(path, PARAMETERS, COLUMNS) as folder:
+        for key, status in (("a", "ok"), ("b", "error"), ("c", "failed"), ("d", "ok")):
+            folder.append({"key": key, "x": 1.5, "status": status, "message": ""})
+    with open(path / POINTS_FILE, "a") as handle:
+        handle.write("e,0.")                                  # and a cut row at the end
+    rows = []
+    RunFolder(path, PARAMETERS, COLUMNS, resume=True, on_row=rows.append)
+    assert [r["key"] for r in rows] == ["a", "c", "d"]
+    assert list(read_points(path)) == ["a", "c", "d"]
+    assert (path / INDEX_FILE).read_text() == "a\nc\nd\n"
+    assert not list(path.glob("*.tmp"))
+    with RunFolder(path, PARAMETERS, COLUMNS, resume=True) as folder:     # and appends after them
+        folder.append({"key": "b", "x": 1.5, "status": "ok", "message": ""})
+    assert list(read_points(path)) == ["a", "c", "d", "b"]
 
 
 def test_resume_refuses_other_parameters(tmp_path):

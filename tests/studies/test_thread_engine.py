@@ -2,12 +2,14 @@
 errors; a stream stopped early; `auto` picks threads only when flights can overlap."""
 
 import dataclasses
+import math
 import threading
 
 import pytest
 
 from orchestrator.config.scenario import load_scenario
 from orchestrator.engines import EngineChoice, make_engine
+from orchestrator.engines.base import FIRST_CHUNK
 from orchestrator.engines.factory import threads_pay
 from orchestrator.engines.threads import ThreadEngine
 from orchestrator.io.run_folder import read_points
@@ -99,12 +101,15 @@ def test_cases_in_batches_come_back_in_order_equal_to_serial(scenario):
     seen: list[list[int]] = []
     with ThreadEngine(scenario, scenario.fmu, workers=2, window=2) as engine:
         real = engine._evaluate
-        engine._evaluate = lambda batch: seen.append([c.design["I"] for c in batch]) or real(batch)
+        engine._evaluate = lambda batch, lean: seen.append([c.design["I"] for c in batch]) or real(batch, lean)
         results = list(engine.stream(cases, batch=4))
-        default = list(engine.stream(cases * 8))         # 88 cases: tasks of 88 // (4 x 2) > 8, so 8
+        default = list(engine.stream(cases * 8))         # 88 cases: chunks sized by ChunkSizer
     with make_engine("serial", scenario, scenario.fmu) as serial:
         expected = list(serial.stream(cases))
     assert [k for k, _ in results] == list(range(11))
     assert [repr(r) for _, r in results] == [repr(r) for _, r in expected]
-    assert [len(b) for b in seen[:3]] == [4, 4, 3] and [len(b) for b in seen[3:]] == [8] * 11
+    assert [len(b) for b in seen[:3]] == [4, 4, 3]
+    sizes = [len(b) for b in seen[3:]]
+    assert sum(sizes) == 88 and sizes[:2] == [FIRST_CHUNK] * 2      # nothing measured yet
+    assert FIRST_CHUNK < sizes[2] <= math.ceil((88 - 2 * FIRST_CHUNK) / (2 * 2))   # <= half a thread's share left
     assert [repr(r) for _, r in default] == [repr(r) for _, r in expected] * 8
