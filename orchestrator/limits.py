@@ -17,12 +17,21 @@ MIN_STEP_S = 1.0e-6
 MAX_COMMUNICATION_STEPS = 200_000
 """Most communication steps of one flight, experiment.max_time_s / experiment.step_s
 (each step's recorded outputs are kept: the reference's 22 channels take 35 MB at this limit)."""
-MAX_GRID_POINTS = 250_000
-"""Most points of `surface --grid NXxNY` (NX * NY; 500 x 500)."""
+MAX_GRID_POINTS = 10_000_000
+"""Most points of `surface --grid NXxNY` (NX * NY; 3,162 x 3,162). The run is streamed
+(docs/scale.md): the driver holds one byte per point (which are done) and a plotted grid of
+at most 512 x 512, so memory does not bound it; the run folder does: ~0.7 kB of points.csv
+per point, 7 GB at this limit, and 1e7 flights are 5 hours on 2 cores of the native FMU."""
 MAX_CUT_POINTS = 10_000
 """Most points along each cut of `surface --cut-points`."""
-MAX_SAMPLES = 100_000
-"""Most dispersed cases: robustness.samples, --samples, --robust, --robust-check."""
+MAX_SAMPLES = 10_000_000
+"""Most Monte Carlo samples: robustness.samples, --samples. The run is streamed (docs/scale.md):
+the driver holds one byte per sample (which are done) and bounded statistics, so memory does
+not bound it; the run folder does: ~0.7 kB of points.csv per sample, 7 GB at this limit (a
+P(epsilon <= tolerance) of 1e-4 is then counted from ~1,000 samples under it)."""
+MAX_ROBUST_SAMPLES = 100_000
+"""Most dispersed cases of the robust design: --robust, --robust-check (the optimiser holds
+every sample's case and, per design, every sample's score in memory)."""
 MAX_MULTISTART = 1_000
 """Most spread starts of `optimize --multistart`."""
 MAX_ITERATIONS = 10_000
@@ -84,7 +93,8 @@ def grid_problem(name: str, nx: int, ny: int) -> str | None:
 def count_range(option: str) -> tuple[int, int]:
     """The least and the largest value of a whole-number run option (an API keyword)."""
     return {"workers": (1, max_workers()), "multistart": (0, MAX_MULTISTART), "seed": (0, MAX_SEED),
-            "samples": (1, MAX_SAMPLES), "robust": (1, MAX_SAMPLES), "robust_check": (1, MAX_SAMPLES),
+            "samples": (1, MAX_SAMPLES), "robust": (1, MAX_ROBUST_SAMPLES),
+            "robust_check": (1, MAX_ROBUST_SAMPLES),
             "cut_points": (0, MAX_CUT_POINTS)}[option]
 
 

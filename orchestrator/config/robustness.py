@@ -143,7 +143,7 @@ def _dispersion(read: Reader, key: str, spec) -> Dispersion | None:
 
 
 def check_robust(scenario: "Scenario", robust: int | None, k: float, check: int | None) -> None:
-    """InputError (exit 2) for --robust or --robust-check outside 1 ... MAX_SAMPLES, --robust-k
+    """InputError (exit 2) for --robust or --robust-check outside 1 ... MAX_ROBUST_SAMPLES, --robust-k
     not finite or outside 0 ... MAX_ROBUST_K (orchestrator.limits), or no robustness block."""
     problems = option_problems({"robust_k": k, "robust": robust, "robust_check": check}, flag)
     if problems:

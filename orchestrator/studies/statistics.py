@@ -25,7 +25,7 @@ import numpy as np
 PERCENTILES = (5, 50, 95)
 RESERVOIR = 10_000
 """Values kept for the quantiles of each quantity (16 bytes each: key and value)."""
-BINS_PER_DECADE = 20
+BINS_PER_DECADE = 100
 LOG10_LOW, LOG10_HIGH = -12, 12
 """The fixed histogram's range: 10^-12 to 10^12 (J of the example is 1e2-1e7, epsilon 1e-3-1)."""
 

@@ -46,7 +46,7 @@ def _with(scenario_file, tmp_path, pattern: str, replacement: str):
 
 @pytest.mark.parametrize("command, fragment", [
     (["surface", "S", "-o", "OUT", "--grid", "100000x100000", "--serial"],
-     "--grid 100000x100000: 10,000,000,000 points, more than the limit of 250,000"),
+     "--grid 100000x100000: 10,000,000,000 points, more than the limit of 10,000,000"),
     (["surface", "S", "-o", "OUT", "--cut-points", "1000000000", "--serial"],
      "--cut-points 1000000000: must be <= 10,000"),
     (["optimize", "S", "-o", "OUT", "--robust", "1000000000"], "--robust 1000000000: must be <= 100,000"),
@@ -60,7 +60,7 @@ def _with(scenario_file, tmp_path, pattern: str, replacement: str):
     (["optimize", "S", "-o", "OUT", "--multistart", "100000000"], "--multistart 100000000: must be <= 1,000"),
     (["optimize", "S", "-o", "OUT", "--seed", "-1"], "--seed -1: must be >= 0"),
     (["robustness", "S", "-o", "OUT", "--samples", "1000000000", "--serial"],
-     "--samples 1000000000: must be <= 100,000"),
+     "--samples 1000000000: must be <= 10,000,000"),
     (["robustness", "S", "-o", "OUT", "--workers", "1000000"], "--workers 1000000: must be <= "),
 ])
 def test_an_option_past_its_limit_is_refused_at_once(scenario_file, tmp_path, command, fragment):
@@ -81,7 +81,7 @@ def test_an_option_past_its_limit_is_refused_at_once(scenario_file, tmp_path, co
      "more than the limit of 200,000"),
     (r"^  max_iterations: .*$", "  max_iterations: 1000000000",
      "optimization.max_iterations: 1000000000 must be <= 10,000"),
-    (r"^  samples: .*$", "  samples: 1000000000", "robustness.samples: 1000000000 must be <= 100,000"),
+    (r"^  samples: .*$", "  samples: 1000000000", "robustness.samples: 1000000000 must be <= 10,000,000"),
     (r"^  seed: .*$", "  seed: 100000000000000000000",
      "robustness.seed: 100000000000000000000 must be <= 4,294,967,295"),
     (r"^  workers: .*$", "  workers: 1000000", "optimization.workers 1000000: must be <= "),
