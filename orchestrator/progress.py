@@ -235,11 +235,18 @@ class IterationProgress:
 
 class PointProgress:
     """surface_job's and robustness_job's on_start and on_point for a Tracker: done counts the
-    points in the run folder (those of an earlier run too, with --resume)."""
+    points in the run folder (those of an earlier run too, with --resume). Each update says
+    the failures so far, the rate of this run's points and the time left at that rate. At
+    scale the tracker is told at most every EVERY_S seconds or thousandth of the total (and
+    of the last point), so a million points cost the driver a few thousand updates."""
+
+    EVERY_S = 0.2
 
     def __init__(self, tracker: Tracker, unit: str = "point"):
         self.tracker, self.unit = tracker, unit
         self.best = float("inf")
+        self.started = time.monotonic()
+        self.told_at, self.told = 0.0, 0
 
     def on_start(self, engine, counts) -> None:
         """counts: an orchestrator.studies.points.RunCounts."""
@@ -247,11 +254,38 @@ class PointProgress:
         self.tracker.step(f"{engine.describe()}: {counts.total - counts.already} of {counts.total} "
                           f"{self.unit}s to compute")
         self.tracker.done = counts.already
+        self.started = time.monotonic()
 
     def on_point(self, key, result, counts) -> None:
         if result.status == "ok":
             self.best = min(self.best, result.evaluation.J)
         done = counts.already + counts.computed
+        now = time.monotonic()
+        if (done < counts.total and now - self.told_at < self.EVERY_S
+                and done - self.told < counts.total / 1000):
+            return
+        self.told_at, self.told = now, done
         log.debug("%s: %s %s: %s", self.tracker.task, self.unit, key, result.status)
         self.tracker.update(done, detail=f"{self.unit} {done}/{counts.total}, {counts.failed} failed, "
-                                         f"{counts.errors} lost, best J {self.best:.4g}")
+                                         f"{counts.errors} lost, best J {self.best:.4g}"
+                                         + rate_text(counts.computed, now - self.started,
+                                                     counts.total - done, self.unit))
+
+
+def rate_text(computed: int, elapsed_s: float, left: int, unit: str) -> str:
+    """", 512 points/s, 3 min 20 s left" (nothing until there is a rate)."""
+    if computed < 2 or elapsed_s <= 0:
+        return ""
+    rate = computed / elapsed_s
+    text = f", {rate:.3g} {unit}s/s"
+    return text + (f", {duration_text(left / rate)} left" if left else "")
+
+
+def duration_text(seconds: float) -> str:
+    """A duration for people: "45 s", "3 min 20 s", "2 h 05 min"."""
+    seconds = int(round(seconds))
+    if seconds < 60:
+        return f"{seconds} s"
+    if seconds < 3600:
+        return f"{seconds // 60} min {seconds % 60:02d} s"
+    return f"{seconds // 3600} h {seconds % 3600 // 60:02d} min"

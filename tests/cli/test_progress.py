@@ -122,7 +122,10 @@ def test_surface_and_robustness_lines_count_points(scenario_file, tmp_path):
     assert "\r" not in stderr
     assert lines[0] == "surface Ixx x I: serial (this process): 20 of 20 points to compute"
     counts = [int(m.group(1)) for m in (re.match(r"surface Ixx x I: point (\d+)/20, 0 failed, 0 lost, best J \S+, "
-                                                 r"\d+\.\d s$", line) for line in lines[1:]) if m]
+                                                 r"(\S+ points/s, (\d+ s left, )?)?\d+\.\d s$", line)
+                                        for line in lines[1:]) if m]
+    assert re.search(r"point 20/20, .*, \S+ points/s, \d+\.\d s$", lines[-1]), lines[-1]   # a rate, no time left
+    assert re.search(r", \S+ points/s, \d+ s left, ", stderr), stderr
     assert len(counts) == len(lines) - 1 and counts == [1, 3, 5, 7, 9, 11, 13, 15, 17, 19, 20], stderr
     _, stderr = _run(tmp_path, "robustness", scenario_file, "-o", tmp_path / "r", "--samples", "8", "--serial",
                      name="robustness")
