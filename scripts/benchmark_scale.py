@@ -1,129 +1,279 @@
-"""Benchmark the Dask engine on a performance surface (not a test).
+"""Benchmark the studies at scale (not a test): the figures of docs/scale.md.
 
-The example scenario's surface (default 41 x 41 over Ixx, I; no cuts) flown
-three ways: a plain serial loop in this process (Evaluator.evaluate, nothing
-written), then `surface_job` on a local Dask cluster of 1 and of 2 workers
-(the real command: streaming rows to disk). Reports per point:
-  - the compute phase (first submission to last result; cluster start-up and
-    plots excluded, stated apart);
-  - the speed-up of 2 workers over 1 (goal >= 1.7 on a 2-core machine);
-  - the engine's per-point overhead: 1 Dask worker against the serial loop
-    (goal < 10 %), in wall time and in CPU time (the worker's plus the
-    command's own process: client, scheduler, CSV writing).
-Also checks that every Dask row equals the serial loop's scores bit for bit.
-Wall times include whatever else runs on the machine (on a shared virtual
-machine, time stolen by other tenants): the CPU figures tell engine overhead
-from contention, and --repeats keeps the fastest of several runs.
+Suites (each figure a ratio measured in one run; repeats interleave the engines, so
+contention from other tenants of a shared machine falls on all of them alike):
 
-    .venv/bin/python scripts/benchmark_scale.py [--grid 41x41] [--repeats 1] [--json out.json]
+  engines   `trajmatch robustness` of the example at --samples N (default 1,000) on
+            threads, a process pool and a local Dask cluster of 1 and 2 workers, each
+            in its own process: the command's wall time and max RSS, the job's start-up
+            (to the engine's first point), its compute phase and samples/s; the ratio of
+            each engine to the threads in the same round.
+  memory    the driver's max RSS and time to the first row at 1e4, 1e5 and 1e6 samples
+            (--sizes), on threads (2), of the example or, with --cheap, of the example
+            cut to its first 100 ft of flight (a flight ~0.3 ms: the driver's own costs
+            dominate, the worst case for its memory); then --resume of the largest folder:
+            its statistics rebuilt from points.csv a row at a time.
+  overhead  per-chunk cost of the Dask scheduler (empty chunks round-tripped through the
+            engine's window) and the driver's cost per row (a stream of ready results:
+            making the sample, writing its row, the tally, progress), on a local cluster
+            and on separate `dask scheduler` / `dask worker` processes on loopback;
+            then samples/s on those processes against the model's prediction.
+
+    .venv/bin/python scripts/benchmark_scale.py engines [--samples 1000] [--repeats 3]
+    .venv/bin/python scripts/benchmark_scale.py memory [--sizes 10000,100000,1000000] [--cheap]
+    .venv/bin/python scripts/benchmark_scale.py overhead
+    ... [--json figures.json]
 """
 
 import argparse
 import json
 import os
+import re
+import resource
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
 
-from orchestrator.config.scenario import load_scenario
-from orchestrator.engines import EngineChoice
-from orchestrator.io.run_folder import read_points
-from orchestrator.jobs import scenario_fmu
-from orchestrator.matching.evaluation import Evaluator
-from orchestrator.studies.surface import parse_grid, plan_surface, surface_job
-
 ROOT = Path(__file__).resolve().parents[1]
-SCENARIO = ROOT / "models" / "scenarios" / "example.yaml"
+EXAMPLE = ROOT / "models" / "scenarios" / "example.yaml"
+PYTHON = Path(sys.executable)
+TRAJMATCH = PYTHON.with_name("trajmatch")
+ENGINES = (("threads", 2), ("pool", 2), ("dask", 1), ("dask", 2))
 
 
-def cpu_seconds() -> float:
-    times = os.times()
-    return times.user + times.system
+def cheap_scenario(folder: Path) -> Path:
+    """The example, flown for its first 100 ft (altitude_below_ft 399,900; at most 1 s)."""
+    text = EXAMPLE.read_text().replace("../vehicles/", f"{ROOT / 'models' / 'vehicles'}/")
+    text = text.replace("altitude_below_ft: 245000", "altitude_below_ft: 399900")
+    text = re.sub(r"^  max_time_s: .*$", "  max_time_s: 1.0", text, flags=re.M)
+    path = folder / "cheap.yaml"
+    path.write_text(text)
+    return path
 
 
-def serial_loop(scenario, fmu, designs) -> tuple[float, float, list]:
-    """(wall s, CPU s, evaluations) of a plain loop in this process."""
-    with Evaluator(scenario, fmu) as evaluator:
-        started, cpu = time.perf_counter(), cpu_seconds()
-        evaluations = [evaluator.evaluate(d) for d in designs]
-        return time.perf_counter() - started, cpu_seconds() - cpu, evaluations
+def run_child(args: list[str]) -> tuple[float, int, str]:
+    """(wall s, max RSS kB, stdout) of a child process (os.wait4: its own rusage)."""
+    started = time.perf_counter()
+    process = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    stdout = process.stdout.read() if process.stdout else ""
+    _pid, status, usage = os.wait4(process.pid, 0)
+    process.returncode = os.waitstatus_to_exitcode(status)
+    if process.returncode != 0:
+        raise RuntimeError(f"{' '.join(args)}: exit {process.returncode}")
+    return time.perf_counter() - started, usage.ru_maxrss, stdout
 
 
-def dask_run(scenario, plan, workers: int, out: Path) -> dict:
-    marks = {}
+def job(scenario: str, engine: str, workers: int, samples: int, out: str, scheduler: str | None = None) -> dict:
+    """In this process: robustness_job with timing hooks; its figures as a dict."""
+    from orchestrator.config.scenario import load_scenario
+    from orchestrator.engines import EngineChoice
+    from orchestrator.studies.robustness import robustness_job
 
-    def on_start(engine, _counts):
-        marks["engine"] = engine
-        marks["workers_cpu"] = engine.client.run(cpu_seconds)
-        marks["start"], marks["cpu"] = time.perf_counter(), cpu_seconds()
+    loaded = load_scenario(scenario)
+    marks: dict = {}
+
+    def on_start(_engine, _counts):
+        marks["start"] = time.perf_counter()
 
     def on_point(_key, _result, counts):
-        marks["last"], marks["cpu_last"] = time.perf_counter(), cpu_seconds()
-        if counts.computed == counts.total:
-            after = marks["engine"].client.run(cpu_seconds)
-            marks["workers_cpu_s"] = sum(after[w] - marks["workers_cpu"].get(w, 0.0) for w in after)
+        now = time.perf_counter()
+        marks.setdefault("first", now)
+        marks["last"], marks["computed"] = now, counts.computed
 
-    began = time.perf_counter()
-    summary = surface_job(scenario, plan, out, engine=EngineChoice("dask", workers=workers),
-                          force=True, on_start=on_start, on_point=on_point)
-    total = time.perf_counter() - began
-    return {"workers": workers, "compute_s": marks["last"] - marks["start"], "total_s": total,
-            "startup_s": marks["start"] - began, "client_cpu_s": marks["cpu_last"] - marks["cpu"],
-            "workers_cpu_s": marks["workers_cpu_s"],
-            "ok": summary["ok"], "rows": read_points(out)}
+    started = time.perf_counter()
+    choice = EngineChoice("dask" if scheduler else engine, workers=None if scheduler else workers,
+                          scheduler=scheduler)
+    robustness_job(loaded, loaded.robustness_section(), loaded.design(loaded.objective.candidate), out,
+                   samples=samples, seed=0, engine=choice, force=True, on_start=on_start, on_point=on_point)
+    ended = time.perf_counter()
+    compute = marks["last"] - marks["start"]
+    return {"job_s": ended - started, "startup_s": marks["start"] - started, "compute_s": compute,
+            "first_row_s": marks["first"] - started, "samples_per_s": marks["computed"] / compute,
+            "max_rss_MB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
 
 
-def main() -> None:
+def resume_rebuild(scenario: str, samples: int, out: str) -> dict:
+    """In this process: the folder's statistics rebuilt as --resume does (RunFolder + Tally)."""
+    from orchestrator.config.scenario import load_scenario
+    from orchestrator.io.run_folder import RunFolder
+    from orchestrator.studies.robustness import Tally, columns
+
+    loaded = load_scenario(scenario)
+    parameters = json.loads((Path(out) / "run.json").read_text())["parameters"]
+    started, cpu = time.perf_counter(), time.process_time()
+    names = columns(loaded.robustness_section())
+    tally = Tally(samples, loaded.objective.epsilon_tolerance, names)
+    folder = RunFolder(out, parameters, names, resume=True, on_row=tally.add)
+    tally.flush()
+    rebuilt, cpu = time.perf_counter() - started, time.process_time() - cpu
+    return {"rows": folder.kept, "rebuild_s": rebuilt, "rebuild_cpu_s": cpu, "J_mean": tally.J.summary().get("mean"),
+            "max_rss_MB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+            "points_csv_MB": (Path(out) / "points.csv").stat().st_size / 1e6}
+
+
+def suite_engines(args) -> dict:
+    rounds = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for r in range(args.repeats):
+            entry = {}
+            for engine, workers in ENGINES:
+                name = f"{engine}{workers}"
+                out = f"{tmp}/{name}"
+                wall, rss, _ = run_child([str(TRAJMATCH), "robustness", str(EXAMPLE), "--samples", str(args.samples),
+                                          "--engine", engine, "--workers", str(workers), "-o", out, "--force", "-q"])
+                _, _, stdout = run_child([str(PYTHON), __file__, "_job", str(EXAMPLE), engine, str(workers),
+                                          str(args.samples), out])
+                entry[name] = {"command_s": wall, "command_max_rss_MB": rss / 1024, **json.loads(stdout)}
+            for _name, figures in entry.items():
+                figures["command_ratio_to_threads"] = figures["command_s"] / entry["threads2"]["command_s"]
+                figures["compute_ratio_to_threads"] = figures["compute_s"] / entry["threads2"]["compute_s"]
+                figures["job_ratio_to_threads"] = figures["job_s"] / entry["threads2"]["job_s"]
+            rounds.append(entry)
+            print(f"round {r + 1}: " + "; ".join(
+                f"{n} command {f['command_s']:.2f} s ({f['command_ratio_to_threads']:.2f}x), compute "
+                f"{f['compute_s']:.2f} s ({f['compute_ratio_to_threads']:.2f}x), {f['samples_per_s']:.0f}/s, "
+                f"start-up {f['startup_s']:.2f} s, RSS {f['command_max_rss_MB']:.0f} MB" for n, f in entry.items()),
+                flush=True)
+    best = min(rounds, key=lambda e: e["dask2"]["command_ratio_to_threads"])
+    return {"samples": args.samples, "rounds": rounds, "best_round": best}
+
+
+def suite_memory(args) -> dict:
+    sizes = [int(float(s)) for s in args.sizes.split(",")]
+    results = {}
+    with tempfile.TemporaryDirectory(dir=args.tmp) as tmp:
+        scenario = str(cheap_scenario(Path(tmp)) if args.cheap else EXAMPLE)
+        for n in sizes:
+            out = f"{tmp}/mc{n}"
+            _, _, stdout = run_child([str(PYTHON), __file__, "_job", scenario, "threads", "2", str(n), out])
+            results[n] = json.loads(stdout)
+            print(f"{n:>9} samples: max RSS {results[n]['max_rss_MB']:.1f} MB, first row "
+                  f"{results[n]['first_row_s']:.2f} s, {results[n]['samples_per_s']:.0f} samples/s, "
+                  f"job {results[n]['job_s']:.1f} s", flush=True)
+        _, _, stdout = run_child([str(PYTHON), __file__, "_resume", scenario, str(sizes[-1]), f"{tmp}/mc{sizes[-1]}"])
+        resumed = json.loads(stdout)
+        print(f"resume of {resumed['rows']} rows ({resumed['points_csv_MB']:.0f} MB of points.csv): statistics "
+              f"rebuilt in {resumed['rebuild_s']:.2f} s ({resumed['rebuild_cpu_s']:.2f} s CPU), max RSS {resumed['max_rss_MB']:.1f} MB", flush=True)
+    spread = max(r["max_rss_MB"] for r in results.values()) / min(r["max_rss_MB"] for r in results.values()) - 1
+    print(f"driver RSS spread over {', '.join(map(str, sizes))}: {100 * spread:.1f} %")
+    return {"scenario": "cheap (first 100 ft)" if args.cheap else "example", "runs": results,
+            "resume": resumed, "rss_spread": spread}
+
+
+def empty_chunks(engine, tasks: int) -> float:
+    """Seconds per empty chunk round-tripped through `engine`'s window (the scheduler's cost)."""
+    import itertools
+
+    from distributed import as_completed
+
+    from orchestrator.engines.dask_cluster import run_cases
+
+    counter = itertools.count()
+
+    def submit():
+        return engine.client.submit(run_cases, engine.name, [], True, key=f"{engine.name}-empty-{next(counter)}",
+                                    pure=False)
+
+    started = time.perf_counter()
+    finished = as_completed([submit() for _ in range(engine.window)])
+    sent = engine.window
+    for future in finished:
+        future.release()
+        if sent < tasks:
+            finished.add(submit())
+            sent += 1
+    return (time.perf_counter() - started) / tasks
+
+
+def driver_per_row(scenario_path: Path, rows: int) -> float:
+    """Seconds of the driver per row: a stream of ready results through the study's whole path."""
+    from orchestrator.config.scenario import load_scenario
+    from orchestrator.engines import factory
+    from orchestrator.engines.base import Engine
+    from orchestrator.matching.cases import Case
+    from orchestrator.studies import points
+    from orchestrator.studies.robustness import robustness_job
+
+    scenario = load_scenario(scenario_path)
+    design = scenario.design(scenario.objective.candidate)
+    with factory.make_engine("serial", scenario, scenario.fmu) as serial:
+        canned = dict(serial.stream([("x", Case(design=design))], lean=True))["x"]
+
+    class Ready(Engine):
+        workers = 2
+
+        def describe(self):
+            return "ready results"
+
+        def stream(self, items, batch=None, *, lean=False, count=None):
+            for key, _case in items:
+                yield key, canned
+
+    original = points.open_engine
+    points.open_engine = lambda *_args, **_kw: Ready()
+    try:
+        with tempfile.TemporaryDirectory() as tmp:
+            started = time.perf_counter()
+            robustness_job(scenario, scenario.robustness_section(), design, f"{tmp}/r", samples=rows, seed=0,
+                           force=True, on_point=lambda *_: None)
+            return (time.perf_counter() - started) / rows
+    finally:
+        points.open_engine = original
+
+
+def suite_overhead(args) -> dict:
+    sys.path.insert(0, str(ROOT))
+    from orchestrator.config.scenario import load_scenario
+    from orchestrator.engines.dask_cluster import DaskEngine
+    from tests.studies.dask_processes import DaskProcesses
+
+    scenario = load_scenario(EXAMPLE)
+    figures: dict = {}
+    with DaskEngine(scenario, scenario.fmu, workers=2) as engine:
+        figures["local_cluster_s_per_chunk"] = empty_chunks(engine, args.tasks)
+    with tempfile.TemporaryDirectory() as tmp:
+        for workers in (2, 8):
+            cluster = DaskProcesses(workers, Path(tmp))
+            try:
+                cluster.wait()
+                with DaskEngine(scenario, scenario.fmu, scheduler=cluster.address) as engine:
+                    figures[f"processes_{workers}_s_per_chunk"] = empty_chunks(engine, args.tasks)
+                if workers == 2:
+                    _, _, stdout = run_child([str(PYTHON), __file__, "_job", str(EXAMPLE), "dask", "2",
+                                              str(args.samples), f"{tmp}/mc", cluster.address])
+                    figures["processes_2_job"] = json.loads(stdout)
+            finally:
+                cluster.stop()
+        figures["driver_s_per_row"] = driver_per_row(cheap_scenario(Path(tmp)), args.rows)
+    for name, value in figures.items():
+        print(f"{name}: {value if isinstance(value, dict) else f'{value * 1e3:.3f} ms'}", flush=True)
+    return figures
+
+
+def main(argv=None) -> None:
+    if argv is None and len(sys.argv) > 1 and sys.argv[1] == "_job":
+        scenario, engine, workers, samples, out, *scheduler = sys.argv[2:]
+        print(json.dumps(job(scenario, engine, int(workers), int(samples), out, *scheduler)))
+        return
+    if argv is None and len(sys.argv) > 1 and sys.argv[1] == "_resume":
+        print(json.dumps(resume_rebuild(sys.argv[2], int(sys.argv[3]), sys.argv[4])))
+        return
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--grid", default="41x41")
-    parser.add_argument("--repeats", type=int, default=1,
-                        help="runs of each configuration; the fastest counts (noisy machines)")
-    parser.add_argument("--json", help="also write the figures to this file")
-    args = parser.parse_args()
-    scenario = load_scenario(SCENARIO)
-    fmu = scenario_fmu(scenario)
-    plan = plan_surface(scenario, grid=parse_grid(args.grid), cut_points=0)
-    n = len(plan.points)
-    designs = [p.design for p in plan.points]
-    serial = [serial_loop(scenario, fmu, designs) for _ in range(args.repeats)]
-    serial_s, serial_cpu_s, evaluations = min(serial, key=lambda r: r[0])
-    print(f"{n} points; serial loop: {serial_s:.1f} s ({1e3 * serial_s / n:.1f} ms/point, "
-          f"CPU {1e3 * serial_cpu_s / n:.1f} ms/point)", flush=True)
-    runs = {}
-    with tempfile.TemporaryDirectory(prefix="trajmatch-bench-") as work:
-        for workers in (1, 2):
-            tries = [dask_run(scenario, plan, workers, Path(work) / f"w{workers}")
-                     for _ in range(args.repeats)]
-            run = runs[workers] = min(tries, key=lambda r: r["compute_s"])
-            print(f"dask {workers} worker(s): compute {run['compute_s']:.1f} s "
-                  f"({1e3 * run['compute_s'] / n:.1f} ms/point), start-up {run['startup_s']:.1f} s, "
-                  f"total {run['total_s']:.1f} s; CPU per point: workers "
-                  f"{1e3 * run['workers_cpu_s'] / n:.1f} ms, "
-                  f"this process {1e3 * run['client_cpu_s'] / n:.2f} ms",
-                  flush=True)
-    identical = all(
-        all(row["J"] == repr(e.J) and row["epsilon"] == repr(e.epsilon)
-            for p, e in zip(plan.points, evaluations, strict=False) for row in [run["rows"][p.key]])
-        for run in runs.values())
-    speedup = runs[1]["compute_s"] / runs[2]["compute_s"]
-    overhead = runs[1]["compute_s"] / serial_s - 1
-    cpu_overhead = (runs[1]["workers_cpu_s"] + runs[1]["client_cpu_s"]) / serial_cpu_s - 1
-    figures = {"points": n, "serial_loop_s": serial_s, "serial_loop_cpu_s": serial_cpu_s,
-               **{f"dask_{w}_{k}": v for w, r in runs.items() for k, v in r.items() if k != "rows"},
-               "speedup_2_vs_1": speedup,
-               "speedup_2_vs_1_total": runs[1]["total_s"] / runs[2]["total_s"],
-               "speedup_2_vs_serial_loop": serial_s / runs[2]["compute_s"],
-               "overhead_1_worker_vs_serial": overhead, "cpu_overhead_1_worker_vs_serial": cpu_overhead,
-               "client_cpu_ms_per_point": 1e3 * runs[1]["client_cpu_s"] / n,
-               "bit_identical_to_serial": identical}
-    print(f"speed-up 2 vs 1 workers: {speedup:.2f}x (compute phase; "
-          f"{figures['speedup_2_vs_1_total']:.2f}x including start-up and plots; "
-          f"{figures['speedup_2_vs_serial_loop']:.2f}x against the serial loop)")
-    print(f"per-point overhead, 1 Dask worker vs serial loop: {100 * overhead:+.1f} % wall, "
-          f"{100 * cpu_overhead:+.1f} % CPU (workers and this process)")
-    print(f"rows identical to the serial loop: {identical}")
+    parser.add_argument("suite", choices=("engines", "memory", "overhead"))
+    parser.add_argument("--samples", type=int, default=1000)
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--sizes", default="10000,100000,1000000")
+    parser.add_argument("--cheap", action="store_true")
+    parser.add_argument("--tasks", type=int, default=2000, help="empty chunks per overhead figure")
+    parser.add_argument("--rows", type=int, default=20000, help="rows of the driver's per-row figure")
+    parser.add_argument("--tmp", default=None, help="folder for the memory suite's run folders (1e6: 0.7 GB)")
+    parser.add_argument("--json", type=Path)
+    args = parser.parse_args(argv)
+    figures = {"engines": suite_engines, "memory": suite_memory, "overhead": suite_overhead}[args.suite](args)
     if args.json:
-        Path(args.json).write_text(json.dumps(figures, indent=2) + "\n")
+        args.json.write_text(json.dumps(figures, indent=2, default=str))
 
 
 if __name__ == "__main__":

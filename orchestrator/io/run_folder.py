@@ -65,12 +65,13 @@ class RunFolder:
     them, not compared (paths, versions). columns: the CSV header; its first
     column is the point's key. inputs: the run's input files (with force, a folder
     holding one is never replaced; orchestrator.io.replace_guard). on_row: called on
-    resume with each row kept (column -> text), in the folder's order. kept: how many.
+    resume with each row kept (its cells, the text of each column), in the folder's order.
+    kept: how many.
     """
 
     def __init__(self, path, parameters: dict, columns: list[str], *, resume: bool = False,
                  force: bool = False, info: dict | None = None, inputs=(),
-                 on_row: Callable[[dict], None] | None = None):
+                 on_row: Callable[[list[str]], None] | None = None):
         self.path = resolved_or_refused(path)
         self.columns = list(columns)
         self.parameters = plain(parameters)
@@ -152,7 +153,7 @@ class RunFolder:
         try:
             with open(points, "rb") as rows, open(index, "rb") as keys:
                 ends[0] = self._header_length(points, rows.readline())
-                for line, key_line, row in self._lines(rows if ends[0] else iter(()), keys):
+                for line, key_line, row in self._lines(rows if ends[0] else _Nothing(), keys):
                     if row is None and not rewrite:      # dropped: copy what was kept, then go on
                         rewrite += [open(temps[0], "wb"), open(temps[1], "wb")]
                         for source, target, end in zip((points, index), rewrite, ends, strict=True):
@@ -168,7 +169,7 @@ class RunFolder:
                         ends[0] += len(line)
                         ends[1] += len(key_line)
                     if self._on_row is not None:
-                        self._on_row(dict(zip(self.columns, row, strict=True)))
+                        self._on_row(row)
         finally:
             for handle in rewrite:
                 handle.close()
@@ -192,17 +193,22 @@ class RunFolder:
 
     def _lines(self, rows, keys):
         """(row line, index line, cells or None when dropped) side by side, up to the first row
-        cut short or never indexed."""
+        cut short or never indexed. A line without a quote (a cell holds no line break, _clean,
+        and only text cells can hold a comma or a quote) is split on its commas; others are
+        parsed by csv."""
         columns = self.columns
         status_at = columns.index("status") if "status" in columns else None
-        for line in rows:
-            key_line = keys.readline()
-            if not (line.endswith(b"\n") and key_line.endswith(b"\n")):
-                return
-            row = next(csv.reader([line.decode()]), None)
-            good = (row is not None and len(row) == len(columns) and row[0] == key_line[:-1].decode()
-                    and (status_at is None or row[status_at] != "error"))
-            yield line, key_line, row if good else None
+        while lines := rows.readlines(1 << 20):
+            for line in lines:
+                key_line = keys.readline()
+                if not (line.endswith(b"\n") and key_line.endswith(b"\n")):
+                    return
+                text = line.decode()
+                row = text[:-1].split(",") if '"' not in text else next(csv.reader([text]), [])
+                good = (len(row) == len(columns) and row[0] == key_line[:-1].decode()
+                        and (status_at is None or row[status_at] != "error"))
+                yield line, key_line, row if good else None
+
 
     def __enter__(self):
         self._points = open(self.path / POINTS_FILE, "a", newline="")
@@ -210,8 +216,9 @@ class RunFolder:
         self._index = open(self.path / INDEX_FILE, "a")
         return self
 
-    def append(self, row: dict) -> None:
-        """One finished point: its row, flushed, then its key in the index."""
+    def append(self, row: dict) -> list[str]:
+        """One finished point: its row, flushed, then its key in the index; its cells as written
+        (what a resume hands to on_row)."""
         if self._points is None or self._index is None:
             raise RuntimeError("RunFolder.append outside its with-block")
         key = str(row[self.columns[0]])
@@ -220,6 +227,7 @@ class RunFolder:
         self._points.flush()
         self._index.write(f"{key}\n")
         self._index.flush()
+        return cells
 
     def __exit__(self, *_exc):
         try:
@@ -241,6 +249,13 @@ class RunFolder:
             self.entries.add(name)
             write_marker(self.path, self.entries)
         return self.path / name
+
+
+class _Nothing:
+    """A file with no more lines (points.csv without a complete header)."""
+
+    def readlines(self, _hint: int) -> list:
+        return []
 
 
 def _lock_folder(path: Path) -> int | None:

@@ -75,8 +75,8 @@ def run_points(folder: RunFolder, engine_choice: EngineChoice, scenario: Scenari
                points: Iterable, counts: RunCounts, on_start=None, on_point=None, on_row=None) -> RunCounts:
     """Compute `points`, (key, Case, row) triples the folder lacks, read as the engine takes them.
 
-    Each finished point's row (row + its scores) is appended to the folder at once and then
-    handed to on_row(row). on_start(engine, counts) before the first point; on_point(key,
+    Each finished point's row (row + its scores) is appended to the folder at once and its
+    cells, as written, handed to on_row(cells) (as a resume hands the folder's). on_start(engine, counts) before the first point; on_point(key,
     CaseResult, counts) after each. No engine starts when there is no point. Memory: the
     rows of the chunks in flight (orchestrator.engines.base.window_for), never the run's.
     """
@@ -104,12 +104,12 @@ def run_points(folder: RunFolder, engine_choice: EngineChoice, scenario: Scenari
             stream = engine.stream(items(everything), lean=True, count=left)
         for key, result in stream:
             row = {**rows.pop(key), **score_row(result)}
-            folder.append(row)
+            cells = folder.append(row)
             counts.computed += 1
             counts.failed += result.status == "failed"
             counts.errors += result.status == "error"
             if on_row:
-                on_row(row)
+                on_row(cells)
             if on_point:
                 on_point(key, result, counts)
     return counts

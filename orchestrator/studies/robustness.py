@@ -24,6 +24,7 @@ never the rows. --resume rebuilds the tally from the folder a row at a time.
 
 import itertools
 import math
+import operator
 import time
 
 import numpy as np
@@ -105,51 +106,63 @@ class Tally:
     BLOCK = 4096        # rows buffered before the statistics take them (vectorised)
     FAILURES = 50       # failures listed in the summary
 
-    def __init__(self, samples: int, tolerance: float):
-        self.samples, self.tolerance = samples, tolerance
-        self.done = np.zeros(samples, dtype=bool)
+    def __init__(self, samples: int, tolerance: float, columns: list[str]):
+        self.samples, self.tolerance, self.columns = samples, tolerance, columns
+        self._done = bytearray(samples)     # 1: sample i is done (a bytearray: fast to index)
+        self.done = np.frombuffer(self._done, dtype=bool)
         self.status = {"ok": 0, "failed": 0, "error": 0}
         self.special: dict = {}             # "nominal", "second" -> row
         self.failures: list = []
         self.J, self.epsilon = StreamedStatistics(), StreamedStatistics()
         self.channels = {n: StreamedStatistics() for n in STATE_NAMES}
         self.under = {"epsilon": 0, **{n: 0 for n in STATE_NAMES}}
+        at = {c: k for k, c in enumerate(columns)}
+        self._key, self._status, self._message = at["key"], at["status"], at["message"]
+        self._scores = operator.itemgetter(at["J"], at["epsilon"], *(at[f"epsilon_{n}"] for n in STATE_NAMES))
         self._buffer: list = []
+        self._indices: list = []
 
-    def add(self, row: dict) -> None:
-        """One row (a folder's, column -> text, or a fresh one with numbers)."""
-        key, status = str(row["key"]), row["status"]
+    def add(self, cells: list[str]) -> None:
+        """One row: its cells as the run folder holds them (orchestrator.io.run_folder), fresh
+        or read back on resume, so both tally the same text."""
+        key, status = cells[self._key], cells[self._status]
         if status != "ok" and len(self.failures) < self.FAILURES:
-            self.failures.append({"key": key, "message": row["message"]})
+            self.failures.append({"key": key, "message": cells[self._message]})
         if not key.startswith("sample/"):
-            self.special[key] = row
+            self.special[key] = dict(zip(self.columns, cells, strict=True))
             return
         i = int(key[7:])
         if status == "error":
             self.status["error"] += 1
             return
-        if not 0 <= i < self.samples or self.done[i]:
+        if not 0 <= i < self.samples or self._done[i]:
             return
-        self.done[i] = True
-        self.status[status] = self.status.get(status, 0) + 1
+        self._done[i] = 1
         if status == "ok":
-            self._buffer.append((i, number(row["J"]), number(row["epsilon"]),
-                                 *(number(row[f"epsilon_{n}"]) for n in STATE_NAMES)))
+            self.status["ok"] += 1
+            self._indices.append(i)
+            self._buffer.append(self._scores(cells))
             if len(self._buffer) >= self.BLOCK:
                 self.flush()
+        else:
+            self.status[status] = self.status.get(status, 0) + 1
 
     def flush(self) -> None:
         if not self._buffer:
             return
-        block = np.array(self._buffer, dtype=float)
-        self._buffer = []
-        keys = sample_keys(block[:, 0].astype(np.int64))
-        self.J.add(block[:, 1], keys)
-        self.epsilon.add(block[:, 2], keys)
-        self.under["epsilon"] += int(np.sum(block[:, 2] <= self.tolerance))
+        width = 2 + len(STATE_NAMES)
+        try:                                            # numpy reads a block of text at once
+            block = np.array(list(itertools.chain.from_iterable(self._buffer)), dtype=float).reshape(-1, width)
+        except ValueError:                              # an empty cell: nan, as number() reads it
+            block = np.array([[number(v) for v in scores] for scores in self._buffer])
+        keys = sample_keys(np.array(self._indices, dtype=np.int64))
+        self._buffer, self._indices = [], []
+        self.J.add(block[:, 0], keys)
+        self.epsilon.add(block[:, 1], keys)
+        self.under["epsilon"] += int(np.sum(block[:, 1] <= self.tolerance))
         for k, name in enumerate(STATE_NAMES):
-            self.channels[name].add(block[:, 3 + k], keys)
-            self.under[name] += int(np.sum(block[:, 3 + k] <= self.tolerance))
+            self.channels[name].add(block[:, 2 + k], keys)
+            self.under[name] += int(np.sum(block[:, 2 + k] <= self.tolerance))
 
     def missing(self):
         """The indices of the samples not done, ascending (a generator)."""
@@ -179,7 +192,7 @@ def robustness_job(scenario: Scenario, robustness: Robustness, design: dict, out
                   "samples": samples, "seed": seed,
                   "dispersions": [vars(d) for d in robustness.dispersions],
                   "second_design": robustness.second_design}
-    tally = Tally(samples, scenario.objective.epsilon_tolerance)
+    tally = Tally(samples, scenario.objective.epsilon_tolerance, columns(robustness))
     folder = RunFolder(outdir, parameters, columns(robustness), resume=resume, force=force,
                        inputs=scenario.inputs, on_row=tally.add,
                        info={"scenario": str(scenario.source), "fmu": str(fmu)})

@@ -279,8 +279,9 @@ class SurfaceTally:
     def done(self) -> int:
         return int(self.grid_done.sum()) + sum(int(d.sum()) for d in self.cut_done.values())
 
-    def add(self, row: dict) -> None:
-        """One row (a folder's, column -> text, or a fresh one)."""
+    def add(self, cells: list[str]) -> None:
+        """One row: its cells as the run folder holds them (orchestrator.io.run_folder)."""
+        row = dict(zip(COLUMNS, cells, strict=True))
         kind, status = row["kind"], row["status"]
         i, j = int(row["i"]), int(row["j"])
         if status == "error":
@@ -301,7 +302,7 @@ class SurfaceTally:
         if kind != "grid":
             self.cut_J[kind][i] = value
             return
-        feasible = row["feasible"] in (True, "true")
+        feasible = row["feasible"] == "true"
         if feasible and status == "ok" and (self.best is None or value < self.best[0]):
             self.best = (value, i, j)
         sx, sy = self.stride
@@ -335,10 +336,10 @@ class SurfaceTally:
 
 
 def surface_arrays(plan: SurfacePlan, rows: dict) -> SurfaceArrays:
-    """The arrays of a plan's rows (key -> row): for a folder read whole (read_points)."""
+    """The arrays of a plan's rows (key -> row of text): for a folder read whole (read_points)."""
     tally = SurfaceTally(plan)
     for row in rows.values():
-        tally.add(row)
+        tally.add([row[c] for c in COLUMNS])
     return tally.arrays()
 
 

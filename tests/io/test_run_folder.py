@@ -52,8 +52,8 @@ def test_resume_keeps_complete_indexed_rows_only(tmp_path):
         handle.write("f")                                     # a cut index line
     rows = []
     folder = RunFolder(path, PARAMETERS, COLUMNS, resume=True, on_row=rows.append)
-    assert [r["key"] for r in rows] == ["a", "b", "c"] and folder.kept == 3
-    assert rows[0]["message"] == "a,b c"
+    assert [r[0] for r in rows] == ["a", "b", "c"] and folder.kept == 3
+    assert rows[0] == ["a", "0.1", "ok", "a,b c"]
     assert set(read_points(path)) == {"a", "b", "c"}
     assert (path / INDEX_FILE).read_text() == "a\nb\nc\n"
 
@@ -76,7 +76,7 @@ def test_resume_drops_an_error_in_the_middle_and_keeps_what_follows(tmp_path):
         handle.write("e,0.")                                  # and a cut row at the end
     rows = []
     RunFolder(path, PARAMETERS, COLUMNS, resume=True, on_row=rows.append)
-    assert [r["key"] for r in rows] == ["a", "c", "d"]
+    assert [r[0] for r in rows] == ["a", "c", "d"]
     assert list(read_points(path)) == ["a", "c", "d"]
     assert (path / INDEX_FILE).read_text() == "a\nc\nd\n"
     assert not list(path.glob("*.tmp"))

@@ -122,7 +122,7 @@ def test_a_tally_from_the_folder_equals_the_live_one(scenario, tmp_path):
     """What --resume rebuilds (rows as text, a line at a time) equals what the run counted."""
     robustness = scenario.robustness_section()
     summary = robustness_job(scenario, robustness, DESIGN, tmp_path / "r", samples=9, seed=4, engine=SERIAL)
-    tally = Tally(9, scenario.objective.epsilon_tolerance)
+    tally = Tally(9, scenario.objective.epsilon_tolerance, columns(robustness))
     folder = RunFolder(tmp_path / "r", _parameters(tmp_path / "r"), columns(robustness), resume=True,
                        on_row=tally.add)
     tally.flush()
