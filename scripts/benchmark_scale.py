@@ -155,7 +155,8 @@ def suite_memory(args) -> dict:
         _, _, stdout = run_child([str(PYTHON), __file__, "_resume", scenario, str(sizes[-1]), f"{tmp}/mc{sizes[-1]}"])
         resumed = json.loads(stdout)
         print(f"resume of {resumed['rows']} rows ({resumed['points_csv_MB']:.0f} MB of points.csv): statistics "
-              f"rebuilt in {resumed['rebuild_s']:.2f} s ({resumed['rebuild_cpu_s']:.2f} s CPU), max RSS {resumed['max_rss_MB']:.1f} MB", flush=True)
+              f"rebuilt in {resumed['rebuild_s']:.2f} s ({resumed['rebuild_cpu_s']:.2f} s CPU), "
+              f"max RSS {resumed['max_rss_MB']:.1f} MB", flush=True)
     spread = max(r["max_rss_MB"] for r in results.values()) / min(r["max_rss_MB"] for r in results.values()) - 1
     print(f"driver RSS spread over {', '.join(map(str, sizes))}: {100 * spread:.1f} %")
     return {"scenario": "cheap (first 100 ft)" if args.cheap else "example", "runs": results,

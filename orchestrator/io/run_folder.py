@@ -66,17 +66,19 @@ class RunFolder:
     column is the point's key. inputs: the run's input files (with force, a folder
     holding one is never replaced; orchestrator.io.replace_guard). on_row: called on
     resume with each row kept (its cells, the text of each column), in the folder's order.
-    kept: how many.
+    kept: how many. start: (points bytes, index bytes, rows) of a prefix the caller has
+    already counted (a checkpoint, position()): resume reads from there, when prefix_holds.
     """
 
     def __init__(self, path, parameters: dict, columns: list[str], *, resume: bool = False,
                  force: bool = False, info: dict | None = None, inputs=(),
-                 on_row: Callable[[list[str]], None] | None = None):
+                 on_row: Callable[[list[str]], None] | None = None, start: tuple | None = None):
         self.path = resolved_or_refused(path)
         self.columns = list(columns)
         self.parameters = plain(parameters)
         self.kept = 0
         self._on_row = on_row
+        self._start = start
         self._points = None
         self._index = None
         self._lock: int | None = None
@@ -152,7 +154,7 @@ class RunFolder:
         ends = [0, 0]                       # bytes of each file up to the last row kept
         try:
             with open(points, "rb") as rows, open(index, "rb") as keys:
-                ends[0] = self._header_length(points, rows.readline())
+                ends = self._skip_counted(points, rows, keys)
                 for line, key_line, row in self._lines(rows if ends[0] else _Nothing(), keys):
                     if row is None and not rewrite:      # dropped: copy what was kept, then go on
                         rewrite += [open(temps[0], "wb"), open(temps[1], "wb")]
@@ -183,6 +185,43 @@ class RunFolder:
             os.truncate(points, ends[0])
             os.truncate(index, ends[1])
 
+    def position(self) -> tuple[int, int, int]:
+        """(points.csv bytes, index.txt bytes, rows) written so far: a checkpoint's `start`."""
+        if self._points is None or self._index is None:
+            raise RuntimeError("RunFolder.position outside its with-block")
+        return (os.fstat(self._points.fileno()).st_size, os.fstat(self._index.fileno()).st_size,
+                self.kept + self._appended)
+
+    @staticmethod
+    def prefix_holds(path, start: tuple, last_key: str) -> bool:
+        """Whether the folder's files still begin with a checkpoint's prefix: both at least that
+        long, and the index line ending at its offset is `last_key` (so the rows before are the
+        ones counted)."""
+        points_bytes, index_bytes, rows = start
+        path = Path(path)
+        try:
+            if (path / POINTS_FILE).stat().st_size < points_bytes or rows < 0:
+                return False
+            with open(path / INDEX_FILE, "rb") as keys, open(path / POINTS_FILE, "rb") as lines:
+                line = f"{last_key}\n".encode()
+                keys.seek(max(0, index_bytes - len(line)))
+                lines.seek(max(0, points_bytes - 1))
+                return (index_bytes >= len(line) and keys.read(len(line)) == line
+                        and lines.read(1) == b"\n")
+        except OSError:
+            return False
+
+    def _skip_counted(self, points: Path, rows, keys) -> list[int]:
+        """Past the header, and past the prefix the caller counted (start): [points, index]
+        bytes read, both files positioned there."""
+        ends = [self._header_length(points, rows.readline()), 0]
+        if ends[0] and self._start is not None:
+            ends = [self._start[0], self._start[1]]
+            self.kept = self._start[2]
+            rows.seek(ends[0])
+            keys.seek(ends[1])
+        return ends
+
     def _header_length(self, points: Path, header: bytes) -> int:
         """Bytes of points.csv's header line (0 when it is cut); InputError if its columns differ."""
         if not header.endswith(b"\n"):
@@ -211,6 +250,7 @@ class RunFolder:
 
 
     def __enter__(self):
+        self._appended = 0
         self._points = open(self.path / POINTS_FILE, "a", newline="")
         self._writer = csv.writer(self._points, lineterminator="\n")
         self._index = open(self.path / INDEX_FILE, "a")
@@ -227,6 +267,7 @@ class RunFolder:
         self._points.flush()
         self._index.write(f"{key}\n")
         self._index.flush()
+        self._appended += 1
         return cells
 
     def __exit__(self, *_exc):

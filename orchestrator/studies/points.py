@@ -76,8 +76,9 @@ def run_points(folder: RunFolder, engine_choice: EngineChoice, scenario: Scenari
     """Compute `points`, (key, Case, row) triples the folder lacks, read as the engine takes them.
 
     Each finished point's row (row + its scores) is appended to the folder at once and its
-    cells, as written, handed to on_row(cells) (as a resume hands the folder's). on_start(engine, counts) before the first point; on_point(key,
-    CaseResult, counts) after each. No engine starts when there is no point. Memory: the
+    cells, as written, handed to on_row(cells) (as a resume hands the folder's).
+    on_start(engine, counts) before the first point; on_point(key, CaseResult, counts)
+    after each. No engine starts when there is no point. Memory: the
     rows of the chunks in flight (orchestrator.engines.base.window_for), never the run's.
     """
     points = iter(points)

@@ -23,9 +23,12 @@ never the rows. --resume rebuilds the tally from the folder a row at a time.
 """
 
 import itertools
+import json
 import math
 import operator
+import os
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -61,6 +64,12 @@ def check_fmu_parameters(robustness: Robustness, fmu, source: str = "robustness"
     if problems:
         raise InputError(source, problems)
 
+
+TALLY_FILE = "tally.npz"
+"""The streamed statistics as they stood at a point of the folder (Tally.save): written every
+CHECKPOINT_S and at the end, so --resume of a million rows reads only those after it."""
+TALLY_FORMAT = 1
+CHECKPOINT_S = 30.0
 
 SAMPLE_BLOCK = 1024
 """Samples drawn together (their variates in one vectorised call, orchestrator.studies.draws)."""
@@ -121,11 +130,13 @@ class Tally:
         self._scores = operator.itemgetter(at["J"], at["epsilon"], *(at[f"epsilon_{n}"] for n in STATE_NAMES))
         self._buffer: list = []
         self._indices: list = []
+        self.last_key: str | None = None
 
     def add(self, cells: list[str]) -> None:
         """One row: its cells as the run folder holds them (orchestrator.io.run_folder), fresh
         or read back on resume, so both tally the same text."""
         key, status = cells[self._key], cells[self._status]
+        self.last_key = key
         if status != "ok" and len(self.failures) < self.FAILURES:
             self.failures.append({"key": key, "message": cells[self._message]})
         if not key.startswith("sample/"):
@@ -164,6 +175,44 @@ class Tally:
             self.channels[name].add(block[:, 2 + k], keys)
             self.under[name] += int(np.sum(block[:, 2 + k] <= self.tolerance))
 
+    def _statistics(self) -> dict[str, StreamedStatistics]:
+        return {"J": self.J, "epsilon": self.epsilon, **{f"epsilon_{n}": self.channels[n] for n in STATE_NAMES}}
+
+    def save(self, path, position: tuple[int, int, int]) -> None:
+        """The tally as it stands (flushed) at `position` of the folder (RunFolder.position), to
+        `path` (TALLY_FILE), replaced atomically: --resume reads the rows after it only."""
+        self.flush()
+        arrays = {k: v for name, st in self._statistics().items() for k, v in st.state(f"{name}.").items()}
+        last = self.last_key
+        meta = {"format": TALLY_FORMAT, "samples": self.samples, "tolerance": self.tolerance,
+                "columns": self.columns, "position": list(position), "last_key": last,
+                "status": self.status, "under": self.under, "failures": self.failures, "special": self.special}
+        temporary = Path(path).with_suffix(".tmp.npz")
+        np.savez(temporary, meta=np.array(json.dumps(meta)), done=np.packbits(self.done), **arrays)
+        os.replace(temporary, path)
+
+    def load(self, path, folder) -> tuple[int, int, int] | None:
+        """Restore a tally saved for this run if the folder still begins with what it counted
+        (RunFolder.prefix_holds); its position, or None (then nothing is restored)."""
+        try:
+            with np.load(path, allow_pickle=False) as state:
+                meta = json.loads(str(state["meta"]))
+                position = tuple(meta["position"])
+                if (meta["format"] != TALLY_FORMAT or meta["samples"] != self.samples
+                        or meta["tolerance"] != self.tolerance or meta["columns"] != self.columns
+                        or meta["last_key"] is None
+                        or not RunFolder.prefix_holds(folder, position, meta["last_key"])):
+                    return None
+                self._done[:] = np.unpackbits(state["done"], count=self.samples).tobytes()
+                for name, st in self._statistics().items():
+                    st.restore(state, f"{name}.")
+        except (OSError, ValueError, KeyError):
+            return None
+        self.status = {**meta["status"], "error": 0}   # the folder's errors are computed again
+        self.under, self.failures, self.special = meta["under"], meta["failures"], meta["special"]
+        self.last_key = meta["last_key"]
+        return position
+
     def missing(self):
         """The indices of the samples not done, ascending (a generator)."""
         for start in range(0, self.samples, 1 << 16):
@@ -193,17 +242,29 @@ def robustness_job(scenario: Scenario, robustness: Robustness, design: dict, out
                   "dispersions": [vars(d) for d in robustness.dispersions],
                   "second_design": robustness.second_design}
     tally = Tally(samples, scenario.objective.epsilon_tolerance, columns(robustness))
+    start = tally.load(Path(outdir) / TALLY_FILE, outdir) if resume else None
     folder = RunFolder(outdir, parameters, columns(robustness), resume=resume, force=force,
-                       inputs=scenario.inputs, on_row=tally.add,
+                       inputs=scenario.inputs, on_row=tally.add, start=start,
                        info={"scenario": str(scenario.source), "fmu": str(fmu)})
     already = int(tally.done.sum()) + len(tally.special)
     points = itertools.chain(
         (p for p in nominal_points(robustness, scenario, design) if p[0] not in tally.special),
         sample_points(robustness, scenario, design, tally.missing(), seed))
     counts = RunCounts(total=samples + 2, already=already)
+    saved = [time.monotonic()]
+
+    def on_row(cells: list[str]) -> None:
+        tally.add(cells)
+        if time.monotonic() - saved[0] >= CHECKPOINT_S:
+            tally.save(folder.file(TALLY_FILE), folder.position())
+            saved[0] = time.monotonic()
+
     with folder:                      # the folder stays locked until its outputs are written
-        run_points(folder, engine, scenario, fmu, points, counts, on_start, on_point, on_row=tally.add)
-        tally.flush()
+        try:
+            run_points(folder, engine, scenario, fmu, points, counts, on_start, on_point, on_row=on_row)
+        finally:                      # interrupted too: a resume reads only the rows after this
+            if tally.last_key is not None:
+                tally.save(folder.file(TALLY_FILE), folder.position())
         summary = summarise(scenario, robustness, design, tally, counts)
         summary.update({"seed": seed, "notes": degenerate(robustness, scenario, design),
                         "wall_time_s": time.perf_counter() - started, **run_info(scenario, folder, engine)})

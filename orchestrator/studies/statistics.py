@@ -118,6 +118,22 @@ class StreamedStatistics:
             keys, values = keys[kept], values[kept]
         self.keys, self.values = keys, values
 
+    def state(self, prefix: str) -> dict:
+        """Everything this holds, as arrays named prefix + field (for numpy.savez)."""
+        h = self.histogram
+        return {prefix + "scalars": np.array([self.n, self.mean, self.m2, self.low, self.high]),
+                prefix + "keys": self.keys, prefix + "values": self.values, prefix + "counts": h.counts,
+                prefix + "outside": np.array([h.not_positive, h.below, h.above], dtype=np.int64)}
+
+    def restore(self, state, prefix: str) -> None:
+        """What state() saved (a numpy.load of it)."""
+        n, self.mean, self.m2, self.low, self.high = state[prefix + "scalars"].tolist()
+        self.n = int(n)
+        self.keys, self.values = state[prefix + "keys"], state[prefix + "values"]
+        self.histogram.counts = state[prefix + "counts"].copy()
+        self.histogram.not_positive, self.histogram.below, self.histogram.above = \
+            (int(v) for v in state[prefix + "outside"])
+
     def summary(self) -> dict:
         if self.n == 0:
             return {"n": 0}

@@ -113,9 +113,18 @@ def test_resume_rebuilds_the_statistics_of_an_uninterrupted_run(scenario, tmp_pa
     resumed = robustness_job(scenario, robustness, DESIGN, tmp_path / "part", samples=12, seed=2,
                              engine=SERIAL, resume=True)
     assert resumed["already_done"] == 7 and resumed["computed_now"] == 7
+    assert (tmp_path / "part" / "tally.npz").is_file()
     assert read_points(tmp_path / "part") == read_points(tmp_path / "whole")
-    for key in ("J", "epsilon", "epsilon_channels", "histograms", "nominal", "second_design", "status", "ok"):
+    for key in ("histograms", "nominal", "second_design", "status", "ok"):
         assert resumed[key] == whole[key], key
+    # the resumed run merged two blocks (the 7 before the stop, from its tally.npz, and the rest):
+    # Welford's merge of the same values agrees to rounding; every other figure exactly
+    pairs = [(resumed["J"], whole["J"]), (resumed["epsilon"], whole["epsilon"])]
+    pairs += [(resumed["epsilon_channels"][n], whole["epsilon_channels"][n]) for n in whole["epsilon_channels"]]
+    for got, wanted in pairs:
+        assert got.keys() == wanted.keys()
+        for key, value in wanted.items():
+            assert got[key] == (pytest.approx(value, rel=1e-14) if key in ("mean", "std") else value), key
 
 
 def test_a_tally_from_the_folder_equals_the_live_one(scenario, tmp_path):
@@ -158,3 +167,31 @@ def test_progress_at_scale_is_told_a_bounded_number_of_times():
     assert "20000 failed" in told[-1].detail or told[-1].done < 20_000
     assert " points/s, " in told[-1].detail and " left" in told[-1].detail
     assert [duration_text(s) for s in (5, 200, 7300)] == ["5 s", "3 min 20 s", "2 h 01 min"]
+
+
+def test_resume_reads_only_the_rows_after_the_saved_tally(scenario, tmp_path):
+    """tally.npz holds the statistics at a point of the folder: --resume reads the rows after
+    it; a folder that no longer begins with what it counted is read whole instead."""
+    robustness = scenario.robustness_section()
+    out = tmp_path / "r"
+
+    def interrupt(_key, _result, counts):
+        if counts.computed == 5:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        robustness_job(scenario, robustness, DESIGN, out, samples=10, seed=6, engine=SERIAL, on_point=interrupt)
+    names = columns(robustness)
+    with RunFolder(out, _parameters(out), names, resume=True) as folder:       # 2 more rows after the save
+        for key in ("sample/8", "sample/9"):
+            row = dict(read_points(out)["sample/0"], key=key)
+            folder.append(row)
+    read = []
+    tally = Tally(10, scenario.objective.epsilon_tolerance, names)
+    start = tally.load(out / "tally.npz", out)
+    assert start is not None and start[2] == 5
+    RunFolder(out, _parameters(out), names, resume=True, on_row=lambda cells: read.append(cells[0]) or tally.add(cells),
+              start=start)
+    assert read == ["sample/8", "sample/9"] and int(tally.done.sum()) == 3 + 2      # 3 samples + nominal, second
+    (out / "index.txt").write_text((out / "index.txt").read_text().replace("sample/2\n", "sample/7\n"))
+    assert Tally(10, scenario.objective.epsilon_tolerance, names).load(out / "tally.npz", out) is None
