@@ -81,6 +81,8 @@ def job(scenario: str, engine: str, workers: int, samples: int, out: str, schedu
         now = time.perf_counter()
         marks.setdefault("first", now)
         marks["last"], marks["computed"] = now, counts.computed
+        if counts.already + counts.computed == counts.total:      # the peak before the figures
+            marks["rss_rows"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
     started = time.perf_counter()
     choice = EngineChoice("dask" if scheduler else engine, workers=None if scheduler else workers,
@@ -91,6 +93,7 @@ def job(scenario: str, engine: str, workers: int, samples: int, out: str, schedu
     compute = marks["last"] - marks["start"]
     return {"job_s": ended - started, "startup_s": marks["start"] - started, "compute_s": compute,
             "first_row_s": marks["first"] - started, "samples_per_s": marks["computed"] / compute,
+            "max_rss_rows_MB": marks.get("rss_rows"),
             "max_rss_MB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
 
 
@@ -149,7 +152,8 @@ def suite_memory(args) -> dict:
             out = f"{tmp}/mc{n}"
             _, _, stdout = run_child([str(PYTHON), __file__, "_job", scenario, "threads", "2", str(n), out])
             results[n] = json.loads(stdout)
-            print(f"{n:>9} samples: max RSS {results[n]['max_rss_MB']:.1f} MB, first row "
+            print(f"{n:>9} samples: max RSS {results[n]['max_rss_rows_MB']:.1f} MB to the last row, "
+                  f"{results[n]['max_rss_MB']:.1f} MB with the figures, first row "
                   f"{results[n]['first_row_s']:.2f} s, {results[n]['samples_per_s']:.0f} samples/s, "
                   f"job {results[n]['job_s']:.1f} s", flush=True)
         _, _, stdout = run_child([str(PYTHON), __file__, "_resume", scenario, str(sizes[-1]), f"{tmp}/mc{sizes[-1]}"])
@@ -157,7 +161,8 @@ def suite_memory(args) -> dict:
         print(f"resume of {resumed['rows']} rows ({resumed['points_csv_MB']:.0f} MB of points.csv): statistics "
               f"rebuilt in {resumed['rebuild_s']:.2f} s ({resumed['rebuild_cpu_s']:.2f} s CPU), "
               f"max RSS {resumed['max_rss_MB']:.1f} MB", flush=True)
-    spread = max(r["max_rss_MB"] for r in results.values()) / min(r["max_rss_MB"] for r in results.values()) - 1
+    peaks = [r["max_rss_rows_MB"] for r in results.values()]
+    spread = max(peaks) / min(peaks) - 1
     print(f"driver RSS spread over {', '.join(map(str, sizes))}: {100 * spread:.1f} %")
     return {"scenario": "cheap (first 100 ft)" if args.cheap else "example", "runs": results,
             "resume": resumed, "rss_spread": spread}
