@@ -8,6 +8,8 @@ contention from other tenants of a shared machine falls on all of them alike):
             in its own process: the command's wall time and max RSS, the job's start-up
             (to the engine's first point), its compute phase and samples/s; the ratio of
             each engine to the threads in the same round.
+  pairs     the goal's ratio alone: the command on Dask (2 local workers) and on threads,
+            back to back, either first in turn; each pair's ratio, the median and range.
   memory    the driver's max RSS and time to the first row at 1e4, 1e5 and 1e6 samples
             (--sizes), on threads (2), of the example or, with --cheap, of the example
             cut to its first 100 ft of flight (a flight ~0.3 ms: the driver's own costs
@@ -143,6 +145,28 @@ def suite_engines(args) -> dict:
     return {"samples": args.samples, "rounds": rounds, "best_round": best}
 
 
+def suite_pairs(args) -> dict:
+    """The goal's ratio: `trajmatch robustness` on Dask (2 local workers) over threads (2), each
+    pair run back to back, --repeats pairs; the ratio of each pair, its median and range."""
+    import statistics
+
+    pairs = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for r in range(args.repeats):
+            walls = {}
+            for engine in (("threads", "dask") if r % 2 == 0 else ("dask", "threads")):    # either first
+                walls[engine], _, _ = run_child([str(TRAJMATCH), "robustness", str(EXAMPLE), "--samples",
+                                                 str(args.samples), "--engine", engine, "--workers", "2",
+                                                 "-o", f"{tmp}/{engine}", "--force", "-q"])
+            pairs.append({**walls, "ratio": walls["dask"] / walls["threads"]})
+            print(f"pair {r + 1}: threads {walls['threads']:.2f} s, dask {walls['dask']:.2f} s, "
+                  f"ratio {pairs[-1]['ratio']:.2f}", flush=True)
+    ratios = [p["ratio"] for p in pairs]
+    print(f"dask / threads at {args.samples} samples: median {statistics.median(ratios):.2f} "
+          f"(range {min(ratios):.2f}-{max(ratios):.2f}) over {len(ratios)} pairs")
+    return {"samples": args.samples, "pairs": pairs, "median_ratio": statistics.median(ratios)}
+
+
 def suite_memory(args) -> dict:
     sizes = [int(float(s)) for s in args.sizes.split(",")]
     results = {}
@@ -267,7 +291,7 @@ def main(argv=None) -> None:
         print(json.dumps(resume_rebuild(sys.argv[2], int(sys.argv[3]), sys.argv[4])))
         return
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("suite", choices=("engines", "memory", "overhead"))
+    parser.add_argument("suite", choices=("engines", "pairs", "memory", "overhead"))
     parser.add_argument("--samples", type=int, default=1000)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--sizes", default="10000,100000,1000000")
@@ -277,7 +301,8 @@ def main(argv=None) -> None:
     parser.add_argument("--tmp", default=None, help="folder for the memory suite's run folders (1e6: 0.7 GB)")
     parser.add_argument("--json", type=Path)
     args = parser.parse_args(argv)
-    figures = {"engines": suite_engines, "memory": suite_memory, "overhead": suite_overhead}[args.suite](args)
+    figures = {"engines": suite_engines, "pairs": suite_pairs, "memory": suite_memory,
+               "overhead": suite_overhead}[args.suite](args)
     if args.json:
         args.json.write_text(json.dumps(figures, indent=2, default=str))
 
