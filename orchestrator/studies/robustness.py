@@ -47,7 +47,7 @@ from ..io.serialise import write_json
 from ..limits import flag, option_problems
 from ..matching.cases import Case
 from .points import SCORE_COLUMNS, RunCounts, identity, number, run_info, run_points
-from .sampling import degenerate, nominal_si, sample, second_design, variates_of
+from .sampling import Sampler, degenerate, nominal_si, second_design, variates_of
 from .statistics import StreamedStatistics, probability, sample_keys
 
 
@@ -90,10 +90,11 @@ def sample_points(robustness: Robustness, scenario: Scenario, design: dict, indi
     """(key, Case, row) of each sample of `indices` (ascending), made SAMPLE_BLOCK at a time
     as they are asked for: a generator, so nothing is made ahead of the engine."""
     indices = iter(indices)
+    sampler = Sampler(robustness, scenario, design)
     while block := list(itertools.islice(indices, SAMPLE_BLOCK)):
         drawn = variates_of(robustness, block, seed)
         for i, u in zip(block, drawn, strict=True):
-            s = sample(robustness, scenario, design, i, seed, u)
+            s = sampler.sample(i, seed, u)
             values = {k: v for k, v in s.values.items() if KEYS[k][0] != "design"}
             yield (f"sample/{i}", s.case,
                    {"key": f"sample/{i}", "kind": "sample", "index": i, **s.case.design, **values})

@@ -63,23 +63,38 @@ def sample(robustness: Robustness, scenario: Scenario, design: dict, index: int,
 
     drawn: variates(robustness, index, seed), when the caller keeps them (they depend on
     (seed, index) only, not on the design)."""
-    design = dict(design)
-    start, shared, candidate, values = {}, {}, {}, {}
-    drawn = variates(robustness, index, seed) if drawn is None else drawn
-    for d, u in zip(robustness.dispersions, drawn, strict=False):
-        nominal = nominal_si(d, scenario, design)
-        spread = d.spread * (abs(nominal) if d.relative else d.to_si)
-        value = nominal + spread * float(u)
-        values[d.key] = value / d.to_si
-        if follows_design(d, design):
-            design[d.sets] = value
-        elif d.kind == "initial_state":
-            start[d.sets] = value
-        elif d.applies_to == "both":
-            shared[d.sets] = value
-        else:
-            candidate[d.sets] = value
-    return Sample(index, Case(design=design, candidate=candidate, start=start, shared=shared), values)
+    return Sampler(robustness, scenario, design).sample(index, seed, drawn)
+
+
+class Sampler:
+    """sample() for many indices of one (robustness, scenario, design): what does not depend on
+    the index (each dispersion's nominal, spread and target) worked out once. The numbers are
+    sample()'s: the same operations on the same values."""
+
+    def __init__(self, robustness: Robustness, scenario: Scenario, design: dict):
+        self.robustness, self.design = robustness, dict(design)
+        self.plan = []
+        for d in robustness.dispersions:
+            nominal = nominal_si(d, scenario, self.design)
+            spread = d.spread * (abs(nominal) if d.relative else d.to_si)
+            if follows_design(d, self.design):
+                target = "design"
+            elif d.kind == "initial_state":
+                target = "start"
+            else:
+                target = "shared" if d.applies_to == "both" else "candidate"
+            self.plan.append((d.key, d.sets, d.to_si, nominal, spread, target))
+
+    def sample(self, index: int, seed: int, drawn: np.ndarray | None = None) -> Sample:
+        drawn = variates(self.robustness, index, seed) if drawn is None else drawn
+        parts: dict[str, dict] = {"design": dict(self.design), "start": {}, "shared": {}, "candidate": {}}
+        values = {}
+        for (key, sets, to_si, nominal, spread, target), u in zip(self.plan, drawn.tolist(), strict=False):
+            value = nominal + spread * u
+            values[key] = value / to_si
+            parts[target][sets] = value
+        return Sample(index, Case(design=parts["design"], candidate=parts["candidate"], start=parts["start"],
+                                  shared=parts["shared"]), values)
 
 
 def second_design(robustness: Robustness, design: dict) -> dict:

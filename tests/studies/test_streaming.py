@@ -84,8 +84,8 @@ def test_the_first_row_comes_before_more_than_a_block_of_samples_is_made(scenari
     """A million samples: the engine takes them as it goes (before, plan_points made every case
     and row first: ~80 s and ~6 GB). Stopped at the first row."""
     made = []
-    real = robustness_module.sample
-    monkeypatch.setattr(robustness_module, "sample", lambda *a, **k: made.append(1) or real(*a, **k))
+    real = robustness_module.Sampler.sample
+    monkeypatch.setattr(robustness_module.Sampler, "sample", lambda *a, **k: made.append(1) or real(*a, **k))
 
     def stop(_key, _result, _counts):
         raise KeyboardInterrupt
