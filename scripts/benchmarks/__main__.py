@@ -1,4 +1,4 @@
-"""The benchmarks (not tests): one harness (scripts/benchmarks/harness.py), six suites.
+"""The benchmarks (not tests): one harness (scripts/benchmarks/harness.py), seven suites.
 
     .venv/bin/python -m scripts.benchmarks SUITE [--repeats N] [--json FILE] [suite options]
 
@@ -15,6 +15,8 @@
   engines  the surface and the Monte Carlo on each engine, optimize --robust per
            engine, Dask on 1 and 2 workers against a serial loop
   hosts    the per-step cost of the python FMU in each co-simulation host
+  scale    the studies at scale: engines at 1,000 samples, driver memory and first row at
+           1e4-1e6 samples, resume, the scheduler's cost per chunk (docs/scale.md)
 
 Run from the repository's root. Each suite prints its rows as they come, then one table
 (best, median, CPU, ratio to its baseline measured in the same run); --json writes them
@@ -28,7 +30,7 @@ from pathlib import Path
 
 from .harness import Bench
 
-SUITES = ("fmu", "loop", "command", "studies", "engines", "hosts")
+SUITES = ("fmu", "loop", "command", "studies", "engines", "hosts", "scale")
 
 
 def main(argv=None) -> int:
