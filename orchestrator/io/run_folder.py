@@ -34,6 +34,7 @@ import os
 import shutil
 from collections.abc import Callable
 from pathlib import Path
+from typing import TextIO
 
 import numpy as np
 
@@ -79,8 +80,8 @@ class RunFolder:
         self.kept = 0
         self._on_row = on_row
         self._start = start
-        self._points = None
-        self._index = None
+        self._points: TextIO | None = None
+        self._index: TextIO | None = None
         self._lock: int | None = None
         if resume and force:
             raise InputError("command line", ["--resume and --force exclude each other"])
