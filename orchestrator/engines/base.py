@@ -9,7 +9,9 @@ are in flight, on every engine: a stream of a million cases holds a few
 hundred in memory, whatever its length (docs/scale.md, "Chunks").
 """
 
+import itertools
 import math
+from collections import deque
 from collections.abc import Iterable, Iterator
 from dataclasses import replace
 from typing import Any
@@ -79,6 +81,34 @@ class ChunkSizer:
         """A chunk of `cases` took `seconds` of its worker's time."""
         self.cases += cases
         self.seconds += seconds
+
+
+def in_order(items, sizer: ChunkSizer, window: int, send, collect, forget=None) -> Iterator:
+    """(key, result) of (key, case) items, in their order: chunks of sizer's size go out through
+    send(cases) -> handle, at most `window` in flight; collect(handle) -> (seconds, results) as
+    each comes back, in order. forget(handles): those still in flight when the caller stops early."""
+    items = iter(items)
+    pending: deque = deque()
+
+    def submit() -> bool:
+        chunk = list(itertools.islice(items, sizer.next()))
+        if chunk:
+            sizer.sent(len(chunk))
+            pending.append(([key for key, _case in chunk], send([case for _key, case in chunk])))
+        return bool(chunk)
+
+    try:
+        while len(pending) < window and submit():
+            pass
+        while pending:
+            keys, handle = pending.popleft()
+            seconds, results = collect(handle)
+            sizer.observe(len(keys), seconds)
+            submit()
+            yield from zip(keys, results, strict=True)
+    finally:
+        if forget is not None:
+            forget([handle for _keys, handle in pending])
 
 
 def count_of(items) -> int | None:

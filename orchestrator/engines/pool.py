@@ -1,17 +1,15 @@
 """A local pool of worker processes, each owning one CaseEvaluator (its own FMU instances)."""
 
-import itertools
 import multiprocessing
 import os
 import time
-from collections import deque
 
 from ..config.scenario import Scenario
 from ..matching.cases import CaseResult
 from ..matching.experiments import case_evaluator
 from ..runtime.blas import one_blas_thread_process
 from ..runtime.interrupt import ignore_interrupts, signals_blocked
-from .base import ChunkSizer, Engine, count_of, lean, window_for
+from .base import ChunkSizer, Engine, count_of, in_order, lean, window_for
 
 _WORKER: dict = {}      # this worker process's CaseEvaluator, built once by _init_worker
 
@@ -49,25 +47,8 @@ class ProcessPoolEngine(Engine):
         """In order, as the chunks come back (ChunkSizer; `batch`: cases per chunk), at most
         `window` chunks in flight."""
         sizer = ChunkSizer(self.workers, count if count is not None else count_of(items), batch)
-        pending: deque = deque()
-        items = iter(items)
-
-        def submit() -> bool:
-            chunk = list(itertools.islice(items, sizer.next()))
-            if chunk:
-                sizer.sent(len(chunk))
-                pending.append(([key for key, _case in chunk], self._pool.apply_async(
-                    _evaluate_chunk, ([case for _key, case in chunk], lean))))
-            return bool(chunk)
-
-        while len(pending) < self.window and submit():
-            pass
-        while pending:
-            keys, future = pending.popleft()
-            seconds, results = future.get()
-            sizer.observe(len(keys), seconds)
-            submit()
-            yield from zip(keys, results, strict=True)
+        return in_order(items, sizer, self.window, lambda cases: self._pool.apply_async(_evaluate_chunk, (cases, lean)),
+                        lambda future: future.get())
 
     def close(self) -> None:
         self._pool.terminate()

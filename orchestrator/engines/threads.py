@@ -11,18 +11,25 @@ ms), no new interpreter. With the python FMU the slave runs Python under the
 GIL, so threads do not overlap: use processes for it.
 """
 
-import itertools
 import os
 import queue
 import time
-from collections import deque
 from concurrent.futures import Future, ThreadPoolExecutor
 
 from ..config.scenario import Scenario
 from ..matching.cases import CaseEvaluator, CaseResult
 from ..matching.experiments import case_evaluator
-from .base import ChunkSizer, Engine, count_of, lean, window_for
+from .base import ChunkSizer, Engine, count_of, in_order, lean, window_for
 
+
+def _forget(futures: list[Future]) -> None:
+    """Cancel the chunks not started, then wait for those running: no thread may still use an
+    evaluator when the engine closes."""
+    for future in futures:
+        future.cancel()
+    for future in futures:
+        if not future.cancelled():
+            future.exception()
 
 class ThreadEngine(Engine):
     """Cases on `workers` threads (default one per core), results in order.
@@ -72,32 +79,8 @@ class ThreadEngine(Engine):
         many): fewer hand-overs between the threads, and cases that share a target (a robust
         design's designs of one sample) fly it on one evaluator."""
         sizer = ChunkSizer(self.workers, count if count is not None else count_of(items), batch)
-        pending: deque[tuple[list, Future]] = deque()
-        items = iter(items)
-
-        def submit() -> bool:
-            chunk = list(itertools.islice(items, sizer.next()))
-            if chunk:
-                sizer.sent(len(chunk))
-                pending.append(([key for key, _case in chunk],
-                                self._executor.submit(self._evaluate, [case for _key, case in chunk], lean)))
-            return bool(chunk)
-
-        try:
-            while len(pending) < self.window and submit():
-                pass
-            while pending:
-                keys, future = pending.popleft()
-                seconds, results = future.result()
-                sizer.observe(len(keys), seconds)
-                submit()
-                yield from zip(keys, results, strict=True)
-        finally:
-            for _keys, future in pending:
-                future.cancel()
-            for _keys, future in pending:
-                if not future.cancelled():
-                    future.exception()      # wait: no thread may still use an evaluator at close
+        return in_order(items, sizer, self.window, lambda cases: self._executor.submit(self._evaluate, cases, lean),
+                        lambda future: future.result(), _forget)
 
     def close(self) -> None:
         executor = getattr(self, "_executor", None)
