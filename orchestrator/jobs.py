@@ -18,6 +18,7 @@ from rv6dof.frames import STATE_NAMES
 
 from .builds.package import fmu_sha256
 from .builds.prepare import prepare_fmu
+from .config.design import is_shared
 from .config.experiments import FileReference
 from .config.parameters import FREE_PARAMETERS
 from .config.scenario import NAMED_STARTS, LinearConstraint, Scenario, start_problem
@@ -681,7 +682,7 @@ def _fit_starts(scenario: Scenario, evaluator, first, multistart: int, seed: int
         single = scenario.for_experiment(name)
         guess = guess_for(single, evaluator.evaluators[name], DesignSpace.for_scenario(single))
         design = {**space.to_design(np.full(len(space.free), 0.5)), **guess.design}
-        design.update({k: scenario.free_value(k) for k in space.free if "@" in k})
+        design.update({k: scenario.free_value(k) for k in space.free if not is_shared(k)})
         starts = [("similarity", design)]
     else:
         starts = _starts(first, None, space, 0, seed)  # type: ignore[arg-type]

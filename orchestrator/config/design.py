@@ -23,15 +23,36 @@ SENSOR_NAME = re.compile(rf"({'|'.join(SENSOR_TERMS)})_[A-Za-z_][A-Za-z0-9_]*|{T
 """A sensor error term's name (orchestrator.config.experiments): bias_<output>, scale_<output>, time_offset."""
 
 
+SEPARATOR = "@"
+"""Between a free parameter's name and its experiment's: q0@entry_20 is entry_20's own q0
+(optimization.per_experiment, a file reference's sensor error terms); a name without it is shared."""
+
+
+def free_name(base: str, experiment: str | None = None) -> str:
+    """The free parameter `base` of `experiment` (None: shared by every experiment)."""
+    return base if experiment is None else f"{base}{SEPARATOR}{experiment}"
+
+
+def split_free(name: str) -> tuple[str, str | None]:
+    """(base, experiment) of a free parameter's name; experiment None for a shared one."""
+    base, at, experiment = name.partition(SEPARATOR)
+    return (base, experiment) if at else (base, None)
+
+
+def is_shared(name: str) -> bool:
+    """A free parameter every experiment flies with one value (no experiment of its own)."""
+    return split_free(name)[1] is None
+
+
 def design_name_problem(name: str) -> str | None:
     """Why a design cannot hold a value named `name`, or None: it must be one of the vehicle FMU's
     Real parameters (a per-experiment free parameter p@experiment is one experiment's value of p)."""
     if name in FREE_PARAMETERS or name in _FMU_PARAMETERS:
         return None
-    base, at, experiment = name.partition("@")
-    if at and experiment and SENSOR_NAME.fullmatch(base):
+    base, experiment = split_free(name)
+    if experiment and SENSOR_NAME.fullmatch(base):
         return None         # a file reference's sensor error term (its scenario says whether it has it)
-    if at and experiment and base in _FMU_PARAMETERS:
+    if experiment and base in _FMU_PARAMETERS:
         return (f"{shown(name)} is the value of {base} in experiment {shown(experiment)} "
                 f"(optimization.per_experiment); a design holds one value of {base}, and the vehicle FMU has "
                 f"no parameter {shown(name)}")

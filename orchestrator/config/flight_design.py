@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import shown
+from .design import SEPARATOR, is_shared
 from .reader import Reader
 
 CRITERIA = ("A", "D")
@@ -53,7 +54,7 @@ def parse_flight_design(read: Reader, section, experiments: tuple, free: tuple, 
         read.problem("flight_design", f"{shown(section)} must be a mapping")
         return None
     read.unknown(section, {"parameters", "criterion", "like", "flights", "ranges"}, "flight_design")
-    shared = tuple(p for p in free if "@" not in p)
+    shared = tuple(p for p in free if is_shared(p))
     parameters = section.get("parameters", list(shared))
     if not isinstance(parameters, list) or not parameters or any(p not in shared for p in parameters):
         read.problem("flight_design.parameters", f"{shown(parameters)} must list shared free parameters "
@@ -86,8 +87,8 @@ def _listed(read: Reader, entries, conditions) -> list[CandidateFlight]:
     flights = []
     for _, where, spec in read.mappings(entries, "flight_design.flights", {"name", "initial_state", "environment"}):
         name = read.string(spec, "name", f"{where}.name")
-        if not name or "@" in name:
-            read.problem(f"{where}.name", f"{shown(name)} must be a name without '@'")
+        if not name or SEPARATOR in name:
+            read.problem(f"{where}.name", f"{shown(name)} must be a name without '{SEPARATOR}'")
         state_over = read.section(spec, "initial_state", f"{where}.initial_state", required=False)
         environment_over = read.section(spec, "environment", f"{where}.environment", required=False)
         state, environment = conditions(where, state_over, environment_over)

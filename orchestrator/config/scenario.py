@@ -24,7 +24,7 @@ from ..limits import MAX_CONSTRAINTS, MAX_ITERATIONS, flag, option_problems, ste
 from ..paths import COMPONENT_FMUS, DEFAULT_FMU_KIND, fmu_path
 from .body import parse_body
 from .connections import connection_problems, fmu_variables, parse_connections
-from .design import design_name_problem
+from .design import SEPARATOR, design_name_problem, free_name, is_shared, split_free
 from .experiments import FileReference, MatchExperiment, flight_problems, parse_file_reference, parse_weight
 from .flight_design import FlightDesign, parse_flight_design
 from .fmu_parameters import bound_problems, fmu_parameter_problems, shared_parameter_problem
@@ -192,9 +192,9 @@ class Scenario:
     def experiment_design(self, design: dict, name: str) -> dict:
         """The FMU values of a design for one experiment: shared parameters as they are,
         per-experiment ones (p@name) as p; other experiments' dropped."""
-        values = {k: v for k, v in design.items() if "@" not in k}
-        suffix = f"@{name}"
-        values.update({k[:-len(suffix)]: v for k, v in design.items() if k.endswith(suffix)})
+        values = {k: v for k, v in design.items() if is_shared(k)}
+        values.update({base: v for k, v in design.items() for base, experiment in [split_free(k)]
+                       if experiment == name})
         return values
 
     def fmu_parameters(self, component: str, design: dict | None = None) -> dict:
@@ -214,7 +214,7 @@ class Scenario:
     def free_value(self, name: str) -> float:
         """A free parameter's own value for the candidate: its component's, else the FMU's start
         (p@experiment: the value in that experiment's start and environment)."""
-        base, _, experiment = name.partition("@")
+        base, experiment = split_free(name)
         scenario = self
         if experiment:
             e = self.experiment_named(experiment)
@@ -231,7 +231,7 @@ class Scenario:
         vehicle: orchestrator.matching.experiments.experiment_case)."""
         if self.robustness is None:
             raise InputError(self.source.name, ["robustness: missing"])
-        per_experiment = {k.partition("@")[0] for k in self.optimization.free if "@" in k}
+        per_experiment = {split_free(k)[0] for k in self.optimization.free if not is_shared(k)}
         problems = [f"robustness.dispersions.{d.key}: {d.sets} is free per experiment "
                     "(optimization.per_experiment); a design dispersion moves the one vehicle every "
                     "experiment flies" for d in self.robustness.dispersions
@@ -358,8 +358,8 @@ def _experiments(read: Reader, entries, components: dict, base: Path, fmu: Path,
     for _, where, spec in read.mappings(entries, "experiments",
                                         {"name", "initial_state", "environment", "reference", "weight"}):
         name = read.string(spec, "name", f"{where}.name")
-        if not name or "@" in name or name in {e.name for e in found}:
-            read.problem(f"{where}.name", f"{shown(name)} must be a unique name without '@'")
+        if not name or SEPARATOR in name or name in {e.name for e in found}:
+            read.problem(f"{where}.name", f"{shown(name)} must be a unique name without '{SEPARATOR}'")
         state_over = read.section(spec, "initial_state", f"{where}.initial_state", required=False)
         environment_over = read.section(spec, "environment", f"{where}.environment", required=False)
         inner = _ExperimentReader(read, where, {"initial_state": state_over, "environment": environment_over})
@@ -652,10 +652,10 @@ def _per_experiment(read: Reader, s: dict, free: list, bounds_section: dict, exp
     names = _once(read, names, "optimization.per_experiment")
     expanded = []
     for p in free:
-        expanded += [f"{p}@{e}" for e in experiments] if p in names else [p]
+        expanded += [free_name(p, e) for e in experiments] if p in names else [p]
     for p in names:
         if p in bounds_section:
-            bounds_section.update({f"{p}@{e}": bounds_section[p] for e in experiments})
+            bounds_section.update({free_name(p, e): bounds_section[p] for e in experiments})
     return expanded
 
 
@@ -682,7 +682,7 @@ def _optimization(read: Reader, s: dict, fmu: Path, experiments: tuple = ()) -> 
             read.problem(where, f"lower {shown(pair[0])} >= upper {shown(pair[1])}")
             continue
         bounds[name] = (float(pair[0]), float(pair[1]))
-        base_name = name.partition("@")[0]          # p@experiment has p's bounds: reported once, at p
+        base_name = split_free(name)[0]          # p@experiment has p's bounds: reported once, at p
         for reason in bound_problems(base_name, bounds[name]):
             if f"optimization.bounds.{base_name}: {reason}" not in read.problems:
                 read.problem(f"optimization.bounds.{base_name}", reason)
@@ -728,7 +728,7 @@ def with_sensor_terms(optimization: Optimization, experiments: tuple) -> Optimiz
     """The free sensor error terms of every file reference (config.experiments.SensorModel) as free
     parameters of their experiment: bias_q@flight, scale_u@flight, time_offset@flight, with their
     bounds; a start design starts each where its term starts (none: 0 where the bounds allow)."""
-    terms = [(f"{t.name}@{e.name}", t) for e in experiments if isinstance(e.reference, FileReference)
+    terms = [(free_name(t.name, e.name), t) for e in experiments if isinstance(e.reference, FileReference)
              for t in e.reference.sensor.free]
     if not terms:
         return optimization
@@ -743,10 +743,10 @@ def with_sensor_terms(optimization: Optimization, experiments: tuple) -> Optimiz
 def _start(read: Reader, start, free: list, bounds: dict) -> str | dict:
     """optimization.start: similarity, box_centre, or a design inside the bounds."""
     if isinstance(start, dict):
-        bases = {k.partition("@")[0] for k in free}
+        bases = {split_free(k)[0] for k in free}
         read.unknown(start, set(free) | bases, "optimization.start")   # p gives every p@experiment
         given = start
-        start = {k: read.number(given, k if k in given else k.partition("@")[0], f"optimization.start.{k}")
+        start = {k: read.number(given, k if k in given else split_free(k)[0], f"optimization.start.{k}")
                  for k in free}
         for k, value in start.items():
             if k in bounds and not bounds[k][0] <= value <= bounds[k][1]:

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..config.design import is_shared, split_free
 from ..config.frozen import FrozenDict
 from ..config.scenario import Scenario
 from ..matching.design_space import DesignSpace
@@ -73,7 +74,7 @@ def alone(scenario: Scenario, name: str) -> Scenario:
     """The scenario of experiment `name` only: its free parameters those it flies (the shared ones
     and its own p@name), their bounds, and the constraints on them alone."""
     optimization = scenario.optimization
-    free = tuple(p for p in optimization.free if "@" not in p or p.endswith(f"@{name}"))
+    free = tuple(p for p in optimization.free if split_free(p)[1] in (None, name))
     constraints = tuple(c for c in optimization.constraints if set(c.coefficients) <= set(free))
     kept = dataclasses.replace(optimization, free=free, constraints=constraints, sequential=False,
                                bounds=FrozenDict({p: optimization.bounds[p] for p in free}))
@@ -83,7 +84,7 @@ def alone(scenario: Scenario, name: str) -> Scenario:
 def ranking(scenario: Scenario, experiments: ExperimentSet, design: dict) -> tuple[dict, str]:
     """experiment -> log det F_e over the shared free parameters at `design`, or ({}, why)."""
     space = DesignSpace.for_scenario(scenario)
-    shared = [i for i, p in enumerate(space.free) if "@" not in p]
+    shared = [i for i, p in enumerate(space.free) if is_shared(p)]
     if not shared:
         return {}, "every free parameter is one experiment's own"
     try:

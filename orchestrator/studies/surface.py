@@ -27,6 +27,7 @@ import numpy as np
 from rv6dof.vehicle import MassProperties, transfer_inertia
 
 from ..builds.prepare import prepare_fmu
+from ..config.design import is_shared
 from ..config.parameters import DESIGN_PARAMETERS
 from ..config.scenario import Scenario
 from ..engines import DEFAULT_ENGINE, EngineChoice
@@ -126,7 +127,7 @@ def _slice(scenario: Scenario, space: DesignSpace, x: str, y: str, fix: dict,
     optimum (--result) its values; without one the candidate's, with m at its upper bound and
     x_cm the reference vehicle's (the method's slice); --fix overrides either."""
     base = scenario.design(scenario.objective.candidate)
-    base.update({k: scenario.free_value(k) for k in space.free if "@" in k})    # per-experiment values
+    base.update({k: scenario.free_value(k) for k in space.free if not is_shared(k)})    # per-experiment values
     if optimum:
         base.update(optimum)
     else:
