@@ -321,7 +321,7 @@ def optimise(scenario, out, *, force: bool = False, multistart: int = 0, seed: i
     lines when it is not a terminal); a function: called with each ProgressEvent (an iteration:
     done the iterations so far, of every start; a step of the single-experiment plan)."""
     from .config.scenario import check_robust, start_problem
-    from .jobs import Listeners, RunRequest, fit_job, named_start_problem, optimize_job
+    from .jobs import Listeners, RunRequest, named_start_problem, optimize_job
 
     _check("optimise", workers=workers, multistart=multistart, seed=seed)
     tracker = _tracker("optimise", progress, None, "it")
@@ -337,32 +337,29 @@ def optimise(scenario, out, *, force: bool = False, multistart: int = 0, seed: i
     if problem:
         raise InputError("optimise()", [f"start: {problem}"])
     check_robust(scenario, robust, robust_k, robust_check)
-    job = fit_job if scenario.experiments else optimize_job
     config = scenario.optimization
     tracker.total = config.max_iterations * (1 + multistart + (1 if robust else 0))
     iterations = IterationProgress(tracker, config.method, config.max_iterations)
     flown: dict = {}
-    listeners = Listeners(on_iteration=iterations.on_iteration, on_flown=flown.update,
-                          on_step=None if scenario.experiments else iterations.on_step)    # a fit tells no steps
+    listeners = Listeners(on_iteration=iterations.on_iteration, on_flown=flown.update, on_step=iterations.on_step)
     request = RunRequest(multistart=multistart, seed=seed, workers=workers, start=start, robust=robust or 0,
                          robust_k=robust_k, robust_check=robust_check)
     try:
         with _out(out, force, scenario) as folder:
-            s = job(scenario, folder, request, listeners)
+            s = optimize_job(scenario, folder, request, listeners)
     finally:
         tracker.close()
     return _optimisation_result(_frozen(s), folder.path, _tables(flown))
 
 
 def _optimisation_result(s: Mapping, out: Path, trajectories: Mapping = MappingProxyType({})) -> OptimisationResult:
-    """The result of optimize_job's or fit_job's (frozen) summary and _tables of its flights."""
-    if "experiments" in s:                                          # a fit
-        report = s["cramer_rao"].get("bounds", {})
-        crlb = report.get("all", _frozen({}))
-        experiments = _frozen({name: {**e, "crlb": report.get(name, {})} for name, e in s["experiments"].items()})
-        J_initial = s["J_start"]
+    """The result of optimize_job's (frozen) summary and _tables of its flights."""
+    report = s["cramer_rao"].get("bounds", {})
+    experiments = _frozen({name: {**e, "crlb": report.get(name, {})} for name, e in s["experiments"].items()})
+    if "J_initial" in s:        # one component reference: J at the similarity guess, its identifiability report
+        crlb, J_initial = s["identifiability"].get("crlb", _frozen({})), s["J_initial"]
     else:
-        crlb, experiments, J_initial = s["identifiability"].get("crlb", _frozen({})), _frozen({}), s["J_initial"]
+        crlb, J_initial = report.get("all", _frozen({})), s["J_start"]
     return OptimisationResult(s["status"], s["message"], s["parameters"], s["initial_guess"], s["J"], J_initial,
                               s["epsilon"], s["J_channels"], s["epsilon_channels"], s["iterations"],
                               s["evaluations"], out, s, crlb, experiments, trajectories)

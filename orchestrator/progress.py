@@ -210,7 +210,7 @@ class Tracker:
 
 
 class IterationProgress:
-    """optimize_job's and fit_job's on_iteration and on_step for a Tracker: done counts the
+    """optimize_job's on_iteration and on_step for a Tracker: done counts the
     solver's iterations over every start and stage (a start's iteration 0 is its start)."""
 
     def __init__(self, tracker: Tracker, method: str, max_iterations: int):

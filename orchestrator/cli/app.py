@@ -234,8 +234,7 @@ def cmd_optimize(args) -> int:
             say(*optimize_report(summary, scenario.objective.weights))
 
         if scenario.experiments:
-            drawing.close()             # the fits draw in this process
-            return _fit(args, scenario, out, stop, progress)
+            on_result = _fit_report(progress)
         try:
             with out:
                 from ..jobs import Listeners, optimize_job
@@ -289,9 +288,9 @@ def _check_fit_start(start: str, scenario) -> None:
         raise InputError("command line", [f"--start: {problem}"])
 
 
-def _fit(args, scenario, out, stop, progress) -> int:
-    """optimize for a scenario with experiments: (orchestrator.jobs.fit_job)."""
-    from ..jobs import Listeners, fit_job
+def _fit_report(progress):
+    """optimize's report of a scenario with experiments, printed once its result is known: the
+    fitted parameters and their bounds, fit quality, status, noise estimate, outliers, profile."""
     from ..matching.fit_quality import quality_line
     from ..report.identifiability import robust_report
     from ..report.text import fit_table, profile_line
@@ -326,14 +325,7 @@ def _fit(args, scenario, out, stop, progress) -> int:
         if "robust" in summary:
             say("", robust_report(summary["robust"]))
 
-    try:
-        with out:
-            summary = fit_job(scenario, out, run_request(args),
-                              Listeners(on_iteration=progress.on_iteration, on_result=on_result, should_stop=stop))
-    finally:
-        progress.close()
-    _say_written(summary, out)
-    return outcome_code(summary["status"], stop)
+    return on_result
 
 
 def cmd_export_ssp(args) -> int:

@@ -245,12 +245,24 @@ def stack(design: dict, named: list[tuple[MatchExperiment, Evaluation]]) -> Eval
     return Evaluation(dict(design), True, J, tuple(J_channels), float(eps.max()), tuple(eps), "", r, channels)
 
 
+def design_key(design: dict) -> tuple:
+    """A design as a dict key: its (name, value) pairs in name order."""
+    return tuple(sorted((k, float(v)) for k, v in design.items()))
+
+
 class ExperimentSet:
     """Engine-shaped (map(designs) -> Evaluations): each design flown in every experiment, stacked."""
 
     def __init__(self, engine, scenario: Scenario):
         self.engine, self.scenario = engine, scenario
         self.last: dict = {}        # design key -> {experiment: Evaluation} of the last map()
+        self.known: dict = {}       # design key -> {experiment: Evaluation} flown elsewhere (remember)
+        self.flown = 0              # flights sent to the engine by each()
+
+    def remember(self, design: dict, per_experiment: dict) -> None:
+        """`design`'s Evaluations in every experiment, already flown elsewhere (the identifiability
+        report's flights): each() takes them instead of flying the design again."""
+        self.known[design_key(design)] = per_experiment
 
     def describe(self) -> str:
         inner = self.engine.describe() if hasattr(self.engine, "describe") else "engine"
@@ -267,10 +279,12 @@ class ExperimentSet:
     def each(self, designs: list[dict]) -> list[dict]:
         """Every design's Evaluation per experiment name (all sent to the engine together)."""
         experiments = self.scenario.experiments
+        known = [self.known.get(design_key(design)) for design in designs]
         items = [((d, e.name), experiment_case(self.scenario, Case(design=design), e.name))
-                 for d, design in enumerate(designs) for e in experiments]
-        results = dict(self.engine.stream(items))
-        return [{e.name: results[(d, e.name)].evaluation for e in experiments} for d in range(len(designs))]
+                 for d, design in enumerate(designs) if known[d] is None for e in experiments]
+        results = dict(self.engine.stream(items)) if items else {}
+        self.flown += len(items)
+        return [known[d] or {e.name: results[(d, e.name)].evaluation for e in experiments} for d in range(len(designs))]
 
     def map(self, designs: list[dict]) -> list[Evaluation]:
         experiments = self.scenario.experiments

@@ -206,9 +206,10 @@ def experiment_notes(summary: dict) -> list[str]:
     return notes
 
 
-def write_experiment_report(out, scenario, command: str, summary: dict) -> Path:
-    """report.html of a run over experiments: its tables, warnings and every channel figure."""
+def write_experiment_report(out, scenario, command: str, summary: dict, figures=()) -> Path:
+    """report.html of a run over experiments: its tables, warnings, every channel figure and
+    `figures` ((file, caption) pairs) after them."""
     return write_study_report(out.staging, command=command, scenario=scenario.name,
                               summary={**summary, "notes": experiment_notes(summary)},
-                              tables=experiment_tables(summary), figure_names=channel_figure_names(scenario),
-                              run=out.path.name)
+                              tables=experiment_tables(summary),
+                              figure_names=[*channel_figure_names(scenario), *figures], run=out.path.name)

@@ -1,7 +1,7 @@
 """Text of the identifiability report, the weighting passes and the robust comparison.
 
 Formatting only: every number comes in computed, as the plain data of result.json
-(orchestrator.studies.identification.report_summary, orchestrator.studies.design_plan).
+(orchestrator.studies.identification.report_summary, orchestrator.jobs.optimize_job).
 """
 
 from .units import UNITS

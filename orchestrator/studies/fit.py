@@ -23,7 +23,8 @@ docs/matching.md, "Residual diagnostics" and "Well-determined combinations".
 
 import math
 import time
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -43,7 +44,9 @@ from ..matching.optimize import OptimizationResult, Settings, optimise
 from ..matching.profile import CHI_SQUARE_95, interval, profile_grid
 from ..matching.residual import residual_roots, weighted_channels
 from ..matching.sensitivity import CENTRAL_STEP
+from .identification import Stage
 from .robust_design import RobustObjective, compare_designs
+from .weighted_run import WeightedRun, run_weighted
 
 
 @dataclass(frozen=True)
@@ -324,6 +327,8 @@ class RobustFit:
     comparison: dict | None             # None: stopped before both optima were compared
     settings: dict
     per_experiment: dict                # name -> Evaluation at the fit (nominal) optimum
+    design: dict = field(default_factory=dict)  # the nominal optimum it started from
+    stopped: str | None = None          # the step a stop request ended, if any
 
 
 @dataclass(frozen=True)
@@ -335,35 +340,81 @@ class Fit:
     information_problem: str | None = None    # why there are no bounds (a neighbour's flight failed)
     robust: RobustFit | None = None
     profile: dict | None = None         # the requested profile (profile()), or {"unavailable": why}
+    weighted: WeightedRun | None = None  # the nominal solve under the weighting (its passes, factors)
+    stage: Stage | None = None          # the identifiability report and flat fallback, when asked for
+    nominal_design: dict = field(default_factory=dict)  # the nominal optimum (after the fallback)
+    stopped: str | None = None          # the step a stop request ended, if any
+    bounds_flown: int = 0               # flights the bounds' differences added (the report's reused)
+
+    @property
+    def design(self) -> dict:
+        """The result: the robust optimum with --robust, else the nominal one (after the fallback)."""
+        if self.robust is not None:
+            return self.robust.result.best.design
+        return self.nominal_design or self.result.best.design
 
 
 class InformationUnavailable(RuntimeError):
     """The bounds cannot be computed at this design (a flight of the differences failed)."""
 
 
-def fit(scenario: Scenario, engine, starts: list, *, on_iteration=None, should_stop=None,
-        robust: RobustRequest | None = None, profile_of: str | None = None) -> Fit:
-    """The solver over every experiment from `starts`, then the bounds at the best point; with
-    `profile_of`, that parameter's profile there; with `robust`, the robust design from there
-    (robust_fit)."""
+@dataclass(frozen=True)
+class Stages:
+    """What a fit adds to the solve where its problem allows (None: not asked for).
+
+    target: (states, duration) of the one component reference, for the weighting's channel
+    factors (objective.normalise, output_error: studies.weighted_run; config.scenario refuses
+    them elsewhere). identification(result, factors, engine) -> Stage: the identifiability
+    report and flat fallback at the nominal optimum (studies.identification). on_step(text): told
+    as each step after the solve starts."""
+
+    target: tuple | None = None
+    identification: Callable | None = None
+    on_step: Callable | None = None
+
+    def tell(self, text: str) -> None:
+        if self.on_step is not None:
+            self.on_step(text)
+
+
+def fit(scenario: Scenario, engine, starts: list, *, space: DesignSpace | None = None, stages: Stages = Stages(),
+        on_iteration=None, should_stop=None, robust: RobustRequest | None = None,
+        profile_of: str | None = None) -> Fit:
+    """The solver over every experiment from `starts` under the weighting, the identifiability
+    report and flat fallback (stages), then the bounds at the nominal optimum; with `profile_of`,
+    that parameter's profile there; with `robust`, the robust design from there (robust_fit).
+    space: the design space (default the scenario's; optimize adds the static margin). A stop
+    request ends the fit after the current step (Fit.stopped names it)."""
     started = time.perf_counter()
-    space = DesignSpace.for_scenario(scenario)
+    space = space or DesignSpace.for_scenario(scenario)
     experiments = ExperimentSet(engine, scenario)
-    options = {} if should_stop is None else {"should_stop": should_stop}
-    result = optimise(space, experiments, starts, Settings.of(scenario.optimization), on_iteration=on_iteration,
-                      **options)
-    design = result.best.design
+    states, duration = stages.target or (None, math.nan)
+    weighted = run_weighted(scenario, states, duration, experiments, space, starts, on_iteration=on_iteration,
+                            should_stop=should_stop)
+    result = weighted.result
+    stopped = "the fit" if result.status == "interrupted" else None
+    design, stage = result.best.design, None
+    if stages.identification is not None and not stopped and math.isfinite(result.best.J):
+        stages.tell(f"identifiability at the optimum ({2 * len(space.free)} more flights)")
+        stage = stages.identification(result, weighted.factors, experiments)
+        design = stage.fallback.design
+        if should_stop is not None and should_stop():
+            stopped = "the identifiability report and flat fallback"
+    if stage is not None:
+        _remember_report(experiments, stage)
     per = experiments.each([design])[0]
     report, problem = None, None
-    if result.status != "interrupted" and all(e.ok for e in per.values()):
+    before = experiments.flown
+    if not stopped and all(e.ok for e in per.values()):
         try:
             report = information(scenario, experiments, space, design)
         except (InformationUnavailable, np.linalg.LinAlgError) as error:   # the fit stands without them
             problem = f"no Cramer-Rao bounds: {error}"
+    bounds_flown = experiments.flown - before
     profiled = None
     if profile_of is not None:
         profiled = {"unavailable": f"the fit ended {result.status}"}
-        if result.status != "interrupted" and all(e.ok for e in per.values()):
+        if not stopped and all(e.ok for e in per.values()):
             try:
                 if profile_of not in space.free:
                     raise ProfileUnavailable(f"{profile_of} is not one of the free parameters {', '.join(space.free)}")
@@ -371,31 +422,49 @@ def fit(scenario: Scenario, engine, starts: list, *, on_iteration=None, should_s
             except ProfileUnavailable as error:
                 profiled = {"unavailable": f"no profile of {profile_of}: {error}"}
     robust_run = None
-    if robust is not None and result.status != "interrupted" and all(e.ok for e in per.values()) \
+    if robust is not None and not stopped and all(e.ok for e in per.values()) \
             and not (should_stop is not None and should_stop()):
-        robust_run = robust_fit(scenario, experiments, space, result, per, robust, on_iteration, should_stop)
+        robust_space = stage.fallback.space if stage is not None and stage.fallback.space else space
+        robust_run = robust_fit(scenario, experiments, robust_space, result, design, per, robust, weighted.factors,
+                                stages, on_iteration, should_stop)
+        stopped = robust_run.stopped
         per = experiments.each([robust_run.result.best.design])[0]
     return Fit(robust_run.result if robust_run else result, per, report, time.perf_counter() - started, problem,
-               robust_run, profiled)
+               robust_run, profiled, weighted, stage, design, stopped, bounds_flown)
+
+
+def _remember_report(experiments: ExperimentSet, stage: Stage) -> None:
+    """The identifiability report's flights (the optimum and its 2 n central-difference
+    neighbours, at the step of the bounds' differences) for the bounds: flown once."""
+    (name,) = [e.name for e in experiments.scenario.experiments]
+    sensitivity = stage.report.sensitivity
+    for evaluation in (sensitivity.centre, *sensitivity.plus, *sensitivity.minus):
+        experiments.remember(evaluation.design, {name: evaluation})
 
 
 def robust_fit(scenario: Scenario, experiments: ExperimentSet, space: DesignSpace, nominal: OptimizationResult,
-               fitted: dict, robust: RobustRequest, on_iteration=None, should_stop=None) -> RobustFit:
+               design: dict, fitted: dict, robust: RobustRequest, factors=None, stages: Stages = Stages(),
+               on_iteration=None, should_stop=None) -> RobustFit:
     """The robust design of a fit: the solver on RobustObjective over the stacked experiments
-    (every dispersed case flown in every experiment: ExperimentSet.stream) from the fit's
-    optimum, then both optima on `check` fresh cases (seed + 1)."""
+    (every dispersed case flown in every experiment: ExperimentSet.stream) from the nominal
+    optimum `design`, under the nominal's channel factors, then both optima on `check` fresh
+    cases (seed + 1)."""
     robustness = robust.robustness
-    objective = RobustObjective(experiments, scenario, robustness, robust.samples, robustness.seed, robust.k)
+    objective = RobustObjective(experiments, scenario, robustness, robust.samples, robustness.seed, robust.k,
+                                factors=factors)
     options = {} if should_stop is None else {"should_stop": should_stop}
-    result = optimise(space, objective, [("robust", nominal.best.design)], Settings.of(scenario.optimization),
+    stages.tell(f"robust optimisation over {robust.samples} dispersed cases per design")
+    result = optimise(space, objective, [("robust", design)], Settings.of(scenario.optimization),
                       on_iteration=on_iteration, **options)
     check = robust.check or robustness.samples
-    comparison = None
-    if result.status != "interrupted":
+    comparison, stopped = None, "the robust optimisation" if result.status == "interrupted" else None
+    if not stopped:
+        stages.tell(f"comparing the nominal and robust optima on {check} fresh cases each")
         comparison = compare_designs(experiments, scenario, robustness,
-                                     {"nominal": nominal.best.design, "robust": result.best.design},
-                                     check, robustness.seed + 1, should_stop=should_stop)
+                                     {"nominal": design, "robust": result.best.design}, check, robustness.seed + 1,
+                                     factors, should_stop=should_stop)
+        stopped = "the comparison of the nominal and robust optima" if comparison is None else None
     settings = {"samples": robust.samples, "k": robust.k, "seed": robustness.seed,
                 "trajectories": objective.trajectories,
                 "check_samples": check, "check_seed": robustness.seed + 1}
-    return RobustFit(nominal, result, comparison, settings, fitted)
+    return RobustFit(nominal, result, comparison, settings, fitted, design, stopped)

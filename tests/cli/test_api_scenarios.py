@@ -117,13 +117,20 @@ def test_the_api_fits_a_scenario_with_experiments_as_the_cli_does(fits, scenario
     assert (api.out / "result.json").is_file()
 
 
-def test_the_single_experiment_result_has_its_bounds_and_no_experiments(example_optimum):
-    """The same fields for a single-experiment scenario: crlb from its identifiability report."""
+def test_the_single_experiment_result_is_a_list_of_one(example_optimum):
+    """The same fields for the short form, flown as its one experiment: crlb from its
+    identifiability report, equal (1e-12) to the one experiment's Cramer-Rao bounds, which come
+    from the same flights; J_initial at the similarity guess."""
     from orchestrator.api import _frozen, _optimisation_result
 
     summary = json.loads((example_optimum / "result.json").read_text())
     result = _optimisation_result(_frozen(summary), example_optimum)
-    assert dict(result.crlb) == summary["identifiability"]["crlb"] and dict(result.experiments) == {}
+    assert dict(result.crlb) == summary["identifiability"]["crlb"] and list(result.experiments) == ["experiment"]
+    one = result.experiments["experiment"]
+    assert one["J"] == pytest.approx(summary["J"], rel=1e-12) and one["weight"] == 1.0
+    assert dict(one["crlb"]) == pytest.approx(dict(result.crlb), rel=1e-12)
+    assert summary["cramer_rao"]["trajectories"] == 2 * len(result.crlb) + 1
+    assert summary["evaluations_total"] == summary["evaluations"] + 2 * len(result.crlb)   # its flights reused
     assert result.J_initial == summary["J_initial"]
 
 
@@ -175,7 +182,6 @@ def test_a_bad_start_argument_is_input_error_naming_it(scenarios, tmp_path, monk
     def started(*args, **kwargs):
         raise AssertionError("the run started")
 
-    monkeypatch.setattr("orchestrator.jobs.fit_job", started)
     monkeypatch.setattr("orchestrator.jobs.optimize_job", started)
     with pytest.raises(trajmatch.InputError) as raised:
         trajmatch.optimise(scenarios["three_entries"], tmp_path / "out", start=start)

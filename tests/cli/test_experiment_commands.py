@@ -58,13 +58,13 @@ def _result(folder):
 
 def test_a_fit_writes_the_report_figures_and_csvs(fitted):
     assert {p.name for p in fitted.iterdir()} - {".trajmatch-output"} == {"result.json", "report.html", "channels.png",
-                                                  "trajectories.csv", "residuals.csv"}
+                                                  "trajectories.csv", "residuals.csv", "J_history.png"}
     header, _ = _table(fitted / "residuals.csv")
     assert header[:4] == ["time_s", "measured_u [m/s]", "fitted_u [m/s]", "residual_u [sigma]"]
     assert "residual_q [sigma]" in header and "measured_q [rad/s]" in header
     html = (fitted / "report.html").read_text()
     assert "Cramer-Rao" in html and "Fit quality" in html and "data:image/png;base64," in html
-    assert "experiment flight: the measured samples" in html
+    assert "experiment flight: the measured samples" in html and "J at each iteration of the solver" in html
 
 
 def test_the_residuals_csv_is_the_residual_the_fit_minimised(fitted):

@@ -120,7 +120,7 @@ def test_a_stop_once_the_fit_is_done_is_recorded_as_during_its_bounds(tmp_path, 
     import orchestrator.studies.fit as fit_module
     from orchestrator.config.scenario import load_scenario
     from orchestrator.io.output_folder import OutputFolder
-    from orchestrator.jobs import Listeners, fit_job
+    from orchestrator.jobs import Listeners, optimize_job
 
     requested = []
     information = fit_module.information
@@ -132,7 +132,7 @@ def test_a_stop_once_the_fit_is_done_is_recorded_as_during_its_bounds(tmp_path, 
     monkeypatch.setattr(fit_module, "information", stop_during_the_bounds)
     scenario = load_scenario(shipped("telemetry.yaml", tmp_path, native_fmu_path))
     with OutputFolder(tmp_path / "out") as out:
-        summary = fit_job(scenario, out, listeners=Listeners(should_stop=lambda: bool(requested)))
+        summary = optimize_job(scenario, out, listeners=Listeners(should_stop=lambda: bool(requested)))
     result = strict_load(tmp_path / "out" / "result.json")
     assert (result["status"], result.get("stopped_during")) == ("interrupted", "the Cramer-Rao bounds")
     jsonschema.Draft202012Validator(SCHEMA).validate(result)
