@@ -268,41 +268,20 @@ def simulate(scenario, design: Mapping | None = None, *, out=None, force: bool =
     """Fly `design` (the candidate's values, overridden by these) beside the reference; the
     result's `trajectories` hold both flights. With `out`, write the run folder as `trajmatch
     simulate` does."""
-    scenario = _scenario(scenario)
-    full = _design(scenario, design)
-    if scenario.experiments:
-        from .jobs import simulate_experiments_job
-
-        flown: dict = {}
-        if out is None:
-            s = _frozen(simulate_experiments_job(scenario, full, None, on_flown=flown.update))
-            path = None
-        else:
-            with _out(out, force, scenario) as folder:
-                s = _frozen(simulate_experiments_job(scenario, full, folder, on_flown=flown.update))
-            path = folder.path
-        return SimulationResult(s["ok"], s["message"], s["design"], s["J"], s["epsilon"], s["J_channels"],
-                                s["epsilon_channels"], path, s, _tables(flown))
-    if out is None:
-        from .jobs import SINGLE_EXPERIMENT, in_output_order, scenario_fmu
-        from .matching.evaluation import Evaluator
-        from .matching.residuals import by_channel
-
-        with Evaluator(scenario, scenario_fmu(scenario)) as evaluator:
-            e, trajectory = evaluator.evaluate_flown(full)
-            outputs = evaluator.session.outputs
-            flown = {SINGLE_EXPERIMENT: {"target": in_output_order(evaluator.target, outputs),
-                                         "candidate": in_output_order(trajectory, outputs)}}
-        return SimulationResult(e.ok, e.message, _frozen(full), e.J, e.epsilon,
-                                _frozen(by_channel(e.J_channels)), _frozen(by_channel(e.epsilon_channels)),
-                                trajectories=_tables(flown))
     from .jobs import simulate_job
 
-    flown = {}
-    with _out(out, force, scenario) as folder:
-        s = _frozen(simulate_job(scenario, full, folder, on_flown=flown.update))
+    scenario = _scenario(scenario)
+    full = _design(scenario, design)
+    flown: dict = {}
+    if out is None:
+        s = _frozen(simulate_job(scenario, full, None, on_flown=flown.update))
+        path = None
+    else:
+        with _out(out, force, scenario) as folder:
+            s = _frozen(simulate_job(scenario, full, folder, on_flown=flown.update))
+        path = folder.path
     return SimulationResult(s["ok"], s["message"], s["design"], s["J"], s["epsilon"], s["J_channels"],
-                            s["epsilon_channels"], folder.path, s, _tables(flown))
+                            s["epsilon_channels"], path, s, _tables(flown))
 
 
 @one_blas_thread()
@@ -371,18 +350,17 @@ optimize = optimise
 @one_blas_thread()
 def identify(scenario, design: Mapping | None = None, *, out=None, force: bool = False) -> IdentifiabilityResult:
     """The identifiability report at `design` (2 n + 1 flights); with `out`, its files."""
-    from .jobs import identify_experiments_job, identify_job
+    from .jobs import identify_job
 
     scenario = _scenario(scenario)
     full = _design(scenario, design)
-    job = identify_experiments_job if scenario.experiments else identify_job
     if out is None:
-        s = job(scenario, full)
+        s = identify_job(scenario, full)
     else:
         with _out(out, force, scenario) as folder:
-            s = job(scenario, full, folder)
+            s = identify_job(scenario, full, folder)
     s = _frozen(s)
-    if "cramer_rao" in s:                                           # a scenario with experiments
+    if "identifiability" not in s:          # not one component reference: the bounds of every experiment
         c = s["cramer_rao"]
         if "unavailable" in c:
             raise RunError(c["unavailable"])

@@ -37,6 +37,7 @@ from .matching.similarity import SimilarityGuess, guess_for
 from .matching.status import RunStatus
 from .paths import fmu_kind
 from .report.drawing import Drawing, Figures
+from .report.experiment_outputs import write_grid_residuals
 from .report.figure import figure_title
 from .report.html import identifiability_tables, write_run_report, write_study_report
 from .report.plots import (
@@ -105,7 +106,8 @@ class Flights:
     def write(self, out: OutputFolder, labels: dict[str, str], scenario: Scenario, scored: str,
               figures: Figures) -> None:
         """The run's figures (shares of J and epsilon: the `scored` design's; altitudes over
-        the scenario's round body, if any), drawn by `figures`, then trajectories.csv."""
+        the scenario's round body, if any), drawn by `figures`, then trajectories.csv and the
+        `scored` design's residuals.csv (report.experiment_outputs.write_grid_residuals)."""
         earth = scenario_earth(scenario)
         score = self.scores[scored]
         channels = weighted_channel_views(self.times, self.runs, scenario.objective.weights,
@@ -116,6 +118,8 @@ class Flights:
             figures.draw(channel_figure, out.file(CHANNEL_FILE), channels, labels, title, scored)
             figures.draw(flight_figure, out.file(FLIGHT_FILE), flight, labels, title)
         write_trajectories_csv(out.file("trajectories.csv"), self.times, self.runs, earth=earth)
+        if len(self.runs.get(scored, ())):
+            write_grid_residuals(out.file("residuals.csv"), self.times, self.runs, scenario.objective.weights, scored)
 
 
 def scenario_earth(scenario: Scenario):
@@ -192,33 +196,6 @@ def similarity_job(scenario: Scenario) -> dict:
         guess = guess_for(scenario, evaluator, space)
         evaluation = evaluator.evaluate(guess.design)
     return {"guess": guess, "evaluation": evaluation, "reference": scenario.design(scenario.objective.reference)}
-
-
-def simulate_job(scenario: Scenario, design: dict, out: OutputFolder, drawing: Drawing | None = None,
-                 on_flown=None) -> dict:
-    """Fly one candidate design beside the reference; write J, epsilon, CSV, plots (drawn by
-    `drawing`'s workers; None: in this process). on_flown(trajectories): told what was flown,
-    {SINGLE_EXPERIMENT: {"target" | "candidate" | "no_thrust": Trajectory}}."""
-    fmu = scenario_fmu(scenario)
-    with Evaluator(scenario, fmu) as evaluator:
-        flown: dict = {}
-        study = _thrust_flights(evaluator, "candidate", design, flown)
-        flights = _with_motor_off(_fly(evaluator, {"candidate": design}, flown), study)
-    if on_flown:
-        on_flown({SINGLE_EXPERIMENT: flights.flown})
-    evaluation = flights.scores["candidate"]
-    summary = {"status": RunStatus.OK if evaluation.ok else RunStatus.FAILED, "design": design, **_score(evaluation),
-               "reference": scenario.design(scenario.objective.reference),
-               **_motor_summary(study), **fmu_record(fmu),
-               "config_sha256": scenario.sha256, "versions": versions()}
-    write_result(out.staging, summary)       # first: small, and the numbers whatever the files after it do
-    with Figures(drawing) as figures:
-        flights.write(out, {"target": "target (reference)", "candidate": "candidate",
-                            "no_thrust": "candidate, motor off"}, scenario, "candidate", figures)
-        _draw_motor(out, study, flights.times, _title(scenario, out), figures)
-    _write_report(out, scenario, "simulate", summary, {"full weight": summary["reference"], "candidate": design},
-                  {"full weight": (0.0, 0.0), "candidate": (summary["J"], summary["epsilon"])}, "candidate")
-    return summary
 
 
 def _write_report(out: OutputFolder, scenario: Scenario, command: str, summary: dict, designs: dict,
@@ -358,7 +335,7 @@ def optimize_job(scenario: Scenario, out: OutputFolder, request: RunRequest = Ru
     solved = _solve(problem, fmu, starts, request, listeners, robust=robust, profile=request.profile)
     done = solved.fit
     if listeners.on_flown:
-        listeners.on_flown(solved.flights.flown if solved.flights else solved.flown)
+        listeners.on_flown({problem.experiments[0].name: solved.flights.flown} if solved.flights else solved.flown)
     summary = _fit_summary(problem, fmu, done, workers)
     if solved.flights is not None:
         summary.update(_single_summary(scenario, done, solved))
@@ -486,49 +463,41 @@ def optimality_record(best, scenario: Scenario) -> dict:
 
 def identify_job(scenario: Scenario, design: dict, out: OutputFolder | None = None,
                  should_stop=None) -> dict:
-    """The identifiability report at a design: 2 n + 1 flights (the centre and its neighbours).
-
-    status "complete"; "interrupted" when should_stop() is true once they are flown (the
-    report is whole: its flights are few and not split), so identifiability.json and the
-    exit code agree."""
-    from .studies.identification import design_factors, identify, report_summary
-
-    fmu = scenario_fmu(scenario)
-    with Evaluator(scenario, fmu) as evaluator:
-        space = DesignSpace.for_scenario(scenario)
-        guess = guess_for(scenario, evaluator, space)
-        factors = design_factors(scenario, evaluator, design)
-        report = identify(evaluator, space, {**space.fixed, **design}, factors)
-        if out is not None:
-            _write_sensitivity(out, evaluator.target.times, report.sensitivity)
-    summary = {"identifiability": report_summary(report, None, guess), "design": design,
-               "weighting": {"normalise": scenario.objective.weighting.normalise,
-                             "cost": scenario.objective.weighting.cost},
-               **fmu_record(fmu), "config_sha256": scenario.sha256, "config": str(scenario.source),
-               "versions": versions(), "status": "complete"}
-    return _identified(scenario, summary, out, should_stop, identifiability_tables)
-
-
-def identify_experiments_job(scenario: Scenario, design: dict, out: OutputFolder | None = None,
-                             should_stop=None) -> dict:
-    """identify for a scenario with experiments: at `design` the Cramer-Rao bounds of every
-    experiment alone and of all together, and the correlations, by the fit's own rule
-    (orchestrator.studies.fit.information: central differences, 2 n + 1 designs flown in every
-    experiment). status "complete", "failed" (a flight of the differences failed: message) or
-    "interrupted" as identify_job."""
+    """identify, one job for every scenario (as a list of experiments): at `design` the
+    Cramer-Rao bounds of every experiment alone and of all together, and the correlations, by
+    the fit's own rule (orchestrator.studies.fit.information: central differences, 2 n + 1
+    designs flown in every experiment); with one component reference also its identifiability
+    report (sensitivities, flat directions: studies.identification), whose flights the bounds
+    reuse. status "complete", "failed" (a flight of the differences failed: message), or
+    "interrupted" when should_stop() is true once they are flown (the report is whole: its
+    flights are few and not split), so identifiability.json and the exit code agree."""
     from .matching.experiments import ExperimentSet, case_evaluator
     from .report.experiment_outputs import identify_tables
-    from .studies.fit import InformationUnavailable, information
+    from .studies.fit import InformationUnavailable, information, remember_report
+    from .studies.identification import design_factors, identify, report_summary
 
+    problem = scenario.as_experiments()
     fmu = scenario_fmu(scenario)
-    space = DesignSpace.for_scenario(scenario)
-    values = {k: design.get(k, scenario.free_value(k)) for k in space.free}
-    status, message, cramer_rao = "complete", "", {}
+    space = DesignSpace.for_scenario(problem)
+    values = {k: design.get(k, problem.free_value(k)) for k in space.free}
+    centre = {**space.fixed, **design, **values}
+    status, message, cramer_rao, single = "complete", "", {}, {}
     with ExitStack() as stack:
-        evaluator = stack.enter_context(case_evaluator(scenario, fmu))
-        engine = stack.enter_context(make_engine("serial", scenario, fmu, evaluator=evaluator))
+        evaluator = stack.enter_context(case_evaluator(problem, fmu))
+        engine = stack.enter_context(make_engine("serial", problem, fmu, evaluator=evaluator))
+        experiments = ExperimentSet(engine, problem)
+        one = _one_component(problem, evaluator)
+        if one is not None:
+            report = identify(one, space, centre, design_factors(scenario, one, design))
+            remember_report(experiments, report.sensitivity)
+            single = {"identifiability": report_summary(report, None, _guess(problem, evaluator)),
+                      "weighting": {"normalise": scenario.objective.weighting.normalise,
+                                    "cost": scenario.objective.weighting.cost},
+                      "reference": scenario.design(scenario.objective.reference)}
+            if out is not None:
+                _write_sensitivity(out, one.target.times, report.sensitivity)
         try:
-            info = information(scenario, ExperimentSet(engine, scenario), space, {**space.fixed, **values})
+            info = information(problem, experiments, space, centre)
             assert info.fisher is not None
             eigenvalues = np.linalg.eigvalsh(info.fisher)
             cramer_rao = {"bounds": info.crlb, "correlation": info.correlation, "noise": info.noise,
@@ -539,9 +508,9 @@ def identify_experiments_job(scenario: Scenario, design: dict, out: OutputFolder
             status, message = "failed", f"no Cramer-Rao bounds: {error}"
             cramer_rao = {"unavailable": message}
     summary = {"status": status, "message": message, "design": design, "parameters": values,
-               "reference": fit_references(scenario), "cramer_rao": cramer_rao, **fmu_record(fmu),
+               "reference": fit_references(problem), "cramer_rao": cramer_rao, **single, **fmu_record(fmu),
                "config_sha256": scenario.sha256, "config": str(scenario.source), "versions": versions()}
-    return _identified(scenario, summary, out, should_stop, identify_tables)
+    return _identified(scenario, summary, out, should_stop, identifiability_tables if single else identify_tables)
 
 
 def _identified(scenario: Scenario, summary: dict, out: OutputFolder | None, should_stop, tables) -> dict:
@@ -936,36 +905,60 @@ def experiment_scores(scenario: Scenario, per_experiment: dict) -> dict:
             for name, e in per_experiment.items()}
 
 
-def simulate_experiments_job(scenario: Scenario, design: dict, out: OutputFolder | None,
-                             drawing: Drawing | None = None, on_flown=None) -> dict:
-    """simulate for a scenario with experiments: the design flown in every experiment against its
-    reference (a component flown beside it, or a file's samples), scored as a fit scores it; the
-    same outputs as a fit (orchestrator.report.experiment_outputs). on_flown(trajectories): as
-    fit_flights gives them, the design's flight named "candidate"."""
+def simulate_job(scenario: Scenario, design: dict, out: OutputFolder | None, drawing: Drawing | None = None,
+                 on_flown=None) -> dict:
+    """simulate, one job for every scenario: the design flown in every experiment of the scenario
+    as a list of experiments (the short form a list of one) against its reference (a component
+    flown beside it, or a file's samples), scored as a fit scores it; with one component
+    reference also its motor-off flight (with a motor) and the short form's figures. result.json,
+    trajectories, residuals, figures (drawn by `drawing`'s workers; None: in this process) and
+    report.html when `out` (None: nothing written). on_flown(trajectories): what was flown,
+    experiment -> {"target" or "measured", "candidate" (and "no_thrust")}: Trajectory."""
     from .matching.cases import Case
     from .matching.experiments import case_evaluator, stack
 
+    problem = scenario.as_experiments()
     fmu = scenario_fmu(scenario)
-    with case_evaluator(scenario, fmu) as evaluator:
-        per = {e.name: evaluator.evaluate_case(Case(design=scenario.experiment_design(design, e.name),
-                                                    experiment=e.name)).evaluation
-               for e in scenario.experiments}
-        flown = fit_flights(scenario, evaluator, design, "candidate")
+    flights, study = None, None
+    with case_evaluator(problem, fmu) as evaluator:
+        one = _one_component(problem, evaluator)
+        if one is not None:
+            pairs: dict = {}
+            study = _thrust_flights(one, "candidate", design, pairs)
+            flights = _with_motor_off(_fly(one, {"candidate": design}, pairs), study)
+            per = {problem.experiments[0].name: flights.scores["candidate"]}
+            flown = {problem.experiments[0].name: flights.flown}
+        else:
+            per = {e.name: evaluator.evaluate_case(Case(design=problem.experiment_design(design, e.name),
+                                                        experiment=e.name)).evaluation
+                   for e in problem.experiments}
+            flown = fit_flights(problem, evaluator, design, "candidate")
     if on_flown:
         on_flown(flown)
-    total = stack(design, [(e, per[e.name]) for e in scenario.experiments])
+    total = stack(design, [(e, per[e.name]) for e in problem.experiments])
     summary = {"status": RunStatus.OK if total.ok else RunStatus.FAILED, "message": total.message, "design": design,
                "ok": total.ok, "J": total.J, "epsilon": total.epsilon,
                "J_channels": by_channel(total.J_channels), "epsilon_channels": by_channel(total.epsilon_channels),
-               "parameters": {k: design[k] for k in design if k in scenario.optimization.free or k in FREE_PARAMETERS},
-               "reference": fit_references(scenario), "experiments": experiment_scores(scenario, per),
-               "fit_quality": _fit_quality(scenario, per, 0) if total.ok else None,
-               **_outliers(scenario, flown, per, "candidate"),
+               "parameters": {k: design[k] for k in design if k in problem.optimization.free or k in FREE_PARAMETERS},
+               "reference": fit_references(problem), "experiments": experiment_scores(problem, per),
+               "fit_quality": _fit_quality(problem, per, 0) if total.ok else None,
+               **_outliers(problem, flown, per, "candidate"),
                **fmu_record(fmu), "config_sha256": scenario.sha256, "config": str(scenario.source),
                "versions": versions()}
-    if out is not None:
-        write_result(out.staging, summary)       # first: small, and the numbers whatever the files after it do
-        _write_experiment_outputs(out, scenario, "simulate", summary, flown, per, "candidate", drawing)
+    if flights is not None:
+        summary.update(reference=scenario.design(scenario.objective.reference), **_motor_summary(study))
+    if out is None:
+        return summary
+    write_result(out.staging, summary)       # first: small, and the numbers whatever the files after it do
+    if flights is None:
+        _write_experiment_outputs(out, problem, "simulate", summary, flown, per, "candidate", drawing)
+        return summary
+    with Figures(drawing) as figures:
+        flights.write(out, {"target": "target (reference)", "candidate": "candidate",
+                            "no_thrust": "candidate, motor off"}, scenario, "candidate", figures)
+        _draw_motor(out, study, flights.times, _title(scenario, out), figures)
+    _write_report(out, scenario, "simulate", summary, {"full weight": summary["reference"], "candidate": design},
+                  {"full weight": (0.0, 0.0), "candidate": (summary["J"], summary["epsilon"])}, "candidate")
     return summary
 
 

@@ -99,12 +99,12 @@ def cmd_simulate(args) -> int:
         scenario = load_scenario_of(args)
         design = design_from(args, scenario)
         out = OutputFolder(args.out, args.force, input_files(args, scenario))
-        if scenario.experiments:
-            return _simulate_experiments(scenario, design, out, drawing)
         with out:
             from ..jobs import simulate_job
 
             summary = simulate_job(scenario, design, out, drawing)
+        if scenario.experiments:
+            return _said_experiments(summary, out)
     path = out.path
     say(design_table({"full weight": summary["reference"], "candidate": design},
                       {"full weight": (0.0, 0.0), "candidate": (summary["J"], summary["epsilon"])},
@@ -118,14 +118,12 @@ def cmd_simulate(args) -> int:
     return EXIT_OK
 
 
-def _simulate_experiments(scenario, design: dict, out, drawing) -> int:
-    """simulate for a scenario with experiments (orchestrator.jobs.simulate_experiments_job)."""
-    from ..jobs import simulate_experiments_job
+def _said_experiments(summary: dict, out) -> int:
+    """simulate's report for a scenario with experiments: the design, each experiment's scores,
+    fit quality; its exit code."""
     from ..matching.fit_quality import quality_line
     from ..report.text import experiment_lines
 
-    with out:
-        summary = simulate_experiments_job(scenario, design, out, drawing)
     quality = summary.get("fit_quality")
     say("design: " + ", ".join(f"{k}={v:.6g}" for k, v in summary["parameters"].items()), "",
         *experiment_lines(summary),

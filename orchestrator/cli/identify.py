@@ -86,17 +86,17 @@ def cmd_identify(args) -> int:
 
 
 def _identify_experiments(args, scenario, design: dict, stop) -> int:
-    """identify for a scenario with experiments (orchestrator.jobs.identify_experiments_job)."""
-    from ..jobs import identify_experiments_job
+    """identify for a scenario with experiments (orchestrator.jobs.identify_job): the bounds table."""
+    from ..jobs import identify_job
     from ..report.text import fit_table
 
     if args.out:
         from ..io.output_folder import OutputFolder
 
         with OutputFolder(args.out, args.force, input_files(args, scenario)) as out:
-            summary = identify_experiments_job(scenario, design, out, should_stop=stop)
+            summary = identify_job(scenario, design, out, should_stop=stop)
     else:
-        summary = identify_experiments_job(scenario, design, should_stop=stop)
+        summary = identify_job(scenario, design, should_stop=stop)
     say(fit_table(summary, "value"))
     if args.out:
         say(f"wrote {args.out}")

@@ -108,8 +108,8 @@ class ChannelDiagnostics:
     truncation: int             # K of the correction
     bias_share: float = math.nan            # of sum v^2 the mean explains
     time_offset_s: float | None = None      # tau of v ~ -tau (dy/dt) / sigma (None: no rate given)
-    time_offset_z: float = math.nan         # tau / its standard error
-    time_offset_share: float = math.nan     # of sum v^2 that tau explains
+    time_offset_z: float | None = None      # tau / its standard error (None: no rate given)
+    time_offset_share: float | None = None  # of sum v^2 that tau explains (None: no rate given)
 
     @property
     def white(self) -> bool:
@@ -120,7 +120,7 @@ class ChannelDiagnostics:
         offset (the residual follows the output's rate; without the rate, a large lag-1 value),
         a sensor bias (the mean explains much of it), and always model error."""
         causes: list[tuple[float, str]] = []         # (share, text)
-        if self.time_offset_s is None:
+        if self.time_offset_s is None or self.time_offset_z is None or self.time_offset_share is None:
             if self.rho[1] > TIME_OFFSET_RHO1:
                 causes.append((0.0, f"a time-tag offset (lag-1 autocorrelation {self.rho[1]:.2f}: a shifted time "
                                     "column or a sensor delay)"))
@@ -175,7 +175,7 @@ def channel_diagnostics(v, rate=None) -> ChannelDiagnostics:
     sd = float(np.std(v))
     mean_z = mean / (sd / math.sqrt(n)) if sd > 0 else math.inf
     outside = float(np.mean(np.abs(rho[1:h + 1]) > BAND / math.sqrt(n)))
-    tau, tau_z, tau_share = (None, math.nan, math.nan) if rate is None else time_offset(v, rate)
+    tau, tau_z, tau_share = (None, None, None) if rate is None else time_offset(v, rate)
     return ChannelDiagnostics(n, mean, mean_z, math.sqrt(gamma[0]), rho[:h + 1], h, outside, q, p,
                               truncation_lag(rho, n), mean ** 2 / gamma[0], tau, tau_z, tau_share)
 

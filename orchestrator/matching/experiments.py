@@ -235,7 +235,10 @@ def stack(design: dict, named: list[tuple[MatchExperiment, Evaluation]]) -> Eval
     """One Evaluation of the fit: J = sum w_e J_e, r = (sqrt(w_e) r_e ...), epsilon the largest."""
     failed = [(e, ev) for e, ev in named if not ev.ok]
     if failed:
-        return Evaluation.failed(design, f"experiment {failed[0][0].name}: {failed[0][1].message}")
+        (experiment, evaluation), = failed[:1]
+        if len(named) == 1 and experiment.name == Scenario.SINGLE:     # the short form names no experiment
+            return Evaluation.failed(design, evaluation.message)
+        return Evaluation.failed(design, f"experiment {experiment.name}: {evaluation.message}")
     w = [e.weight for e, _ev in named]
     J_channels = np.sum([wi * np.asarray(ev.J_channels) for wi, (_e, ev) in zip(w, named, strict=True)], axis=0)
     eps = np.max([np.asarray(ev.epsilon_channels) for _e, ev in named], axis=0)

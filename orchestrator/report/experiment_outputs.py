@@ -81,7 +81,7 @@ def write_experiment_outputs(out, scenario, flown: dict, evaluations: dict, run:
             states = {"target": target.states, run: flight.states}
             write_trajectories_csv(name("trajectories", "csv"), target.times, states, earth=earth)
             weights = scenario.objective.weights
-            _write_grid_residuals(name("residuals", "csv"), target.times, states, weights, run)
+            write_grid_residuals(name("residuals", "csv"), target.times, states, weights, run)
             evaluation = evaluations[experiment.name]
             channels = weighted_channel_views(target.times, states, weights, evaluation.J_channels,
                                               evaluation.epsilon_channels)
@@ -122,7 +122,7 @@ def _write_sample_residuals(path: Path, experiment, views) -> None:
                  header, columns)
 
 
-def _write_grid_residuals(path: Path, times, states: dict, weights, run: str) -> None:
+def write_grid_residuals(path: Path, times, states: dict, weights, run: str) -> None:
     """A component reference's weighted channels on the grid: target, run, run - target."""
     header, columns = ["time_s"], [np.asarray(times)]
     n = len(times)

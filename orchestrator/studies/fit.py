@@ -43,7 +43,7 @@ from ..matching.jacobian import difference_points, slope
 from ..matching.optimize import OptimizationResult, Settings, optimise
 from ..matching.profile import CHI_SQUARE_95, interval, profile_grid
 from ..matching.residual import residual_roots, weighted_channels
-from ..matching.sensitivity import CENTRAL_STEP
+from ..matching.sensitivity import CENTRAL_STEP, Sensitivity
 from .identification import Stage
 from .robust_design import RobustObjective, compare_designs
 from .weighted_run import WeightedRun, run_weighted
@@ -401,7 +401,7 @@ def fit(scenario: Scenario, engine, starts: list, *, space: DesignSpace | None =
         if should_stop is not None and should_stop():
             stopped = "the identifiability report and flat fallback"
     if stage is not None:
-        _remember_report(experiments, stage)
+        remember_report(experiments, stage.report.sensitivity)
     per = experiments.each([design])[0]
     report, problem = None, None
     before = experiments.flown
@@ -433,11 +433,10 @@ def fit(scenario: Scenario, engine, starts: list, *, space: DesignSpace | None =
                robust_run, profiled, weighted, stage, design, stopped, bounds_flown)
 
 
-def _remember_report(experiments: ExperimentSet, stage: Stage) -> None:
-    """The identifiability report's flights (the optimum and its 2 n central-difference
-    neighbours, at the step of the bounds' differences) for the bounds: flown once."""
+def remember_report(experiments: ExperimentSet, sensitivity: Sensitivity) -> None:
+    """The identifiability report's flights (its centre and 2 n central-difference neighbours,
+    at the step of the bounds' differences; one experiment) for the bounds: flown once."""
     (name,) = [e.name for e in experiments.scenario.experiments]
-    sensitivity = stage.report.sensitivity
     for evaluation in (sensitivity.centre, *sensitivity.plus, *sensitivity.minus):
         experiments.remember(evaluation.design, {name: evaluation})
 

@@ -71,3 +71,32 @@ def test_identify_and_robust_optimize_write_their_reports(synthetic, tmp_path, c
     assert all(f'<table id="{t}">' in page for t in ("design", "identifiability", "correlation"))
     assert written["identifiability"]["trajectories_flown"] == 2 * len(report["free"]) + 1
     assert "Cramer-Rao" in capsys.readouterr().out
+
+
+def test_identify_of_the_short_form_gives_the_fits_bounds_from_the_reports_flights(synthetic, tmp_path):
+    """One identify job for every scenario: the short form's identifiability report and the
+    Cramer-Rao bounds of its one experiment (the fit's rule) from the same 2 n + 1 flights, equal
+    to 1e-12 (the report's noise is stated, as the bounds')."""
+    from orchestrator.config.scenario import load_scenario
+    from orchestrator.jobs import identify_job
+    from orchestrator.matching.experiments import ExperimentSet
+
+    flown = []
+    each = ExperimentSet.each
+
+    def counted(self, designs):
+        before = self.flown
+        found = each(self, designs)
+        flown.append(self.flown - before)
+        return found
+
+    scenario = load_scenario(synthetic)
+    design = {"m": 10.0, "x_cm": -0.05, "Ixx": 0.62, "I": 5.2}
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(ExperimentSet, "each", counted)
+        summary = identify_job(scenario, design)
+    report, bounds = summary["identifiability"], summary["cramer_rao"]["bounds"]
+    assert report["trajectories_flown"] == 2 * len(report["free"]) + 1
+    assert sum(flown) == 0 and summary["cramer_rao"]["trajectories"] == 2 * len(report["free"]) + 1
+    assert bounds["experiment"] == pytest.approx(report["crlb"], rel=1e-12) and bounds["all"] == bounds["experiment"]
+    assert summary["reference"] == scenario.design(scenario.objective.reference)
