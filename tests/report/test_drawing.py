@@ -79,7 +79,7 @@ def test_a_stalled_worker_is_killed_and_its_figures_drawn_here(tmp_path):
 
 def test_a_figure_that_fails_in_the_command_keeps_result_json_and_says_which(tmp_path, scenario_file,
                                                                               monkeypatch, capsys):
-    from orchestrator import jobs
+    from orchestrator.jobs import flights as jobs
 
     def broken(path, *_):
         raise ValueError("no channel to draw")

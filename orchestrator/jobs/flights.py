@@ -1,0 +1,188 @@
+"""The flights a run shows and the files made of them: the short form's flights beside its target
+(Flights), each experiment's flights (fit_flights), the motor's, and the figures, CSVs and report.html.
+"""
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from rv6dof.assembly import earth_of, with_defaults
+from rv6dof.frames import STATE_NAMES
+
+from ..config.scenario import Scenario
+from ..fmi.master import Trajectory
+from ..io.output_folder import OutputFolder
+from ..io.trajectories import flight_columns, write_trajectories_csv
+from ..matching.evaluation import Evaluator
+from ..matching.residuals import flight_views, shares_by_name, weighted_channel_views
+from ..report.drawing import Drawing, Figures
+from ..report.experiment_outputs import write_grid_residuals
+from ..report.figure import figure_title
+from ..report.html import write_run_report
+from ..report.plots import (
+    CHANNEL_FILE,
+    FLIGHT_FILE,
+    HISTORY_FILE,
+    MOTOR_FILE,
+    channel_figure,
+    flight_figure,
+    history_figure,
+    history_points,
+    motor_figure,
+)
+from ..studies.thrust import ThrustStudy, motor_component, thrust_study
+
+MOTOR_LABELS = {"target": "target a_ref", "thrust": "with thrust", "no thrust": "motor off",
+                "thrust applied": "thrust applied", "command": "thrust law command"}
+
+
+def run_title(scenario: Scenario, out: OutputFolder) -> str:
+    return figure_title(scenario.name, out.path)
+
+
+@dataclass(frozen=True)
+class Flights:
+    """Designs flown once beside the target: their scores and states on the target's grid."""
+
+    times: np.ndarray
+    runs: dict          # "target" and each design's name -> states (n, 11)
+    scores: dict        # design's name -> Evaluation
+    flown: dict = field(default_factory=dict)
+    """The same runs as flown: name -> Trajectory of every output recorded (in_output_order)."""
+
+    def write(self, out: OutputFolder, labels: dict[str, str], scenario: Scenario, scored: str,
+              figures: Figures) -> None:
+        """The run's figures (shares of J and epsilon: the `scored` design's; altitudes over
+        the scenario's round body, if any), drawn by `figures`, then trajectories.csv and the
+        `scored` design's residuals.csv (report.experiment_outputs.write_grid_residuals)."""
+        earth = scenario_earth(scenario)
+        score = self.scores[scored]
+        channels = weighted_channel_views(self.times, self.runs, scenario.objective.weights,
+                                          score.J_channels, score.epsilon_channels)
+        flight = flight_views(self.times, {k: flight_columns(v, earth) for k, v in self.runs.items()})
+        if any(view.residuals for view in channels):    # a run flown beside the target
+            title = run_title(scenario, out)
+            figures.draw(channel_figure, out.file(CHANNEL_FILE), channels, labels, title, scored)
+            figures.draw(flight_figure, out.file(FLIGHT_FILE), flight, labels, title)
+        write_trajectories_csv(out.file("trajectories.csv"), self.times, self.runs, earth=earth)
+        if len(self.runs.get(scored, ())):
+            write_grid_residuals(out.file("residuals.csv"), self.times, self.runs, scenario.objective.weights, scored)
+
+
+def scenario_earth(scenario: Scenario):
+    """The round Earth or body the scenario's reference flies over (None: flat)."""
+    return earth_of(with_defaults(scenario.fmu_parameters(scenario.objective.reference)))
+
+
+def in_output_order(trajectory: Trajectory | None, outputs: tuple[str, ...]) -> Trajectory:
+    """The trajectory's columns in the FMU's order of its outputs (`outputs`), as fmpy records
+    them; None (never flown): no rows of the states."""
+    if trajectory is None:
+        return Trajectory(STATE_NAMES, np.zeros(0), np.zeros((0, len(STATE_NAMES))))
+    rank = {name: i for i, name in enumerate(outputs)}
+    names = tuple(sorted(trajectory.names, key=lambda name: rank.get(name, len(rank))))
+    if names == trajectory.names:
+        return trajectory
+    return Trajectory(names, trajectory.times, trajectory.values[:, [trajectory.names.index(n) for n in names]])
+
+
+def fly(evaluator: Evaluator, designs: dict[str, dict], flown: dict | None = None) -> Flights:
+    """Fly each design once (or take flown[name] = (Evaluation, Trajectory))."""
+    outputs = evaluator.session.outputs
+    runs, scores = {"target": evaluator.target_states}, {}
+    trajectories = {"target": in_output_order(evaluator.target, outputs)}
+    for name, design in designs.items():
+        if flown and name in flown and flown[name][0].design == design:
+            scores[name], trajectory = flown[name]
+        else:
+            scores[name], trajectory = evaluator.evaluate_flown(design)
+        runs[name] = trajectory.values if trajectory is not None else np.empty((0, 11))
+        trajectories[name] = in_output_order(trajectory, outputs)
+    return Flights(evaluator.target.times, runs, scores, trajectories)
+
+
+def thrust_flights(evaluator: Evaluator, name: str, design: dict, flown: dict) -> ThrustStudy | None:
+    """With a motor: fly `design` with it and with its mode off (flown[name] gets the first)."""
+    if motor_component(evaluator.scenario) is None:
+        return None
+    study = thrust_study(evaluator, design)
+    flown[name] = (study.evaluation, study.trajectory(study.flight))
+    return study
+
+
+def with_motor_off(flights: Flights, study: ThrustStudy | None) -> Flights:
+    """The motor-off flight beside the others (CSV and plots: run no_thrust)."""
+    if study is None:
+        return flights
+    off = study.trajectory(study.off_flight)
+    return replace(flights, runs={**flights.runs, "no_thrust": off.values}, flown={**flights.flown, "no_thrust": off})
+
+
+def motor_summary(study: ThrustStudy | None) -> dict:
+    """result.json's motor and thrust_comparison sections (none without a motor)."""
+    return {} if study is None else {"motor": study.summary, "thrust_comparison": study.comparison}
+
+
+def draw_motor(out: OutputFolder, study: ThrustStudy | None, times, title: str, figures: Figures) -> None:
+    """The motor's figure (none without a motor)."""
+    if study is not None:
+        figures.draw(motor_figure, out.file(MOTOR_FILE), times, study.series, MOTOR_LABELS, title)
+
+
+def write_sensitivity(out: OutputFolder, times, sensitivity) -> None:
+    """sensitivity_trajectories.csv: every flight of the central differences."""
+    write_trajectories_csv(out.file("sensitivity_trajectories.csv"), times, sensitivity.trajectories,
+                           comments=(f"central differences, step {sensitivity.step:g} "
+                                     "of each bound range: <parameter>+ / <parameter>-",))
+
+
+def write_report_page(out: OutputFolder, scenario: Scenario, command: str, summary: dict, designs: dict,
+                  scores: dict, scored: str, facts=()) -> None:
+    """report.html beside result.json: its numbers, the figures inlined."""
+    weights = scenario.objective.weights
+    write_run_report(out.staging, command=command, summary=summary, designs=designs, scores=scores,
+                     scored=scored, weights=weights, shares=shares_by_name(summary["J_channels"], weights),
+                     scenario=scenario.name, run=out.path.name, facts=facts,
+                     figure_names=(CHANNEL_FILE, FLIGHT_FILE, HISTORY_FILE, MOTOR_FILE))
+
+
+EXPERIMENT_LABELS = {"measured": "measured", "optimum": "fit", "candidate": "candidate",
+                     "target": "reference component"}
+
+
+def write_experiment_files(out: OutputFolder, scenario: Scenario, command: str, summary: dict, flown: dict,
+                              evaluations: dict, run: str, drawing: Drawing | None = None, history=None) -> None:
+    """Every experiment's trajectories, residuals and figure, J's history (a fit's: `history`,
+    the solver's), then report.html (orchestrator.report.experiment_outputs)."""
+    from ..report.experiment_outputs import write_experiment_outputs, write_experiment_report
+
+    with Figures(drawing) as figures:
+        write_experiment_outputs(out, scenario, flown, evaluations, run, EXPERIMENT_LABELS, figures)
+        if history:
+            figures.draw(history_figure, out.file(HISTORY_FILE), history_points(history), scenario.objective.weights,
+                         run_title(scenario, out))
+    write_experiment_report(out, scenario, command, summary,
+                            ((HISTORY_FILE, "J at each iteration of the solver"),) if history else ())
+
+
+def fit_flights(scenario: Scenario, evaluator, design: dict, run: str = "optimum") -> dict:
+    """experiment -> {"target" (a component reference's recorded flight) or "measured" (a file's
+    samples: its times, each channel in SI, nan where a cell is missing), "optimum": the
+    candidate at `design`}: Trajectories. The optimum is flown once more per experiment, here:
+    the fit's engine keeps the scores of its flights, not their trajectories."""
+    evaluator.use_nominal()
+    flown = {}
+    for e in scenario.experiments:
+        one = evaluator.evaluators[e.name]
+        outputs = one.session.outputs
+        if e.from_file:
+            reference = e.reference
+            runs = {"measured": Trajectory(tuple(c.output for c in reference.channels), reference.times,
+                                           reference.values)}
+        else:
+            runs = {"target": in_output_order(one.target, outputs)}
+        values = scenario.fmu_design(design, e.name)     # as the engine's case flies it
+        flies = bool(np.isfinite(list(values.values())).all())  # else never flown (as Evaluator's rule)
+        runs[run] = in_output_order(one.fly(values)[0] if flies else None, outputs)
+        flown[e.name] = runs
+    return flown
