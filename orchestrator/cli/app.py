@@ -297,7 +297,7 @@ def _fit_report(progress):
         progress.close()
         o = summary["optimality"]
         quality = summary.get("fit_quality")
-        say("", fit_table(summary), "",
+        say(fit_table(summary), "",
             *([quality_line(quality)] + ([f"warning: {quality['warning']}"] if quality["warning"] else [])
               if quality else []),
             f"status: {summary['status']} ({summary['message']})",

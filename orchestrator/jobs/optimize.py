@@ -383,7 +383,7 @@ def _fit_summary(scenario: Scenario, fmu, done, workers) -> dict:
     total = stack(design, [(e, done.per_experiment[e.name]) for e in scenario.experiments])
     return {
         "status": result.status, "message": result.message, "J": best.J, "J_start": first.J_start,
-        "epsilon": max(e.epsilon for e in done.per_experiment.values()) if total.ok else total.epsilon,
+        "epsilon": total.epsilon,
         "J_channels": by_channel(total.J_channels),
         "epsilon_channels": by_channel(total.epsilon_channels),
         "parameters": {k: design[k] for k in free},

@@ -232,7 +232,8 @@ def case_evaluator(scenario: Scenario, fmu_path=None):
 
 
 def stack(design: dict, named: list[tuple[MatchExperiment, Evaluation]]) -> Evaluation:
-    """One Evaluation of the fit: J = sum w_e J_e, r = (sqrt(w_e) r_e ...), epsilon the largest."""
+    """One Evaluation of the fit: J = sum w_e J_e, r = (sqrt(w_e) r_e ...), epsilon the largest
+    experiment's (of its weighted channels), epsilon_channels each channel's largest."""
     failed = [(e, ev) for e, ev in named if not ev.ok]
     if failed:
         (experiment, evaluation), = failed[:1]
@@ -245,7 +246,8 @@ def stack(design: dict, named: list[tuple[MatchExperiment, Evaluation]]) -> Eval
     r = np.concatenate([math.sqrt(wi) * np.asarray(ev.residual) for wi, (_e, ev) in zip(w, named, strict=True)])
     channels = np.concatenate([np.asarray(ev.residual_channels) for _e, ev in named])
     J = float(sum(wi * ev.J for wi, (_e, ev) in zip(w, named, strict=True)))
-    return Evaluation(dict(design), True, J, tuple(J_channels), float(eps.max()), tuple(eps), "", r, channels)
+    epsilon = max(ev.epsilon for _e, ev in named)     # each experiment's: of its weighted channels
+    return Evaluation(dict(design), True, J, tuple(J_channels), epsilon, tuple(eps), "", r, channels)
 
 
 def design_key(design: dict) -> tuple:
