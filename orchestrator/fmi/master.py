@@ -13,33 +13,23 @@ the model description. FMU log messages are kept per instance so a rejected
 candidate can say why.
 """
 
-import itertools
 import shutil
-import weakref
 from ctypes import byref
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 from fmpy import extract, read_model_description
-from fmpy.fmi1 import FMICallException, calloc, free
-from fmpy.fmi2 import (
-    FMU2Slave,
-    fmi2CallbackAllocateMemoryTYPE,
-    fmi2CallbackFreeMemoryTYPE,
-    fmi2CallbackFunctions,
-    fmi2CallbackLoggerTYPE,
-    fmi2Real,
-    fmi2ValueReference,
-)
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Slave, fmi2Real, fmi2ValueReference
 from fmpy.fmi3 import FMU3Slave, fmi3Boolean, fmi3Float64
-from fmpy.logging import addLoggerProxy
 
 from rv6dof.frames import STATE_NAMES
 
 from ..errors import RunError
 from ..io.native_tables import convert_aero_database, convert_atmosphere_table
 from ..paths import NATIVE3_FMU, NATIVE_FMU
+from .fmi2_log import LogRoute
 from .stepping import CHUNK_ROWS, FlightPlan, Record, Start, fly
 
 NATIVE_MODEL_IDENTIFIER = NATIVE_FMU.stem
@@ -51,23 +41,6 @@ _CONVERTED = {"aero_database": (".json", convert_aero_database), "atmosphere": (
 FMI_OK, FMI_WARNING, FMI_DISCARD = 0, 1, 2
 _CHUNK_ROWS = CHUNK_ROWS
 STATUS_NAMES = ("ok", "warning", "discard", "error", "fatal", "pending")
-
-# fmpy formats an FMU's variadic log calls in one process-wide C proxy, which calls the
-# Python logger registered last (fmpy/logging). So the process has one logger, and each
-# session passes its own number as componentEnvironment: every message reaches the session,
-# then the instance, that logged it, however many sessions (and threads) there are.
-_SESSIONS: "weakref.WeakValueDictionary[int, FmuSession]" = weakref.WeakValueDictionary()
-_ENVIRONMENTS = itertools.count(1)
-
-
-def _dispatch(environment, instance, status, _category, message) -> None:
-    session = _SESSIONS.get(environment or 0)
-    if session is not None:
-        session.on_log(instance, status, message)
-
-
-_LOGGER = fmi2CallbackLoggerTYPE(_dispatch)
-
 
 @dataclass(frozen=True)
 class Trajectory:
@@ -342,9 +315,10 @@ class FmuSession:
         self.native = self.model_identifier in NATIVE_MODEL_IDENTIFIERS
         self._converted: dict[str, str] = {}
         self._logs: dict[str, FmuInstance] = {}
-        self._environment = next(_ENVIRONMENTS)
-        _SESSIONS[self._environment] = self
-        self.callbacks = self._make_callbacks()
+        # FMI 2 messages come through the master's own proxy (orchestrator/fmi/fmi2_log.py),
+        # not fmpy's process-wide one, which any other fmpy caller rebinds
+        self._log_route = LogRoute(self.on_log)
+        self.callbacks = self._log_route.callbacks
         kind = Fmu3Instance if description.fmiVersion.startswith("3") else FmuInstance
         self.instances = {name: kind(self, name) for name in instance_names}
         self._logs.update(self.instances)
@@ -364,16 +338,7 @@ class FmuSession:
             self._converted[value] = str(target)
         return self._converted[value]
 
-    def _make_callbacks(self):
-        callbacks = fmi2CallbackFunctions()
-        callbacks.logger = _LOGGER
-        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        callbacks.componentEnvironment = self._environment
-        addLoggerProxy(byref(callbacks))
-        return callbacks
-
-    def on_log(self, instance: bytes, status: int, message: bytes) -> None:
+    def on_log(self, instance: bytes, status: int, _category: bytes | None, message: bytes) -> None:
         owner = self._logs.get(instance.decode(errors="replace"))
         if owner is not None:
             owner.log.append((STATUS_NAMES[status], message.decode(errors="replace")))
@@ -382,7 +347,7 @@ class FmuSession:
         for instance in self.instances.values():
             instance.close()
         self.instances.clear()
-        _SESSIONS.pop(self._environment, None)
+        self._log_route.close()
         shutil.rmtree(self.unzipped, ignore_errors=True)
 
     def __enter__(self):

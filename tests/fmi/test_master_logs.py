@@ -2,8 +2,9 @@
 
 fmpy formats an FMU's variadic log calls in one process-wide proxy that calls
 the Python logger registered last; the master therefore registers one logger
-for the process and tells sessions apart by the componentEnvironment each
-passes at instantiation.
+for the process in a copy of that proxy of its own (orchestrator/fmi/fmi2_log.py)
+and tells sessions apart by the componentEnvironment each passes at
+instantiation.
 """
 
 from orchestrator.fmi.master import FmuSession
