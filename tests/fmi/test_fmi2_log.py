@@ -2,9 +2,9 @@
 
 fmpy's C proxy for the variadic FMI 2 logger (fmpy/logging) holds one Python logger for the
 whole process, the one registered last. fmpy.simulate_fmu(logger=...) registers its own and
-frees it when it returns; before orchestrator/fmi/fmi2_log.py the master's sessions used that
-proxy: an FMU of a session then called freed memory when it logged, and the process died of a
-segmentation fault. Each
+frees it when it returns; before orchestrator/fmi/fmi2_log.py the master's sessions, and the
+test helpers of tests/native (one logger per instance), used that proxy: an FMU of a session
+then called freed memory when it logged, and the process died of a segmentation fault. Each
 sequence runs in a child interpreter, so a crash fails the test rather than the test run.
 """
 
@@ -72,3 +72,15 @@ def test_a_session_leaves_a_users_fmpy_logger_alone(sequence):
     the session took fmpy's proxy over and the message was dropped)."""
     assert sequence.returncode == 0, sequence.stderr[-3000:]
     assert "user: fmi2DoStep: not allowed in instantiated" in sequence.stdout, sequence.stdout
+
+
+def test_the_state_message_tests_then_fmpy_defaults_in_one_process(native_fmu_path):
+    """The order that crashed: FMI 2 instances logging through test helpers, freed, then fmpy's
+    default callbacks, whose FMU logs the ground at the discarded step."""
+    nodes = ["tests/native/test_native_state_messages.py::test_a_state_of_another_build_names_its_version",
+             "tests/native/test_native3_messages.py::test_the_fmi2_fmu_still_names_fmi2_do_step",
+             "tests/fmi/test_stop_status.py::test_fmi2_status_after_a_discarded_step"]
+    done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", *nodes],
+                          capture_output=True, text=True, timeout=300, cwd=ROOT)
+    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
+    assert "5 passed" in done.stdout, done.stdout[-3000:]

@@ -4,13 +4,13 @@ The FMI 2 FMU keeps the fmi2 names (the Python FMU's words, tests/native/test_na
 
 import re
 import zipfile
-from ctypes import byref
 from pathlib import Path
 
 import pytest
 from fmpy import extract, read_model_description
 
 from orchestrator.builds.products import NATIVE3_VEHICLE, ensure
+from orchestrator.fmi.fmi2_log import LogRoute
 from tests.native.state_corruption import call as _status
 
 NATIVE = Path(__file__).resolve().parents[2] / "fmu_src" / "native"
@@ -51,19 +51,15 @@ def test_the_substep_cap_names_fmi3_do_step(native3_path):
 
 
 def test_the_fmi2_fmu_still_names_fmi2_do_step(native_fmu_path):
-    from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
-    from fmpy.logging import addLoggerProxy
+    from fmpy.fmi2 import FMU2Slave
 
     description = read_model_description(str(native_fmu_path))
     vr = {v.name: v.valueReference for v in description.modelVariables}
     messages: list = []
-    callbacks = fmi2CallbackFunctions()
-    callbacks.logger = fmi2CallbackLoggerTYPE(lambda _env, _name, status, _category, text:
-                                              messages.append((status, text.decode())))
-    addLoggerProxy(byref(callbacks))
+    route = LogRoute(lambda _name, status, _category, text: messages.append((status, text.decode())))
     slave = FMU2Slave(guid=description.guid, unzipDirectory=extract(str(native_fmu_path)),
                       modelIdentifier=description.coSimulation.modelIdentifier, instanceName="two")
-    slave.instantiate(loggingOn=True, callbacks=callbacks)
+    slave.instantiate(loggingOn=True, callbacks=route.callbacks)
     slave.setReal([vr["max_step"]], [1e-6])
     slave.setupExperiment(startTime=0.0)
     slave.enterInitializationMode()

@@ -15,13 +15,13 @@ tests/native/test_native_state.py.
 import functools
 import shutil
 import struct
-from ctypes import byref
 from pathlib import Path
 
 import pytest
 from fmpy import extract, read_model_description
 
 from orchestrator.builds.products import NATIVE3_VEHICLE, NATIVE_THRUST_LAW, ensure
+from orchestrator.fmi.fmi2_log import LogRoute
 from tests.native.state_corruption import call as _status
 
 FMI_ERROR = 3   # fmi2Error and fmi3Error
@@ -54,16 +54,15 @@ class Fmi2:
             getattr(self.slave, self.slave_calls[call]) for call in ("get", "set", "serialize", "deserialize"))
 
     def _instantiated(self, md, folder: str, name: str, messages: list):
-        from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
-        from fmpy.logging import addLoggerProxy
+        """The messages come through the master's own log proxy (LogRoute), kept with the instance:
+        fmpy's addLoggerProxy would leave its process-wide logger, which fmpy's default callbacks
+        call too, pointing at this one once it is freed (tests/fmi/test_fmi2_log.py)."""
+        from fmpy.fmi2 import FMU2Slave
 
-        self.callbacks = fmi2CallbackFunctions()
-        self.callbacks.logger = fmi2CallbackLoggerTYPE(lambda _env, _name, _status, _category, text:
-                                                       messages.append(text.decode()))
-        addLoggerProxy(byref(self.callbacks))
+        self.log_route = LogRoute(lambda _name, _status, _category, text: messages.append(text.decode()))
         slave = FMU2Slave(guid=md.guid, unzipDirectory=folder, modelIdentifier=md.coSimulation.modelIdentifier,
                           instanceName=name)
-        slave.instantiate(loggingOn=False, callbacks=self.callbacks)
+        slave.instantiate(loggingOn=False, callbacks=self.log_route.callbacks)
         return slave
 
     def initialise(self, strings: dict | None = None) -> None:
