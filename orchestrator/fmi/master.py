@@ -30,6 +30,7 @@ from ..errors import RunError
 from ..io.native_tables import convert_aero_database, convert_atmosphere_table
 from ..paths import NATIVE3_FMU, NATIVE_FMU
 from .fmi2_log import LogRoute
+from .pythonfmu_exit import release_interpreter_guard
 from .stepping import CHUNK_ROWS, FlightPlan, Record, Start, fly
 
 NATIVE_MODEL_IDENTIFIER = NATIVE_FMU.stem
@@ -86,6 +87,7 @@ class FmuInstance:
         slave = FMU2Slave(guid=self.session.guid, unzipDirectory=self.session.unzipped,
                           modelIdentifier=self.session.model_identifier, instanceName=self.name)
         slave.instantiate(loggingOn=True, callbacks=self.session.callbacks)
+        release_interpreter_guard(slave.dll)   # a pythonfmu FMU: nothing for the exit to free twice
         return slave
 
     def _call(self, function, *args) -> int:
