@@ -2,7 +2,7 @@
 (Flights), each experiment's flights (fit_flights), the motor's, and the figures, CSVs and report.html.
 """
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -12,11 +12,11 @@ from rv6dof.frames import STATE_NAMES
 from ..config.scenario import Scenario
 from ..fmi.master import Trajectory
 from ..io.output_folder import OutputFolder
-from ..io.trajectories import flight_columns, write_trajectories_csv
+from ..io.trajectories import write_trajectories_csv
 from ..matching.evaluation import Evaluator
-from ..matching.residuals import flight_views, shares_by_name, weighted_channel_views
+from ..matching.residuals import shares_by_name
 from ..report.drawing import Drawing, Figures
-from ..report.experiment_outputs import write_grid_residuals
+from ..report.experiment_outputs import write_experiment_outputs
 from ..report.figure import figure_title
 from ..report.html import write_run_report
 from ..report.plots import (
@@ -24,8 +24,6 @@ from ..report.plots import (
     FLIGHT_FILE,
     HISTORY_FILE,
     MOTOR_FILE,
-    channel_figure,
-    flight_figure,
     history_figure,
     history_points,
     motor_figure,
@@ -42,31 +40,19 @@ def run_title(scenario: Scenario, out: OutputFolder) -> str:
 
 @dataclass(frozen=True)
 class Flights:
-    """Designs flown once beside the target: their scores and states on the target's grid."""
+    """Designs flown once beside the target: their scores and flights."""
 
-    times: np.ndarray
-    runs: dict          # "target" and each design's name -> states (n, 11)
+    times: np.ndarray   # the target's grid
     scores: dict        # design's name -> Evaluation
-    flown: dict = field(default_factory=dict)
-    """The same runs as flown: name -> Trajectory of every output recorded (in_output_order)."""
+    flown: dict         # "target" and each design's name -> Trajectory of every output (in_output_order)
 
-    def write(self, out: OutputFolder, labels: dict[str, str], scenario: Scenario, scored: str,
+    def write(self, out: OutputFolder, scenario: Scenario, labels: dict[str, str], scored: str,
               figures: Figures) -> None:
-        """The run's figures (shares of J and epsilon: the `scored` design's; altitudes over
-        the scenario's round body, if any), drawn by `figures`, then trajectories.csv and the
-        `scored` design's residuals.csv (report.experiment_outputs.write_grid_residuals)."""
-        earth = scenario_earth(scenario)
-        score = self.scores[scored]
-        channels = weighted_channel_views(self.times, self.runs, scenario.objective.weights,
-                                          score.J_channels, score.epsilon_channels)
-        flight = flight_views(self.times, {k: flight_columns(v, earth) for k, v in self.runs.items()})
-        if any(view.residuals for view in channels):    # a run flown beside the target
-            title = run_title(scenario, out)
-            figures.draw(channel_figure, out.file(CHANNEL_FILE), channels, labels, title, scored)
-            figures.draw(flight_figure, out.file(FLIGHT_FILE), flight, labels, title)
-        write_trajectories_csv(out.file("trajectories.csv"), self.times, self.runs, earth=earth)
-        if len(self.runs.get(scored, ())):
-            write_grid_residuals(out.file("residuals.csv"), self.times, self.runs, scenario.objective.weights, scored)
+        """The run's trajectories, residuals and figures (report.experiment_outputs; shares of J
+        and epsilon: the `scored` design's) for `scenario`'s one experiment (a list of one)."""
+        (name,) = [e.name for e in scenario.experiments]
+        write_experiment_outputs(out, scenario, {name: self.flown}, {name: self.scores[scored]}, scored, labels,
+                                 figures)
 
 
 def scenario_earth(scenario: Scenario):
@@ -89,16 +75,14 @@ def in_output_order(trajectory: Trajectory | None, outputs: tuple[str, ...]) -> 
 def fly(evaluator: Evaluator, designs: dict[str, dict], flown: dict | None = None) -> Flights:
     """Fly each design once (or take flown[name] = (Evaluation, Trajectory))."""
     outputs = evaluator.session.outputs
-    runs, scores = {"target": evaluator.target_states}, {}
-    trajectories = {"target": in_output_order(evaluator.target, outputs)}
+    scores, trajectories = {}, {"target": in_output_order(evaluator.target, outputs)}
     for name, design in designs.items():
         if flown and name in flown and flown[name][0].design == design:
             scores[name], trajectory = flown[name]
         else:
             scores[name], trajectory = evaluator.evaluate_flown(design)
-        runs[name] = trajectory.values if trajectory is not None else np.empty((0, 11))
         trajectories[name] = in_output_order(trajectory, outputs)
-    return Flights(evaluator.target.times, runs, scores, trajectories)
+    return Flights(evaluator.target.times, scores, trajectories)
 
 
 def thrust_flights(evaluator: Evaluator, name: str, design: dict, flown: dict) -> ThrustStudy | None:
@@ -114,8 +98,7 @@ def with_motor_off(flights: Flights, study: ThrustStudy | None) -> Flights:
     """The motor-off flight beside the others (CSV and plots: run no_thrust)."""
     if study is None:
         return flights
-    off = study.trajectory(study.off_flight)
-    return replace(flights, runs={**flights.runs, "no_thrust": off.values}, flown={**flights.flown, "no_thrust": off})
+    return replace(flights, flown={**flights.flown, "no_thrust": study.trajectory(study.off_flight)})
 
 
 def motor_summary(study: ThrustStudy | None) -> dict:
@@ -137,7 +120,7 @@ def write_sensitivity(out: OutputFolder, times, sensitivity) -> None:
 
 
 def write_report_page(out: OutputFolder, scenario: Scenario, command: str, summary: dict, designs: dict,
-                  scores: dict, scored: str, facts=()) -> None:
+                      scores: dict, scored: str, facts=()) -> None:
     """report.html beside result.json: its numbers, the figures inlined."""
     weights = scenario.objective.weights
     write_run_report(out.staging, command=command, summary=summary, designs=designs, scores=scores,

@@ -162,26 +162,27 @@ def _record_stop(summary: dict, stopped: str | None, should_stop) -> None:
 
 def _write_single_outputs(out: OutputFolder, scenario: Scenario, summary: dict, solved, robust: bool,
                           drawing: Drawing | None) -> None:
-    """The short form's outputs: the target, guess, optimum (and nominal, motor-off) flights'
-    figures and trajectories.csv, J's history, the motor, the identifiability report's flights,
-    then report.html."""
+    """The outputs of one component reference: the target, guess, optimum (and nominal,
+    motor-off) flights' trajectories, residuals and figures (report.experiment_outputs), J's
+    history, the motor, the identifiability report's flights, then report.html."""
     flights, study, times = solved.flights, solved.study, solved.flights.times
     with Figures(drawing) as figures:
-        flights.write(out, {"target": "full weight (target)", "guess": "similarity guess",
-                            "nominal": "nominal optimum", "optimum": "robust optimum" if robust else "optimum",
-                            "no_thrust": "optimum, motor off"}, scenario, "optimum", figures)
+        flights.write(out, scenario.as_experiments(),
+                      {"target": "full weight (target)", "guess": "similarity guess", "nominal": "nominal optimum",
+                       "optimum": "robust optimum" if robust else "optimum", "no_thrust": "optimum, motor off"},
+                      "optimum", figures)
         figures.draw(history_figure, out.file(HISTORY_FILE), history_points(solved.fit.result.history),
                      scenario.objective.weights, run_title(scenario, out))
         draw_motor(out, study, times, run_title(scenario, out), figures)
         if solved.fit.stage is not None:
             write_sensitivity(out, times, solved.fit.stage.report.sensitivity)
     write_report_page(out, scenario, "optimize", summary,
-                  {"full weight": summary["reference"], "similarity guess": summary["initial_guess"],
-                   "optimum": summary["parameters"]},
-                  {"full weight": (0.0, 0.0), "similarity guess": (summary["J_initial"], summary["epsilon_initial"]),
-                   "optimum": (summary["J"], summary["epsilon"])}, "optimum",
-                  [("weighting", summary["weighting"]["description"]),
-                   ("iterations", str(summary["iterations"])), ("wall time", f"{summary['wall_time_s']:.1f} s")])
+                      {"full weight": summary["reference"], "similarity guess": summary["initial_guess"],
+                       "optimum": summary["parameters"]},
+                      {"full weight": (0.0, 0.0), "optimum": (summary["J"], summary["epsilon"]),
+                       "similarity guess": (summary["J_initial"], summary["epsilon_initial"])}, "optimum",
+                      [("weighting", summary["weighting"]["description"]),
+                       ("iterations", str(summary["iterations"])), ("wall time", f"{summary['wall_time_s']:.1f} s")])
 
 
 def _with_static_margin(space: DesignSpace, margin: float | None, guess: SimilarityGuess | None) -> DesignSpace:

@@ -86,9 +86,9 @@ def simulate_job(scenario: Scenario, design: dict, out: OutputFolder | None, dra
         write_experiment_files(out, problem, "simulate", summary, flown, per, "candidate", drawing)
         return summary
     with Figures(drawing) as figures:
-        flights.write(out, {"target": "target (reference)", "candidate": "candidate",
-                            "no_thrust": "candidate, motor off"}, scenario, "candidate", figures)
+        flights.write(out, problem, {"target": "target (reference)", "candidate": "candidate",
+                                     "no_thrust": "candidate, motor off"}, "candidate", figures)
         draw_motor(out, study, flights.times, run_title(scenario, out), figures)
     write_report_page(out, scenario, "simulate", summary, {"full weight": summary["reference"], "candidate": design},
-                  {"full weight": (0.0, 0.0), "candidate": (summary["J"], summary["epsilon"])}, "candidate")
+                      {"full weight": (0.0, 0.0), "candidate": (summary["J"], summary["epsilon"])}, "candidate")
     return summary

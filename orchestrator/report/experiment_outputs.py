@@ -25,13 +25,13 @@ from rv6dof.frames import STATE_NAMES
 
 from ..config.experiments import FileReference
 from ..io.atomic import atomic_file
-from ..io.trajectories import write_trajectories_csv
+from ..io.trajectories import flight_columns, write_trajectories_csv
 from ..matching.experiments import fitted_samples
-from ..matching.residuals import sample_views, weighted_channel_views
+from ..matching.residuals import flight_views, sample_views, weighted_channel_views
 from .drawing import Figures
 from .figure import figure_title
 from .html import write_study_report
-from .plots import channel_figure, samples_figure
+from .plots import channel_figure, flight_figure, samples_figure
 from .units import UNITS
 
 
@@ -41,29 +41,39 @@ def experiment_file(stem: str, suffix: str, experiment: str, several: bool) -> s
 
 
 def channel_figure_names(scenario) -> list[tuple[str, str]]:
-    """(file, caption) of every experiment's channel figure, in the scenario's order."""
+    """(file, caption) of every experiment's channel figure (and a component reference's flight
+    figure), in the scenario's order."""
     several = len(scenario.experiments) > 1
-    return [(experiment_file("channels", "png", e.name, several),
-             f"experiment {e.name}: " + ("the measured samples, the fitted history and the residuals in sigma units"
-                                         if e.from_file else "every weighted channel, largest share of J first, "
-                                         "with the design minus the reference component"))
-            for e in scenario.experiments]
+    names = []
+    for e in scenario.experiments:
+        names.append((experiment_file("channels", "png", e.name, several),
+                      f"experiment {e.name}: " + ("the measured samples, the fitted history and the residuals in "
+                                                  "sigma units" if e.from_file else "every weighted channel, largest "
+                                                  "share of J first, with the design minus the reference component")))
+        if not e.from_file:
+            names.append((experiment_file("flight", "png", e.name, several),
+                          f"experiment {e.name}: altitude and speed, with the design minus the reference component"))
+    return names
 
 
 def write_experiment_outputs(out, scenario, flown: dict, evaluations: dict, run: str, labels: dict,
                              figures: Figures) -> None:
-    """Every experiment's trajectories, residuals and channel figure (module docstring).
+    """Every experiment's trajectories, residuals and channel figure (module docstring); a
+    component reference's flight figure too.
 
-    flown: experiment -> {"measured" (a file reference) or "target" (a component), run: Trajectory},
-    as orchestrator.jobs.fit_flights gives them; evaluations: experiment -> its Evaluation at the
-    design (its J per channel orders a component's figure); run: the flown design's name."""
+    flown: experiment -> {"measured" (a file reference) or "target" (a component), run, and any
+    other flight shown beside them (the short form's "guess", "nominal", "no_thrust"): Trajectory},
+    as orchestrator.jobs.flights gives them; evaluations: experiment -> its Evaluation at the
+    design (its J per channel orders a component's figure); run: the scored design's name."""
     several = len(scenario.experiments) > 1
     parameters = with_defaults(scenario.fmu_parameters(scenario.objective.candidate))
     earth = earth_of(parameters)
     for experiment in scenario.experiments:
         runs = flown[experiment.name]
         flight = runs[run]
-        title = figure_title(scenario.name, out.path) + f" / experiment {experiment.name}"
+        title = figure_title(scenario.name, out.path)
+        if several or experiment.name != scenario.SINGLE:
+            title += f" / experiment {experiment.name}"
 
         def name(stem: str, suffix: str, experiment=experiment) -> Path:
             return out.file(experiment_file(stem, suffix, experiment.name, several))
@@ -76,16 +86,18 @@ def write_experiment_outputs(out, scenario, flown: dict, evaluations: dict, run:
             views = sample_views(experiment.reference, flight, samples, UNITS)
             _write_sample_residuals(name("residuals", "csv"), experiment, views)
             figures.draw(samples_figure, name("channels", "png"), views, labels, title, run)
-        else:
-            target = runs["target"]
-            states = {"target": target.states, run: flight.states}
-            write_trajectories_csv(name("trajectories", "csv"), target.times, states, earth=earth)
-            weights = scenario.objective.weights
-            write_grid_residuals(name("residuals", "csv"), target.times, states, weights, run)
-            evaluation = evaluations[experiment.name]
-            channels = weighted_channel_views(target.times, states, weights, evaluation.J_channels,
-                                              evaluation.epsilon_channels)
+            continue
+        times, weights = runs["target"].times, scenario.objective.weights
+        states = {label: trajectory.states for label, trajectory in runs.items()}    # "target" first
+        write_trajectories_csv(name("trajectories", "csv"), times, states, earth=earth)
+        if len(flight.times):
+            write_grid_residuals(name("residuals", "csv"), times, states, weights, run)
+        evaluation = evaluations[experiment.name]
+        channels = weighted_channel_views(times, states, weights, evaluation.J_channels, evaluation.epsilon_channels)
+        if any(view.residuals for view in channels):        # a run flown beside the target
             figures.draw(channel_figure, name("channels", "png"), channels, labels, title, run)
+            paths = flight_views(times, {label: flight_columns(v, earth) for label, v in states.items()})
+            figures.draw(flight_figure, name("flight", "png"), paths, labels, title)
 
 
 def _write_table(path: Path, comments: list[str], header: list[str], columns: list[np.ndarray]) -> None:

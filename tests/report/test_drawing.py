@@ -79,13 +79,13 @@ def test_a_stalled_worker_is_killed_and_its_figures_drawn_here(tmp_path):
 
 def test_a_figure_that_fails_in_the_command_keeps_result_json_and_says_which(tmp_path, scenario_file,
                                                                               monkeypatch, capsys):
-    from orchestrator.jobs import flights as jobs
+    from orchestrator.report import experiment_outputs
 
     def broken(path, *_):
         raise ValueError("no channel to draw")
 
     monkeypatch.setenv(INLINE_VARIABLE, "inline")              # drawn here, where the patch applies
-    monkeypatch.setattr(jobs, "channel_figure", broken)
+    monkeypatch.setattr(experiment_outputs, "channel_figure", broken)
     out = tmp_path / "out"
     assert main(["optimize", str(scenario_file), "-o", str(out), "--quiet"]) == 1
     message = capsys.readouterr().err
