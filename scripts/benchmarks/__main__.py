@@ -1,4 +1,4 @@
-"""The benchmarks (not tests): one harness (scripts/benchmarks/harness.py), seven suites.
+"""The benchmarks (not tests): one harness (scripts/benchmarks/harness.py), eight suites.
 
     .venv/bin/python -m scripts.benchmarks SUITE [--repeats N] [--json FILE] [suite options]
 
@@ -17,6 +17,9 @@
   hosts    the per-step cost of the python FMU in each co-simulation host
   scale    the studies at scale: engines at 1,000 samples, driver memory and first row at
            1e4-1e6 samples, resume, the scheduler's cost per chunk (docs/scale.md)
+  composite  issue 31's composite fit (gyro bias, late tags, wild points, two flights) and
+           its clean counterparts: trajectories per stage, status, error in CRB; the
+           shipped example's and telemetry fit's evaluations
 
 Run from the repository's root. Each suite prints its rows as they come, then one table
 (best, median, CPU, ratio to its baseline measured in the same run); --json writes them
@@ -30,7 +33,7 @@ from pathlib import Path
 
 from .harness import Bench
 
-SUITES = ("fmu", "loop", "command", "studies", "engines", "hosts", "scale")
+SUITES = ("fmu", "loop", "command", "studies", "engines", "hosts", "scale", "composite")
 
 
 def main(argv=None) -> int:
