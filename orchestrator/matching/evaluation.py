@@ -43,6 +43,22 @@ class Evaluation:
     """r(theta), the weighted residual vector (orchestrator.matching.residual); None: failed."""
     residual_channels: np.ndarray | None = field(default=None, hash=False, compare=False, repr=False)
     """The channel (STATE_NAMES index) of each element of `residual`."""
+    plain_residual: np.ndarray | None = field(default=None, hash=False, compare=False, repr=False)
+    """Under a robust loss (orchestrator.matching.loss): the residual before it, r, of which
+    `residual` is r' = phi(r); None: `residual` is plain."""
+    residual_slope: np.ndarray | None = field(default=None, hash=False, compare=False, repr=False)
+    """Under a robust loss: dr'/dr of each element at this design (loss.residual_slope)."""
+
+    @property
+    def differenced(self) -> np.ndarray | None:
+        """What a finite difference of this residual is taken on: the plain residual (smooth as
+        the outputs are), carried to r' by `chained`."""
+        return self.residual if self.plain_residual is None else self.plain_residual
+
+    def chained(self, columns: np.ndarray) -> np.ndarray:
+        """Difference quotients of `differenced` (rows: its elements) at this design as those of
+        `residual`: dr'/dr times each row (the chain rule; the columns themselves for a plain residual)."""
+        return columns if self.residual_slope is None else self.residual_slope[:, None] * columns
 
     @classmethod
     def failed(cls, design: dict, message: str) -> "Evaluation":

@@ -29,7 +29,7 @@ from ..config.scenario import Scenario
 from ..fmi.master import FmuSession
 from .cases import Case, CaseEvaluator, CaseResult
 from .evaluation import Evaluation
-from .loss import robust_residual
+from .loss import residual_slope, robust_residual
 from .metrics import cost_of, epsilon_from_scales
 
 
@@ -181,11 +181,15 @@ class DataEvaluator:
         if not ok or len(trajectory.times) != self.n_steps + 1:
             return Evaluation.failed(design, message or "the candidate stopped early")
         samples = fitted_samples(self.reference, trajectory, design)
-        r, channels = sample_residual(self.reference, samples)
-        r = robust_residual(self.reference.loss, r)
+        plain, channels = sample_residual(self.reference, samples)
+        loss = self.reference.loss
+        r = robust_residual(loss, plain)
         J, J_channels = cost_of(r, channels)
         epsilon, eps = sample_epsilon(self.reference, samples)
-        return Evaluation(design, True, J, tuple(J_channels), epsilon, tuple(eps), "", r, channels)
+        if not loss.robust:
+            return Evaluation(design, True, J, tuple(J_channels), epsilon, tuple(eps), "", r, channels)
+        return Evaluation(design, True, J, tuple(J_channels), epsilon, tuple(eps), "", r, channels, plain,
+                          residual_slope(loss, plain))
 
     def close(self) -> None:
         self.session.close()
@@ -242,7 +246,14 @@ def stack(design: dict, named: list[tuple[MatchExperiment, Evaluation]]) -> Eval
     r = np.concatenate([math.sqrt(wi) * np.asarray(ev.residual) for wi, (_e, ev) in zip(w, named, strict=True)])
     channels = np.concatenate([np.asarray(ev.residual_channels) for _e, ev in named])
     J = float(sum(wi * ev.J for wi, (_e, ev) in zip(w, named, strict=True)))
-    return Evaluation(dict(design), True, J, tuple(J_channels), float(eps.max()), tuple(eps), "", r, channels)
+    plain = slope = None
+    if any(ev.plain_residual is not None for _e, ev in named):     # a robust loss: r (sqrt(w) r_e) and dr'/dr
+        plain = np.concatenate([math.sqrt(wi) * np.asarray(ev.differenced)
+                                for wi, (_e, ev) in zip(w, named, strict=True)])
+        slope = np.concatenate([np.ones(len(ev.residual)) if ev.residual_slope is None else ev.residual_slope
+                                for _e, ev in named])
+    return Evaluation(dict(design), True, J, tuple(J_channels), float(eps.max()), tuple(eps), "", r, channels,
+                      plain, slope)
 
 
 class ExperimentSet:

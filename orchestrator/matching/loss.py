@@ -14,7 +14,10 @@ AIAA 2006, ch. 6):
 Each is z near 0 (an inlier costs what it did) and grows slower for wild points.
 The cost is written as the square of a residual, r'_k = sign(r_k) c sqrt(rho(z_k)),
 so every solver, the convergence test and the Fisher matrix work on it as on r;
-the effective weight of a sample is rho'(z_k) (1 for linear). Pure numpy.
+the effective weight of a sample is rho'(z_k) (1 for linear). Its slope dr'/dr =
+rho'(z) sqrt(z / rho(z)) (1 at r = 0) carries a finite difference of the plain residual
+r, which is as smooth as the model's outputs, to one of r' (the chain rule): differencing
+r' itself bends with the loss wherever a step moves a sample across the scale c. Pure numpy.
 """
 
 import numpy as np
@@ -45,6 +48,19 @@ def weights(loss: Loss, residual: np.ndarray) -> np.ndarray:
     if loss.kind == "cauchy":
         return 1.0 / (1.0 + z)
     return np.ones_like(z)
+
+
+def residual_slope(loss: Loss, residual: np.ndarray) -> np.ndarray:
+    """dr'/dr of r' = robust_residual(loss, r), elementwise: rho'(z) sqrt(z / rho(z)), z = (r / c)^2
+    (1 where z = 0, and for linear)."""
+    r = np.asarray(residual, dtype=float)
+    if not loss.robust:
+        return np.ones_like(r)
+    z = (r / loss.scale) ** 2
+    value = rho(loss.kind, z)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(value > 0, z / value, 1.0)     # z / rho(z) >= 1, 1 at z = 0
+    return weights(loss, r) * np.sqrt(ratio)
 
 
 def robust_residual(loss: Loss, residual: np.ndarray) -> np.ndarray:

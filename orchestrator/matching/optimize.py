@@ -191,6 +191,13 @@ class _Objective:
             return None
         return with_factors(evaluation.residual, evaluation.residual_channels, self.factors)
 
+    def differenced(self, evaluation: Evaluation) -> np.ndarray | None:
+        """What the Jacobian differences (Evaluation.differenced, channel factors applied): the
+        plain residual under a robust loss, else the residual; None without one."""
+        if self.residual(evaluation) is None:
+            return None
+        return with_factors(evaluation.differenced, evaluation.residual_channels, self.factors)
+
     def _steps(self, z: np.ndarray) -> list[tuple[np.ndarray, ...]]:
         """Per parameter: the perturbed points (orchestrator.matching.jacobian)."""
         return difference_points(z, self.fd_step, self.jacobian_kind)
@@ -199,7 +206,9 @@ class _Objective:
         """(r, J_r) at z in raw cost units, J_r w.r.t. z; None when z has no residual.
 
         A perturbed flight the FMU rejects is replaced by the step to the other side
-        (one-sided); a parameter both of whose sides fail gets a zero column."""
+        (one-sided); a parameter both of whose sides fail gets a zero column. Under a robust
+        loss the plain residual is differenced and carried to r' by the chain rule
+        (Evaluation.chained): r' bends on the loss' scale, r only as the outputs do."""
         z = np.asarray(z, dtype=float)
         key = z.tobytes()
         if key in self.jacobians:
@@ -207,16 +216,16 @@ class _Objective:
         steps = self._steps(z)
         points = [z] + [p for pair in steps for p in pair]
         evaluations = self._evaluate(points)
-        r = self.residual(evaluations[0])
-        if r is None:
+        r, plain = self.residual(evaluations[0]), self.differenced(evaluations[0])
+        if r is None or plain is None:
             self.jacobians[key] = None
             return None
         columns, k = [], 1
         for pair in steps:
-            found = [(p, self.residual(e)) for p, e in zip(pair, evaluations[k:k + len(pair)], strict=True)]
+            found = [(p, self.differenced(e)) for p, e in zip(pair, evaluations[k:k + len(pair)], strict=True)]
             k += len(pair)
-            columns.append(self._column(z, r, found))
-        result = (r, np.stack(columns, axis=1))
+            columns.append(self._column(z, plain, found))
+        result = (r, evaluations[0].chained(np.stack(columns, axis=1)))
         self.jacobians[key] = result
         return result
 
@@ -229,7 +238,7 @@ class _Objective:
             i = int(np.argmax(np.abs(found[0][0] - z)))
             other = z.copy()
             other[i] = 2 * z[i] - found[0][0][i]
-            retry = self.residual(self._evaluate([other])[0])
+            retry = self.differenced(self._evaluate([other])[0])
             if retry is None or retry.shape != r.shape:
                 return np.zeros_like(r)
             good = [(other, retry)]

@@ -121,11 +121,11 @@ def jacobians(scenario: Scenario, experiments: ExperimentSet, space: DesignSpace
             raise InformationUnavailable(f"experiment {name}: the flight at {where} failed "
                                          f"({each[failed][name].message})")
         B, noise[name] = whitening(scenario, name, each[0][name])
-        columns = [slope(pair[0], each[1 + width * i][name].residual,
+        columns = [slope(pair[0], each[1 + width * i][name].differenced,
                          pair[1] if scheme == "central" else z,
-                         each[2 + width * i][name].residual if scheme == "central" else each[0][name].residual)
+                         each[2 + width * i][name].differenced if scheme == "central" else each[0][name].differenced)
                    for i, pair in enumerate(pairs)]
-        whitened[name] = B[:, None] * np.column_stack(columns)
+        whitened[name] = B[:, None] * each[0][name].chained(np.column_stack(columns))
         residuals[name] = B * each[0][name].residual
     return Jacobians(whitened, residuals, noise, each[0], len(points) * len(names))
 

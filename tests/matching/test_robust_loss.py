@@ -20,7 +20,7 @@ import trajmatch
 from orchestrator.config.experiments import Loss
 from orchestrator.config.scenario import load_scenario
 from orchestrator.errors import InputError
-from orchestrator.matching.loss import plain_residual, rho, robust_residual, weights
+from orchestrator.matching.loss import plain_residual, residual_slope, rho, robust_residual, weights
 from tests.conftest import ROOT
 
 sys.path.insert(0, str(ROOT / "scripts"))
@@ -54,6 +54,10 @@ def test_each_loss_is_the_square_of_its_residual_and_invertible(kind):
     slope = (rho(kind, z + h) - rho(kind, np.maximum(z - h, 0))) / (z + h - np.maximum(z - h, 0))
     kink = (kind == "huber") & (np.abs(z - 1) < 2 * h)
     np.testing.assert_allclose(weights(loss, r)[~kink], slope[~kink], rtol=1e-6, atol=1e-9)
+    step = 1e-6                          # dr'/dr by central differences of r'
+    derivative = (robust_residual(loss, r + step) - robust_residual(loss, r - step)) / (2 * step)
+    np.testing.assert_allclose(residual_slope(loss, r), derivative, rtol=1e-7, atol=1e-9)
+    assert residual_slope(loss, np.zeros(1))[0] == 1.0
 
 
 def test_the_closed_forms():
@@ -106,3 +110,22 @@ def test_a_robust_loss_takes_central_differences_and_bad_losses_are_named(tmp_pa
         load_scenario(_scenario(tmp_path, data, "l2"))
     with pytest.raises(InputError, match=r"reference.loss.scale_sigma: 0.01 must be between 0.1 and 100"):
         load_scenario(_scenario(tmp_path, data, {"kind": "huber", "scale_sigma": 0.01}))
+
+
+def test_a_stack_differences_each_experiments_plain_residual_and_chains_its_loss():
+    """stack (matching.experiments): a robust experiment beside a plain one gives the plain residuals
+    (sqrt(w) r_e) to difference and dr'/dr (1 for the plain one) to carry them to r'."""
+    from types import SimpleNamespace
+
+    from orchestrator.matching.evaluation import Evaluation
+    from orchestrator.matching.experiments import stack
+
+    loss, r = Loss("soft_l1", 3.0), np.array([0.5, -12.0, 40.0])
+    robust = Evaluation({}, True, 1.0, (0.0,), 0.0, (0.0,), "", robust_residual(loss, r), np.zeros(3, dtype=np.int16),
+                        r, residual_slope(loss, r))
+    plain = Evaluation({}, True, 1.0, (0.0,), 0.0, (0.0,), "", np.array([2.0, -1.0]), np.zeros(2, dtype=np.int16))
+    both = stack({}, [(SimpleNamespace(name="a", weight=4.0), robust), (SimpleNamespace(name="b", weight=1.0), plain)])
+    np.testing.assert_array_equal(both.differenced, [1.0, -24.0, 80.0, 2.0, -1.0])
+    np.testing.assert_array_equal(both.chained(np.ones((5, 1)))[:, 0], [*residual_slope(loss, r), 1.0, 1.0])
+    np.testing.assert_array_equal(both.residual, np.concatenate([2.0 * robust.residual, plain.residual]))
+    assert plain.differenced is plain.residual and plain.chained(np.ones((2, 1))).shape == (2, 1)
