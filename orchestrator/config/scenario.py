@@ -298,10 +298,6 @@ def load_scenario(path) -> Scenario:
     optimization = _optimization(read, read.section(data, "optimization", "optimization"), fmu,
                                  tuple(e.name for e in experiments))
     optimization = with_sensor_terms(optimization, experiments)
-    if any(isinstance(e.reference, FileReference) and e.reference.loss.robust for e in experiments) \
-            and "jacobian" not in (data.get("optimization") or {}):
-        # a robust loss bends each wild point's residual: forward differences misjudge the gain left
-        optimization = dataclasses.replace(optimization, jacobian="central")
     if experiments and all(e.from_file for e in experiments):
         optimization = dataclasses.replace(optimization, chi_square_cost=True)
     problem = start_problem(optimization.start, experiments)

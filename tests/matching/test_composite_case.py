@@ -85,13 +85,14 @@ def composite(tmp_path_factory, native_fmu_path):
         return path, fit, flown, _fit(monkeypatch, _scenario(folder, False), folder / "clean")[1]
 
 
-def test_the_composite_fit_converges_to_the_truth(composite):
-    _path, fit, _flown, _clean = composite
+def test_the_composite_fit_converges_to_the_truth_in_twice_the_clean_fits_trajectories(composite):
+    _path, fit, flown, clean = composite
     assert str(fit.status) == "converged", fit.message
     truth = {**TRUTH, **{f"bias_q@{n}": math.radians(BIAS_DPS) for n in FLIGHTS},
              **{f"time_offset@{n}": DELAY_S for n in FLIGHTS}}
     worst = {k: abs(fit.parameters[k] - truth[k]) / fit.crlb[k] for k in truth}
     assert max(worst.values()) < 3.0, worst
+    assert flown <= 2 * clean, (flown, clean)     # 360 against 278 (1,386 before the chain rule)
 
 
 def test_its_bounds_are_those_of_the_robust_residual_on_a_step_that_sees_no_bend(composite):
@@ -129,4 +130,4 @@ def test_differencing_the_robust_residual_itself_stalls_and_a_finer_step_rescues
     fit, stalled = _fit(monkeypatch, str(central), tmp_path / "run")
     assert str(fit.status) == "converged", fit.message
     assert "finite-difference step refined to 1e-06" in fit.message
-    assert stalled > 2 * flown, (stalled, flown)
+    assert stalled > 3 * flown, (stalled, flown)

@@ -100,9 +100,11 @@ def test_soft_l1_fits_through_wild_points_and_lists_them(wild, tmp_path):
     assert max(weights_given) < 0.3 and set(o["weight"] for o in plain.summary["outliers"]["flight"]["listed"]) == {1.0}
 
 
-def test_a_robust_loss_takes_central_differences_and_bad_losses_are_named(tmp_path):
+def test_a_robust_loss_keeps_forward_differences_and_bad_losses_are_named(tmp_path):
+    """The Jacobian differences the plain residual and carries it through the loss by the chain
+    rule (Evaluation.chained), so a robust loss needs no central differences."""
     data = ROOT / "models" / "telemetry" / "synthetic_flight.csv"
-    assert load_scenario(_scenario(tmp_path, data, "huber")).optimization.jacobian == "central"
+    assert load_scenario(_scenario(tmp_path, data, "huber")).optimization.jacobian == "forward"
     assert load_scenario(_scenario(tmp_path, data)).optimization.jacobian == "forward"
     reference = load_scenario(_scenario(tmp_path, data, "cauchy")).experiments[0].reference
     assert reference.loss == Loss("cauchy", 3.0)
