@@ -250,8 +250,8 @@ def stack(design: dict, named: list[tuple[MatchExperiment, Evaluation]]) -> Eval
     if any(ev.plain_residual is not None for _e, ev in named):     # a robust loss: r (sqrt(w) r_e) and dr'/dr
         plain = np.concatenate([math.sqrt(wi) * np.asarray(ev.differenced)
                                 for wi, (_e, ev) in zip(w, named, strict=True)])
-        slope = np.concatenate([np.ones(len(ev.residual)) if ev.residual_slope is None else ev.residual_slope
-                                for _e, ev in named])
+        slope = np.concatenate([np.ones_like(np.asarray(ev.residual, dtype=float)) if ev.residual_slope is None
+                                else ev.residual_slope for _e, ev in named])
     return Evaluation(dict(design), True, J, tuple(J_channels), float(eps.max()), tuple(eps), "", r, channels,
                       plain, slope)
 

@@ -194,9 +194,10 @@ class _Objective:
     def differenced(self, evaluation: Evaluation) -> np.ndarray | None:
         """What the Jacobian differences (Evaluation.differenced, channel factors applied): the
         plain residual under a robust loss, else the residual; None without one."""
-        if self.residual(evaluation) is None:
+        plain = evaluation.differenced
+        if self.residual(evaluation) is None or plain is None or evaluation.residual_channels is None:
             return None
-        return with_factors(evaluation.differenced, evaluation.residual_channels, self.factors)
+        return with_factors(plain, evaluation.residual_channels, self.factors)
 
     def _steps(self, z: np.ndarray) -> list[tuple[np.ndarray, ...]]:
         """Per parameter: the perturbed points (orchestrator.matching.jacobian)."""
