@@ -38,7 +38,7 @@ from .bound_map import bound_map
 from .design_space import DesignSpace
 from .evaluation import Evaluation
 from .jacobian import difference_points, slope
-from .optimality import Optimality, converged, gain_scale, optimality
+from .optimality import CHI_SQUARE_GAIN, Optimality, converged, gain_scale, optimality
 from .residual import with_factors
 from .status import RunStatus
 from .weighting import weighted_cost
@@ -48,6 +48,11 @@ JACOBIANS = ("forward", "central")
 OPTIMALITY_TOLERANCE = 1e-6
 """Default omega tolerance: the Gauss-Newton step still to take is at most 1e-6 of each
 parameter's bound range (orchestrator.matching.optimality)."""
+POLISH_GAIN = 1e-7
+"""least_squares on a chi-square cost ends at the first iterate whose Gauss-Newton gain left is at
+most this (chi-square units): the model's optimum is then within sqrt(1e-7) = 3e-4 of a
+Cramer-Rao bound in the worst direction, where TRF's own ftol (1e-12 of the cost) went on
+polishing digits the data do not hold."""
 
 
 @dataclass(frozen=True)
@@ -106,11 +111,14 @@ class Settings:
     jacobian: str = "forward"
     optimality_tolerance: float = OPTIMALITY_TOLERANCE
     chi_square: bool = False        # the cost is a chi-square (orchestrator.matching.optimality)
+    polish_gain: float = POLISH_GAIN    # least_squares on a chi-square: ends once the gain left is below this
 
     def __post_init__(self):
         if self.method not in METHODS or self.jacobian not in JACOBIANS:
             raise ValueError(f"method {self.method!r} (one of {METHODS}), jacobian {self.jacobian!r} "
                              f"(one of {JACOBIANS})")
+        if not 0.0 <= self.polish_gain <= CHI_SQUARE_GAIN:     # polished is then converged
+            raise ValueError(f"polish_gain {self.polish_gain:g}: between 0 and {CHI_SQUARE_GAIN:g}")
 
     @classmethod
     def of(cls, config) -> "Settings":
@@ -121,6 +129,10 @@ class Settings:
 
 class StopRequested(Exception):
     """Raised inside the objective when a stop was requested; ends one run."""
+
+
+class _Polished(Exception):
+    """Raised inside least_squares' Jacobian at an iterate whose gain left is below polish_gain."""
 
 
 def never_stop() -> bool:
@@ -258,6 +270,11 @@ class _Objective:
         return np.array([float(slope(p, np.asarray(v), z, np.asarray(values[0])))
                          for p, v in zip(points, values[1:], strict=True)])
 
+    def polished(self, z: np.ndarray, gain: float) -> bool:
+        """z is the best point and its Gauss-Newton gain left is at most `gain` (its Jacobian known)."""
+        return self.best is not None and np.array_equal(self.best[1], z) and \
+            self.optimality(z).predicted_decrease <= gain
+
     def optimality(self, z) -> Optimality:
         """omega at z (orchestrator.matching.optimality); nan without a residual."""
         z = np.asarray(z, dtype=float)
@@ -393,21 +410,21 @@ TRUST_FLOOR = 1e-6
 
 def _run_least_squares(objective: _Objective, z0: np.ndarray, settings: Settings, record, reference: float
                        ) -> tuple[str, str, int]:
-    """SciPy least_squares (TRF) on r / sqrt(reference) in the bound-mapped variables; when TRF ends
-    with gain left (the convergence test fails), again from the best point on a finer
-    finite-difference step (_Objective.refine_step), until the test passes, the step is the
-    finest or the budget (max_iterations residual evaluations) is spent."""
-    from scipy.optimize import least_squares
-
+    """SciPy least_squares (TRF) on r / sqrt(reference) in the bound-mapped variables, ended early on
+    a chi-square at an iterate with at most polish_gain left (_Polished); when TRF ends with gain
+    left (the convergence test fails), again from the best point on a finer finite-difference step
+    (_Objective.refine_step), until the test passes, the step is the finest or the budget
+    (max_iterations residual evaluations) is spent."""
     space = objective.space
     try:
         mapping = bound_map(space)
     except ValueError as error:
         return RunStatus.FAILED, f"least_squares: {error}", 0
     root = np.sqrt(reference)
-    length = [0]
+    length, calls = [0], [0]
 
     def residual(w):
+        calls[0] += 1
         z = mapping.to_z(w)
         r = objective.residual(objective._evaluate([z])[0])
         if r is None:           # rejected: a residual whose square is the penalty (in phi)
@@ -421,28 +438,45 @@ def _run_least_squares(objective: _Objective, z0: np.ndarray, settings: Settings
         if pair is None:
             return np.zeros((length[0], len(w)))
         record(z)
+        if settings.chi_square and objective.polished(z, settings.polish_gain):
+            raise _Polished
         return (pair[1] @ mapping.M) / root
 
     z, spent = np.asarray(z0, dtype=float), 0
     while True:
         w0 = np.clip(mapping.to_w(z), 0.0, 1.0)
         residual(w0)
-        result = least_squares(residual, w0, jac=jacobian, bounds=(0.0, 1.0), method="trf",
-                               ftol=max(settings.ftol, 1e-15), xtol=1e-15, gtol=1e-15, x_scale=1.0,
-                               max_nfev=max(settings.max_iterations - spent, 1))
-        spent += int(result.nfev)
+        calls[0] = 0
+        status, message, used = _trf(residual, jacobian, w0, settings, spent, calls)
+        spent += used
         if objective.best is None:
-            return RunStatus.FAILED, str(result.message), spent
+            return RunStatus.FAILED, message, spent
         best_z = objective.best[1]
         if converged(objective.optimality(best_z), objective.best[0], settings.chi_square,
                      settings.optimality_tolerance):
-            return RunStatus.CONVERGED, objective.refined(str(result.message), settings.fd_step), spent
-        if result.status == 0 or spent >= settings.max_iterations:
-            return RunStatus.STOPPED, objective.refined(f"the iteration limit was reached: {result.message}",
+            return RunStatus.CONVERGED, objective.refined(message, settings.fd_step), spent
+        if status == 0 or spent >= settings.max_iterations:
+            return RunStatus.STOPPED, objective.refined(f"the iteration limit was reached: {message}",
                                                         settings.fd_step), spent
         if not objective.refine_step():
-            return RunStatus.STOPPED, objective.refined(f"TRF stopped: {result.message}", settings.fd_step), spent
+            return RunStatus.STOPPED, objective.refined(f"TRF stopped: {message}", settings.fd_step), spent
         z = best_z          # TRF ended with gain left: again from the best point, on the finer step
+
+
+def _trf(residual, jacobian, w0: np.ndarray, settings: Settings, spent: int, calls: list
+         ) -> tuple[int | None, str, int]:
+    """(TRF's status, its message, residual evaluations) of one least_squares run from w0; status
+    None when the Jacobian ended it polished (calls[0]: the residual evaluations so far; the
+    convergence test then passes, polish_gain being below its tolerance)."""
+    from scipy.optimize import least_squares  # here: commands that only fly never load scipy.optimize
+
+    try:
+        result = least_squares(residual, w0, jac=jacobian, bounds=(0.0, 1.0), method="trf",
+                               ftol=max(settings.ftol, 1e-15), xtol=1e-15, gtol=1e-15, x_scale=1.0,
+                               max_nfev=max(settings.max_iterations - spent, 1))
+    except _Polished:
+        return None, f"the gain left fell to at most {settings.polish_gain:g} chi-square", calls[0]
+    return int(result.status), str(result.message), int(result.nfev)
 
 
 def minimise_from(label: str, z0: np.ndarray, space: DesignSpace, engine, settings: Settings, *, history: list,

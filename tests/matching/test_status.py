@@ -94,3 +94,37 @@ def test_the_shipped_telemetry_fit_states_its_quality(tmp_path, capsys):
     assert ("fit quality: chi-square 539.968 over 547 degrees of freedom (552 samples - 5 parameters): "
             "0.987 per degree of freedom (noise of the stated sigma alone gives 1 +- 0.06)") in out
     assert "warning" not in out
+
+
+def test_a_chi_square_fit_ends_at_a_gain_left_below_polish_gain_where_its_estimate_stands(native_fmu_path):
+    """least_squares on a chi-square ends at the first iterate with at most POLISH_GAIN (1e-7) of gain
+    left: the shipped telemetry fit in 72 designs where TRF's ftol (1e-12 of the cost) took 85, and
+    its estimate within 1e-3 of a Cramer-Rao bound of the one polished to that ftol."""
+    import dataclasses
+
+    import numpy as np
+
+    from orchestrator.config.scenario import load_scenario
+    from orchestrator.engines.serial import SerialEngine
+    from orchestrator.matching.design_space import DesignSpace
+    from orchestrator.matching.experiments import ExperimentEvaluator, ExperimentSet
+    from orchestrator.matching.optimize import POLISH_GAIN, Settings, _Objective, optimise
+
+    scenario = load_scenario(TELEMETRY)
+    space = DesignSpace.for_scenario(scenario)
+    settings = Settings.of(scenario.optimization)
+    with ExperimentEvaluator(scenario) as evaluator:
+        engine = ExperimentSet(SerialEngine(evaluator), scenario)
+        start = [("box centre", space.to_design(np.full(len(space.free), 0.5)))]
+        found = {gain: optimise(space, engine, start, dataclasses.replace(settings, polish_gain=gain))
+                 for gain in (POLISH_GAIN, 0.0)}
+        polished, full = found[POLISH_GAIN], found[0.0]
+        assert polished.status == full.status == "converged"
+        assert polished.best.predicted_gain <= POLISH_GAIN
+        assert polished.evaluations <= 75 < full.evaluations
+        z = space.to_scaled(full.best.design)
+        pair = _Objective(space, engine, settings.penalty, settings.fd_step).raw_jacobian(z)
+        assert pair is not None
+        bounds = np.sqrt(np.diag(np.linalg.inv(pair[1].T @ pair[1])))       # scaled: the cost is chi-square
+        moved = np.abs(space.to_scaled(polished.best.design) - z) / bounds
+        assert moved.max() < 1e-3, dict(zip(space.free, moved, strict=True))      # 8.8e-5
