@@ -36,6 +36,7 @@ from ..config.scenario import Scenario
 from ..matching.design_space import DesignSpace
 from ..matching.experiments import ExperimentSet
 from ..matching.information import d_criterion
+from ..matching.optimality import CHI_SQUARE_GAIN
 from ..matching.optimize import Settings, optimise
 from ..matching.status import RunStatus
 from .fit import InformationUnavailable, jacobians
@@ -108,8 +109,9 @@ def sequential_start(scenario: Scenario, engine, design: dict, *, on_iteration=N
     for name in order:
         single = alone(scenario, name)
         result = optimise(DesignSpace.for_scenario(single), ExperimentSet(engine, single),
-                          [(f"{name} alone", current)], Settings.of(single.optimization),
-                          on_iteration=on_iteration, **options)
+                          [(f"{name} alone", current)], dataclasses.replace(Settings.of(single.optimization),
+                                                                            polish_gain=CHI_SQUARE_GAIN),
+                          on_iteration=on_iteration, **options)     # only the next one's start: unpolished
         trajectories += result.evaluations
         fits.append({"experiment": name, "status": result.status, "J": result.best.J,
                      "evaluations": result.evaluations, "design": dict(result.best.design)})
