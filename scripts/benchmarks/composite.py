@@ -13,11 +13,13 @@ one at a time, through the API (trajmatch.optimise, as the command):
   single     the clean default flight alone (a clean single-flight fit)
   shipped    the shipped example (models/scenarios/example.yaml) and telemetry fit
              (models/scenarios/telemetry.yaml): their evaluations, J and status
+  estimated  (not by default) the composite and clean fits with every sigma `estimate`:
+             the noise relaxation's passes, each a whole fit with its own bounds
 
 Each fit prints its trajectories (FMU runs, counted at FmuInstance.run: a design that
 differs from one flown only in a bias or time offset is not flown again) per stage: the
 sequential start's ranking and each flight alone, each pass of the noise relaxation (none
-here: every sigma is stated), the main solve split at each finite-difference step
+but with `estimated`: every other sigma is stated), the main solve split at each finite-difference step
 refinement, the Cramer-Rao flights (central differences, 2 n + 1 designs x experiments) and
 the optimum flown once more for the outputs; then its status, the worst |estimate - truth|
 / CRB, its wall time, and the composite's ratio to the clean fits.
@@ -46,7 +48,8 @@ SENSOR_ERRORS = ROOT / "models" / "scenarios" / "sensor_errors.yaml"
 
 def add_arguments(parser) -> None:
     parser.add_argument("--seeds", default="3,4", help="noise seeds of the default flight (the steep one's: +500)")
-    parser.add_argument("--only", default="composite,clean,single,shipped", help="composite,clean,single,shipped")
+    parser.add_argument("--only", default="composite,clean,single,shipped",
+                        help="composite,clean,single,shipped,estimated")
 
 
 class Stages:
@@ -107,8 +110,10 @@ class Stages:
         self._wrap(sequential, "ranking", "sequential: ranking")
         self._wrap(sequential, "optimise", lambda space, engine, starts, *a, **k: f"sequential: {starts[0][0]}")
         self._wrap(fit, "optimise", solve)
-        self._wrap(fit, "information", "Cramer-Rao")
-        self._wrap(jobs, "fit_flights", "outputs (the optimum once more)")
+        self._wrap(fit, "information", lambda *a, **k: "Cramer-Rao" + (f" after pass {self.fits}" if self.fits > 1
+                                                                        else ""))
+        self._wrap(jobs, "fit_flights", lambda *a, **k: "outputs (the optimum once more)"
+                   + (f" after pass {self.fits}" if self.fits > 1 else ""))
         return self
 
     def __exit__(self, *_exc):
@@ -136,9 +141,10 @@ def telemetry(folder: Path, seed: int, errors: bool) -> dict:
     return paths
 
 
-def scenario_file(folder: Path, paths: dict, errors: bool, label: str) -> Path:
+def scenario_file(folder: Path, paths: dict, errors: bool, label: str, estimated: bool = False) -> Path:
     """sensor_errors.yaml's recipe over `paths`: with errors, its q bias and time offset free per
-    flight and a soft_l1 loss at 3 sigma; without, neither the terms nor the loss."""
+    flight and a soft_l1 loss at 3 sigma; without, neither the terms nor the loss; estimated:
+    every channel's sigma `estimate`."""
     text = yaml.safe_load(SENSOR_ERRORS.read_text().replace("../vehicles/", f"{ROOT}/models/vehicles/"))
     template = text["experiments"][0]
     if not errors:
@@ -151,6 +157,9 @@ def scenario_file(folder: Path, paths: dict, errors: bool, label: str) -> Path:
         experiment["reference"]["file"] = str(path)
         if errors:
             experiment["reference"]["loss"] = {"kind": "soft_l1", "scale_sigma": 3.0}
+        if estimated:
+            for channel in experiment["reference"]["channels"].values():
+                channel["sigma"] = "estimate"
         text["experiments"].append(experiment)
     scenario = folder / f"{label}.yaml"
     scenario.write_text(yaml.safe_dump(text, sort_keys=False))
@@ -214,6 +223,13 @@ def run(bench, args) -> None:
                 found["single"] = one_fit(bench, f"seed {seed} clean single flight",
                                           scenario_file(folder, {"flight": clean["flight"]}, False, f"single_{seed}"),
                                           folder, dict(TRUTH))
+            if "estimated" in parts:
+                for errors, name in ((True, "composite"), (False, "clean two flights")):
+                    paths = telemetry(folder, seed, errors=errors)
+                    one_fit(bench, f"seed {seed} {name}, sigma estimated",
+                            scenario_file(folder, paths, errors, f"estimated_{name[:5]}_{seed}", estimated=True),
+                            folder, truth_of(set(TRUTH) | {f"{t}@{n}" for t in ("bias_q", "time_offset")
+                                                           for n in FLIGHTS}, errors))
             if "composite" in found:
                 for other in ("clean", "single"):
                     if other in found:
