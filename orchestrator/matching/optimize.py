@@ -17,7 +17,10 @@ them in parallel. Two solvers:
    optimality test passes, the iteration budget is spent, or a restart gains nothing.
  - least_squares (SciPy TRF) on r with the Jacobian, for bound-only problems;
    linear constraints are mapped to bounds where they can be
-   (orchestrator.matching.bound_map).
+   (orchestrator.matching.bound_map). On a chi-square it ends at the first iterate
+   with at most polish_gain (POLISH_GAIN) of gain left.
+Under a robust loss the Jacobian differences the plain residual and applies dr'/dr by the
+chain rule (Evaluation.differenced, Evaluation.chained).
 Either way the status is "converged" only when the convergence test of
 orchestrator.matching.optimality passes (the Gauss-Newton model's gain left is
 negligible on the cost's scale, or no step is left); otherwise "stopped" with the

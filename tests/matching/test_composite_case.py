@@ -7,7 +7,7 @@ At the fit, x_cm is determined to 3e-5 of its range and the end of the steep fli
 within one step, so a difference quotient of the robust residual r' was 25 % off the slope,
 and at the bounds' step (1e-3) the bounds of m, I, C_A_scale and the steep flight's offset came
 out 3 times too small. The plain residual r is differenced instead and carried to r' by the
-chain rule (matching.loss.residual_slope): the fit converges in 1.3 times the trajectories of
+chain rule (matching.loss.residual_slope): the fit converges in 1.2 times the trajectories of
 the same flights without the errors (5 times before, with a step refinement), and its bounds
 are those of r' differenced on a step small enough to see no bend."""
 
@@ -92,7 +92,7 @@ def test_the_composite_fit_converges_to_the_truth_in_twice_the_clean_fits_trajec
              **{f"time_offset@{n}": DELAY_S for n in FLIGHTS}}
     worst = {k: abs(fit.parameters[k] - truth[k]) / fit.crlb[k] for k in truth}
     assert max(worst.values()) < 3.0, worst
-    assert flown <= 2 * clean, (flown, clean)     # 360 against 278 (1,386 before the chain rule)
+    assert flown <= 2 * clean, (flown, clean)     # 255 against 212 (1,386 against 278 before)
 
 
 def test_its_bounds_are_those_of_the_robust_residual_on_a_step_that_sees_no_bend(composite):
