@@ -112,8 +112,10 @@ class Stages:
         self._wrap(fit, "optimise", solve)
         self._wrap(fit, "information", lambda *a, **k: "Cramer-Rao" + (f" after pass {self.fits}" if self.fits > 1
                                                                         else ""))
-        self._wrap(jobs, "fit_flights", lambda *a, **k: "outputs (the optimum once more)"
-                   + (f" after pass {self.fits}" if self.fits > 1 else ""))
+        for module in [m for name, m in list(sys.modules.items()) if name.startswith(jobs.__name__)]:
+            if callable(getattr(module, "fit_flights", None)):     # where it is defined and where imported
+                self._wrap(module, "fit_flights", lambda *a, **k: "outputs (the optimum once more)"
+                           + (f" after pass {self.fits}" if self.fits > 1 else ""))
         return self
 
     def __exit__(self, *_exc):
