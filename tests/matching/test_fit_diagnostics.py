@@ -63,7 +63,7 @@ def test_the_shipped_telemetry_residuals_are_white_and_its_combinations_determin
     directions = cr["combinations"]["directions"]
     assert directions[0]["matches"] == "Ixx/(I - m x_cm^2)" and directions[0]["cosine"] > 0.95
     assert [d["matches"] for d in directions].count("C_A_scale/m") == 1
-    assert "corrected all" in out.splitlines()[1] and "C_A_scale/m                0.104323      2.31%" in out
+    assert "corrected all" in out.splitlines()[0] and "C_A_scale/m                0.104323      2.31%" in out
 
 
 def test_a_sensor_bias_is_warned_of_and_named(tmp_path, capsys):
