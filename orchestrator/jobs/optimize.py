@@ -135,7 +135,7 @@ def _relaxed(problem: Scenario, fmu, starts: tuple, request: RunRequest, listene
     passes: list[dict] = []
     sequential = None
     while noise.estimating(problem):
-        solved = _solve(problem, fmu, starts, request, listeners)
+        solved = _solve(problem, fmu, starts, request, listeners, bounds=False)     # only its sigmas are kept
         done = solved.fit
         sequential = sequential or solved.sequential
         sigmas = _residual_sigmas(problem, solved.flown, done.per_experiment)
@@ -210,12 +210,13 @@ class _Solved:
 
 
 def _solve(scenario: Scenario, fmu, starts, request: RunRequest, listeners: Listeners, robust=None,
-           profile: str | None = None) -> _Solved:
+           profile: str | None = None, bounds: bool = True) -> _Solved:
     """One fit of `scenario` (a list of experiments; its engine made for it: its sigmas are in every
     worker's evaluator). starts: a list of (label, design), or (first, multistart, seed) for the
     named or given start and the spread starts; the first of these one experiment at a time first
     where studies.sequential applies. With one component reference (the short form, or a list of
-    one) the stages of studies.fit.Stages apply and its flights are flown for the outputs."""
+    one) the stages of studies.fit.Stages apply and its flights are flown for the outputs. bounds:
+    the Cramer-Rao bounds at the fit, or not."""
     from ..matching.experiments import case_evaluator
     from ..studies.fit import Stages, fit
     from ..studies.identification import identification_stage
@@ -241,7 +242,7 @@ def _solve(scenario: Scenario, fmu, starts, request: RunRequest, listeners: List
                                               should_stop=listeners.should_stop)
                 starts = [(f"sequential from {starts[0][0]}", sequential.design), *starts[1:]]
         one = one_component(scenario, evaluator)
-        stages = Stages(on_step=listeners.on_step)
+        stages = Stages(on_step=listeners.on_step, bounds=bounds)
         if one is not None:
             def identification(result, factors, engine):
                 assert guess is not None
@@ -250,7 +251,7 @@ def _solve(scenario: Scenario, fmu, starts, request: RunRequest, listeners: List
                                             should_stop=listeners.should_stop)
             times = one.target.times
             stages = Stages((one.target_states, float(times[-1] - times[0])),
-                            identification if guess is not None else None, listeners.on_step)
+                            identification if guess is not None else None, listeners.on_step, bounds)
         done = fit(scenario, runner, starts, space=space, stages=stages, on_iteration=listeners.on_iteration,
                    should_stop=listeners.should_stop, robust=robust, profile_of=profile)
         flown = fit_flights(scenario, evaluator, done.design)

@@ -366,11 +366,13 @@ class Stages:
     factors (objective.normalise, output_error: studies.weighted_run; config.scenario refuses
     them elsewhere). identification(result, factors, engine) -> Stage: the identifiability
     report and flat fallback at the nominal optimum (studies.identification). on_step(text): told
-    as each step after the solve starts."""
+    as each step after the solve starts. bounds: the Cramer-Rao bounds at the fit (their
+    2 n + 1 designs in every experiment), or not."""
 
     target: tuple | None = None
     identification: Callable | None = None
     on_step: Callable | None = None
+    bounds: bool = True                 # False: no Cramer-Rao bounds (a noise relaxation's pass before its last)
 
     def tell(self, text: str) -> None:
         if self.on_step is not None:
@@ -405,7 +407,7 @@ def fit(scenario: Scenario, engine, starts: list, *, space: DesignSpace | None =
     per = experiments.each([design])[0]
     report, problem = None, None
     before = experiments.flown
-    if not stopped and all(e.ok for e in per.values()):
+    if stages.bounds and not stopped and all(e.ok for e in per.values()):
         try:
             report = information(scenario, experiments, space, design)
         except (InformationUnavailable, np.linalg.LinAlgError) as error:   # the fit stands without them

@@ -37,9 +37,20 @@ def _scenario(tmp_path, estimated) -> str:
     return str(path)
 
 
-def test_every_sigma_estimated_from_the_fit(tmp_path, native_fmu_path):
+def test_every_sigma_estimated_from_the_fit(tmp_path, native_fmu_path, monkeypatch):
+    import orchestrator.studies.fit as fit_module
+
+    information, bounds_at = fit_module.information, []
+
+    def counted(scenario, experiments, space, design, *args, **kwargs):
+        bounds_at.append(dict(design))
+        return information(scenario, experiments, space, design, *args, **kwargs)
+
+    monkeypatch.setattr(fit_module, "information", counted)
     fit = trajmatch.optimise(_scenario(tmp_path, TRUE_SIGMA), tmp_path / "fit")
     record = fit.summary["noise_estimate"]
+    # the bounds once, at the last pass's fit: the passes before it keep only their sigmas
+    assert len(bounds_at) == 1 and {k: bounds_at[0][k] for k in fit.parameters} == dict(fit.parameters)
     assert record["converged"] and len(record["passes"]) >= 2
     assert record["passes"][-1]["change"] <= 1e-3
     for output, sigma in TRUE_SIGMA.items():
