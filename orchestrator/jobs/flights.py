@@ -2,7 +2,7 @@
 (Flights), each experiment's flights (fit_flights), the motor's, and the figures, CSVs and report.html.
 """
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -72,33 +72,27 @@ def in_output_order(trajectory: Trajectory | None, outputs: tuple[str, ...]) -> 
     return Trajectory(names, trajectory.times, trajectory.values[:, [trajectory.names.index(n) for n in names]])
 
 
-def fly(evaluator: Evaluator, designs: dict[str, dict], flown: dict | None = None) -> Flights:
-    """Fly each design once (or take flown[name] = (Evaluation, Trajectory))."""
+def fly(evaluator: Evaluator, designs: dict[str, dict], scored: str,
+        flown: dict | None = None) -> tuple[Flights, ThrustStudy | None]:
+    """Fly each design once beside the target (or take flown[name] = (Evaluation, Trajectory));
+    with a motor, the `scored` design with it and with its mode off (run "no_thrust"), and the
+    thrust study of the two."""
+    flown = dict(flown or {})
+    study = None
+    if motor_component(evaluator.scenario) is not None:
+        study = thrust_study(evaluator, designs[scored])
+        flown[scored] = (study.evaluation, study.trajectory(study.flight))
     outputs = evaluator.session.outputs
     scores, trajectories = {}, {"target": in_output_order(evaluator.target, outputs)}
     for name, design in designs.items():
-        if flown and name in flown and flown[name][0].design == design:
+        if name in flown and flown[name][0].design == design:
             scores[name], trajectory = flown[name]
         else:
             scores[name], trajectory = evaluator.evaluate_flown(design)
         trajectories[name] = in_output_order(trajectory, outputs)
-    return Flights(evaluator.target.times, scores, trajectories)
-
-
-def thrust_flights(evaluator: Evaluator, name: str, design: dict, flown: dict) -> ThrustStudy | None:
-    """With a motor: fly `design` with it and with its mode off (flown[name] gets the first)."""
-    if motor_component(evaluator.scenario) is None:
-        return None
-    study = thrust_study(evaluator, design)
-    flown[name] = (study.evaluation, study.trajectory(study.flight))
-    return study
-
-
-def with_motor_off(flights: Flights, study: ThrustStudy | None) -> Flights:
-    """The motor-off flight beside the others (CSV and plots: run no_thrust)."""
-    if study is None:
-        return flights
-    return replace(flights, flown={**flights.flown, "no_thrust": study.trajectory(study.off_flight)})
+    if study is not None:
+        trajectories["no_thrust"] = study.trajectory(study.off_flight)
+    return Flights(evaluator.target.times, scores, trajectories), study
 
 
 def motor_summary(study: ThrustStudy | None) -> dict:

@@ -49,8 +49,6 @@ from .flights import (
     fly,
     motor_summary,
     run_title,
-    thrust_flights,
-    with_motor_off,
     write_experiment_files,
     write_report_page,
     write_sensitivity,
@@ -258,10 +256,9 @@ def _solve(scenario: Scenario, fmu, starts, request: RunRequest, listeners: List
         if one is None or guess is None:
             return _Solved(done, flown, sequential, guess)
         pairs = {} if done.stage is None else {"optimum": done.stage.centre, "nominal": done.stage.centre}
-        study = thrust_flights(one, "optimum", done.design, pairs)
         designs = {"guess": guess.design, **({"nominal": done.nominal_design} if done.robust else {}),
                    "optimum": done.design}
-        flights = with_motor_off(fly(one, designs, pairs), study)
+        flights, study = fly(one, designs, "optimum", pairs)
         return _Solved(done, flown, sequential, guess, flights, study)
 
 

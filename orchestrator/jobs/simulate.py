@@ -13,18 +13,8 @@ from ..matching.residuals import by_channel
 from ..matching.similarity import guess_for
 from ..matching.status import RunStatus
 from ..report.drawing import Drawing, Figures
+from . import flights as shown
 from .common import experiment_scores, fit_references, fmu_record, one_component, scenario_fmu, versions
-from .flights import (
-    draw_motor,
-    fit_flights,
-    fly,
-    motor_summary,
-    run_title,
-    thrust_flights,
-    with_motor_off,
-    write_experiment_files,
-    write_report_page,
-)
 from .scores import fit_quality_record, outlier_record
 
 
@@ -51,20 +41,18 @@ def simulate_job(scenario: Scenario, design: dict, out: OutputFolder | None, dra
 
     problem = scenario.as_experiments()
     fmu = scenario_fmu(scenario)
-    flights, study = None, None
+    beside, study = None, None
     with case_evaluator(problem, fmu) as evaluator:
         one = one_component(problem, evaluator)
         if one is not None:
-            pairs: dict = {}
-            study = thrust_flights(one, "candidate", design, pairs)
-            flights = with_motor_off(fly(one, {"candidate": design}, pairs), study)
-            per = {problem.experiments[0].name: flights.scores["candidate"]}
-            flown = {problem.experiments[0].name: flights.flown}
+            beside, study = shown.fly(one, {"candidate": design}, "candidate")
+            per = {problem.experiments[0].name: beside.scores["candidate"]}
+            flown = {problem.experiments[0].name: beside.flown}
         else:
             per = {e.name: evaluator.evaluate_case(Case(design=problem.experiment_design(design, e.name),
                                                         experiment=e.name)).evaluation
                    for e in problem.experiments}
-            flown = fit_flights(problem, evaluator, design, "candidate")
+            flown = shown.fit_flights(problem, evaluator, design, "candidate")
     if on_flown:
         on_flown(flown)
     total = stack(design, [(e, per[e.name]) for e in problem.experiments])
@@ -77,18 +65,19 @@ def simulate_job(scenario: Scenario, design: dict, out: OutputFolder | None, dra
                **outlier_record(problem, flown, per, "candidate"),
                **fmu_record(fmu), "config_sha256": scenario.sha256, "config": str(scenario.source),
                "versions": versions()}
-    if flights is not None:
-        summary.update(reference=scenario.design(scenario.objective.reference), **motor_summary(study))
+    if beside is not None:
+        summary.update(reference=scenario.design(scenario.objective.reference), **shown.motor_summary(study))
     if out is None:
         return summary
     write_result(out.staging, summary)       # first: small, and the numbers whatever the files after it do
-    if flights is None:
-        write_experiment_files(out, problem, "simulate", summary, flown, per, "candidate", drawing)
+    if beside is None:
+        shown.write_experiment_files(out, problem, "simulate", summary, flown, per, "candidate", drawing)
         return summary
     with Figures(drawing) as figures:
-        flights.write(out, problem, {"target": "target (reference)", "candidate": "candidate",
+        beside.write(out, problem, {"target": "target (reference)", "candidate": "candidate",
                                      "no_thrust": "candidate, motor off"}, "candidate", figures)
-        draw_motor(out, study, flights.times, run_title(scenario, out), figures)
-    write_report_page(out, scenario, "simulate", summary, {"full weight": summary["reference"], "candidate": design},
-                      {"full weight": (0.0, 0.0), "candidate": (summary["J"], summary["epsilon"])}, "candidate")
+        shown.draw_motor(out, study, beside.times, shown.run_title(scenario, out), figures)
+    shown.write_report_page(out, scenario, "simulate", summary,
+                            {"full weight": summary["reference"], "candidate": design},
+                            {"full weight": (0.0, 0.0), "candidate": (summary["J"], summary["epsilon"])}, "candidate")
     return summary
