@@ -225,13 +225,24 @@ def _group(read: Reader, spec: dict, where: str, path: Path) -> str:
     return group
 
 
+NOISE_GUESS_ORDER = 3
+"""The difference order of an estimated sigma's first guess: the k-th differences of white noise
+have variance C(2k, k) sigma^2 (20 for k = 3), and they cancel a signal's polynomial part to degree
+k - 1, so a signal that changes fast between samples (the coning in v and w) inflates them far less
+than first differences (34x on the shipped flight's v against 1.9x)."""
+
+
 def first_noise_guess(reference: FileReference, j: int) -> float:
-    """Where an estimated sigma starts (SI): the spread of the channel's successive differences over
-    sqrt 2 (its noise if the signal changed little between samples; the fit's relaxation then
-    takes over), within SIGMA_RANGE."""
+    """Where an estimated sigma starts (SI): the robust spread (1.4826 x the median absolute
+    deviation, so wild points and a gap's jump count little) of the channel's NOISE_GUESS_ORDER-th
+    differences over sqrt C(2k, k); the fit's relaxation then takes over; within SIGMA_RANGE."""
     used = reference.mask()[:, j]
     values = reference.values[used, j]
-    guess = float(np.std(np.diff(values)) / math.sqrt(2.0)) if len(values) > 2 else 1.0
+    k = NOISE_GUESS_ORDER
+    guess = 1.0
+    if len(values) > 2 * k:
+        d = np.diff(values, k)
+        guess = float(1.4826 * np.median(np.abs(d - np.median(d))) / math.sqrt(math.comb(2 * k, k)))
     return min(max(guess if math.isfinite(guess) and guess > 0 else 1.0, SIGMA_RANGE[0]), SIGMA_RANGE[1])
 
 

@@ -77,11 +77,12 @@ def test_a_stated_sigma_stays_as_stated(tmp_path, native_fmu_path):
     assert abs(record["sigmas"]["flight"]["q"]["sigma"] / 0.05 - 1) < 0.10
 
 
-def test_the_first_guess_is_the_spread_of_successive_differences():
+def test_the_first_guess_is_the_robust_spread_of_third_differences():
+    """Within 2x of the true sigma on every channel of the shipped flight; the successive
+    differences it replaced were 34x the truth on v and 22x on w (the coning between samples)."""
     from orchestrator.config.experiments import first_noise_guess
 
     reference = load_scenario(SCENARIO).experiments[0].reference
-    j = [c.output for c in reference.channels].index("u")
-    used = reference.mask()[:, j]
-    expected = np.std(np.diff(reference.values[used, j])) / np.sqrt(2)
-    assert first_noise_guess(reference, j) == pytest.approx(expected, rel=1e-15)
+    for j, channel in enumerate(reference.channels):
+        true = TRUE_SIGMA[channel.output] * (np.pi / 180 if channel.unit == "deg/s" else 1.0)
+        assert 0.5 < first_noise_guess(reference, j) / true < 2.0, channel.output
