@@ -10,6 +10,7 @@ from ..engines import make_engine
 from ..errors import InputError
 from ..io.output_folder import OutputFolder
 from ..matching.design_space import DesignSpace
+from ..matching.status import RunStatus
 from ..report.html import identifiability_tables, write_study_report
 from .common import fit_references, fmu_record, one_component, scenario_fmu, similarity_guess, versions
 from .flights import write_sensitivity
@@ -36,7 +37,7 @@ def identify_job(scenario: Scenario, design: dict, out: OutputFolder | None = No
     space = DesignSpace.for_scenario(problem)
     values = {k: design.get(k, problem.free_value(k)) for k in space.free}
     centre = {**space.fixed, **design, **values}
-    status, message, cramer_rao, single = "complete", "", {}, {}
+    status, message, cramer_rao, single = RunStatus.COMPLETE, "", {}, {}
     with ExitStack() as stack:
         evaluator = stack.enter_context(case_evaluator(problem, fmu))
         engine = stack.enter_context(make_engine("serial", problem, fmu, evaluator=evaluator))
@@ -60,7 +61,7 @@ def identify_job(scenario: Scenario, design: dict, out: OutputFolder | None = No
                           "condition_number": float(eigenvalues[-1] / eigenvalues[0]) if eigenvalues[0] > 0
                           else math.inf, **fit_diagnostics(info)}
         except (InformationUnavailable, np.linalg.LinAlgError) as error:
-            status, message = "failed", f"no Cramer-Rao bounds: {error}"
+            status, message = RunStatus.FAILED, f"no Cramer-Rao bounds: {error}"
             cramer_rao = {"unavailable": message}
     summary = {"status": status, "message": message, "design": design, "parameters": values,
                "reference": fit_references(problem), "cramer_rao": cramer_rao, **single, **fmu_record(fmu),
@@ -72,7 +73,7 @@ def _identified(scenario: Scenario, summary: dict, out: OutputFolder | None, sho
     """identify's ending, either kind: interrupted if a stop arrived meanwhile (the report was
     completed first), then identifiability.json and report.html (tables(summary)) when `out`."""
     if should_stop is not None and should_stop():
-        summary.update(status="interrupted", message="a stop signal arrived; the report was completed first")
+        summary.update(status=RunStatus.INTERRUPTED, message="a stop signal arrived; the report was completed first")
     if out is not None:
         out.write_json("identifiability.json", summary)
         write_study_report(out.staging, command="identify", scenario=scenario.name, summary=summary,
@@ -95,19 +96,19 @@ def rank_flights_job(scenario: Scenario, design: dict, out: OutputFolder | None 
                                                 "docs/matching.md, \"Experiment design\")"])
     fmu = scenario_fmu(scenario)
     everything = with_candidates(scenario)
-    status, message, ranking = "complete", "", {}
+    status, message, ranking = RunStatus.COMPLETE, "", {}
     with ExitStack() as stack:
         evaluator = stack.enter_context(case_evaluator(everything, fmu))
         engine = stack.enter_context(make_engine("serial", everything, fmu, evaluator=evaluator))
         try:
             ranking = rank_flights(scenario, engine, design)
         except (InformationUnavailable, np.linalg.LinAlgError) as error:
-            status, message = "failed", f"no ranking: the scenario's own bounds: {error}"
+            status, message = RunStatus.FAILED, f"no ranking: the scenario's own bounds: {error}"
     summary = {"status": status, "message": message, **ranking, "reference": fit_references(scenario.as_experiments()),
                **fmu_record(fmu), "config_sha256": scenario.sha256, "config": str(scenario.source),
                "versions": versions()}
     if should_stop is not None and should_stop():
-        summary.update(status="interrupted", message="a stop signal arrived; the ranking was completed first")
+        summary.update(status=RunStatus.INTERRUPTED, message="a stop signal arrived; the ranking was completed first")
     if out is not None:
         out.write_json("flight_design.json", summary)
         header, rows = flight_ranking_rows(summary) if ranking else ([], [])

@@ -8,7 +8,8 @@ class RunStatus(StrEnum):
     """result.json's `status`. A member is the string itself (json writes it as such)."""
 
     OK = "ok"                     # simulate: the design was flown and scored
-    FAILED = "failed"             # simulate: the design could not be flown (message says why)
+    COMPLETE = "complete"         # identify, rank-flights: the report was made
+    FAILED = "failed"             # simulate: the design could not be flown; identify: no bounds (message says why)
     CONVERGED = "converged"       # optimize: the convergence test passed at the result
     STOPPED = "stopped"           # optimize: it ended by itself (a limit, no decrease) without passing it
     INTERRUPTED = "interrupted"   # a stop signal: the best point so far is the result (stopped_during)
@@ -16,4 +17,4 @@ class RunStatus(StrEnum):
     @property
     def finished(self) -> bool:
         """Ended by itself, its result whole: exit 0 (FAILED is 1, INTERRUPTED 128 + the signal)."""
-        return self in (RunStatus.OK, RunStatus.CONVERGED, RunStatus.STOPPED)
+        return self in (RunStatus.OK, RunStatus.COMPLETE, RunStatus.CONVERGED, RunStatus.STOPPED)
