@@ -10,8 +10,9 @@ new variable s = sum_p c_p x_p that replaces one parameter e of the form
    arithmetic), so dropping them loses nothing.
 The example's I_lower and I_upper (3 + m x_max^2 <= I <= 6 + m x_max^2) are one
 form, s = I - m x_max^2 in [3, 6]; I's bounds [3, 6.234375] follow from s and m.
-A constraint on one parameter only tightens its bounds. Anything else raises
-ValueError naming the constraint.
+A constraint on one parameter only tightens its bounds (to one value, where they
+meet: that variable then moves nothing). Anything else raises ValueError naming
+the constraint.
 
 The solver's variables w lie in [0, 1]^n, each the scaled position within its
 (new) bounds; the map to the design space's z is affine, z = M w + z0.
@@ -39,7 +40,9 @@ class BoundMap:
         return self.M @ np.asarray(w, dtype=float) + self.z0
 
     def to_w(self, z) -> np.ndarray:
-        return np.linalg.solve(self.M, np.asarray(z, dtype=float) - self.z0)
+        """The w of z; where a constraint pins a variable (its bounds meet: M's column is 0, as at
+        a profile point of I that leaves m one value), that variable's w is 0 (least squares)."""
+        return np.linalg.lstsq(self.M, np.asarray(z, dtype=float) - self.z0, rcond=None)[0]
 
 
 def _forms(space: DesignSpace) -> dict:
