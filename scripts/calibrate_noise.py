@@ -1,12 +1,25 @@
 """Calibration of the fit with estimated noise (a benchmark, not a test): N noise seeds of the
 shipped synthetic telemetry (scripts/make_synthetic_telemetry.py), every channel's sigma
-`estimate`; per parameter, how often the truth lies within 2 reported Cramer-Rao bounds (95 %
-expected of a calibrated bound), and the estimated sigmas against the true ones.
+`estimate`, fitted in two boxes: the shipped bounds (models/scenarios/telemetry.yaml), which hold
+most estimates of C_A_scale on a bound, and a wide one, which holds few (docs/matching.md,
+"Calibration over noise seeds"). Per parameter: how often the truth lies within 2 reported Cramer-Rao bounds (95 %
+expected of a calibrated bound), how many estimates end on a bound, and the empirical spread
+sd(estimate - truth) over the mean reported bound; for the plain bound (result.json's
+cramer_rao.bounds.all, OptimisationResult.crlb) and the corrected one (cramer_rao.corrected_bounds,
+Morelli and Klein's for coloured residuals). The same for the well-determined combinations
+(cramer_rao.combinations.named) and for 1 / C_A_scale and 1 / m (delta method: bound /
+estimate^2), and the estimated sigmas against the true ones. With --profile, also the
+profile-likelihood 95 % intervals of m, C_A_scale and I (`trajmatch optimize --profile`, the sigmas
+stated at their estimates; about 15 s a seed).
 
     .venv/bin/python scripts/calibrate_noise.py --seeds 50
+    .venv/bin/python scripts/calibrate_noise.py --seeds 50 --box wide --profile
 """
 
 import argparse
+import contextlib
+import io
+import json
 import sys
 import tempfile
 from pathlib import Path
@@ -21,47 +34,130 @@ sys.path.insert(0, str(ROOT / "scripts"))
 import make_synthetic_telemetry as generator  # noqa: E402
 
 import trajmatch  # noqa: E402
+from orchestrator.cli import main as trajmatch_cli  # noqa: E402
+from orchestrator.matching.combinations import COMBINATIONS  # noqa: E402
+
+BOXES = {
+    "shipped": {},
+    # 1 / C_A_scale is what the data see (to about 0.6 of its value 0.95): C_A_scale to 5 and m
+    # to 60 kg (C_A_scale / m is known to 2.5 %); I's upper bound is the I_upper constraint's
+    # implied one at m = 60 (6 + 60 / 64), as least_squares needs to write it as a bound.
+    "wide": {"C_A_scale": [0.2, 5.0], "m": [1.0e-6, 60.0], "I": [3.0, 6.9375]},
+}
+PROFILED = ("m", "C_A_scale", "I")
+RECIPROCALS = ("C_A_scale", "m")
+OUTPUTS = {"u": "u_mps", "v": "v_mps", "w": "w_mps", "q": "q_dps", "r": "r_dps"}
 
 
-def scenario_for(data: Path, folder: Path) -> Path:
+def scenario_for(data: Path, folder: Path, box: dict, sigmas: dict | None = None, tag: str = "") -> Path:
+    """The telemetry scenario over `data`, every sigma `estimate` (or stated: output -> sigma in
+    its declared unit), the bounds of `box` replacing the shipped ones."""
     text = (ROOT / "models" / "scenarios" / "telemetry.yaml").read_text()
     spec = yaml.safe_load(text.replace("../vehicles/", f"{ROOT}/models/vehicles/"))
     reference = spec["experiments"][0]["reference"]
     reference["file"] = str(data)
-    for channel in reference["channels"].values():
-        channel["sigma"] = "estimate"
-    path = folder / "scenario.yaml"
+    for output, channel in reference["channels"].items():
+        channel["sigma"] = "estimate" if sigmas is None else float(sigmas[output])
+    spec["optimization"]["bounds"].update(box)
+    path = folder / f"scenario{tag}.yaml"
     path.write_text(yaml.safe_dump(spec, sort_keys=False))
     return path
 
 
-def main(seeds: int) -> None:
+def shipped_bounds() -> dict:
+    spec = yaml.safe_load((ROOT / "models" / "scenarios" / "telemetry.yaml").read_text())
+    return spec["optimization"]["bounds"]
+
+
+def fit_seed(seed: int, folder: Path, box: dict, profile: bool) -> dict:
+    """One seed's fit: its status, estimates, plain and corrected bounds, combinations, sigmas
+    (declared units) and, with `profile`, the profile intervals."""
+    data = folder / f"flight_{seed}.csv"
+    with contextlib.redirect_stdout(io.StringIO()):     # its "wrote ..." line
+        generator.main(seed, data)
+    fit = trajmatch.optimise(scenario_for(data, folder, box), folder / f"fit_{seed}", force=True)
+    s = fit.summary
+    record = {"status": str(fit.status), "parameters": dict(fit.parameters), "plain": dict(fit.crlb),
+              "corrected": dict((s["cramer_rao"].get("corrected_bounds") or {}).get("all", {})),
+              "combinations": {row["name"]: (row["value"], row["plain"]["bound"], row["corrected"]["bound"])
+                               for row in s["cramer_rao"].get("combinations", {}).get("named", [])},
+              "sigmas": {o: v["sigma"] for o, v in s["noise_estimate"]["sigmas"]["flight"].items()}}
+    if profile and record["status"] == "converged":
+        stated = scenario_for(data, folder, box, record["sigmas"], "_stated")
+        record["profiles"] = {}
+        for name in PROFILED:
+            out = folder / f"profile_{seed}_{name}"
+            with contextlib.redirect_stdout(io.StringIO()):     # the command's table
+                trajmatch_cli(["optimize", str(stated), "-o", str(out), "--force", "--profile", name, "-q"])
+            record["profiles"][name] = json.loads((out / "result.json").read_text())["profile"]
+    return record
+
+
+def row(label: str, estimates, truth: float, plain, corrected, on_bound: str = "") -> str:
+    e = np.asarray(estimates) - truth
+    plain, corrected = np.asarray(plain), np.asarray(corrected)
+    spread = float(np.std(e, ddof=1))
+    return (f"  {label:22s} {np.mean(np.abs(e) <= 2 * plain):5.2f} {np.mean(np.abs(e) <= 2 * corrected):6.2f}"
+            f"  {on_bound:>9s}  {spread:10.3g} {np.mean(plain):10.3g}  {spread / np.mean(plain):5.2f}"
+            f" {spread / np.mean(corrected):6.2f}")
+
+
+def report(name: str, box: dict, records: list[dict], profile: bool) -> None:
     truth = generator.TRUTH
-    errors, sigmas, statuses = {k: [] for k in truth}, [], []
-    with tempfile.TemporaryDirectory() as tmp:
-        folder = Path(tmp)
-        for seed in range(1, seeds + 1):
-            data = folder / f"flight_{seed}.csv"
-            generator.main(seed, data)
-            fit = trajmatch.optimise(scenario_for(data, folder), folder / f"fit_{seed}", force=True)
-            statuses.append(str(fit.status))
-            for k, v in truth.items():
-                errors[k].append((fit.parameters[k] - v) / fit.crlb[k])
-            record = fit.summary["noise_estimate"]["sigmas"]["flight"]
-            sigmas.append([record[o]["sigma"] for o in ("u", "v", "w", "q", "r")])
-    print(f"{seeds} seeds: {statuses.count('converged')} converged")
-    for k, e in errors.items():
-        e = np.array(e)
-        print(f"  {k:10s} within 2 bounds: {np.mean(np.abs(e) <= 2):.3f}   "
-              f"RMS error / bound {np.sqrt(np.mean(e**2)):.3f}")
-    s = np.array(sigmas)
-    true = np.array([generator.COLUMNS[c][3] for c in ("u_mps", "v_mps", "w_mps", "q_dps", "r_dps")])
+    bounds = {**shipped_bounds(), **box}
+    done = [r for r in records if r["status"] == "converged"]
+    print(f"\nbox {name}: " + ", ".join(f"{k} [{lo:g}, {hi:g}]" for k, (lo, hi) in bounds.items()))
+    print(f"{len(records)} seeds, {len(done)} converged (the figures are theirs); the bound used: plain "
+          "(cramer_rao.bounds.all, OptimisationResult.crlb), beside it the corrected one "
+          "(cramer_rao.corrected_bounds.all)")
+    print(f"  {'':22s} {'within 2 bounds':13s}  {'on bound':>9s}  {'sd(error)':>10s} {'mean bound':>10s}"
+          f"  {'sd / mean bound':15s}")
+    print(f"  {'':22s} {'plain':>5s} {'corr.':>6s}  {'low/high':>9s}  {'':10s} {'(plain)':>10s}  {'plain':>5s}"
+          f" {'corr.':>6s}")
+    for k, v in truth.items():
+        estimates = [r["parameters"][k] for r in done]
+        low, high = bounds[k]
+        tolerance = 1e-6 * (high - low)
+        on = f"{sum(x <= low + tolerance for x in estimates)}/{sum(x >= high - tolerance for x in estimates)}"
+        print(row(k, estimates, v, [r["plain"][k] for r in done], [r["corrected"][k] for r in done], on))
+    for combination in COMBINATIONS:
+        if combination.name in done[0]["combinations"]:
+            values = [r["combinations"][combination.name] for r in done]
+            print(row(combination.name, [x[0] for x in values], combination.value(truth),
+                      [x[1] for x in values], [x[2] for x in values]))
+    for k in RECIPROCALS:       # delta method: sd(1/x) = sd(x) / x^2
+        x = np.array([r["parameters"][k] for r in done])
+        print(row(f"1/{k}", 1 / x, 1 / truth[k], np.array([r["plain"][k] for r in done]) / x ** 2,
+                  np.array([r["corrected"][k] for r in done]) / x ** 2))
+    if profile:
+        for k in PROFILED:
+            found = [r["profiles"][k] for r in done]
+            inside = np.mean([p["lower"] <= truth[k] <= p["upper"] for p in found])
+            low, high = sum(p["lower_open"] for p in found), sum(p["upper_open"] for p in found)
+            print(f"  profile 95 % of {k:10s} holds the truth in {inside:.2f} of the seeds "
+                  f"(open at the lower bound {low}, the upper {high})")
+    s = np.array([[r["sigmas"][o] for o in OUTPUTS] for r in done])
+    true = np.array([generator.COLUMNS[c][3] for c in OUTPUTS.values()])
     print("  sigma estimated / true, mean (min..max): " + ", ".join(
         f"{o} {np.mean(s[:, i] / true[i]):.3f} ({np.min(s[:, i] / true[i]):.2f}..{np.max(s[:, i] / true[i]):.2f})"
-        for i, o in enumerate("uvwqr")))
+        for i, o in enumerate(OUTPUTS)))
+
+
+def main(seeds: int, boxes: list[str], profile: bool) -> None:
+    for name in boxes:
+        records = []
+        with tempfile.TemporaryDirectory() as tmp:
+            for seed in range(1, seeds + 1):
+                records.append(fit_seed(seed, Path(tmp), BOXES[name], profile))
+        report(name, BOXES[name], records, profile)
 
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=50)
-    main(parser.parse_args().seeds)
+    parser.add_argument("--box", choices=[*BOXES, "both"], default="both",
+                        help="the shipped bounds, the wide box, or both (default)")
+    parser.add_argument("--profile", action="store_true",
+                        help=f"also the profile-likelihood intervals of {', '.join(PROFILED)} (slow)")
+    options = parser.parse_args()
+    main(options.seeds, list(BOXES) if options.box == "both" else [options.box], options.profile)
