@@ -119,6 +119,12 @@ class OptimisationResult:
     array ("time" (s), then every output recorded, SI): "target" (a component reference),
     "measured" (a file reference's samples, nan where a cell is missing), "optimum"; a
     single-experiment scenario's also "guess" (and "nominal", "no_thrust" when flown)."""
+    intervals: Mapping = field(default_factory=lambda: _frozen({}))
+    """parameter -> its 95 % interval at the optimum (orchestrator.studies.intervals): method
+    ("linear": estimate +- 1.96 crlb, where chi-square is quadratic over it; "profile": the
+    profile likelihood's), lower, upper, lower_open, upper_open (the end is the bound), why;
+    empty where the cost is no chi-square (a component reference without stated noise) or there
+    is no report."""
 
     def _repr_html_(self) -> str:
         """Jupyter's display: orchestrator.report.notebook (every text escaped)."""
@@ -341,7 +347,8 @@ def _optimisation_result(s: Mapping, out: Path, trajectories: Mapping = MappingP
         crlb, J_initial = report.get("all", _frozen({})), s["J_start"]
     return OptimisationResult(s["status"], s["message"], s["parameters"], s["initial_guess"], s["J"], J_initial,
                               s["epsilon"], s["J_channels"], s["epsilon_channels"], s["iterations"],
-                              s["evaluations"], out, s, crlb, experiments, trajectories)
+                              s["evaluations"], out, s, crlb, experiments, trajectories,
+                              _frozen({k: v for k, v in s.get("intervals", {}).items() if k != "unavailable"}))
 
 
 optimize = optimise

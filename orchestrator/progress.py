@@ -88,7 +88,8 @@ class Lines:
     """Plain lines on a stream that is not a terminal (a file, a pipe), no carriage return: the
     first count, then a line once `every_fraction` of the total or `every_s` seconds (with
     progress) have passed since the last, at once for a new stage and the last unit, and at
-    close the last state if it was not shown; every step message."""
+    close the last state if it was not shown; every step message, after the last state reached
+    before it (so a step never reads as if it came before the counts that preceded it)."""
 
     def __init__(self, stream=None, every_s: float = LINE_EVERY_S, every_fraction: float = LINE_EVERY_FRACTION):
         self.stream = stream if stream is not None else sys.stderr
@@ -99,6 +100,7 @@ class Lines:
 
     def __call__(self, event: ProgressEvent) -> None:
         if event.step:
+            self.close()                    # the state reached before the step, then the step
             self._write(event)
             return
         if self._due(event):

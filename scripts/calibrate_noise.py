@@ -8,18 +8,18 @@ sd(estimate - truth) over the mean reported bound; for the plain bound (result.j
 cramer_rao.bounds.all, OptimisationResult.crlb) and the corrected one (cramer_rao.corrected_bounds,
 Morelli and Klein's for coloured residuals). The same for the well-determined combinations
 (cramer_rao.combinations.named) and for 1 / C_A_scale and 1 / m (delta method: bound /
-estimate^2), and the estimated sigmas against the true ones. With --profile, also the
-profile-likelihood 95 % intervals of m, C_A_scale and I (`trajmatch optimize --profile`, the sigmas
-stated at their estimates; about 15 s a seed).
+estimate^2), and the estimated sigmas against the true ones. Beside them, how often the tool's own 95 % interval
+(result.json's intervals, OptimisationResult.intervals: the linear one where chi-square is
+quadratic over it, else the profile likelihood's; studies.intervals) holds the truth, and how
+many of each kind it gave.
 
     .venv/bin/python scripts/calibrate_noise.py --seeds 50
-    .venv/bin/python scripts/calibrate_noise.py --seeds 50 --box wide --profile
+    .venv/bin/python scripts/calibrate_noise.py --seeds 50 --box wide
 """
 
 import argparse
 import contextlib
 import io
-import json
 import sys
 import tempfile
 from pathlib import Path
@@ -34,7 +34,6 @@ sys.path.insert(0, str(ROOT / "scripts"))
 import make_synthetic_telemetry as generator  # noqa: E402
 
 import trajmatch  # noqa: E402
-from orchestrator.cli import main as trajmatch_cli  # noqa: E402
 from orchestrator.matching.combinations import COMBINATIONS  # noqa: E402
 
 BOXES = {
@@ -44,22 +43,21 @@ BOXES = {
     # implied one at m = 60 (6 + 60 / 64), as least_squares needs to write it as a bound.
     "wide": {"C_A_scale": [0.2, 5.0], "m": [1.0e-6, 60.0], "I": [3.0, 6.9375]},
 }
-PROFILED = ("m", "C_A_scale", "I")
 RECIPROCALS = ("C_A_scale", "m")
 OUTPUTS = {"u": "u_mps", "v": "v_mps", "w": "w_mps", "q": "q_dps", "r": "r_dps"}
 
 
-def scenario_for(data: Path, folder: Path, box: dict, sigmas: dict | None = None, tag: str = "") -> Path:
-    """The telemetry scenario over `data`, every sigma `estimate` (or stated: output -> sigma in
-    its declared unit), the bounds of `box` replacing the shipped ones."""
+def scenario_for(data: Path, folder: Path, box: dict) -> Path:
+    """The telemetry scenario over `data`, every sigma `estimate`, the bounds of `box` replacing
+    the shipped ones."""
     text = (ROOT / "models" / "scenarios" / "telemetry.yaml").read_text()
     spec = yaml.safe_load(text.replace("../vehicles/", f"{ROOT}/models/vehicles/"))
     reference = spec["experiments"][0]["reference"]
     reference["file"] = str(data)
-    for output, channel in reference["channels"].items():
-        channel["sigma"] = "estimate" if sigmas is None else float(sigmas[output])
+    for channel in reference["channels"].values():
+        channel["sigma"] = "estimate"
     spec["optimization"]["bounds"].update(box)
-    path = folder / f"scenario{tag}.yaml"
+    path = folder / "scenario.yaml"
     path.write_text(yaml.safe_dump(spec, sort_keys=False))
     return path
 
@@ -69,28 +67,20 @@ def shipped_bounds() -> dict:
     return spec["optimization"]["bounds"]
 
 
-def fit_seed(seed: int, folder: Path, box: dict, profile: bool) -> dict:
+def fit_seed(seed: int, folder: Path, box: dict) -> dict:
     """One seed's fit: its status, estimates, plain and corrected bounds, combinations, sigmas
-    (declared units) and, with `profile`, the profile intervals."""
+    (declared units) and its 95 % intervals."""
     data = folder / f"flight_{seed}.csv"
     with contextlib.redirect_stdout(io.StringIO()):     # its "wrote ..." line
         generator.main(seed, data)
     fit = trajmatch.optimise(scenario_for(data, folder, box), folder / f"fit_{seed}", force=True)
     s = fit.summary
-    record = {"status": str(fit.status), "parameters": dict(fit.parameters), "plain": dict(fit.crlb),
-              "corrected": dict((s["cramer_rao"].get("corrected_bounds") or {}).get("all", {})),
-              "combinations": {row["name"]: (row["value"], row["plain"]["bound"], row["corrected"]["bound"])
-                               for row in s["cramer_rao"].get("combinations", {}).get("named", [])},
-              "sigmas": {o: v["sigma"] for o, v in s["noise_estimate"]["sigmas"]["flight"].items()}}
-    if profile and record["status"] == "converged":
-        stated = scenario_for(data, folder, box, record["sigmas"], "_stated")
-        record["profiles"] = {}
-        for name in PROFILED:
-            out = folder / f"profile_{seed}_{name}"
-            with contextlib.redirect_stdout(io.StringIO()):     # the command's table
-                trajmatch_cli(["optimize", str(stated), "-o", str(out), "--force", "--profile", name, "-q"])
-            record["profiles"][name] = json.loads((out / "result.json").read_text())["profile"]
-    return record
+    return {"status": str(fit.status), "parameters": dict(fit.parameters), "plain": dict(fit.crlb),
+            "corrected": dict((s["cramer_rao"].get("corrected_bounds") or {}).get("all", {})),
+            "combinations": {row["name"]: (row["value"], row["plain"]["bound"], row["corrected"]["bound"])
+                             for row in s["cramer_rao"].get("combinations", {}).get("named", [])},
+            "sigmas": {o: v["sigma"] for o, v in s["noise_estimate"]["sigmas"]["flight"].items()},
+            "intervals": dict(fit.intervals)}
 
 
 def row(label: str, estimates, truth: float, plain, corrected, on_bound: str = "") -> str:
@@ -102,7 +92,7 @@ def row(label: str, estimates, truth: float, plain, corrected, on_bound: str = "
             f" {spread / np.mean(corrected):6.2f}")
 
 
-def report(name: str, box: dict, records: list[dict], profile: bool) -> None:
+def report(name: str, box: dict, records: list[dict]) -> None:
     truth = generator.TRUTH
     bounds = {**shipped_bounds(), **box}
     done = [r for r in records if r["status"] == "converged"]
@@ -129,13 +119,13 @@ def report(name: str, box: dict, records: list[dict], profile: bool) -> None:
         x = np.array([r["parameters"][k] for r in done])
         print(row(f"1/{k}", 1 / x, 1 / truth[k], np.array([r["plain"][k] for r in done]) / x ** 2,
                   np.array([r["corrected"][k] for r in done]) / x ** 2))
-    if profile:
-        for k in PROFILED:
-            found = [r["profiles"][k] for r in done]
-            inside = np.mean([p["lower"] <= truth[k] <= p["upper"] for p in found])
-            low, high = sum(p["lower_open"] for p in found), sum(p["upper_open"] for p in found)
-            print(f"  profile 95 % of {k:10s} holds the truth in {inside:.2f} of the seeds "
-                  f"(open at the lower bound {low}, the upper {high})")
+    print("  the tool's 95 % interval (intervals): holds the truth / linear, profile / open at a bound")
+    for k, v in truth.items():
+        found = [r["intervals"][k] for r in done]
+        inside = np.mean([i["lower"] <= v <= i["upper"] for i in found])
+        linear = sum(i["method"] == "linear" for i in found)
+        opened = sum(i["lower_open"] or i["upper_open"] for i in found)
+        print(f"  {k:22s} {inside:5.2f}   {linear}/{len(found) - linear} / {opened}")
     s = np.array([[r["sigmas"][o] for o in OUTPUTS] for r in done])
     true = np.array([generator.COLUMNS[c][3] for c in OUTPUTS.values()])
     print("  sigma estimated / true, mean (min..max): " + ", ".join(
@@ -143,13 +133,13 @@ def report(name: str, box: dict, records: list[dict], profile: bool) -> None:
         for i, o in enumerate(OUTPUTS)))
 
 
-def main(seeds: int, boxes: list[str], profile: bool) -> None:
+def main(seeds: int, boxes: list[str]) -> None:
     for name in boxes:
         records = []
         with tempfile.TemporaryDirectory() as tmp:
             for seed in range(1, seeds + 1):
-                records.append(fit_seed(seed, Path(tmp), BOXES[name], profile))
-        report(name, BOXES[name], records, profile)
+                records.append(fit_seed(seed, Path(tmp), BOXES[name]))
+        report(name, BOXES[name], records)
 
 
 if __name__ == "__main__":
@@ -157,7 +147,5 @@ if __name__ == "__main__":
     parser.add_argument("--seeds", type=int, default=50)
     parser.add_argument("--box", choices=[*BOXES, "both"], default="both",
                         help="the shipped bounds, the wide box, or both (default)")
-    parser.add_argument("--profile", action="store_true",
-                        help=f"also the profile-likelihood intervals of {', '.join(PROFILED)} (slow)")
     options = parser.parse_args()
-    main(options.seeds, list(BOXES) if options.box == "both" else [options.box], options.profile)
+    main(options.seeds, list(BOXES) if options.box == "both" else [options.box])

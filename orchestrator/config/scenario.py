@@ -133,6 +133,7 @@ class Optimization:
     chi_square_cost: bool = False   # every reference a file with stated sigma: the cost is a chi-square
     sequential: bool | None = None  # several experiments fitted one at a time first (None: with box_centre;
                                     # orchestrator.studies.sequential)
+    intervals: str = "auto"         # each parameter's 95 % interval: linear, profile, or auto (studies.intervals)
 
 
 @dataclass(frozen=True)
@@ -658,7 +659,7 @@ def _per_experiment(read: Reader, s: dict, free: list, bounds_section: dict, exp
 def _optimization(read: Reader, s: dict, fmu: Path, experiments: tuple = ()) -> Optimization:
     read.unknown(s, {"free", "bounds", "constraints", "method", "start", "max_iterations", "ftol", "per_experiment",
                      "finite_difference_step", "penalty", "workers", "static_margin_min", "flat_fallback",
-                     "jacobian", "optimality_tolerance", "sequential"},
+                     "jacobian", "optimality_tolerance", "sequential", "intervals"},
                 "optimization")
     free, defaults = _free_parameters(read, s.get("free", list(DESIGN_PARAMETERS)), fmu)
     bounds = {}
@@ -717,7 +718,8 @@ def _optimization(read: Reader, s: dict, fmu: Path, experiments: tuple = ()) -> 
         jacobian=read.string(s, "jacobian", "optimization.jacobian", "forward", choices=("forward", "central")),
         optimality_tolerance=read.number(s, "optimality_tolerance", "optimization.optimality_tolerance", 1e-6,
                                          gt=0, lt=1),
-        sequential=read.boolean(s, "sequential", "optimization.sequential") if "sequential" in s else None)
+        sequential=read.boolean(s, "sequential", "optimization.sequential") if "sequential" in s else None,
+        intervals=read.string(s, "intervals", "optimization.intervals", "auto", choices=("auto", "linear", "profile")))
 
 
 def with_sensor_terms(optimization: Optimization, experiments: tuple) -> Optimization:

@@ -408,8 +408,10 @@ def _fit_summary(scenario: Scenario, fmu, done, workers) -> dict:
 
 
 def _fit_profile(done) -> dict:
-    """result.json's profile, when one was asked for (studies.fit.profile), or {unavailable: why}."""
-    return {} if done.profile is None else {"profile": done.profile}
+    """result.json's intervals (studies.intervals) and profile, when one was asked for
+    (studies.intervals.profile), or {unavailable: why}."""
+    return {**({} if done.intervals is None else {"intervals": done.intervals}),
+            **({} if done.profile is None else {"profile": done.profile})}
 
 
 def _robust_fit_summary(robust, free) -> dict:

@@ -56,12 +56,12 @@ def fit_diagnostics(info) -> dict:
 def fit_quality_record(scenario: Scenario, per_experiment: dict, parameters: int) -> dict | None:
     """Chi-square per degree of freedom of a fit whose every reference states its noise: a file's
     channel sigmas, or objective.noise for every weighted channel of a component reference
-    (each experiment's residual whitened as for its Cramer-Rao bounds, studies.fit.whitening,
+    (each experiment's residual whitened as for its Cramer-Rao bounds, studies.whitening,
     unweighted, summed; orchestrator.matching.fit_quality). None where a noise is not stated."""
     from ..matching.experiments import OUTLIER_SIGMA
     from ..matching.fit_quality import fit_quality
     from ..matching.loss import plain_residual
-    from ..studies.fit import whitening
+    from ..studies.whitening import whitening
 
     chi_square, samples, excluded, losses = 0.0, 0, 0, set()
     for name, evaluation in per_experiment.items():

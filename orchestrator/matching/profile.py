@@ -46,3 +46,24 @@ def interval(grid, rise, centre: int, level: float = CHI_SQUARE_95) -> dict:
             open_ends.append(True)
     return {"lower": ends[0], "upper": ends[1], "lower_open": open_ends[0], "upper_open": open_ends[1],
             "level": level, "half_width": (ends[1] - ends[0]) / 2 if not any(open_ends) else math.inf}
+
+
+Z_95 = math.sqrt(CHI_SQUARE_95)
+"""The two-sided 95 % point of a Gaussian, 1.95996: the linear interval is estimate +- Z_95 bounds."""
+LINEAR_TOLERANCE = 0.25
+"""The linear interval stands where chi-square at both its ends rises within this fraction of
+CHI_SQUARE_95 (docs/matching.md, "Intervals")."""
+
+
+def linear_path_ends(z: np.ndarray, covariance: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """The two ends of parameter k's linear 95 % interval on its linearised profile path (scaled
+    parameters): z -+ Z_95 C e_k / sqrt(C_kk), C = F^-1. Along it the others follow their
+    regression on theta_k, so a cost that is quadratic rises by exactly CHI_SQUARE_95 at each end."""
+    step = Z_95 * covariance[:, k] / math.sqrt(covariance[k, k])
+    return z - step, z + step
+
+
+def linear_holds(rises) -> bool:
+    """Whether chi-square's rise at each end of a linear interval is within LINEAR_TOLERANCE of
+    CHI_SQUARE_95 (a quadratic cost's)."""
+    return all(math.isfinite(r) and abs(r / CHI_SQUARE_95 - 1.0) <= LINEAR_TOLERANCE for r in rises)

@@ -176,7 +176,7 @@ def _experiment_table(summary: dict) -> dict:
 
 def experiment_tables(summary: dict) -> list[dict]:
     """report.html's tables of a fit or a simulate run over experiments (result.json's summary)."""
-    tables = [_parameter_table(summary), _experiment_table(summary)]
+    tables = [_parameter_table(summary), *_interval_table(summary), _experiment_table(summary)]
     quality = summary.get("fit_quality")
     if quality:
         tables.append({"id": "fit_quality", "caption": "Fit quality (stated noise)",
@@ -184,6 +184,22 @@ def experiment_tables(summary: dict) -> list[dict]:
                        "rows": [[_number(quality["chi_square"]), str(quality["degrees_of_freedom"]),
                                  _number(quality["per_degree_of_freedom"], "{:.4g}")]]})
     return tables
+
+
+def _interval_table(summary: dict) -> list[dict]:
+    """Each parameter's 95 % interval (result.json's intervals), its kind and why; none without."""
+    intervals = summary.get("intervals") or {}
+    if not intervals or "unavailable" in intervals:
+        return []
+
+    def end(found: dict, side: str) -> str:
+        return _number(found[side], "{:.6g}") + (" (bound)" if found[f"{side}_open"] else "")
+
+    return [{"id": "intervals", "caption": "95 % intervals: linear (estimate +- 1.96 bounds) where chi-square is "
+             "quadratic over it, else the profile likelihood's", "header": ["parameter", "lower", "upper", "kind",
+                                                                          "why"],
+             "rows": [[name, end(found, "lower"), end(found, "upper"), found["method"], found["why"]]
+                      for name, found in intervals.items()]}]
 
 
 def identify_tables(summary: dict) -> list[dict]:

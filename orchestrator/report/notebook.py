@@ -147,8 +147,8 @@ def simulation_html(result) -> str:
 
 def optimisation_html(result) -> str:
     """An OptimisationResult: status, J from the start to the optimum, each parameter's start,
-    optimum and 1-sigma Cramer-Rao bound, the active bounds, the fit quality, the experiments
-    (with their own bounds) and the channels."""
+    optimum, 1-sigma Cramer-Rao bound and 95 % interval (result.intervals), the active bounds,
+    the fit quality, the experiments (with their own bounds) and the channels."""
     s = result.summary
     columns: dict[str, Mapping] = {"start": result.initial_guess, "optimum": result.parameters}
     if result.crlb:
@@ -156,6 +156,9 @@ def optimisation_html(result) -> str:
     for name, e in result.experiments.items():
         if e.get("crlb") and len(result.experiments) > 1:
             columns[f"CRLB {name}"] = e["crlb"]
+    for side in ("lower", "upper"):
+        if result.intervals:
+            columns[f"95 % {side}"] = {name: i[side] for name, i in result.intervals.items()}
     active = s.get("active_bounds") or ()
     parts = [_heading("OptimisationResult", result.status, result.message),
              facts((("J", number(result.J)), ("J at the start", number(result.J_initial)),

@@ -156,6 +156,7 @@ def fit_table(summary: dict, value: str = "fit") -> str:
         if corrected:
             cells.insert(1, corrected.get(name, float("nan")))
         lines.append(f"{name:18s} {value:12.6g}" + "".join(f" {b:16.4g}" for b in cells))
+    lines += interval_lines(summary.get("intervals"))
     if cramer_rao.get("combinations"):
         lines += ["", *combination_lines(cramer_rao["combinations"])]
     lines += ["", *experiment_lines(summary), *sequential_lines(summary)]
@@ -164,6 +165,24 @@ def fit_table(summary: dict, value: str = "fit") -> str:
         lines += ["", f"warning: {unavailable}; the fit above stands, its uncertainty is unknown"]
     lines += [f"warning: {w}" for w in cramer_rao.get("warnings") or []]
     return "\n".join(lines)
+
+
+def interval_lines(intervals: dict | None) -> list[str]:
+    """result.json's intervals (studies.intervals): each parameter's 95 % interval, its kind and
+    why; an end on a bound marked open; nothing where there are none."""
+    if not intervals:
+        return []
+    if "unavailable" in intervals:
+        return ["", f"95 % intervals: none ({intervals['unavailable']})"]
+
+    def end(found: dict, side: str) -> str:
+        return f"{found[side]:.6g}" + (" (bound)" if found[f"{side}_open"] else "")
+
+    lines = ["", f"{'95 % interval':18s} {'lower':>18s} {'upper':>18s}  kind: why"]
+    for name, found in intervals.items():
+        lines.append(f"{name:18s} {end(found, 'lower'):>18s} {end(found, 'upper'):>18s}  "
+                     f"{found['method']}: {found['why']}")
+    return lines
 
 
 def combination_lines(combinations: dict, directions: int = 2) -> list[str]:

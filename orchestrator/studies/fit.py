@@ -38,15 +38,15 @@ from ..matching.design_space import DesignSpace
 from ..matching.diagnostics import BAND, coloured_middle, corrected_covariance
 from ..matching.evaluation import Evaluation
 from ..matching.experiments import ExperimentSet
-from ..matching.information import cramer_rao, fisher_information, noise_estimate
+from ..matching.information import cramer_rao, fisher_information
 from ..matching.jacobian import difference_points, slope
 from ..matching.optimize import OptimizationResult, Settings, optimise
-from ..matching.profile import CHI_SQUARE_95, interval, profile_grid
-from ..matching.residual import residual_roots, weighted_channels
 from ..matching.sensitivity import CENTRAL_STEP, Sensitivity
 from .identification import Stage
+from .intervals import ProfileUnavailable, intervals, profile
 from .robust_design import RobustObjective, compare_designs
 from .weighted_run import WeightedRun, run_weighted
+from .whitening import whitening
 
 
 @dataclass(frozen=True)
@@ -60,32 +60,6 @@ class Information:
     diagnostics: dict | None = None     # experiment -> {channel: ChannelDiagnostics}
     combinations: dict | None = None    # {"named": [...], "directions": [...]} (matching.combinations)
     warnings: tuple = ()                # a channel whose residual is not white, with the likely causes
-
-
-def whitening(scenario: Scenario, name: str, evaluation: Evaluation) -> tuple[np.ndarray, dict]:
-    """B_e (per residual element) and the sigma used per channel."""
-    experiment = scenario.experiment_named(name)
-    r, channels = evaluation.residual, evaluation.residual_channels
-    assert r is not None and channels is not None
-    if isinstance(experiment.reference, FileReference):
-        return np.ones(len(r)), {c.output: (c.sigma, "estimated" if c.estimated else "file")
-                                 for c in experiment.reference.channels}
-    weights = np.asarray(scenario.objective.weights, dtype=float)
-    used = weighted_channels(weights)
-    grid = np.arange(len(r) // len(used)) * scenario.experiment.step     # the master grid (fmi.master)
-    root = residual_roots(grid, weights).ravel()       # the factors the residual carries
-    error = r / root
-    stated = scenario.objective.weighting.noise
-    sigma, noise = np.zeros(len(r)), {}
-    for k in used:
-        value = stated[k] if stated is not None and stated[k] is not None else None
-        source = "stated" if value is not None else "estimated"
-        if value is None:
-            value = noise_estimate(error[channels == k])
-        noise[STATE_NAMES[k]] = (float(value), source)
-        sigma[channels == k] = value
-    with np.errstate(divide="ignore"):
-        return np.where(sigma > 0, 1.0 / (root * sigma), 0.0), noise
 
 
 @dataclass(frozen=True)
@@ -227,88 +201,6 @@ def whiteness_warnings(diagnostics: dict, data: list) -> list[str]:
     return warnings
 
 
-PROFILE_POINTS = 41
-"""Grid points of a profile over the parameter's bound range (and the fit's value)."""
-
-
-class ProfileUnavailable(ValueError):
-    """No profile for this fit (the noise is not stated everywhere, or a flight failed)."""
-
-
-def chi_square(scenario: Scenario, per_experiment: dict) -> float:
-    """sum_e |B_e r_e|^2: the cost against the stated noise (ProfileUnavailable where a channel's
-    sigma is the residual's own RMS, or a flight failed)."""
-    total = 0.0
-    for name, evaluation in per_experiment.items():
-        if not evaluation.ok or evaluation.residual is None:
-            raise ProfileUnavailable(f"experiment {name}: {evaluation.message}")
-        B, noise = whitening(scenario, name, evaluation)
-        if any(source == "estimated" for _sigma, source in noise.values()):
-            raise ProfileUnavailable(f"experiment {name} states no noise (objective.noise): its cost is no "
-                                     "chi-square")
-        total += float(np.sum((B * evaluation.residual) ** 2))
-    return total
-
-
-PROFILE_BISECTIONS = 12
-"""Each closed end is refined by this many bisections of its grid bracket (2^-12 of a grid step)."""
-
-
-def profile(scenario: Scenario, experiments: ExperimentSet, space: DesignSpace, design: dict, name: str,
-            points: int = PROFILE_POINTS) -> dict:
-    """The profile of `name` (orchestrator.matching.profile): fixed on a grid over its bounds,
-    the others refitted by the scenario's solver, each from its neighbour's optimum outward from
-    the fit; chi-square against the stated noise at each; each closed end of the 95 % interval
-    then bisected between its grid neighbours (PROFILE_BISECTIONS refits)."""
-    i = space.free.index(name)
-    keep = [j for j in range(len(space.free)) if j != i]
-    settings = Settings.of(scenario.optimization)
-    minimum = chi_square(scenario, experiments.each([design])[0])
-
-    def refit(value: float, start: dict) -> tuple[float, dict]:
-        """chi^2 - chi^2_min with `name` = value, and the refitted design (nan: not flown)."""
-        fixed = DesignSpace(tuple(space.free[j] for j in keep), space.lower[keep], space.upper_bounds[keep],
-                            space.constraints, {**space.fixed, name: value})
-        result = optimise(fixed, experiments, [("profile", {**start, name: value})], settings)
-        if not math.isfinite(result.best.J):
-            return math.nan, start
-        refitted = {**result.best.design, name: value}
-        return chi_square(scenario, experiments.each([refitted])[0]) - minimum, refitted
-
-    grid, centre = profile_grid(float(space.lower[i]), float(space.upper_bounds[i]), float(design[name]), points)
-    rise, fitted = np.full(len(grid), np.nan), [dict(design) for _ in grid]
-    rise[centre] = 0.0
-    for order in (range(centre - 1, -1, -1), range(centre + 1, len(grid))):
-        start = dict(design)
-        for k in order:
-            rise[k], fitted[k] = refit(float(grid[k]), start)
-            if not math.isfinite(rise[k]):
-                break                       # beyond: not flown (the rest of this side stays nan)
-            start = fitted[k]
-    coarse = interval(grid, rise, centre)
-    ends = {}
-    for side, step in (("lower", -1), ("upper", 1)):
-        if coarse[f"{side}_open"]:
-            continue
-        outer = int(np.searchsorted(grid, coarse[side]) - (1 if step < 0 else 0))   # first grid point outside
-        inner = outer - step
-        a, ra, b, rb, start = grid[inner], rise[inner], grid[outer], rise[outer], fitted[inner]
-        for _ in range(PROFILE_BISECTIONS):
-            middle = (a + b) / 2
-            rm, refitted = refit(float(middle), start)
-            if math.isfinite(rm) and rm <= CHI_SQUARE_95:
-                a, ra, start = middle, rm, refitted
-            else:
-                b, rb = middle, rm
-        ends[side] = float(a + (CHI_SQUARE_95 - ra) / (rb - ra) * (b - a)) if math.isfinite(rb) else float(a)
-    found = {**coarse, **ends}
-    if not (found["lower_open"] or found["upper_open"]):
-        found["half_width"] = (found["upper"] - found["lower"]) / 2
-    return {"parameter": name, "value": float(design[name]), "chi_square_min": minimum, **found,
-            "grid": grid.tolist(), "rise": rise.tolist(),
-            "others": {p: [d[p] for d in fitted] for p in space.free if p != name}}
-
-
 @dataclass(frozen=True)
 class RobustRequest:
     """--robust on a fit: the mean (+ k std) of the stacked cost over `samples` dispersed cases
@@ -345,6 +237,7 @@ class Fit:
     nominal_design: dict = field(default_factory=dict)  # the nominal optimum (after the fallback)
     stopped: str | None = None          # the step a stop request ended, if any
     bounds_flown: int = 0               # flights the bounds' differences added (the report's reused)
+    intervals: dict | None = None       # parameter -> its 95 % interval (studies.intervals), or {"unavailable": why}
 
     @property
     def design(self) -> dict:
@@ -413,6 +306,10 @@ def fit(scenario: Scenario, engine, starts: list, *, space: DesignSpace | None =
         except (InformationUnavailable, np.linalg.LinAlgError) as error:   # the fit stands without them
             problem = f"no Cramer-Rao bounds: {error}"
     bounds_flown = experiments.flown - before
+    found = None
+    if report is not None and report.fisher is not None and not (should_stop is not None and should_stop()):
+        found = intervals(scenario, experiments, space, design, report.fisher, report.crlb["all"],
+                          scenario.optimization.intervals, stages.tell)
     profiled = None
     if profile_of is not None:
         profiled = {"unavailable": f"the fit ended {result.status}"}
@@ -432,7 +329,7 @@ def fit(scenario: Scenario, engine, starts: list, *, space: DesignSpace | None =
         stopped = robust_run.stopped
         per = experiments.each([robust_run.result.best.design])[0]
     return Fit(robust_run.result if robust_run else result, per, report, time.perf_counter() - started, problem,
-               robust_run, profiled, weighted, stage, design, stopped, bounds_flown)
+               robust_run, profiled, weighted, stage, design, stopped, bounds_flown, found)
 
 
 def remember_report(experiments: ExperimentSet, sensitivity: Sensitivity) -> None:

@@ -20,7 +20,8 @@ Each fit prints its trajectories (FMU runs, counted at FmuInstance.run: a design
 differs from one flown only in a bias or time offset is not flown again) per stage: the
 sequential start's ranking and each flight alone, each pass of the noise relaxation (none
 but with `estimated`: every other sigma is stated), the main solve split at each finite-difference step
-refinement, the Cramer-Rao flights (central differences, 2 n + 1 designs x experiments) and
+refinement, the Cramer-Rao flights (central differences, 2 n + 1 designs x experiments), the
+95 % intervals' (studies.intervals: two flights a parameter, and the profiles' refits) and
 the optimum flown once more for the outputs; then its status, the worst |estimate - truth|
 / CRB, its wall time, and the composite's ratio to the clean fits.
 """
@@ -112,6 +113,7 @@ class Stages:
         self._wrap(fit, "optimise", solve)
         self._wrap(fit, "information", lambda *a, **k: "Cramer-Rao" + (f" after pass {self.fits}" if self.fits > 1
                                                                         else ""))
+        self._wrap(fit, "intervals", "95 % intervals (the linear checks and profiles)")
         for module in [m for name, m in list(sys.modules.items()) if name.startswith(jobs.__name__)]:
             if callable(getattr(module, "fit_flights", None)):     # where it is defined and where imported
                 self._wrap(module, "fit_flights", lambda *a, **k: "outputs (the optimum once more)"

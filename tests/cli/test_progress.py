@@ -100,9 +100,11 @@ def test_a_fit_tells_its_iterations(native_fmu_path, tmp_path):
     _, stderr = _run(tmp_path, "optimize", ROOT / "models" / "scenarios" / "telemetry.yaml", "-o", tmp_path / "fit")
     assert "\r" not in stderr
     lines = stderr.splitlines()
+    assert lines[-1] == "optimize: the parameters' 95 % intervals", stderr    # after the last iteration's line
     assert lines and all(re.match(r"optimize: least_squares \[box centre\], iteration \d+/80, J \S+, "
-                                  r"\d+ evaluations?, \d+\.\d s$", line) for line in lines), stderr
+                                  r"\d+ evaluations?, \d+\.\d s$", line) for line in lines[:-1]), stderr
     assert lines[0].startswith("optimize: least_squares [box centre], iteration 0/80, ")
+    assert lines[-2].startswith("optimize: least_squares [box centre], iteration 12/80, ")
 
 
 def test_verbose_adds_debug_records(short, tmp_path):
@@ -214,7 +216,8 @@ def test_plain_lines_are_throttled_to_tenths_stages_and_the_last_state():
     tracker.close()
     shown = [int(re.match(r"task: \w+, (\d+)/100, ", text).group(1)) if "step" not in text else text
              for text in written]
-    assert shown == [1, 11, 21, 31, 41, 50, 60, 70, 80, 90, "task: a step\n", 95]     # 95: at close
+    # 95: the state the step follows, written before it (it came after the last state shown)
+    assert shown == [1, 11, 21, 31, 41, 50, 60, 70, 80, 90, 95, "task: a step\n"]
     assert all(text.endswith("\n") and "\r" not in text for text in written)
     written.clear()
     every = Tracker("task", 100, Lines(Stream(), every_s=0.0))      # the time rule alone: each count

@@ -20,7 +20,7 @@ def test_the_schema_lists_exactly_the_statuses():
 
 def test_the_exit_code_follows_the_status():
     codes = {s.value: outcome_code(s, _NoSignal()) for s in RunStatus}
-    assert codes == {"ok": 0, "converged": 0, "stopped": 0, "failed": 1, "interrupted": 130}
+    assert codes == {"ok": 0, "complete": 0, "converged": 0, "stopped": 0, "failed": 1, "interrupted": 130}
     assert outcome_code("max_iterations", _NoSignal()) == 1       # not a status: never a success
 
 

@@ -98,17 +98,19 @@ def fit(work):
     return trajmatch.optimise(scenario, work / 'fit <i>&"x"')
 
 
-def test_an_optimisation_shows_status_J_parameters_bounds_and_fit_quality(fit):
+def test_an_optimisation_shows_status_J_parameters_bounds_intervals_and_fit_quality(fit):
     page = parsed(fit)
     rows = page.rows()
     assert fit.status == "converged"
     assert "converged" in page.texts
     assert ["J", number(fit.J)] in rows and ["J at the start", number(fit.J_initial)] in rows
     assert ["iterations", str(fit.iterations)] in rows and ["evaluations", str(fit.evaluations)] in rows
-    assert ["parameter", "start", "optimum", "CRLB (1 sigma)"] in rows
+    assert ["parameter", "start", "optimum", "CRLB (1 sigma)", "95 % lower", "95 % upper"] in rows
     for name, value in fit.parameters.items():
         unit = {"m": "kg", "x_cm": "m", "Ixx": "kg m^2", "I": "kg m^2", "C_A_scale": "1"}[name]
-        assert [f"{name} ({unit})", number(fit.initial_guess[name]), number(value), number(fit.crlb[name])] in rows
+        interval = fit.intervals[name]
+        assert [f"{name} ({unit})", number(fit.initial_guess[name]), number(value), number(fit.crlb[name]),
+                number(interval["lower"]), number(interval["upper"])] in rows
     quality = fit.summary["fit_quality"]
     assert ["chi-square", number(quality["chi_square"])] in rows
     assert ["degrees of freedom", str(quality["degrees_of_freedom"])] in rows
@@ -197,9 +199,11 @@ def test_several_experiments_show_each_ones_bounds(work):
     rows = parsed(fit).rows()
     names = sorted(fit.experiments)
     assert names == ["entry_20", "entry_25", "entry_30"]
-    assert ["parameter", "start", "optimum", "CRLB (1 sigma)", *(f"CRLB {n}" for n in names)] in rows
+    assert ["parameter", "start", "optimum", "CRLB (1 sigma)", *(f"CRLB {n}" for n in names), "95 % lower",
+            "95 % upper"] in rows
     row = next(r for r in rows if r[0] == "m (kg)")
-    assert row[3:] == [number(fit.crlb["m"]), *(number(fit.experiments[n]["crlb"]["m"]) for n in names)]
+    assert row[3:] == [number(fit.crlb["m"]), *(number(fit.experiments[n]["crlb"]["m"]) for n in names),
+                       number(fit.intervals["m"]["lower"]), number(fit.intervals["m"]["upper"])]
     assert [r[0] for r in rows if r and r[0] in names] == names
 
 
