@@ -3,14 +3,16 @@
 The linear interval, estimate +- 1.96 Cramer-Rao bounds, is the 95 % one only where chi-square
 is quadratic over it. Two flights per parameter check that: at the ends of its linearised
 profile path (orchestrator.matching.profile.linear_path_ends) a quadratic cost rises by 3.84.
-Where the rise at either end is off by more than LINEAR_TOLERANCE, or the path leaves the
-bounds, the interval is the profile likelihood's (profile_interval: the others refitted as the
+A path that takes other parameters past their bounds is flown clipped at them, so its rise
+shows whether they matter. Where the rise at either end is off by more than LINEAR_TOLERANCE,
+or the interval reaches the parameter's own bound, the interval is the profile likelihood's (profile_interval: the others refitted as the
 parameter steps out), which follows the cost's own shape and is open where it reaches a bound
 (Bates and Watts, Nonlinear Regression Analysis, Wiley 1988, ch. 6; Venzon and Moolgavkar,
 Applied Statistics 37, 1988; Klein and Morelli, Aircraft System Identification, AIAA 2006,
 sec. 6.5). Also here: chi-square at a design and --profile's grid (profile).
 """
 
+import dataclasses
 import math
 
 import numpy as np
@@ -19,6 +21,7 @@ from ..config.scenario import Scenario
 from ..matching.design_space import DesignSpace
 from ..matching.experiments import ExperimentSet
 from ..matching.information import cramer_rao
+from ..matching.optimality import CHI_SQUARE_GAIN
 from ..matching.optimize import Settings, optimise
 from ..matching.profile import CHI_SQUARE_95, Z_95, interval, linear_holds, linear_path_ends, profile_grid
 from .whitening import whitening
@@ -54,10 +57,12 @@ PROFILE_BISECTIONS = 12
 
 def _refitter(scenario: Scenario, experiments: ExperimentSet, space: DesignSpace, name: str, minimum: float):
     """refit(value, start) -> (chi^2 - chi^2_min with `name` = value and the others refitted by the
-    scenario's solver from `start`, the refitted design); nan where it was not flown."""
+    scenario's solver from `start`, to 0.01 chi-square of gain left, the refitted design); nan
+    where it was not flown."""
     i = space.free.index(name)
     keep = [j for j in range(len(space.free)) if j != i]
-    settings = Settings.of(scenario.optimization)
+    # a rise is wanted to about 0.04 chi-square (END_TOLERANCE): each refit ends at 0.01 of gain left
+    settings = dataclasses.replace(Settings.of(scenario.optimization), polish_gain=CHI_SQUARE_GAIN)
 
     def refit(value: float, start: dict) -> tuple[float, dict]:
         fixed = DesignSpace(tuple(space.free[j] for j in keep), space.lower[keep], space.upper_bounds[keep],
@@ -198,7 +203,10 @@ def intervals(scenario: Scenario, experiments: ExperimentSet, space: DesignSpace
     z = space.to_scaled(design)
     ends = {k: linear_path_ends(z, covariance, k) for k in range(len(space.free))
             if math.isfinite(covariance[k, k]) and covariance[k, k] > 0}
-    inside = {k: pair for k, pair in ends.items() if all(np.all((p >= 0.0) & (p <= 1.0)) for p in pair)}
+    # a path that takes only the others past their bounds is flown clipped there: the rise then
+    # shows whether those bounds change the interval (the others no longer at their optimum)
+    inside = {k: tuple(np.clip(p, 0.0, 1.0) for p in pair) for k, pair in ends.items()
+              if all(0.0 <= p[k] <= 1.0 for p in pair)}
     rises = {}
     if mode == "auto" and inside:
         flown = experiments.each([space.to_design(p) for pair in inside.values() for p in pair])
@@ -213,13 +221,16 @@ def intervals(scenario: Scenario, experiments: ExperimentSet, space: DesignSpace
             found[name] = {**linear, "why": "optimization.intervals: linear"}
             continue
         if mode == "auto" and k in rises and linear_holds(rises[k]):
-            found[name] = {**linear, "rise": rises[k], "why": _risen(rises[k])}
+            clipped = _outside(space, k, ends[k])
+            found[name] = {**linear, "rise": rises[k],
+                           "why": _risen(rises[k]) + (f" ({clipped}, flown at them)" if clipped else "")}
             continue
         why = ("optimization.intervals: profile" if mode == "profile"
                else _outside(space, k, ends[k]) if k in ends
                else "the data do not see it (an infinite bound)")
         if k in rises:
-            why = f"not quadratic ({_risen(rises[k])})"
+            clipped = _outside(space, k, ends[k])
+            why = f"not quadratic ({_risen(rises[k])}" + (f"; {clipped}, flown at them)" if clipped else ")")
         try:
             profiled = profile_interval(scenario, experiments, space, design, name,
                                         _first_step(bound, float(space.span[k])))
@@ -247,11 +258,14 @@ def _extrapolated(space: DesignSpace, name: str, before: tuple, inside: tuple, v
 
 
 def _outside(space: DesignSpace, k: int, pair) -> str:
-    """Which bounds parameter k's linear path crosses: its own, or the parameters it moves."""
+    """Which bounds parameter k's linear path crosses: its own, or the parameters it moves
+    ("" where none)."""
     crossed = [space.free[j] for j in range(len(space.free))
                if any(p[j] < 0.0 or p[j] > 1.0 for p in pair)]
     if space.free[k] in crossed:
         return "its linear interval reaches its bound"
+    if not crossed:
+        return ""
     return f"its linear path takes {', '.join(crossed)} past {'its' if len(crossed) == 1 else 'their'} bounds"
 
 

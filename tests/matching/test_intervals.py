@@ -97,6 +97,36 @@ def test_a_quadratic_cost_keeps_the_linear_interval_and_its_profile_agrees(tmp_p
     assert "rise" not in linear.intervals["I"] and linear.intervals["I"]["why"] == "optimization.intervals: linear"
 
 
+def _inertias_under(i_upper: float):
+    """_inertias_only with I's upper bound at i_upper (its fit 5.1948, 1.96 bounds 0.009)."""
+    def edit(spec):
+        _inertias_only("auto")(spec)
+        spec["optimization"]["bounds"]["I"] = [3.0, i_upper]
+    return edit
+
+
+def test_a_path_past_another_parameters_bound_is_flown_there(tmp_path, native_fmu_path):
+    """x_cm's linear path moves I (correlation 0.98) by 0.0089. With I's bound 0.0087 above its
+    fit the path is flown clipped at it, chi-square still rises about 3.84 (3.86, 4.13) and x_cm
+    keeps its linear interval; with the bound 0.006 above, the clipped end rises 91: the bound
+    narrows x_cm's interval, and its profile says by how much (its upper end 11 % of the width
+    in, the lower one where the linear one is)."""
+    near = trajmatch.optimise(_telemetry(tmp_path, "near", _inertias_under(5.2035)), tmp_path / "near")
+    x_cm = near.intervals["x_cm"]
+    assert x_cm["method"] == "linear" and "its linear path takes I past its bounds, flown at them" in x_cm["why"]
+    assert linear_holds(x_cm["rise"]) and max(x_cm["rise"]) > CHI_SQUARE_95 * 1.02      # the bound shows a little
+    assert near.intervals["I"]["method"] == "profile" and near.intervals["I"]["upper_open"]
+    tight = trajmatch.optimise(_telemetry(tmp_path, "tight", _inertias_under(5.2008)), tmp_path / "tight")
+    x_cm = tight.intervals["x_cm"]
+    assert x_cm["method"] == "profile" and max(x_cm["rise"]) > 20 * CHI_SQUARE_95
+    assert "not quadratic" in x_cm["why"] and "its linear path takes I past its bounds" in x_cm["why"]
+    value, bound = tight.parameters["x_cm"], tight.crlb["x_cm"]
+    width = 2 * Z_95 * bound
+    assert x_cm["lower"] == pytest.approx(value - Z_95 * bound, abs=0.02 * width)
+    assert value + Z_95 * bound - x_cm["upper"] > 0.05 * width
+    assert not (x_cm["lower_open"] or x_cm["upper_open"])
+
+
 def test_parameters_past_the_linearisation_get_the_profile_as_the_grid_finds_it(tmp_path, native_fmu_path, capsys):
     """The shipped fit: C_A_scale's linear interval (1.18 +- 1.6) covers its box four times over, m's
     reaches below zero; their profiles agree with --profile's grid."""
