@@ -5,11 +5,12 @@ is quadratic over it. Two flights per parameter check that: at the ends of its l
 profile path (orchestrator.matching.profile.linear_path_ends) a quadratic cost rises by 3.84.
 A path that takes other parameters past their bounds is flown clipped at them, so its rise
 shows whether they matter. Where the rise at either end is off by more than LINEAR_TOLERANCE,
-or the interval reaches the parameter's own bound, the interval is the profile likelihood's (profile_interval: the others refitted as the
-parameter steps out), which follows the cost's own shape and is open where it reaches a bound
-(Bates and Watts, Nonlinear Regression Analysis, Wiley 1988, ch. 6; Venzon and Moolgavkar,
-Applied Statistics 37, 1988; Klein and Morelli, Aircraft System Identification, AIAA 2006,
-sec. 6.5). Also here: chi-square at a design and --profile's grid (profile).
+or the interval reaches the parameter's own bound, the interval is the profile likelihood's
+(profile_interval: the others refitted as the parameter steps out), which follows the cost's
+own shape and is open where it reaches a bound (Bates and Watts, Nonlinear Regression Analysis,
+Wiley 1988, ch. 6; Venzon and Moolgavkar, Applied Statistics 37, 1988; Klein and Morelli,
+Aircraft System Identification, AIAA 2006, sec. 6.5). Also here: chi-square at a design and
+--profile's grid (profile).
 """
 
 import dataclasses
