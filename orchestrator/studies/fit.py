@@ -43,7 +43,7 @@ from ..matching.jacobian import difference_points, slope
 from ..matching.optimize import OptimizationResult, Settings, optimise
 from ..matching.sensitivity import CENTRAL_STEP, Sensitivity
 from .identification import Stage
-from .intervals import ProfileUnavailable, intervals, profile
+from .intervals import STOPPED_WHY, ProfileUnavailable, intervals, profile
 from .robust_design import RobustObjective, compare_designs
 from .weighted_run import WeightedRun, run_weighted
 from .whitening import whitening
@@ -306,10 +306,8 @@ def fit(scenario: Scenario, engine, starts: list, *, space: DesignSpace | None =
         except (InformationUnavailable, np.linalg.LinAlgError) as error:   # the fit stands without them
             problem = f"no Cramer-Rao bounds: {error}"
     bounds_flown = experiments.flown - before
-    found = None
-    if report is not None and report.fisher is not None and not (should_stop is not None and should_stop()):
-        found = intervals(scenario, experiments, space, design, report.fisher, report.crlb["all"],
-                          scenario.optimization.intervals, stages.tell)
+    found, cut = _intervals_at(scenario, experiments, space, design, report, stages, should_stop)
+    stopped = stopped or cut
     profiled = None
     if profile_of is not None:
         profiled = {"unavailable": f"the fit ended {result.status}"}
@@ -330,6 +328,18 @@ def fit(scenario: Scenario, engine, starts: list, *, space: DesignSpace | None =
         per = experiments.each([robust_run.result.best.design])[0]
     return Fit(robust_run.result if robust_run else result, per, report, time.perf_counter() - started, problem,
                robust_run, profiled, weighted, stage, design, stopped, bounds_flown, found)
+
+
+def _intervals_at(scenario: Scenario, experiments: ExperimentSet, space: DesignSpace, design: dict,
+                  report: Information | None, stages: Stages, should_stop) -> tuple[dict | None, str | None]:
+    """The 95 % intervals at the fit (studies.intervals) where it has bounds and no stop was
+    requested, and the step's name if a stop request cut them short."""
+    if report is None or report.fisher is None or (should_stop is not None and should_stop()):
+        return None, None
+    found = intervals(scenario, experiments, space, design, report.fisher, report.crlb["all"],
+                      scenario.optimization.intervals, stages.tell, should_stop)
+    cut = any(isinstance(f, dict) and f.get("why") == STOPPED_WHY for f in found.values())
+    return found, "the 95 % intervals" if cut else None
 
 
 def remember_report(experiments: ExperimentSet, sensitivity: Sensitivity) -> None:

@@ -56,16 +56,27 @@ PROFILE_BISECTIONS = 12
 """Each closed end is refined by this many bisections of its grid bracket (2^-12 of a grid step)."""
 
 
-def _refitter(scenario: Scenario, experiments: ExperimentSet, space: DesignSpace, name: str, minimum: float):
+class ProfileStopped(Exception):
+    """A stop request came while a profile was being found (raised before the next refit)."""
+
+
+STOPPED_WHY = "a stop request came before its profile was found: the linear interval"
+"""The why of an interval whose profile a stop request cut short."""
+
+
+def _refitter(scenario: Scenario, experiments: ExperimentSet, space: DesignSpace, name: str, minimum: float,
+              should_stop=None):
     """refit(value, start) -> (chi^2 - chi^2_min with `name` = value and the others refitted by the
     scenario's solver from `start`, to 0.01 chi-square of gain left, the refitted design); nan
-    where it was not flown."""
+    where it was not flown. ProfileStopped before a refit once should_stop() is true."""
     i = space.free.index(name)
     keep = [j for j in range(len(space.free)) if j != i]
     # a rise is wanted to about 0.04 chi-square (END_TOLERANCE): each refit ends at 0.01 of gain left
     settings = dataclasses.replace(Settings.of(scenario.optimization), polish_gain=CHI_SQUARE_GAIN)
 
     def refit(value: float, start: dict) -> tuple[float, dict]:
+        if should_stop is not None and should_stop():
+            raise ProfileStopped
         fixed = DesignSpace(tuple(space.free[j] for j in keep), space.lower[keep], space.upper_bounds[keep],
                             space.constraints, {**space.fixed, name: value})
         result = optimise(fixed, experiments, [("profile", {**start, name: value})], settings)
@@ -127,7 +138,7 @@ END_STEPS = 24
 
 
 def profile_interval(scenario: Scenario, experiments: ExperimentSet, space: DesignSpace, design: dict, name: str,
-                     step: float) -> dict:
+                     step: float, should_stop=None) -> dict:
     """The 95 % profile-likelihood interval of `name` without a grid: each end found by stepping
     out from the fit (first `step`, SI, then as sqrt(rise) extrapolates to 1.96, at most 4x
     further) until chi^2 rises past 3.84 or the bound is reached (the end open there), then by
@@ -136,7 +147,7 @@ def profile_interval(scenario: Scenario, experiments: ExperimentSet, space: Desi
     flown halves the step out. About 4-8 refits an end where the grid takes 20-30."""
     i = space.free.index(name)
     minimum = chi_square(scenario, experiments.each([design])[0])
-    refit = _refitter(scenario, experiments, space, name, minimum)
+    refit = _refitter(scenario, experiments, space, name, minimum, should_stop)
     value, limits = float(design[name]), (float(space.lower[i]), float(space.upper_bounds[i]))
     found: dict = {}
     for side, sign, limit in (("lower", -1.0, limits[0]), ("upper", 1.0, limits[1])):
@@ -187,13 +198,15 @@ def profile_interval(scenario: Scenario, experiments: ExperimentSet, space: Desi
 
 
 def intervals(scenario: Scenario, experiments: ExperimentSet, space: DesignSpace, design: dict,
-              fisher: np.ndarray, crlb: dict, mode: str = "auto", tell=None) -> dict:
+              fisher: np.ndarray, crlb: dict, mode: str = "auto", tell=None, should_stop=None) -> dict:
     """mode (optimization.intervals): the linear interval where it holds, else the profile's
     (auto); the linear one always; the profile's always. parameter -> its 95 % interval
     {"method": "linear" | "profile", lower, upper, lower_open, upper_open, "rise": chi-square's
     rise at the linear ends (auto), "why"}; {"unavailable": why} where the cost is no chi-square
     (a component reference without stated noise). fisher: F of every experiment (scaled
-    parameters); crlb: parameter -> its bound (SI); tell(text): told once, before any flight."""
+    parameters); crlb: parameter -> its bound (SI); tell(text): told once, before any flight.
+    Once should_stop() is true no more refits start: the parameters still without a profile
+    keep their linear interval, their why STOPPED_WHY."""
     try:
         minimum = chi_square(scenario, experiments.each([design])[0])
     except ProfileUnavailable as error:
@@ -232,11 +245,17 @@ def intervals(scenario: Scenario, experiments: ExperimentSet, space: DesignSpace
         if k in rises:
             clipped = _outside(space, k, ends[k])
             why = f"not quadratic ({_risen(rises[k])}" + (f"; {clipped}, flown at them)" if clipped else ")")
+        if should_stop is not None and should_stop():
+            found[name] = {**linear, "why": STOPPED_WHY}
+            continue
         try:
             profiled = profile_interval(scenario, experiments, space, design, name,
-                                        _first_step(bound, float(space.span[k])))
+                                        _first_step(bound, float(space.span[k])), should_stop)
         except ProfileUnavailable as error:
             found[name] = {**linear, "why": f"{why}; no profile: {error}"}
+            continue
+        except ProfileStopped:
+            found[name] = {**linear, "why": STOPPED_WHY}
             continue
         found[name] = {"method": "profile", **profiled, **({"rise": rises[k]} if k in rises else {}), "why": why}
     return found

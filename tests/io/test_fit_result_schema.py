@@ -16,6 +16,8 @@ import jsonschema
 import pytest
 
 from orchestrator.cli import main
+from orchestrator.matching.profile import Z_95
+from orchestrator.studies.intervals import STOPPED_WHY
 from rv6dof.frames import STATE_NAMES
 from tests.conftest import ROOT, shipped_scenario
 from tests.process_group import assert_group_ended
@@ -170,3 +172,35 @@ def test_ctrl_c_during_a_fit_is_recorded_with_the_step(tmp_path, native_fmu_path
     assert result["cramer_rao"] == {"unavailable": "no Cramer-Rao bounds: the fit was stopped first"}
     assert math.isfinite(result["J"]) and result["J"] <= result["J_start"]
     assert "interrupted during the fit: result.json records it" in (tmp_path / "stdout").read_text()
+
+
+def test_ctrl_c_during_the_intervals_keeps_the_linear_ones_and_says_so(tmp_path, native_fmu_path):
+    """SIGINT once the telemetry fit (pythonfmu FMU) tells its intervals step: no more profile
+    refits start; exit 130, the fit and its bounds whole, every parameter still without a profile
+    given its linear interval with a why that says so, stopped_during the intervals' step. Before,
+    a stop request waited for every profile (seconds to minutes on a costly model)."""
+    scenario = shipped("telemetry.yaml", tmp_path, native_fmu_path)
+    out = tmp_path / "fit"
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    with open(tmp_path / "stdout", "w") as stdout, open(tmp_path / "stderr", "w") as stderr:
+        process = subprocess.Popen([str(TRAJMATCH), "optimize", str(scenario), "-o", str(out), "--fmu", "python"],
+                                   stdout=stdout, stderr=stderr, env=env, start_new_session=True)
+    said = lambda: f"{(tmp_path / 'stdout').read_text()}\n{(tmp_path / 'stderr').read_text()[-3000:]}"  # noqa: E731
+    deadline = time.monotonic() + 120
+    while "the parameters' 95 % intervals" not in (tmp_path / "stderr").read_text():
+        assert process.poll() is None and time.monotonic() < deadline, said()
+        time.sleep(0.02)
+    os.killpg(process.pid, signal.SIGINT)
+    assert process.wait(120) == 130, said()
+    assert_group_ended(process.pid)
+    assert "Traceback" not in said()
+    result = strict_load(out / "result.json")
+    assert (result["status"], result.get("stopped_during")) == ("interrupted", "the 95 % intervals")
+    jsonschema.Draft202012Validator(SCHEMA).validate(result)
+    assert set(result["cramer_rao"]["bounds"]) == {"all", "flight"}
+    cut = {name: i for name, i in result["intervals"].items() if i["why"] == STOPPED_WHY}
+    assert cut, result["intervals"]                            # at least the last profile never ran
+    for name, found in cut.items():
+        bound = result["cramer_rao"]["bounds"]["all"][name]
+        assert found["method"] == "linear"
+        assert found["lower"] == pytest.approx(result["parameters"][name] - Z_95 * bound, rel=1e-12)
