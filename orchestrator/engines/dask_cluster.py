@@ -56,12 +56,21 @@ from .base import ChunkSizer, Engine, count_of, lean, window_for
 # (idle here: cases are independent and queued at the scheduler) poll less.
 # Measured idle: 3.5 % of a core in the command's process and 1.8 % per worker
 # by default, 0.8 % and 0.4 % with these.
+#
+# MALLOC_TRIM_THRESHOLD_ (Dask's default 65536, which the nanny sets in the worker's
+# environment before it starts, and in the command's own) is left unset: setting it, to
+# any value, turns off glibc's dynamic mmap threshold, so every array over 128 kB (a
+# flight's record, preallocated for 4,096 rows) is mapped afresh and unmapped when freed.
+# Measured on the example: ~185 minor page faults and 0.40 ms of system time per case in
+# a worker, against ~12 and 0.03 ms in a thread of the command; 20-30 % more CPU per case
+# (docs/scale.md, "Measured"). Unset, a worker allocates as the command's process does.
 LOCAL_CLUSTER_CONFIG = {
     "distributed.worker.profile.enabled": False,
     "distributed.admin.tick.interval": "500ms",
     "distributed.admin.system-monitor.interval": "5s",
     "distributed.worker.memory.monitor-interval": "1s",
     "distributed.scheduler.work-stealing": False,
+    "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
 }
 
 
