@@ -2,10 +2,12 @@
 
 Default: a local cluster started and stopped by the engine, one worker process
 per core (processes=True, threads_per_worker=1), listening on 127.0.0.1 only,
-no dashboard. With `scheduler="tcp://HOST:PORT"` the same work runs on an
-existing cluster, whose workers need the same trajmatch environment (fmpy,
-numpy, scipy: the FMU's slave runs in the worker's interpreter, docs/interop.md) but
-no shared filesystem.
+no dashboard; on Linux its workers are forks of one server process that has
+imported distributed and trajmatch once (orchestrator.engines.worker_server).
+With `scheduler="tcp://HOST:PORT"` the same work runs on an existing cluster,
+whose workers need the same trajmatch environment (fmpy, numpy, scipy: the
+FMU's slave runs in the worker's interpreter, docs/interop.md) but no shared
+filesystem.
 
 What a worker gets: the FMU's bytes and the parsed Scenario (a picklable frozen
 dataclass tree), plus the bytes of any aero database file a component names,
@@ -39,6 +41,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 import dask
+import distributed.utils
 from distributed import Client, LocalCluster, as_completed, get_worker
 from distributed.diagnostics.plugin import WorkerPlugin
 
@@ -47,6 +50,7 @@ from ..errors import RunError
 from ..matching.cases import Case, CaseEvaluator, CaseResult
 from ..matching.experiments import case_evaluator
 from ..runtime.interrupt import ignore_interrupts, signals_blocked
+from . import worker_server
 from .base import ChunkSizer, Engine, count_of, lean, window_for
 
 # The local cluster's own housekeeping, quieter: on 2 cores every per cent of a
@@ -249,7 +253,13 @@ class DaskEngine(Engine):
             except (OSError, TimeoutError) as error:
                 raise RunError(f"cannot reach the Dask scheduler {scheduler}: {error}") from None
         else:
-            with dask.config.set(LOCAL_CLUSTER_CONFIG), signals_blocked():
+            method = worker_server.start_method()
+            if method == "forkserver":
+                # Dask's own preload for a forkserver (distributed and its optional packages,
+                # pandas among them) would be imported into this process first; ours is set
+                distributed.utils._forkserver_preload_set = True
+            with dask.config.set({**LOCAL_CLUSTER_CONFIG, "distributed.worker.multiprocessing-method": method}), \
+                    signals_blocked():
                 self.cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1,
                                             threads_per_worker=1, processes=True, host="127.0.0.1",
                                             dashboard_address=None, silence_logs=logging.ERROR,

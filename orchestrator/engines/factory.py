@@ -70,6 +70,10 @@ def make_engine(kind: str, scenario: Scenario, fmu: Path, *, workers: int | None
 
         return ProcessPoolEngine(scenario, fmu, workers)
     if kind == "dask":
+        if not scheduler:    # the local cluster's workers: their imports overlap this process's
+            from . import worker_server
+
+            worker_server.start()
         return _dask_engine_class()(scenario, fmu, workers=workers, scheduler=scheduler)
     raise ValueError(f"engine kind {kind!r}: must be one of {', '.join(KINDS)}")
 
