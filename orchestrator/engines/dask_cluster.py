@@ -253,7 +253,9 @@ class DaskEngine(Engine):
             except (OSError, TimeoutError) as error:
                 raise RunError(f"cannot reach the Dask scheduler {scheduler}: {error}") from None
         else:
-            method = worker_server.start_method()
+            with dask.config.set(LOCAL_CLUSTER_CONFIG):     # (get's dict is restored on leaving: a copy)
+                pre_spawn = dict(dask.config.get("distributed.nanny.pre-spawn-environ"))
+            method = worker_server.start_method(pre_spawn)
             if method == "forkserver":
                 # Dask's own preload for a forkserver (distributed and its optional packages,
                 # pandas among them) would be imported into this process first; ours is set

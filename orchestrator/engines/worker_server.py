@@ -44,9 +44,15 @@ def available() -> bool:
     return sys.platform.startswith("linux") and "forkserver" in multiprocessing.get_all_start_methods()
 
 
-def environment() -> dict[str, str]:
-    """WORKER_ENVIRONMENT as the nanny applies it: a value already set is kept."""
-    return {name: os.environ.get(name, value) for name, value in WORKER_ENVIRONMENT.items()}
+def environment(wanted: dict | None = None) -> dict[str, str]:
+    """What the nanny puts into this process's environment before it starts a worker, for a
+    pre-spawn-environ `wanted` (default WORKER_ENVIRONMENT), as distributed.nanny does: a
+    value already set is kept, None unsets nothing, and a hash seed unset or 0 becomes 6640."""
+    wanted = WORKER_ENVIRONMENT if wanted is None else wanted
+    applied = {name: os.environ.get(name, str(value)) for name, value in wanted.items() if value is not None}
+    if applied.get("PYTHONHASHSEED") in (None, "0"):
+        applied["PYTHONHASHSEED"] = "6640"
+    return applied
 
 
 def start() -> None:
@@ -66,12 +72,13 @@ def start() -> None:
         _started_with = dict(os.environ)
 
 
-def start_method() -> str:
-    """How the local cluster starts its workers now: forkserver when this process's server runs
-    with the environment the workers would get, else spawn (Dask's default)."""
+def start_method(pre_spawn: dict) -> str:
+    """How a local cluster whose nanny's pre-spawn-environ is `pre_spawn` starts its workers
+    now: forkserver when this process's server runs with the environment a spawned worker
+    would get, else spawn (Dask's default)."""
     if not available():
         return "spawn"
     start()
     with _LOCK:
-        current = {**os.environ, **environment()}
+        current = {**os.environ, **environment(pre_spawn)}
         return "forkserver" if current == _started_with else "spawn"

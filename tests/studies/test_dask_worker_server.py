@@ -3,8 +3,8 @@
 In a fresh process (the server is one per process): a first local cluster's worker is a fork
 of the server (its parent is not the command), gets the command's environment with one BLAS
 thread and no MALLOC_TRIM_THRESHOLD_, and flies as the serial evaluator does; after a variable
-changes in the command, the next cluster's workers are spawned (their parent is the command)
-and see it, as they did before the server.
+changes in the command, or the nanny's pre-spawn-environ is another, the next cluster's
+workers are spawned (their parent is the command) and see it, as they did before the server.
 """
 
 import json
@@ -18,6 +18,7 @@ from tests.conftest import ROOT
 
 CHILD = r"""
 import json, os, sys
+import dask
 from orchestrator.config.scenario import load_scenario
 from orchestrator.engines import make_engine
 from orchestrator.matching.cases import Case, CaseEvaluator
@@ -27,7 +28,8 @@ DESIGN = {"m": 14.996, "x_cm": 0.03, "Ixx": 0.7, "I": 6.2}
 
 def seen():
     return {"pid": os.getpid(), "parent": os.getppid(), "probe": os.environ.get("TRAJMATCH_PROBE"),
-            "blas": os.environ.get("OPENBLAS_NUM_THREADS"), "trim": os.environ.get("MALLOC_TRIM_THRESHOLD_")}
+            "pre": os.environ.get("TRAJMATCH_PRE"), "blas": os.environ.get("OPENBLAS_NUM_THREADS"),
+            "trim": os.environ.get("MALLOC_TRIM_THRESHOLD_")}
 
 
 def main():
@@ -35,10 +37,11 @@ def main():
     with CaseEvaluator(scenario, scenario.fmu) as evaluator:
         serial = repr(evaluator.evaluate_case(Case(design=DESIGN)).evaluation)
     clusters = []
-    for probe in (None, "1"):
-        if probe:
-            os.environ["TRAJMATCH_PROBE"] = probe
-        with make_engine("dask", scenario, scenario.fmu, workers=1) as engine:
+    for step in ("first", "config", "variable"):
+        if step == "variable":
+            os.environ["TRAJMATCH_PROBE"] = "1"
+        config = {"distributed.nanny.pre-spawn-environ.TRAJMATCH_PRE": "2"} if step == "config" else {}
+        with dask.config.set(config), make_engine("dask", scenario, scenario.fmu, workers=1) as engine:
             (result,) = engine.map([DESIGN])
             clusters.append({"workers": list(engine.client.run(seen).values()), "same": repr(result) == serial})
     print(json.dumps({"command": os.getpid(), "clusters": clusters}))
@@ -60,9 +63,10 @@ def test_workers_are_forks_of_the_server_until_the_environment_changes(scenario_
     assert done.returncode == 0, done.stderr[-3000:]
     figures = json.loads(done.stdout.splitlines()[-1])
     command = figures["command"]
-    (first,), (second,) = (c["workers"] for c in figures["clusters"])
+    (first,), (second,), (third,) = (c["workers"] for c in figures["clusters"])
     assert all(c["same"] for c in figures["clusters"])      # the same numbers as the serial evaluator
     assert first["parent"] != command                        # forked by the server
     assert first["probe"] is None and first["blas"] == "1" and first["trim"] is None
-    assert second["parent"] == command                       # spawned: the environment changed
-    assert second["probe"] == "1" and second["blas"] == "1" and second["trim"] is None
+    assert second["parent"] == command and second["pre"] == "2"    # spawned: another pre-spawn-environ
+    assert third["parent"] == command                        # spawned: the environment changed
+    assert third["probe"] == "1" and third["blas"] == "1" and third["trim"] is None
