@@ -13,9 +13,10 @@ What a worker inherits is the same as a spawned one's: the server starts with th
 command's environment plus WORKER_ENVIRONMENT (the nanny's pre-spawn-environ, which it
 would put into the command's environment a moment later anyway), and the working folder
 and sys.path come with each process (multiprocessing's preparation data). A cluster
-started when the command's environment no longer equals the server's (a variable set or
-changed since, in a process that runs several) gets spawned workers, as does a worker
-the nanny restarts after the cluster's start; so does any platform but Linux.
+whose spawned workers would get another environment than the server's (a variable set or
+changed since, in a process that runs several; a pre-spawn-environ of the user's Dask
+configuration) gets spawned workers, as does a worker the nanny restarts after the
+cluster's start; so does any platform but Linux.
 """
 
 import multiprocessing
