@@ -94,6 +94,15 @@ def engine_choice(args) -> "EngineChoice":
                         scheduler=args.scheduler)
 
 
+def start_local_workers(args) -> None:
+    """With --engine dask and no --scheduler: start the local cluster's worker server now, so its
+    imports overlap the scenario's loading (orchestrator.engines.worker_server)."""
+    if args.engine == "dask" and not args.scheduler and not args.serial:
+        from ..engines import worker_server
+
+        worker_server.start()
+
+
 class _Progress:
     """The jobs' on_start / on_point on standard error (a bar on a terminal, plain lines
     otherwise, nothing with -q: orchestrator.progress)."""
@@ -127,6 +136,7 @@ def cmd_surface(args) -> int:
 
     grid = _grid(args.grid)
     check_options(workers=args.workers, grid=grid, cut_points=args.cut_points)
+    start_local_workers(args)
     scenario = load_scenario_of(args)
     engine = engine_choice(args)
     optimum = read_result_design(args.result) if args.result else None
@@ -170,6 +180,7 @@ def cmd_robustness(args) -> int:
     from ..studies.robustness import robustness_job
 
     check_options(workers=args.workers, samples=args.samples, seed=args.seed)   # before the progress bar
+    start_local_workers(args)
     scenario = load_scenario_of(args)
     robustness = scenario.robustness_section()
     engine = engine_choice(args)
