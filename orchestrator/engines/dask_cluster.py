@@ -2,10 +2,12 @@
 
 Default: a local cluster started and stopped by the engine, one worker process
 per core (processes=True, threads_per_worker=1), listening on 127.0.0.1 only,
-no dashboard. With `scheduler="tcp://HOST:PORT"` the same work runs on an
-existing cluster, whose workers need the same trajmatch environment (fmpy,
-numpy, scipy: the FMU's slave runs in the worker's interpreter, docs/interop.md) but
-no shared filesystem.
+no dashboard; on Linux its workers are forks of one server process that has
+imported distributed and trajmatch once (orchestrator.engines.worker_server).
+With `scheduler="tcp://HOST:PORT"` the same work runs on an existing cluster,
+whose workers need the same trajmatch environment (fmpy, numpy, scipy: the
+FMU's slave runs in the worker's interpreter, docs/interop.md) but no shared
+filesystem.
 
 What a worker gets: the FMU's bytes and the parsed Scenario (a picklable frozen
 dataclass tree), plus the bytes of any aero database file a component names,
@@ -39,6 +41,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 import dask
+import distributed.utils
 from distributed import Client, LocalCluster, as_completed, get_worker
 from distributed.diagnostics.plugin import WorkerPlugin
 
@@ -47,6 +50,7 @@ from ..errors import RunError
 from ..matching.cases import Case, CaseEvaluator, CaseResult
 from ..matching.experiments import case_evaluator
 from ..runtime.interrupt import ignore_interrupts, signals_blocked
+from . import worker_server
 from .base import ChunkSizer, Engine, count_of, lean, window_for
 
 # The local cluster's own housekeeping, quieter: on 2 cores every per cent of a
@@ -56,12 +60,21 @@ from .base import ChunkSizer, Engine, count_of, lean, window_for
 # (idle here: cases are independent and queued at the scheduler) poll less.
 # Measured idle: 3.5 % of a core in the command's process and 1.8 % per worker
 # by default, 0.8 % and 0.4 % with these.
+#
+# MALLOC_TRIM_THRESHOLD_ (Dask's default 65536, which the nanny sets in the worker's
+# environment before it starts, and in the command's own) is left unset: setting it, to
+# any value, turns off glibc's dynamic mmap threshold, so every array over 128 kB (a
+# flight's record, preallocated for 4,096 rows) is mapped afresh and unmapped when freed.
+# Measured on the example: ~185 minor page faults and 0.40 ms of system time per case in
+# a worker, against ~12 and 0.03 ms in a thread of the command; 20-30 % more CPU per case
+# (docs/scale.md, "Measured"). Unset, a worker allocates as the command's process does.
 LOCAL_CLUSTER_CONFIG = {
     "distributed.worker.profile.enabled": False,
     "distributed.admin.tick.interval": "500ms",
     "distributed.admin.system-monitor.interval": "5s",
     "distributed.worker.memory.monitor-interval": "1s",
     "distributed.scheduler.work-stealing": False,
+    "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
 }
 
 
@@ -240,7 +253,15 @@ class DaskEngine(Engine):
             except (OSError, TimeoutError) as error:
                 raise RunError(f"cannot reach the Dask scheduler {scheduler}: {error}") from None
         else:
-            with dask.config.set(LOCAL_CLUSTER_CONFIG), signals_blocked():
+            with dask.config.set(LOCAL_CLUSTER_CONFIG):     # (get's dict is restored on leaving: a copy)
+                pre_spawn = dict(dask.config.get("distributed.nanny.pre-spawn-environ"))
+            method = worker_server.start_method(pre_spawn)
+            if method == "forkserver":
+                # Dask's own preload for a forkserver (distributed and its optional packages,
+                # pandas among them) would be imported into this process first; ours is set
+                distributed.utils._forkserver_preload_set = True
+            with dask.config.set({**LOCAL_CLUSTER_CONFIG, "distributed.worker.multiprocessing-method": method}), \
+                    signals_blocked():
                 self.cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1,
                                             threads_per_worker=1, processes=True, host="127.0.0.1",
                                             dashboard_address=None, silence_logs=logging.ERROR,
