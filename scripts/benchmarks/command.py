@@ -46,12 +46,24 @@ def inside() -> dict:
     from orchestrator.config.scenario import load_scenario
     from orchestrator.fmi import master
     from orchestrator.io.output_folder import OutputFolder
+    from orchestrator.jobs import flights, optimize  # noqa: F401  (their bindings are timed)
+    from orchestrator.report import experiment_outputs, html, plots  # noqa: F401
 
     marks["imports (no matplotlib)"] = time.perf_counter() - started
     marks["imports (no matplotlib) cpu"] = time.process_time() - cpu
 
     def timed(owner, name: str, key: str) -> None:
-        function = getattr(owner, name)
+        """Time `name` wherever the orchestrator binds it (where it is defined and where imported)."""
+        function = getattr(owner, name, None)
+        if function is None:
+            holders = [m for n, m in list(sys.modules.items()) if n.startswith("orchestrator.")
+                       and callable(getattr(m, name, None))]
+            assert holders, f"no orchestrator module binds {name}"
+            function = getattr(holders[0], name)
+            for holder in holders:
+                if getattr(holder, name) is function:
+                    timed(holder, name, key)
+            return
 
         def wrapper(*args, **kwargs):
             began, began_cpu = time.perf_counter(), time.process_time()
@@ -67,7 +79,7 @@ def inside() -> dict:
     for name, key in (("write_trajectories_csv", "CSV writing"), ("channel_figure", "channels.png"),
                       ("flight_figure", "flight.png"), ("history_figure", "J_history.png"),
                       ("write_run_report", "report.html"), ("write_result", "result JSON")):
-        timed(jobs, name, key)
+        timed(None, name, key)
     scenario = load_scenario(EXAMPLE)
     results = {}
 
