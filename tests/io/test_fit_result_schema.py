@@ -143,17 +143,23 @@ def test_a_stop_once_the_fit_is_done_is_recorded_as_during_its_bounds(tmp_path, 
     assert set(result["cramer_rao"]["bounds"]) == {"all", "flight"} and summary["status"] == "interrupted"
 
 
-def test_ctrl_c_during_a_fit_is_recorded_with_the_step(tmp_path, native_fmu_path):
-    """`trajmatch optimize` on the telemetry fit (the pythonfmu FMU: about 6 s) in its own
-    session, SIGINT to its process group while the fit runs: exit 130, the best point so far
-    in a valid result.json that says interrupted during the fit, nothing left behind."""
+def _optimize_in_its_own_session(tmp_path, native_fmu_path, out):
+    """`trajmatch optimize` on the shipped telemetry fit with the pythonfmu FMU, in its own
+    session, stdout and stderr to files: the process and a function of what it has said."""
     scenario = shipped("telemetry.yaml", tmp_path, native_fmu_path)
-    out = tmp_path / "fit"
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     with open(tmp_path / "stdout", "w") as stdout, open(tmp_path / "stderr", "w") as stderr:
         process = subprocess.Popen([str(TRAJMATCH), "optimize", str(scenario), "-o", str(out), "--fmu", "python"],
                                    stdout=stdout, stderr=stderr, env=env, start_new_session=True)
-    said = lambda: f"{(tmp_path / 'stdout').read_text()}\n{(tmp_path / 'stderr').read_text()[-3000:]}"  # noqa: E731
+    return process, lambda: f"{(tmp_path / 'stdout').read_text()}\n{(tmp_path / 'stderr').read_text()[-3000:]}"
+
+
+def test_ctrl_c_during_a_fit_is_recorded_with_the_step(tmp_path, native_fmu_path):
+    """`trajmatch optimize` on the telemetry fit (the pythonfmu FMU: about 6 s) in its own
+    session, SIGINT to its process group while the fit runs: exit 130, the best point so far
+    in a valid result.json that says interrupted during the fit, nothing left behind."""
+    out = tmp_path / "fit"
+    process, said = _optimize_in_its_own_session(tmp_path, native_fmu_path, out)
     deadline = time.monotonic() + 60
     while not list(tmp_path.glob(".fit.partial-*")):         # the job has started
         assert process.poll() is None and time.monotonic() < deadline, said()
@@ -179,13 +185,8 @@ def test_ctrl_c_during_the_intervals_keeps_the_linear_ones_and_says_so(tmp_path,
     refits start; exit 130, the fit and its bounds whole, every parameter still without a profile
     given its linear interval with a why that says so, stopped_during the intervals' step. Before,
     a stop request waited for every profile (seconds to minutes on a costly model)."""
-    scenario = shipped("telemetry.yaml", tmp_path, native_fmu_path)
     out = tmp_path / "fit"
-    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
-    with open(tmp_path / "stdout", "w") as stdout, open(tmp_path / "stderr", "w") as stderr:
-        process = subprocess.Popen([str(TRAJMATCH), "optimize", str(scenario), "-o", str(out), "--fmu", "python"],
-                                   stdout=stdout, stderr=stderr, env=env, start_new_session=True)
-    said = lambda: f"{(tmp_path / 'stdout').read_text()}\n{(tmp_path / 'stderr').read_text()[-3000:]}"  # noqa: E731
+    process, said = _optimize_in_its_own_session(tmp_path, native_fmu_path, out)
     deadline = time.monotonic() + 120
     while "the parameters' 95 % intervals" not in (tmp_path / "stderr").read_text():
         assert process.poll() is None and time.monotonic() < deadline, said()
