@@ -298,6 +298,7 @@ def fit(scenario: Scenario, engine, starts: list, *, space: DesignSpace | None =
     if stage is not None:
         remember_report(experiments, stage.report.sensitivity)
     per = experiments.each([design])[0]
+    experiments.remember(design, per)       # the bounds, intervals and profile start from it: flown once
     report, problem = None, None
     before = experiments.flown
     if stages.bounds and not stopped and all(e.ok for e in per.values()):

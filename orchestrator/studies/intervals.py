@@ -234,16 +234,15 @@ def intervals(scenario: Scenario, experiments: ExperimentSet, space: DesignSpace
         if mode == "linear":
             found[name] = {**linear, "why": "optimization.intervals: linear"}
             continue
+        clipped = _outside(space, k, ends[k]) if k in ends else ""
         if mode == "auto" and k in rises and linear_holds(rises[k]):
-            clipped = _outside(space, k, ends[k])
             found[name] = {**linear, "rise": rises[k],
                            "why": _risen(rises[k]) + (f" ({clipped}, flown at them)" if clipped else "")}
             continue
         why = ("optimization.intervals: profile" if mode == "profile"
-               else _outside(space, k, ends[k]) if k in ends
+               else clipped if k in ends
                else "the data do not see it (an infinite bound)")
         if k in rises:
-            clipped = _outside(space, k, ends[k])
             why = f"not quadratic ({_risen(rises[k])}" + (f"; {clipped}, flown at them)" if clipped else ")")
         if should_stop is not None and should_stop():
             found[name] = {**linear, "why": STOPPED_WHY}
