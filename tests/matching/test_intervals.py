@@ -172,7 +172,7 @@ def test_a_component_reference_without_stated_noise_has_none(tmp_path, native_fm
     spec["optimization"]["max_iterations"] = 3
     path = tmp_path / "unstated.yaml"
     path.write_text(yaml.safe_dump(spec, sort_keys=False))
-    assert trajmatch_cli(["optimize", str(path), "-o", str(tmp_path / "fit")]) == 0      # stopped at its 3 iterations: a finished status
+    assert trajmatch_cli(["optimize", str(path), "-o", str(tmp_path / "fit")]) == 0   # stopped: finished
     import json
     summary = json.loads((tmp_path / "fit" / "result.json").read_text())
     assert summary["intervals"] == {"unavailable": "no intervals: experiment entry_20 states no noise "
