@@ -165,12 +165,12 @@ def _write_single_outputs(out: OutputFolder, scenario: Scenario, summary: dict, 
     history, the motor, the identifiability report's flights, then report.html."""
     flights, study, times = solved.flights, solved.study, solved.flights.times
     with Figures(drawing) as figures:
+        figures.draw(history_figure, out.file(HISTORY_FILE), history_points(solved.fit.result.history),
+                     scenario.objective.weights, run_title(scenario, out))
         flights.write(out, scenario.as_experiments(),
                       {"target": "full weight (target)", "guess": "similarity guess", "nominal": "nominal optimum",
                        "optimum": "robust optimum" if robust else "optimum", "no_thrust": "optimum, motor off"},
                       "optimum", figures)
-        figures.draw(history_figure, out.file(HISTORY_FILE), history_points(solved.fit.result.history),
-                     scenario.objective.weights, run_title(scenario, out))
         draw_motor(out, study, times, run_title(scenario, out), figures)
         if solved.fit.stage is not None:
             write_sensitivity(out, times, solved.fit.stage.report.sensitivity)

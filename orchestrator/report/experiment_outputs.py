@@ -81,23 +81,23 @@ def write_experiment_outputs(out, scenario, flown: dict, evaluations: dict, run:
         if isinstance(experiment.reference, FileReference):
             if len(flight.times) == 0:
                 continue                    # never flown: nothing to compare (result.json says why)
-            write_trajectories_csv(name("trajectories", "csv"), flight.times, {run: flight.states}, earth=earth)
             samples = fitted_samples(experiment.reference, flight, evaluations[experiment.name].design)
             views = sample_views(experiment.reference, flight, samples, UNITS)
-            _write_sample_residuals(name("residuals", "csv"), experiment, views)
             figures.draw(samples_figure, name("channels", "png"), views, labels, title, run)
+            write_trajectories_csv(name("trajectories", "csv"), flight.times, {run: flight.states}, earth=earth)
+            _write_sample_residuals(name("residuals", "csv"), experiment, views)
             continue
         times, weights = runs["target"].times, scenario.objective.weights
         states = {label: trajectory.states for label, trajectory in runs.items()}    # "target" first
-        write_trajectories_csv(name("trajectories", "csv"), times, states, earth=earth)
-        if len(flight.times):
-            write_grid_residuals(name("residuals", "csv"), times, states, weights, run)
         evaluation = evaluations[experiment.name]
         channels = weighted_channel_views(times, states, weights, evaluation.J_channels, evaluation.epsilon_channels)
         if any(view.residuals for view in channels):        # a run flown beside the target
             figures.draw(channel_figure, name("channels", "png"), channels, labels, title, run)
             paths = flight_views(times, {label: flight_columns(v, earth) for label, v in states.items()})
             figures.draw(flight_figure, name("flight", "png"), paths, labels, title)
+        write_trajectories_csv(name("trajectories", "csv"), times, states, earth=earth)   # while they are drawn
+        if len(flight.times):
+            write_grid_residuals(name("residuals", "csv"), times, states, weights, run)
 
 
 def _write_table(path: Path, comments: list[str], header: list[str], columns: list[np.ndarray]) -> None:

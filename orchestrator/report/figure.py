@@ -8,6 +8,7 @@ after every optimisation, where that pass was half their cost).
 matplotlib is imported when a figure is made, so the jobs can name the figure
 functions (orchestrator.report.drawing sends them to its workers) without importing it."""
 
+import re
 from pathlib import Path
 from typing import TYPE_CHECKING, Literal
 
@@ -80,6 +81,41 @@ def decimated(times, values, columns: int):
     lowest, highest = order[edges[:-1]], order[edges[1:] - 1]
     keep = np.unique(np.concatenate(([0, n - 1], lowest, highest)))
     return times[keep], values[keep]
+
+
+SUPERSCRIPT = str.maketrans("-0123456789", "\N{SUPERSCRIPT MINUS}\N{SUPERSCRIPT ZERO}\N{SUPERSCRIPT ONE}"
+                            "\N{SUPERSCRIPT TWO}\N{SUPERSCRIPT THREE}\N{SUPERSCRIPT FOUR}"
+                            "\N{SUPERSCRIPT FIVE}\N{SUPERSCRIPT SIX}\N{SUPERSCRIPT SEVEN}"
+                            "\N{SUPERSCRIPT EIGHT}\N{SUPERSCRIPT NINE}")
+_MATHTEXT_LABEL = re.compile(r"\$\\mathdefault\{(.*)\}\$")
+_POWER = re.compile(r"\^\{(-?\d+)\}")
+
+
+def unicode_label(mathtext: str) -> str:
+    """A log tick label as matplotlib writes it ('$\\mathdefault{5\\times10^{-3}}$') in
+    plain Unicode ('5×10⁻³'); any other text as it is."""
+    match = _MATHTEXT_LABEL.fullmatch(mathtext)
+    if match is None:
+        return mathtext
+    body = match.group(1).replace("\\times", "\N{MULTIPLICATION SIGN}")
+    return _POWER.sub(lambda power: power.group(1).translate(SUPERSCRIPT), body)
+
+
+def log_scale(axis, which: str = "y") -> None:
+    """Put the `which` axis ("x" or "y") on a log scale whose tick labels are plain Unicode
+    text: matplotlib's own choice of labels (decades, and the minor ticks' on a span of
+    less than about a decade), without mathtext, whose parser costs 0.1-0.2 s to build on
+    a process's first figure."""
+    from matplotlib.ticker import LogFormatterSciNotation
+
+    class UnicodeLogFormatter(LogFormatterSciNotation):
+        def __call__(self, x, pos=None):
+            return unicode_label(super().__call__(x, pos))
+
+    getattr(axis, f"set_{which}scale")("log")
+    scaled = getattr(axis, f"{which}axis")
+    scaled.set_major_formatter(UnicodeLogFormatter())
+    scaled.set_minor_formatter(UnicodeLogFormatter(labelOnlyBase=False))
 
 
 def figure_title(scenario: str, run: Path) -> str:

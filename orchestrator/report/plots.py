@@ -12,7 +12,7 @@ import math
 from pathlib import Path
 from typing import NamedTuple
 
-from .figure import blank_figure, decimated, fixed_grid, new_figure, pixel_columns, pretty_unit, save_figure
+from .figure import blank_figure, decimated, fixed_grid, log_scale, new_figure, pixel_columns, pretty_unit, save_figure
 from .units import UNITS, j_unit
 
 STYLES: dict[str, dict] = {"target": dict(color="black", lw=2.0), "guess": dict(color="tab:orange", ls="--"),
@@ -24,6 +24,10 @@ FLIGHT_UNITS = {"altitude": ("ft", 1 / 0.3048), "speed": ("m/s", 1.0)}
 """Drawing units of the derived channels (altitude in feet, as the method's window)."""
 MOTOR_PANELS = (("thrust", "thrust (N)"), ("propellant", "propellant remaining (kg)"),
                 ("axial_specific_force", "axial specific force (m/s²)"))
+_I = "\N{LATIN SUBSCRIPT SMALL LETTER I}"
+J_DEFINITION = (f"J = \N{N-ARY SUMMATION}{_I} W{_I} \N{INTEGRAL} (x{_I} \N{MINUS SIGN} "
+                f"x\N{COMBINING TILDE}{_I})\N{SUPERSCRIPT TWO} dt")
+"""The method's cost, as the J history's title writes it (Unicode text: no mathtext)."""
 CHANNEL_FILE, FLIGHT_FILE, HISTORY_FILE, MOTOR_FILE = "channels.png", "flight.png", "J_history.png", "motor.png"
 
 
@@ -188,12 +192,10 @@ def history_figure(path: Path, history, weights, title: str) -> Path:
     starts = list(dict.fromkeys(entry.start for entry in history))
     for start in starts:
         entries = [e for e in history if e.start == start]
-        axis.semilogy([e.iteration for e in entries], [e.J for e in entries], marker="o",
-                      label=_start_label(start))
+        axis.plot([e.iteration for e in entries], [e.J for e in entries], marker="o", label=_start_label(start))
     axis.set_xlabel("SLSQP iteration")
     axis.set_ylabel(f"J ({pretty_unit(j_unit(weights, short=True))})")
-    axis.set_title(f"{title}\n" + r"$J = \sum_i W_i \int (x_i - \tilde{x}_i)^2\,dt$"
-                   + f" in {pretty_unit(j_unit(weights))}", fontsize=9, y=1.0)     # fixed: no search
+    axis.set_title(f"{title}\n{J_DEFINITION} in {pretty_unit(j_unit(weights))}", fontsize=9, y=1.0)  # fixed: no search
     if starts:
         axis.legend(fontsize=8)
     return save_figure(figure, path)
@@ -207,7 +209,7 @@ def _history_axes():
     figure = blank_figure(7.5, 4.6, layout=None)
     axis = figure.add_subplot(fixed_grid(figure, 1, 1, left=0.95, right=0.2, top=0.7, bottom=0.6,
                                          row_gap=0.0, column_gap=0.0)[0])
-    axis.set_yscale("log")
+    log_scale(axis, "y")
     axis.xaxis.set_major_locator(MaxNLocator(integer=True))
     axis.grid(alpha=0.3, which="both")
     return figure, axis

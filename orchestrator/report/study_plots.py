@@ -15,7 +15,7 @@ import numpy as np
 from matplotlib.colors import LogNorm
 from matplotlib.ticker import LogLocator
 
-from .figure import new_figure, pretty_unit, save_figure
+from .figure import log_scale, new_figure, pretty_unit, save_figure
 from .units import UNITS
 
 
@@ -85,10 +85,11 @@ def cut_figure(path: Path, cut: dict, kind: str, along: str, optimum: dict | Non
     """J along a cut: constant Ixx / I_cm (Fig. 5) or I = I_max (Fig. 6)."""
     figure, axis = new_figure(7.5, 4.6)
     values, J = cut[along], cut["J"]
-    axis.semilogy(values, J, marker="o", ms=3, color="tab:blue", label="J")
+    log_scale(axis, "y")
+    axis.plot(values, J, marker="o", ms=3, color="tab:blue", label="J")
     outside = ~cut["feasible"]
     if outside.any():
-        axis.semilogy(values[outside], J[outside], ls="none", marker="o", ms=5, mfc="none",
+        axis.plot(values[outside], J[outside], ls="none", marker="o", ms=5, mfc="none",
                       color="0.5", label="outside the constraints")
     if optimum:
         axis.axvline(optimum[along], color="orange", lw=1.5, label=f"optimum {along}")
@@ -196,7 +197,7 @@ def _histogram(axis, values, log: bool, bins: int, include=()) -> None:
         counts, edges = np.histogram(values, bins=np.geomspace(low, high, bins + 1) if logarithmic else bins)
     axis.stairs(counts, edges, fill=True, color="tab:blue", alpha=0.8)   # one artist, not a bar per bin
     if logarithmic:
-        axis.set_xscale("log")
+        log_scale(axis, "x")
         axis.xaxis.set_minor_locator(LogLocator(subs=(2.0, 5.0)))    # minor ticks at 2 and 5: fewer to draw
         extra = [v for v in include if v is not None and np.isfinite(v) and v > 0]
         axis.set_xlim(min([low, *extra]) / 1.3, max([high, *extra]) * 1.3)

@@ -105,6 +105,32 @@ def test_history_on_integer_iterations_with_J_and_its_unit(drawn, tmp_path):
     assert [t.get_text() for t in axis.get_legend().get_texts()] == ["SLSQP from the similarity start"]
 
 
+def test_log_tick_labels_are_unicode_text_as_matplotlib_chooses_them(drawn, tmp_path, monkeypatch):
+    """The J history's log axis labels the ticks matplotlib's own formatter would, as plain
+    text: decades over several decades, 2x10^5-style minor labels over less than one; the
+    figure never calls mathtext's parser (0.1-0.2 s to build on a process's first figure)."""
+    from matplotlib import mathtext
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("mathtext parsed")
+
+    monkeypatch.setattr(mathtext.MathTextParser, "parse", refuse)
+    wide = [IterationRecord("similarity", k, 10.0 ** (6 - k), {}, k, 0.0) for k in range(4)]
+    narrow = [IterationRecord("similarity", k, 6.0e5 - 5.0e4 * k, {}, k, 0.0) for k in range(4)]
+    for history in (wide, narrow):
+        plots.history_figure(tmp_path / "h.png", history, WEIGHTS, TITLE)
+        drawn[-1].canvas.draw()
+    labels = []
+    for figure in drawn:
+        axis = figure.axes[0]
+        low, high = axis.get_ylim()
+        labels.append([t.get_text() for t in axis.yaxis.get_majorticklabels() + axis.yaxis.get_minorticklabels()
+                       if t.get_text() and low <= t.get_position()[1] <= high])
+    assert labels[0] == ["10\u00b3", "10\u2074", "10\u2075", "10\u2076"]
+    assert labels[1] and all(text.endswith("\u00d710\u2075") for text in labels[1])
+    assert "J = \u2211" in drawn[0].axes[0].get_title()
+
+
 def test_histograms_are_labelled_and_titled(drawn, tmp_path):
     values = np.array([0.1, 0.2, np.nan, 0.3])
     study_plots.histogram_figure(tmp_path / "h.png", values, "SMM epsilon (fraction)", tolerance=0.05,
