@@ -38,10 +38,6 @@ _Port = Port
 """The name this module gave Port before orchestrator/fmi/stepping.py."""
 
 
-def instance_component(instance: FmuInstance):
-    return instance.component
-
-
 @dataclass(frozen=True)
 class SystemFlight:
     """What one system run produced: each live component's outputs on the grid."""

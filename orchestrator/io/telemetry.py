@@ -94,11 +94,6 @@ def file_format(path: Path) -> str:
     return COLUMNAR.get(path.suffix.lower(), "csv")
 
 
-def si_unit(unit: str) -> tuple[str, float]:
-    """(SI unit, factor) of a declared unit; KeyError if unknown."""
-    return UNITS[unit]
-
-
 def _text(path: Path) -> str:
     try:
         with open(path, "rb") as handle:

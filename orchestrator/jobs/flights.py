@@ -6,7 +6,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rv6dof.assembly import earth_of, with_defaults
 from rv6dof.frames import STATE_NAMES
 
 from ..config.scenario import Scenario
@@ -53,11 +52,6 @@ class Flights:
         (name,) = [e.name for e in scenario.experiments]
         write_experiment_outputs(out, scenario, {name: self.flown}, {name: self.scores[scored]}, scored, labels,
                                  figures)
-
-
-def scenario_earth(scenario: Scenario):
-    """The round Earth or body the scenario's reference flies over (None: flat)."""
-    return earth_of(with_defaults(scenario.fmu_parameters(scenario.objective.reference)))
 
 
 def in_output_order(trajectory: Trajectory | None, outputs: tuple[str, ...]) -> Trajectory:

@@ -336,14 +336,6 @@ class SurfaceTally:
                              self.failed, self.feasible, cuts)
 
 
-def surface_arrays(plan: SurfacePlan, rows: dict) -> SurfaceArrays:
-    """The arrays of a plan's rows (key -> row of text): for a folder read whole (read_points)."""
-    tally = SurfaceTally(plan)
-    for row in rows.values():
-        tally.add([row[c] for c in COLUMNS])
-    return tally.arrays()
-
-
 def constraint_lines(scenario: Scenario, plan: SurfacePlan) -> list[tuple[str, np.ndarray, np.ndarray]]:
     """Each linear constraint's boundary in the (x, y) plane at the slice: (label, xs, ys)."""
     lines = []
