@@ -152,11 +152,15 @@ def flight_figure(path: Path, views, labels: dict[str, str], title: str) -> Path
 
 
 def motor_figure(path: Path, times, series: dict[str, dict], labels: dict[str, str], title: str) -> Path:
-    """Thrust, propellant and axial specific force, one panel each; series[panel][line] on `times`."""
+    """Thrust, propellant and axial specific force, one panel each; series[panel][line] on `times`,
+    decimated to the figure's pixel columns (figure.decimated; constrained layout places the
+    panels only when it draws)."""
     figure, axes = new_figure(7.5, 8.0, nrows=len(MOTOR_PANELS), sharex=True)
+    columns = int(figure.get_figwidth() * figure.dpi)      # wider than any panel (placed when drawn)
     for axis, (key, ylabel) in zip(axes, MOTOR_PANELS, strict=True):
         for line, values in series[key].items():
-            axis.plot(times[:len(values)], values, label=labels.get(line, line), **STYLES.get(line, {}))
+            axis.plot(*decimated(times[:len(values)], values, columns), label=labels.get(line, line),
+                      **STYLES.get(line, {}))
         axis.set_ylabel(ylabel)
         axis.grid(alpha=0.3)
         axis.legend(fontsize=8)

@@ -43,13 +43,13 @@ class BareMaster:
         import zipfile
         from xml.etree import ElementTree
 
-        from orchestrator.builds.toolchains import fmi_header_dir
+        from orchestrator.builds.toolchains import fmi_header_dir, host_compiler
 
         with zipfile.ZipFile(fmu) as archive:
             archive.extractall(work / "fmu")
             self.guid = ElementTree.fromstring(archive.read("modelDescription.xml")).get("guid")
         self.executable = work / "bare_master"
-        subprocess.run(["cc", "-O2", "-std=c11", "-D_POSIX_C_SOURCE=200809L", "-I", str(fmi_header_dir()),
+        subprocess.run([*host_compiler(), "-O2", "-std=c11", "-D_POSIX_C_SOURCE=200809L", "-I", str(fmi_header_dir()),
                         str(BARE_MASTER), "-o", str(self.executable), "-ldl"], check=True)
         self.library = work / "fmu" / "binaries" / "linux64" / f"{fmu.stem}.so"
         self.resources, self.vrs = (work / "fmu" / "resources").as_uri(), vrs

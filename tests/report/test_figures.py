@@ -131,6 +131,22 @@ def test_log_tick_labels_are_unicode_text_as_matplotlib_chooses_them(drawn, tmp_
     assert "J = \u2211" in drawn[0].axes[0].get_title()
 
 
+def test_the_motor_figure_draws_long_runs_decimated_keeping_the_burn_out(drawn, tmp_path):
+    """30 s at 1 kHz: each motor line at most 2 points per pixel column of the figure; the
+    thrust's step at burn-out and its peak survive."""
+    times = np.arange(30_000) * 1e-3
+    thrust = np.where(times < 12.0, 900.0 + 50.0 * np.sin(times), 0.0)
+    series = {"thrust": {"thrust": thrust}, "propellant": {"thrust": 10.0 - times / 3.0},
+              "axial_specific_force": {"thrust": thrust / 100.0}}
+    plots.motor_figure(tmp_path / "m.png", times, series, {}, TITLE)
+    figure = drawn[0]
+    columns = int(figure.get_figwidth() * figure.dpi)
+    lines = [line for axis in figure.axes for line in axis.get_lines()]
+    assert len(lines) == 3 and all(len(line.get_xdata()) <= 2 * columns + 2 for line in lines)
+    drawn_thrust = lines[0].get_ydata()
+    assert drawn_thrust.max() == thrust.max() and drawn_thrust.min() == 0.0
+
+
 def test_histograms_are_labelled_and_titled(drawn, tmp_path):
     values = np.array([0.1, 0.2, np.nan, 0.3])
     study_plots.histogram_figure(tmp_path / "h.png", values, "SMM epsilon (fraction)", tolerance=0.05,
