@@ -104,8 +104,8 @@ def unicode_label(mathtext: str) -> str:
 def log_scale(axis, which: str = "y") -> None:
     """Put the `which` axis ("x" or "y") on a log scale whose tick labels are plain Unicode
     text: matplotlib's own choice of labels (decades, and the minor ticks' on a span of
-    less than about a decade), without mathtext, whose parser costs 0.1-0.2 s to build on
-    a process's first figure."""
+    less than about a decade), without mathtext, whose parser, built on a process's first
+    formula, took 0.03-0.15 s of a command (docs/performance.md)."""
     from matplotlib.ticker import LogFormatterSciNotation
 
     class UnicodeLogFormatter(LogFormatterSciNotation):

@@ -9,7 +9,7 @@ import pytest
 from orchestrator.matching.optimize import IterationRecord
 from orchestrator.matching.residuals import by_channel, flight_views, weighted_channel_views
 from orchestrator.report import plots, study_plots
-from orchestrator.report.figure import decimated, pixel_columns
+from orchestrator.report.figure import decimated, pixel_columns, unicode_label
 from orchestrator.report.units import j_unit
 from rv6dof.frames import STATE_NAMES
 
@@ -103,6 +103,13 @@ def test_history_on_integer_iterations_with_J_and_its_unit(drawn, tmp_path):
     assert axis.get_ylabel() == "J (m\u00b2/s + rad\u00b2/s)"
     assert TITLE in axis.get_title() and "rad\u00b2/s (p_bar, q, r)" in axis.get_title()
     assert [t.get_text() for t in axis.get_legend().get_texts()] == ["SLSQP from the similarity start"]
+
+
+def test_a_log_label_s_mathtext_becomes_unicode_text():
+    assert unicode_label(r"$\mathdefault{10^{-3}}$") == "10\u207b\u00b3"
+    assert unicode_label(r"$\mathdefault{5\times10^{12}}$") == "5\u00d710\u00b9\u00b2"
+    assert unicode_label(r"$\mathdefault{0.5}$") == "0.5"
+    assert unicode_label("") == "" and unicode_label("1e6") == "1e6"
 
 
 def test_log_tick_labels_are_unicode_text_as_matplotlib_chooses_them(drawn, tmp_path, monkeypatch):
